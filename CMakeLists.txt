@@ -1,0 +1,78 @@
+cmake_minimum_required(VERSION 3.25)
+
+# The version lives in one place, include/mcts/version.hpp.
+file(READ "${CMAKE_CURRENT_SOURCE_DIR}/include/mcts/version.hpp" _version_header)
+foreach(part MAJOR MINOR PATCH)
+  string(REGEX MATCH "MCTS_GAIT_VERSION_${part} ([0-9]+)" _ "${_version_header}")
+  set(_version_${part} "${CMAKE_MATCH_1}")
+endforeach()
+
+project(mcts_gait
+  VERSION ${_version_MAJOR}.${_version_MINOR}.${_version_PATCH}
+  DESCRIPTION "Monte Carlo Tree Search gait planning for legged robots"
+  LANGUAGES CXX)
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+set(_top_level OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_top_level ON)
+endif()
+
+option(MCTS_GAIT_BUILD_TESTS "Build the tests" ${_top_level})
+option(MCTS_GAIT_BUILD_EXAMPLES "Build the examples" ${_top_level})
+option(MCTS_GAIT_BUILD_BENCH "Build the benchmarks" ${_top_level})
+option(MCTS_GAIT_WERROR "Treat warnings as errors" OFF)
+
+if(NOT CMAKE_CXX_STANDARD)
+  set(CMAKE_CXX_STANDARD 20)
+endif()
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Warnings for the project's own targets (not pushed onto consumers).
+add_library(mcts_gait_warnings INTERFACE)
+target_compile_options(mcts_gait_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${MCTS_GAIT_WERROR}>:-Werror>)
+
+find_package(Boost 1.74 REQUIRED COMPONENTS graph program_options)
+find_package(Threads REQUIRED)
+
+# ---- mcts_gait::mcts: the header-only generic search --------------------------
+add_library(mcts INTERFACE)
+add_library(mcts_gait::mcts ALIAS mcts)
+target_include_directories(mcts INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(mcts INTERFACE cxx_std_20)
+target_link_libraries(mcts INTERFACE Boost::headers Threads::Threads)
+set_target_properties(mcts PROPERTIES EXPORT_NAME mcts)
+
+# ---- install and package config -----------------------------------------------
+install(DIRECTORY include/mcts DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS mcts EXPORT mcts_gaitTargets)
+set(MCTS_GAIT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/mcts_gait)
+install(EXPORT mcts_gaitTargets NAMESPACE mcts_gait:: DESTINATION ${MCTS_GAIT_CMAKE_DIR})
+configure_package_config_file(cmake/mcts_gaitConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/mcts_gaitConfig.cmake
+  INSTALL_DESTINATION ${MCTS_GAIT_CMAKE_DIR})
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/mcts_gaitConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES
+  ${PROJECT_BINARY_DIR}/mcts_gaitConfig.cmake
+  ${PROJECT_BINARY_DIR}/mcts_gaitConfigVersion.cmake
+  DESTINATION ${MCTS_GAIT_CMAKE_DIR})
+
+if(MCTS_GAIT_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+if(MCTS_GAIT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MCTS_GAIT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,65 @@
+// The Domain concept: what a planning problem must provide for mcts::Search.
+//
+// A Domain is any type with
+//   using State  = ...;   // copyable
+//   using Action = ...;   // copyable, equality-comparable
+//   void   actions(const State&, std::vector<Action>& out) const;  // append the feasible actions; none => terminal
+//   State  apply(const State&, const Action&) const;                // the successor state
+//   double rollout(const State&, mcts::Rng&) const;                 // value of one random completion from State
+// Optionally `double rollout(const State&, mcts::Rng&, std::size_t worker) const`
+// is used instead when present: `worker` (0 .. threads-1) lets a domain keep one
+// scratch workspace per search thread without locking.
+//
+// All three members are called concurrently from several threads when
+// Options::threads > 1 (rollout only), so rollout must not mutate shared state.
+//
+// The requirements are split into named concepts so that a compiler error for a
+// domain that misses a member names the member (e.g. mcts::DomainHasRollout).
+#pragma once
+
+#include <concepts>
+#include <cstddef>
+#include <vector>
+
+#include "mcts/rng.hpp"
+
+namespace mcts {
+
+template <class D>
+concept DomainHasStateAndAction = requires {
+  typename D::State;
+  typename D::Action;
+} && std::copyable<typename D::State> && std::copyable<typename D::Action> &&
+                                  std::equality_comparable<typename D::Action>;
+
+template <class D>
+concept DomainHasActions = requires(const D& d, const typename D::State& s, std::vector<typename D::Action>& out) {
+  { d.actions(s, out) };
+};
+
+template <class D>
+concept DomainHasApply = requires(const D& d, const typename D::State& s, const typename D::Action& a) {
+  { d.apply(s, a) } -> std::convertible_to<typename D::State>;
+};
+
+template <class D>
+concept DomainHasRollout = requires(const D& d, const typename D::State& s, Rng& rng) {
+  { d.rollout(s, rng) } -> std::convertible_to<double>;
+} || requires(const D& d, const typename D::State& s, Rng& rng, std::size_t worker) {
+  { d.rollout(s, rng, worker) } -> std::convertible_to<double>;
+};
+
+template <class D>
+concept Domain = DomainHasStateAndAction<D> && DomainHasActions<D> && DomainHasApply<D> && DomainHasRollout<D>;
+
+// Calls the worker-aware rollout when the domain has one.
+template <Domain D>
+double call_rollout(const D& domain, const typename D::State& state, Rng& rng, std::size_t worker) {
+  if constexpr (requires { domain.rollout(state, rng, worker); }) {
+    return static_cast<double>(domain.rollout(state, rng, worker));
+  } else {
+    return static_cast<double>(domain.rollout(state, rng));
+  }
+}
+
+}  // namespace mcts

@@ -1,0 +1,122 @@
+// The four policies of mcts::Search (selection, expansion, evaluation, backup),
+// each with its own small concept, and the stock implementations.
+//
+// Value convention: a node's statistics are kept in the frame of its Select
+// policy: costs for Lcb (lower is better), rewards for Ucb1 (higher is better).
+// A Backup policy maps a child's contribution into its parent's frame.
+#pragma once
+
+#include <cmath>
+#include <concepts>
+#include <cstddef>
+#include <cstdint>
+
+#include "mcts/domain.hpp"
+#include "mcts/options.hpp"
+#include "mcts/rng.hpp"
+
+namespace mcts {
+
+// What a node knows about its value: the sum of the values backed up through it
+// and how many samples that sum holds.
+struct Stats {
+  double value_sum = 0.0;
+  std::uint32_t visits = 0;
+  [[nodiscard]] double mean() const noexcept { return visits ? value_sum / visits : 0.0; }
+};
+
+// ---- Selection -----------------------------------------------------------
+// priority(): the child with the largest priority is descended into.
+// preference(): the child with the largest preference is recommended in the
+// final path (exploitation only).
+template <class P>
+concept SelectPolicy = requires(const P& p, const Stats& child, std::uint32_t parent_visits, double exploration) {
+  { p.priority(child, parent_visits, exploration) } -> std::convertible_to<double>;
+  { p.preference(child) } -> std::convertible_to<double>;
+};
+
+// The paper's tree policy: minimise the lower confidence bound of the cost,
+//   LCB = J_mean - c * sqrt(log N_parent / n_child).
+struct Lcb {
+  [[nodiscard]] static double bound(const Stats& child, std::uint32_t parent_visits, double exploration) noexcept {
+    return child.mean() - exploration * std::sqrt(std::log(static_cast<double>(parent_visits)) / child.visits);
+  }
+  [[nodiscard]] double priority(const Stats& child, std::uint32_t parent_visits, double exploration) const noexcept {
+    return -bound(child, parent_visits, exploration);
+  }
+  // Recommend the lowest mean cost.
+  [[nodiscard]] double preference(const Stats& child) const noexcept { return -child.mean(); }
+};
+
+// UCB1 on rewards: maximise mean + c * sqrt(log N_parent / n_child);
+// recommends the most visited child (robust for noisy game values).
+struct Ucb1 {
+  [[nodiscard]] static double bound(const Stats& child, std::uint32_t parent_visits, double exploration) noexcept {
+    return child.mean() + exploration * std::sqrt(std::log(static_cast<double>(parent_visits)) / child.visits);
+  }
+  [[nodiscard]] double priority(const Stats& child, std::uint32_t parent_visits, double exploration) const noexcept {
+    return bound(child, parent_visits, exploration);
+  }
+  [[nodiscard]] double preference(const Stats& child) const noexcept { return static_cast<double>(child.visits); }
+};
+
+// ---- Expansion -----------------------------------------------------------
+// batch(untried): how many of a selected node's untried children to create now.
+// shuffle_actions: create them in a seeded random order instead of the
+// domain's order.
+template <class P>
+concept ExpandPolicy = requires(const P& p, std::size_t untried) {
+  { p.batch(untried) } -> std::convertible_to<std::size_t>;
+  { P::shuffle_actions } -> std::convertible_to<bool>;
+};
+
+// The paper's rule: every feasible child of the selected leaf at once.
+struct ExpandAll {
+  static constexpr bool shuffle_actions = false;
+  [[nodiscard]] std::size_t batch(std::size_t untried) const noexcept { return untried; }
+};
+
+// Classic UCT: one new child per iteration, in random order.
+struct ExpandOne {
+  static constexpr bool shuffle_actions = true;
+  [[nodiscard]] std::size_t batch(std::size_t untried) const noexcept { return untried ? 1 : 0; }
+};
+
+// ---- Evaluation ----------------------------------------------------------
+// samples(): values drawn per new node (averaged into its statistics);
+// sample(): one value, called concurrently from `worker` threads.
+template <class E, class D>
+concept EvaluatePolicy = Domain<D> && requires(const E& e, const D& d, const typename D::State& s, Rng& rng,
+                                               const Options& o, std::size_t worker) {
+  { e.samples(o) } -> std::convertible_to<std::size_t>;
+  { e.sample(d, s, rng, worker) } -> std::convertible_to<double>;
+};
+
+// The paper's simulation policy: Options::rollouts_per_node random completions.
+struct RandomRollouts {
+  [[nodiscard]] std::size_t samples(const Options& o) const noexcept { return o.rollouts_per_node; }
+  template <Domain D>
+  double sample(const D& d, const typename D::State& s, Rng& rng, std::size_t worker) const {
+    return call_rollout(d, s, rng, worker);
+  }
+};
+
+// ---- Backup --------------------------------------------------------------
+// to_parent(v): a value sum seen from a child, seen from its parent.
+template <class B>
+concept BackupPolicy = requires(const B& b, double v) {
+  { b.to_parent(v) } -> std::convertible_to<double>;
+};
+
+// The paper's rule: parents average everything below them.
+struct MeanBackup {
+  [[nodiscard]] double to_parent(double v) const noexcept { return v; }
+};
+
+// Two-player zero-sum: a child's value is the mover's, its parent belongs to
+// the other player.
+struct NegamaxBackup {
+  [[nodiscard]] double to_parent(double v) const noexcept { return -v; }
+};
+
+}  // namespace mcts

@@ -1,0 +1,52 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests of include/mcts. The example domains (examples/domains) double as test
+# domains, so tests build whether or not the examples do.
+function(mcts_gait_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE mcts_gait::mcts GTest::gtest GTest::gtest_main mcts_gait_warnings)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/examples ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+mcts_gait_test(test_mcts_policies mcts/test_policies.cpp)
+mcts_gait_test(test_mcts_search mcts/test_search.cpp)
+target_link_libraries(test_mcts_search PRIVATE Boost::graph)
+mcts_gait_test(test_mcts_connect_four mcts/test_connect_four.cpp)
+mcts_gait_test(test_mcts_scheduling mcts/test_scheduling.cpp)
+# Own binary: it replaces global operator new to count allocations.
+mcts_gait_test(test_mcts_allocation mcts/test_allocation.cpp)
+
+# A domain that misses a member must fail to compile, and the error must name
+# the concept requirement it misses (as fmt's compile-error-test does).
+foreach(case missing_rollout missing_apply)
+  add_test(NAME mcts.compile_fail.${case}
+    COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only
+      "-I$<JOIN:$<TARGET_PROPERTY:mcts_gait::mcts,INTERFACE_INCLUDE_DIRECTORIES>,;-I>"
+      ${CMAKE_CURRENT_SOURCE_DIR}/mcts/compile_fail/${case}.cpp
+    COMMAND_EXPAND_LISTS)
+endforeach()
+set_tests_properties(mcts.compile_fail.missing_rollout PROPERTIES PASS_REGULAR_EXPRESSION "DomainHasRollout")
+set_tests_properties(mcts.compile_fail.missing_apply PROPERTIES PASS_REGULAR_EXPRESSION "DomainHasApply")
+# ... and the same file with the member present compiles (so the tests above
+# fail for the right reason).
+add_test(NAME mcts.compile_fail.control
+  COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -fsyntax-only -DMCTS_GAIT_COMPLETE_DOMAIN
+    "-I$<JOIN:$<TARGET_PROPERTY:mcts_gait::mcts,INTERFACE_INCLUDE_DIRECTORIES>,;-I>"
+    ${CMAKE_CURRENT_SOURCE_DIR}/mcts/compile_fail/missing_rollout.cpp
+  COMMAND_EXPAND_LISTS)
+
+# The package as a user gets it: install into a fresh prefix, then configure,
+# build and run a separate project that calls find_package(mcts_gait).
+add_test(NAME package.find_package_consumer
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+    -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+    -DCXX_FLAGS=${CMAKE_CXX_FLAGS}
+    -DLINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300)
