@@ -42,8 +42,9 @@ void run_bench(benchmark::State& state, SearchT& search, std::uint64_t iteration
     benchmark::DoNotOptimize(result.cost);
   }
   state.counters["evals/s"] = benchmark::Counter(static_cast<double>(evaluations), benchmark::Counter::kIsRate);
-  state.counters["ns/eval"] = benchmark::Counter(static_cast<double>(evaluations) * 1e-9,
-                                                 benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  // Wall time per evaluation, printed in seconds with an SI prefix (e.g. 11.2n = 11.2 ns).
+  state.counters["time/eval"] = benchmark::Counter(static_cast<double>(evaluations),
+                                                   benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["nodes"] = static_cast<double>(result.tree_nodes);
 }
 

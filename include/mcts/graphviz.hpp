@@ -56,7 +56,10 @@ GraphvizGraph to_boost_graph(const Tree<State, Action>& tree) {
     const std::string action = id == tree.root() ? std::string("root") : action_text(id);
     std::ostringstream label;
     label << action << "\\nn=" << s.visits << " J=" << s.mean();
-    const auto v = boost::add_vertex(GraphvizVertex{label.str(), s.visits, s.mean(), tree.node(id).depth}, g);
+    // add_vertex(g) then assign: the property overload goes through
+    // named_graph's optional, which GCC 12 flags falsely (-Wmaybe-uninitialized).
+    const auto v = boost::add_vertex(g);
+    g[v] = GraphvizVertex{label.str(), s.visits, s.mean(), tree.node(id).depth};
     queue.emplace_back(id, v);
     return v;
   };
@@ -65,7 +68,8 @@ GraphvizGraph to_boost_graph(const Tree<State, Action>& tree) {
     const auto [id, v] = queue[i];
     for (NodeId c : tree.children(id)) {
       const auto w = add(c);
-      boost::add_edge(v, w, GraphvizEdge{action_text(c)}, g);
+      const auto e = boost::add_edge(v, w, g).first;
+      g[e].label = action_text(c);
     }
   }
   return g;
