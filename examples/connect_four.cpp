@@ -64,8 +64,12 @@ int main(int argc, char** argv) {
       if (mcts_turn) {
         const auto r = search.run(board, budget);
         col = r.actions.front();
+        // The chosen child's mean is the mover's expected score in [-1, 1].
+        double value = 0;
+        for (auto c : search.tree().children(search.tree().root()))
+          if (search.tree().action(c) == col) value = search.tree().stats(c).mean();
         std::cout << (board.to_move == 0 ? 'X' : 'O') << " (mcts) plays " << col << "  [" << r.iterations
-                  << " iterations, " << r.evaluations << " rollouts, value " << -r.cost << " after the path, "
+                  << " iterations, " << r.evaluations << " rollouts, expected score " << value << ", "
                   << r.elapsed.count() / 1e6 << " ms]\n";
         if (vm.count("dot") && !dot_written) {
           std::ofstream out(vm["dot"].as<std::string>());
