@@ -40,6 +40,7 @@ target_compile_options(mcts_gait_warnings INTERFACE -Wall -Wextra -Wpedantic $<$
 
 find_package(Boost 1.74 REQUIRED COMPONENTS graph program_options)
 find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
 # ---- mcts_gait::mcts: the header-only generic search --------------------------
 add_library(mcts INTERFACE)
@@ -51,9 +52,23 @@ target_compile_features(mcts INTERFACE cxx_std_20)
 target_link_libraries(mcts INTERFACE Boost::headers Threads::Threads)
 set_target_properties(mcts PROPERTIES EXPORT_NAME mcts)
 
+# ---- mcts_gait::legged: the legged-contact domain --------------------------------
+add_library(legged
+  src/legged/robot_model.cpp
+  src/legged/gait.cpp)
+add_library(mcts_gait::legged ALIAS legged)
+target_include_directories(legged PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(legged PUBLIC cxx_std_20)
+target_link_libraries(legged PUBLIC mcts_gait::mcts Eigen3::Eigen PRIVATE Boost::program_options $<BUILD_INTERFACE:mcts_gait_warnings>)
+set_target_properties(legged PROPERTIES EXPORT_NAME legged OUTPUT_NAME mcts_gait_legged POSITION_INDEPENDENT_CODE ON)
+
 # ---- install and package config -----------------------------------------------
-install(DIRECTORY include/mcts DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS mcts EXPORT mcts_gaitTargets)
+install(DIRECTORY include/mcts include/legged DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS mcts legged EXPORT mcts_gaitTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 set(MCTS_GAIT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/mcts_gait)
 install(EXPORT mcts_gaitTargets NAMESPACE mcts_gait:: DESTINATION ${MCTS_GAIT_CMAKE_DIR})
 configure_package_config_file(cmake/mcts_gaitConfig.cmake.in

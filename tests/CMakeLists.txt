@@ -50,3 +50,13 @@ add_test(NAME package.find_package_consumer
     -DGENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300)
+
+# Tests of include/legged.
+function(legged_test name)
+  mcts_gait_test(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE mcts_gait::legged)
+  target_compile_definitions(${name} PRIVATE MCTS_GAIT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
+endfunction()
+legged_test(test_legged_robot_model legged/test_robot_model.cpp)
+legged_test(test_legged_contact legged/test_contact.cpp)
+legged_test(test_legged_so3 legged/test_so3.cpp)

@@ -8,5 +8,5 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 find_package(mcts_gait 0.1 REQUIRED)
 
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE mcts_gait::mcts)
+target_link_libraries(consumer PRIVATE mcts_gait::mcts mcts_gait::legged)
 target_compile_options(consumer PRIVATE -Wall -Wextra -Wpedantic -Werror)

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <vector>
 
+#include <legged/contact.hpp>
+#include <legged/robot_model.hpp>
 #include <mcts/mcts.hpp>
 
 struct Countdown {
@@ -32,5 +34,17 @@ int main() {
   std::printf("  cost %.3f  iterations %llu\n", r.cost, static_cast<unsigned long long>(r.iterations));
   const bool ok = r.actions == std::vector<int>{1, 1, 1} && r.cost == 3.0;
   std::printf("consumer: %s\n", ok ? "optimum found" : "MISSED the optimum");
-  return ok ? 0 : 1;
+
+  // mcts_gait::legged: a robot from config text, and the minimum-swing rule.
+  const auto robot = legged::RobotModel::from_string(
+      "[body]\nmass = 10\ninertia = 0.1 0.2 0.2\nsize = 0.4 0.2 0.1\nnominal_height = 0.3\n"
+      "[legs]\ncount = 2\nupper_length = 0.2\nlower_length = 0.2\nfriction = 0.6\nmax_normal_force = 200\n"
+      "max_joint_torque = 20 20 20\n[leg0]\nhip = 0 0.1 0\n[leg1]\nhip = 0 -0.1 0\n",
+      "consumer.ini");
+  std::vector<legged::ContactMode> modes;
+  legged::MinSwingRule{0.2}.feasible(legged::SwingClock::standing(robot.leg_count()), modes);
+  const bool legged_ok = robot.leg_count() == 2 && modes.size() == 4;
+  std::printf("consumer: biped with %d legs, %zu modes from standing: %s\n", robot.leg_count(), modes.size(),
+              legged_ok ? "ok" : "WRONG");
+  return ok && legged_ok ? 0 : 1;
 }

@@ -1,0 +1,184 @@
+#include "legged/robot_model.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+namespace legged {
+namespace {
+
+namespace po = boost::program_options;
+
+struct Keys {
+  std::string source;
+  std::map<std::string, std::string> values;
+
+  [[nodiscard]] bool has(const std::string& key) const { return values.count(key) != 0; }
+
+  [[nodiscard]] const std::string& text(const std::string& key) const {
+    auto it = values.find(key);
+    if (it == values.end()) throw ConfigError(source, key, "missing (required)");
+    return it->second;
+  }
+
+  [[nodiscard]] std::vector<double> numbers(const std::string& key) const {
+    const std::string& t = text(key);
+    std::istringstream in(t);
+    std::vector<double> out;
+    std::string word;
+    while (in >> word) {
+      std::size_t used = 0;
+      double v = 0;
+      try {
+        v = std::stod(word, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != word.size()) throw ConfigError(source, key, "'" + word + "' is not a number");
+      if (!std::isfinite(v)) throw ConfigError(source, key, "'" + word + "' is not finite");
+      out.push_back(v);
+    }
+    if (out.empty()) throw ConfigError(source, key, "empty (expected a number)");
+    return out;
+  }
+
+  [[nodiscard]] double number(const std::string& key) const {
+    const auto v = numbers(key);
+    if (v.size() != 1) throw ConfigError(source, key, "expected one number, got " + std::to_string(v.size()));
+    return v[0];
+  }
+
+  [[nodiscard]] double positive(const std::string& key) const {
+    const double v = number(key);
+    if (!(v > 0)) throw ConfigError(source, key, "must be > 0 (got " + text(key) + ")");
+    return v;
+  }
+
+  [[nodiscard]] double number_or(const std::string& key, double fallback) const { return has(key) ? number(key) : fallback; }
+
+  [[nodiscard]] Eigen::Vector3d vec3(const std::string& key) const {
+    const auto v = numbers(key);
+    if (v.size() != 3) throw ConfigError(source, key, "expected 3 numbers (x y z), got " + std::to_string(v.size()));
+    return {v[0], v[1], v[2]};
+  }
+};
+
+po::options_description schema() {
+  po::options_description d;
+  auto add = [&](const std::string& key) { d.add_options()(key.c_str(), po::value<std::string>()); };
+  for (const char* k : {"name", "body.mass", "body.inertia", "body.size", "body.nominal_height", "legs.count",
+                        "legs.upper_length", "legs.lower_length", "legs.foot_radius", "legs.friction",
+                        "legs.max_normal_force", "legs.max_joint_torque", "world.gravity"})
+    add(k);
+  for (int i = 0; i < max_legs; ++i) {
+    add("leg" + std::to_string(i) + ".name");
+    add("leg" + std::to_string(i) + ".hip");
+  }
+  return d;
+}
+
+// The key Boost.Program_Options complains about, from its exception.
+std::string key_of(const po::error& e) {
+  if (auto* w = dynamic_cast<const po::error_with_option_name*>(&e)) {
+    std::string k = w->get_option_name();
+    while (!k.empty() && k.front() == '-') k.erase(k.begin());
+    return k.empty() ? std::string("<file>") : k;
+  }
+  return "<file>";
+}
+
+Keys read_keys(std::istream& in, const std::string& source) {
+  Keys keys{source, {}};
+  po::variables_map vm;
+  try {
+    po::store(po::parse_config_file(in, schema(), /*allow_unregistered=*/false), vm);
+  } catch (const po::unknown_option& e) {
+    throw ConfigError(source, key_of(e), "unknown key (see README, 'Robot config', for the keys)");
+  } catch (const po::multiple_occurrences& e) {
+    throw ConfigError(source, key_of(e), "given more than once");
+  } catch (const po::error& e) {
+    throw ConfigError(source, key_of(e), e.what());
+  }
+  for (const auto& [k, v] : vm) keys.values[k] = v.as<std::string>();
+  return keys;
+}
+
+RobotModel build(const Keys& k) {
+  RobotModel m;
+  m.name = k.has("name") ? k.text("name") : std::string("robot");
+  m.mass = k.positive("body.mass");
+
+  const auto in = k.numbers("body.inertia");
+  if (in.size() == 3) {
+    m.inertia = Eigen::Vector3d(in[0], in[1], in[2]).asDiagonal();
+  } else if (in.size() == 6) {  // ixx iyy izz ixy ixz iyz
+    m.inertia << in[0], in[3], in[4], in[3], in[1], in[5], in[4], in[5], in[2];
+  } else {
+    throw ConfigError(k.source, "body.inertia", "expected 3 (ixx iyy izz) or 6 (ixx iyy izz ixy ixz iyz) numbers, got " +
+                                                    std::to_string(in.size()));
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m.inertia);
+  const Eigen::Vector3d p = eig.eigenvalues();
+  if (!(p.minCoeff() > 0)) throw ConfigError(k.source, "body.inertia", "not positive definite");
+  // A rigid body's principal moments obey the triangle inequality.
+  if (p(0) + p(1) < p(2) * (1 - 1e-9) || p(0) + p(2) < p(1) * (1 - 1e-9) || p(1) + p(2) < p(0) * (1 - 1e-9))
+    throw ConfigError(k.source, "body.inertia", "principal moments violate the triangle inequality (no rigid body has them)");
+
+  m.body_size = k.vec3("body.size");
+  if (!(m.body_size.minCoeff() > 0)) throw ConfigError(k.source, "body.size", "every dimension must be > 0");
+  m.upper_length = k.positive("legs.upper_length");
+  m.lower_length = k.positive("legs.lower_length");
+  m.nominal_height = k.positive("body.nominal_height");
+  if (m.nominal_height >= m.upper_length + m.lower_length)
+    throw ConfigError(k.source, "body.nominal_height",
+                      "must be below the stretched leg length legs.upper_length + legs.lower_length (" +
+                          std::to_string(m.upper_length + m.lower_length) + " m)");
+  m.foot_radius = k.number_or("legs.foot_radius", m.foot_radius);
+  if (!(m.foot_radius > 0)) throw ConfigError(k.source, "legs.foot_radius", "must be > 0");
+  m.friction = k.positive("legs.friction");
+  m.max_normal_force = k.positive("legs.max_normal_force");
+  m.max_joint_torque = k.vec3("legs.max_joint_torque");
+  if (!(m.max_joint_torque.minCoeff() > 0)) throw ConfigError(k.source, "legs.max_joint_torque", "every limit must be > 0");
+  m.gravity = k.number_or("world.gravity", m.gravity);
+  if (!(m.gravity > 0)) throw ConfigError(k.source, "world.gravity", "must be > 0");
+
+  const double count = k.number("legs.count");
+  if (count != std::floor(count) || count < min_legs || count > max_legs)
+    throw ConfigError(k.source, "legs.count",
+                      "must be a whole number from " + std::to_string(min_legs) + " to " + std::to_string(max_legs) +
+                          " (got " + k.text("legs.count") + ")");
+  const int n = static_cast<int>(count);
+  for (int i = 0; i < max_legs; ++i) {
+    const std::string sec = "leg" + std::to_string(i);
+    if (i >= n) {
+      for (const char* f : {".hip", ".name"})
+        if (k.has(sec + f)) throw ConfigError(k.source, sec + f, "legs.count is " + std::to_string(n) + ", so there is no " + sec);
+      continue;
+    }
+    Leg leg;
+    leg.name = k.has(sec + ".name") ? k.text(sec + ".name") : sec;
+    leg.hip = k.vec3(sec + ".hip");
+    for (const Leg& other : m.legs)
+      if ((other.hip - leg.hip).norm() < 1e-6) throw ConfigError(k.source, sec + ".hip", "same position as " + other.name);
+    m.legs.push_back(leg);
+  }
+  return m;
+}
+
+}  // namespace
+
+RobotModel RobotModel::from_string(const std::string& text, const std::string& source) {
+  std::istringstream in(text);
+  return build(read_keys(in, source));
+}
+
+RobotModel RobotModel::from_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path, "<file>", "cannot be opened");
+  return build(read_keys(in, path));
+}
+
+}  // namespace legged

@@ -1,0 +1,171 @@
+// Robot configs: the shipped ones load with the paper's numbers; every bad
+// value is an error that names its key.
+#include <gtest/gtest.h>
+
+#include <regex>
+
+#include "legged/robot_model.hpp"
+
+namespace {
+
+using legged::ConfigError;
+using legged::RobotModel;
+
+const std::string good = R"(
+name = test
+[body]
+mass = 19.0
+inertia = 0.09 0.60 0.67
+size = 0.6 0.2 0.1
+nominal_height = 0.32
+[legs]
+count = 4
+upper_length = 0.22
+lower_length = 0.22
+friction = 0.7
+max_normal_force = 250
+max_joint_torque = 40 40 40
+[leg0]
+hip = 0.3 0.1 0.0
+[leg1]
+hip = 0.3 -0.1 0.0
+[leg2]
+hip = -0.3 0.1 0.0
+[leg3]
+hip = -0.3 -0.1 0.0
+)";
+
+// `good` with the line starting with `key =` replaced (or removed when
+// `line` is empty); `section` adds lines at the end instead.
+std::string edit(const std::string& key, const std::string& line) {
+  std::regex re("(^|\\n)" + key + " =[^\\n]*");
+  std::string out = std::regex_replace(good, re, line.empty() ? std::string("$1") : "$1" + line,
+                                       std::regex_constants::format_first_only);
+  EXPECT_NE(out, good) << "the edit of '" << key << "' changed nothing";
+  return out;
+}
+
+TEST(RobotModel, ShippedQuadrupedHasThePapersNumbers) {
+  const auto m = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
+  EXPECT_EQ(m.name, "quadruped");
+  EXPECT_DOUBLE_EQ(m.mass, 19.0);
+  EXPECT_DOUBLE_EQ(m.inertia(0, 0), 0.09);
+  EXPECT_DOUBLE_EQ(m.inertia(1, 1), 0.60);
+  EXPECT_DOUBLE_EQ(m.inertia(2, 2), 0.67);
+  EXPECT_DOUBLE_EQ(m.inertia(0, 1), 0.0);
+  EXPECT_DOUBLE_EQ(m.friction, 0.7);
+  ASSERT_EQ(m.leg_count(), 4);
+  EXPECT_EQ(m.legs[0].name, "FL");
+  // Hips on the corners of the 0.6 m x 0.2 m trunk.
+  for (const auto& leg : m.legs) {
+    EXPECT_DOUBLE_EQ(std::abs(leg.hip.x()), m.body_size.x() / 2);
+    EXPECT_DOUBLE_EQ(std::abs(leg.hip.y()), m.body_size.y() / 2);
+  }
+  EXPECT_NEAR(m.weight(), 186.39, 1e-9);
+}
+
+TEST(RobotModel, ShippedTripodHasTwoFrontLegsAndARearCentreLeg) {
+  const auto m = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/tripod.ini");
+  ASSERT_EQ(m.leg_count(), 3);
+  EXPECT_GT(m.legs[0].hip.x(), 0);
+  EXPECT_GT(m.legs[1].hip.x(), 0);
+  EXPECT_LT(m.legs[2].hip.x(), 0);
+  EXPECT_DOUBLE_EQ(m.legs[2].hip.y(), 0.0);
+  EXPECT_EQ(m.legs[2].name, "RC");
+}
+
+TEST(RobotModel, FullInertiaWithProducts) {
+  const auto m = RobotModel::from_string(edit("inertia", "inertia = 0.09 0.60 0.67 0.01 0.0 -0.02"));
+  EXPECT_DOUBLE_EQ(m.inertia(0, 1), 0.01);
+  EXPECT_DOUBLE_EQ(m.inertia(1, 0), 0.01);
+  EXPECT_DOUBLE_EQ(m.inertia(1, 2), -0.02);
+}
+
+TEST(RobotModel, LegCountFromTwoToSix) {
+  std::string two = edit("count", "count = 2");
+  two = std::regex_replace(two, std::regex("\\[leg2\\][\\s\\S]*"), "");
+  EXPECT_EQ(RobotModel::from_string(two).leg_count(), 2);
+  std::string six = edit("count", "count = 6") + "[leg4]\nhip = 0 0.1 0\n[leg5]\nhip = 0 -0.1 0\n";
+  EXPECT_EQ(RobotModel::from_string(six).leg_count(), 6);
+}
+
+struct Bad {
+  std::string what;
+  std::string text;
+  std::string key;     // the key the message must name
+  std::string reason;  // a word of the reason
+};
+
+class BadConfig : public ::testing::TestWithParam<Bad> {};
+
+TEST_P(BadConfig, NamesTheKeyAndTheReason) {
+  const Bad& b = GetParam();
+  try {
+    (void)RobotModel::from_string(b.text, "bad.ini");
+    FAIL() << b.what << ": accepted";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    EXPECT_EQ(e.key(), b.key) << msg;
+    EXPECT_NE(msg.find("bad.ini: " + b.key + ":"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(b.reason), std::string::npos) << msg;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Files, BadConfig,
+    ::testing::Values(
+        Bad{"missing mass", edit("mass", ""), "body.mass", "missing"},
+        Bad{"unknown key", good + "[body]\ncolour = red\n", "body.colour", "unknown key"},
+        Bad{"unknown section key", good + "[leg0]\nknee = 1\n", "leg0.knee", "unknown key"},
+        Bad{"mass not a number", edit("mass", "mass = heavy"), "body.mass", "not a number"},
+        Bad{"mass with junk", edit("mass", "mass = 19kg"), "body.mass", "not a number"},
+        Bad{"zero mass", edit("mass", "mass = 0"), "body.mass", "> 0"},
+        Bad{"negative mass", edit("mass", "mass = -19"), "body.mass", "> 0"},
+        Bad{"two masses", edit("mass", "mass = 19 20"), "body.mass", "one number"},
+        Bad{"inertia not PD", edit("inertia", "inertia = 0.09 -0.6 0.67"), "body.inertia", "positive definite"},
+        Bad{"inertia impossible", edit("inertia", "inertia = 0.01 0.01 0.67"), "body.inertia", "triangle"},
+        Bad{"inertia wrong length", edit("inertia", "inertia = 0.09 0.6"), "body.inertia", "3 (ixx iyy izz) or 6"},
+        Bad{"inertia nan", edit("inertia", "inertia = 0.09 nan 0.67"), "body.inertia", "not finite"},
+        Bad{"too few legs", edit("count", "count = 1"), "legs.count", "2 to 6"},
+        Bad{"too many legs", edit("count", "count = 7"), "legs.count", "2 to 6"},
+        Bad{"fractional legs", edit("count", "count = 3.5"), "legs.count", "whole number"},
+        Bad{"hip beyond count", edit("count", "count = 3"), "leg3.hip", "legs.count is 3"},
+        Bad{"hip missing", edit("count", "count = 5"), "leg4.hip", "missing"},
+        Bad{"hip two numbers", edit("hip", "hip = 0.3 0.1"), "leg0.hip", "3 numbers"},
+        Bad{"mu zero", edit("friction", "friction = 0"), "legs.friction", "> 0"},
+        Bad{"mu negative", edit("friction", "friction = -0.7"), "legs.friction", "> 0"},
+        Bad{"max force zero", edit("max_normal_force", "max_normal_force = 0"), "legs.max_normal_force", "> 0"},
+        Bad{"torque negative", edit("max_joint_torque", "max_joint_torque = 40 -1 40"), "legs.max_joint_torque", "> 0"},
+        Bad{"link zero", edit("upper_length", "upper_length = 0"), "legs.upper_length", "> 0"},
+        Bad{"height unreachable", edit("nominal_height", "nominal_height = 0.5"), "body.nominal_height", "stretched leg"},
+        Bad{"size missing", edit("size", ""), "body.size", "missing"},
+        Bad{"key twice", good + "[body]\nmass = 20\n", "body.mass", "more than once"}),
+    [](const ::testing::TestParamInfo<Bad>& info) {
+      std::string n = info.param.what;
+      for (char& c : n)
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+      return n;
+    });
+
+TEST(RobotModel, TwoLegsAtOneHip) {
+  const std::string text = std::regex_replace(good, std::regex("hip = 0.3 -0.1 0.0"), "hip = 0.3 0.1 0.0");
+  try {
+    (void)RobotModel::from_string(text, "bad.ini");
+    FAIL() << "accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "leg1.hip");
+    EXPECT_NE(std::string(e.what()).find("same position"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RobotModel, MissingFileIsNamed) {
+  try {
+    (void)RobotModel::from_file("/nonexistent/robot.ini");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.ini"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("cannot be opened"), std::string::npos);
+  }
+}
+
+}  // namespace
