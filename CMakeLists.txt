@@ -41,6 +41,7 @@ target_compile_options(mcts_gait_warnings INTERFACE -Wall -Wextra -Wpedantic $<$
 find_package(Boost 1.74 REQUIRED COMPONENTS graph program_options)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
 
 # ---- mcts_gait::mcts: the header-only generic search --------------------------
 add_library(mcts INTERFACE)
@@ -55,13 +56,16 @@ set_target_properties(mcts PROPERTIES EXPORT_NAME mcts)
 # ---- mcts_gait::legged: the legged-contact domain --------------------------------
 add_library(legged
   src/legged/robot_model.cpp
-  src/legged/gait.cpp)
+  src/legged/gait.cpp
+  src/legged/dynamics.cpp
+  src/legged/reference.cpp
+  src/legged/mpc.cpp)
 add_library(mcts_gait::legged ALIAS legged)
 target_include_directories(legged PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(legged PUBLIC cxx_std_20)
-target_link_libraries(legged PUBLIC mcts_gait::mcts Eigen3::Eigen PRIVATE Boost::program_options $<BUILD_INTERFACE:mcts_gait_warnings>)
+target_link_libraries(legged PUBLIC mcts_gait::mcts Eigen3::Eigen PRIVATE Boost::program_options Ceres::ceres $<BUILD_INTERFACE:mcts_gait_warnings>)
 set_target_properties(legged PROPERTIES EXPORT_NAME legged OUTPUT_NAME mcts_gait_legged POSITION_INDEPENDENT_CODE ON)
 
 # ---- install and package config -----------------------------------------------

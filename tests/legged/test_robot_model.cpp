@@ -2,7 +2,7 @@
 // value is an error that names its key.
 #include <gtest/gtest.h>
 
-#include <regex>
+#include <cctype>
 
 #include "legged/robot_model.hpp"
 
@@ -35,13 +35,23 @@ hip = -0.3 0.1 0.0
 hip = -0.3 -0.1 0.0
 )";
 
-// `good` with the line starting with `key =` replaced (or removed when
-// `line` is empty); `section` adds lines at the end instead.
+// `text` with every occurrence of `from` replaced by `to`. (std::regex is
+// avoided: GCC 12 under ASan reports a false -Wmaybe-uninitialized in it.)
+std::string replace_all(std::string text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+    text.replace(at, from.size(), to);
+  return text;
+}
+
+// `good` with its first line that starts with `key =` replaced by `line`
+// (removed when `line` is empty).
 std::string edit(const std::string& key, const std::string& line) {
-  std::regex re("(^|\\n)" + key + " =[^\\n]*");
-  std::string out = std::regex_replace(good, re, line.empty() ? std::string("$1") : "$1" + line,
-                                       std::regex_constants::format_first_only);
-  EXPECT_NE(out, good) << "the edit of '" << key << "' changed nothing";
+  std::string out = good;
+  const std::size_t at = out.find("\n" + key + " =");
+  EXPECT_NE(at, std::string::npos) << "no line '" << key << " =' to edit";
+  if (at == std::string::npos) return out;
+  const std::size_t end = out.find('\n', at + 1);
+  out.replace(at + 1, end - at - 1, line);
   return out;
 }
 
@@ -83,7 +93,7 @@ TEST(RobotModel, FullInertiaWithProducts) {
 
 TEST(RobotModel, LegCountFromTwoToSix) {
   std::string two = edit("count", "count = 2");
-  two = std::regex_replace(two, std::regex("\\[leg2\\][\\s\\S]*"), "");
+  two = two.substr(0, two.find("[leg2]"));
   EXPECT_EQ(RobotModel::from_string(two).leg_count(), 2);
   std::string six = edit("count", "count = 6") + "[leg4]\nhip = 0 0.1 0\n[leg5]\nhip = 0 -0.1 0\n";
   EXPECT_EQ(RobotModel::from_string(six).leg_count(), 6);
@@ -148,7 +158,7 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 TEST(RobotModel, TwoLegsAtOneHip) {
-  const std::string text = std::regex_replace(good, std::regex("hip = 0.3 -0.1 0.0"), "hip = 0.3 0.1 0.0");
+  const std::string text = replace_all(good, "hip = 0.3 -0.1 0.0", "hip = 0.3 0.1 0.0");
   try {
     (void)RobotModel::from_string(text, "bad.ini");
     FAIL() << "accepted";

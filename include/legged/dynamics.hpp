@@ -1,0 +1,72 @@
+// Single-rigid-body dynamics with the rotation matrix as orientation: the
+// nonlinear discrete model, and its variation-based linearisation on SO(3)
+// (orientation as R = R_op exp(hat(xi))), as in the paper's simulation policy.
+//
+// Linear state x = [p, v, xi, omega, p_feet] in R^(12+3N), input
+// u = [f_1..f_N, v_1..v_N] in R^(5N) (forces 3 each, horizontal foot
+// velocities 2 each), all world frame but omega (body frame).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "legged/contact.hpp"
+#include "legged/robot_model.hpp"
+#include "legged/state.hpp"
+
+namespace legged {
+
+struct StateLayout {
+  int legs = 4;
+  [[nodiscard]] int nx() const noexcept { return 12 + 3 * legs; }
+  [[nodiscard]] int nu() const noexcept { return 5 * legs; }
+  static constexpr int p = 0, v = 3, xi = 6, omega = 9, feet = 12;
+  [[nodiscard]] int foot(int i) const noexcept { return feet + 3 * i; }
+  [[nodiscard]] int force(int i) const noexcept { return 3 * i; }
+  [[nodiscard]] int foot_velocity(int i) const noexcept { return 3 * legs + 2 * i; }
+};
+
+// The operating point of one step of the linearisation.
+struct OperatingPoint {
+  Vec3 position = Vec3::Zero();
+  Mat3 rotation = Mat3::Identity();
+  Vec3 angular_velocity = Vec3::Zero();  // body frame
+  Feet feet = Feet::Zero();
+  Feet forces = Feet::Zero();
+};
+
+// x_next = A x + B u + d for one step of dt, with xi measured from the
+// operating rotation at this step (R = R_op exp(xi)) and, for x_next, from
+// R_op exp(dt * omega_op).
+struct LinearStep {
+  Eigen::MatrixXd A;
+  Eigen::MatrixXd B;
+  Eigen::VectorXd d;
+};
+
+class SrbDynamics {
+ public:
+  explicit SrbDynamics(const RobotModel& robot);
+
+  // One explicit step of the nonlinear model (forces of swing legs and
+  // velocities of stance feet are ignored: the contact mode decides).
+  [[nodiscard]] BodyState step(const BodyState& s, const ContactMode& mode, const BodyInput& u, double dt) const;
+
+  // The linearisation about `op`; writes into `out` (sized on first use).
+  void linearize(const OperatingPoint& op, const ContactMode& mode, double dt, LinearStep& out) const;
+
+  // Linear state of `s` relative to the operating rotation R_op.
+  void to_vector(const BodyState& s, const Mat3& rotation_op, Eigen::Ref<Eigen::VectorXd> x) const;
+  // The body state a linear state stands for (rotation R_op exp(xi)).
+  [[nodiscard]] BodyState from_vector(const Eigen::Ref<const Eigen::VectorXd>& x, const Mat3& rotation_op) const;
+  void to_vector(const BodyInput& u, Eigen::Ref<Eigen::VectorXd> out) const;
+
+  [[nodiscard]] const StateLayout& layout() const noexcept { return layout_; }
+  [[nodiscard]] const RobotModel& robot() const noexcept { return robot_; }
+
+ private:
+  RobotModel robot_;
+  StateLayout layout_;
+  Mat3 inertia_inv_;
+};
+
+}  // namespace legged

@@ -1,0 +1,101 @@
+// The single-rigid-body MPC of the paper, solved as a bounded nonlinear least
+// squares problem with Ceres. One type serves the gait planner's rollout grid
+// (6 x 0.1 s) and the controller's grid (20 x 0.02 s).
+//
+// Formulation (docs/design-notes.md, "The MPC"):
+//  - dynamics: the variation-based linearisation of legged/dynamics.hpp about
+//    the reference, condensed (single shooting): states are an affine function
+//    of the inputs, built once per solve;
+//  - decision variables per step and leg: a stance force as f = f_z (mu a, mu b, 1)
+//    with 0 <= f_z <= f_max and a, b in [-1, 1] (the friction pyramid, exact,
+//    as box bounds), a swing foot's horizontal velocity; swing forces and
+//    stance foot velocities are held at zero (constant parameter blocks);
+//  - cost: the paper's weighted squared errors (Table I weights).
+#pragma once
+
+#include <Eigen/Core>
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "legged/contact.hpp"
+#include "legged/dynamics.hpp"
+#include "legged/reference.hpp"
+#include "legged/robot_model.hpp"
+#include "legged/state.hpp"
+
+namespace legged {
+
+// Diagonal weights of the squared errors (Table I of the paper).
+struct MpcWeights {
+  Vec3 position{1e3, 1e3, 3e4};
+  Vec3 velocity{1e2, 1e1, 1e1};
+  Vec3 orientation{2e3, 2e3, 3e3};
+  Vec3 angular_velocity{1e1, 1e1, 1e1};
+  Vec3 foot{1e3, 1e3, 0.0};
+  Vec3 force{1e-3, 1e-3, 1e-3};
+  Eigen::Vector2d foot_velocity{1e1, 1e1};
+};
+
+struct MpcSettings {
+  int steps = 20;             // horizon length N
+  double dt = 0.02;           // s
+  MpcWeights weights;
+  int max_iterations = 30;    // Ceres iterations
+  double max_foot_speed = 5;  // m/s, bound on a swing foot's horizontal speed
+
+  static MpcSettings control() { return {}; }                      // 20 x 0.02 s
+  static MpcSettings rollout() { return {6, 0.1, {}, 30, 5.0}; }   // 6 x 0.1 s (the tree grid)
+};
+
+enum class MpcStatus {
+  ok,              // converged
+  not_converged,   // iteration limit: the plan is feasible but not optimal
+  solver_failed,   // Ceres reported a failure
+  invalid_input,   // NaN/inf in the state or reference, or a wrong size
+};
+const char* to_string(MpcStatus s);
+
+struct MpcSolution {
+  MpcStatus status = MpcStatus::invalid_input;
+  std::string message;                // why, when not ok
+  double cost = 0;                    // J~ = sum_k of the weighted squared errors
+  int iterations = 0;
+  std::chrono::nanoseconds solve_time{0};
+  std::vector<BodyState> states;      // x_0 .. x_N (linear model prediction)
+  std::vector<BodyInput> inputs;      // u_0 .. u_{N-1}
+  std::vector<ContactMode> modes;     // the contact sequence solved for
+  std::vector<double> parameters;     // the solver's variables, for warm starts
+
+  [[nodiscard]] bool usable() const noexcept { return status == MpcStatus::ok || status == MpcStatus::not_converged; }
+};
+
+class Mpc {
+ public:
+  Mpc(const RobotModel& robot, const MpcSettings& settings);
+  ~Mpc();
+  Mpc(const Mpc&) = delete;
+  Mpc& operator=(const Mpc&) = delete;
+  Mpc(Mpc&&) noexcept;
+  Mpc& operator=(Mpc&&) noexcept;
+
+  // Solve from `x0` over `modes` (settings().steps of them; mode k holds
+  // over [t_k, t_k+1)) tracking `reference` (steps + 1 entries). `warm` (may
+  // be null) seeds the variables: a previous solution of the same size, of
+  // which blocks whose contact changed are re-initialised. Never throws for
+  // bad numbers: they come back as a status.
+  void solve(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
+             const MpcSolution* warm, MpcSolution& out);
+  MpcSolution solve(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
+                    const MpcSolution* warm = nullptr);
+
+  [[nodiscard]] const MpcSettings& settings() const noexcept;
+  [[nodiscard]] const RobotModel& robot() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace legged

@@ -1,0 +1,46 @@
+// References for the MPC: the base trajectory integrated from a velocity
+// command, and Raibert-style foothold references that move with the body.
+#pragma once
+
+#include <vector>
+
+#include "legged/robot_model.hpp"
+#include "legged/state.hpp"
+
+namespace legged {
+
+struct StepReference {
+  Vec3 position = Vec3::Zero();
+  Vec3 velocity = Vec3::Zero();
+  Mat3 rotation = Mat3::Identity();
+  Vec3 angular_velocity = Vec3::Zero();  // body frame
+  Feet feet = Feet::Zero();              // foothold references (world)
+};
+
+struct ReferenceSettings {
+  double stance_duration = 0.25;  // s: the T_stance of the Raibert term v * T_stance / 2
+  double raibert_gain = 0.03;     // s: k in k * (v - v_cmd), the velocity-error correction
+  double max_foot_offset = 0.15;  // m: the Raibert offset is clipped to this radius
+  double ground_height = 0.0;     // m
+};
+
+// steps[k] is the reference at t_k = k dt, k = 0..N (N + 1 entries).
+struct Reference {
+  double dt = 0.02;
+  VelocityCommand command;
+  std::vector<StepReference> steps;
+};
+
+// From the current state: start at its x, y and yaw, at the nominal height,
+// level; move with the command (heading frame) and turn at the yaw rate.
+// Footholds: under each hip of the reference pose, shifted by
+// v_cmd * T_stance / 2 + k (v - v_cmd), clipped.
+void make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,
+                    int steps, const ReferenceSettings& settings, Reference& out);
+Reference make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,
+                         int steps, const ReferenceSettings& settings = {});
+
+// Heading (yaw) of a rotation, about world z.
+double yaw_of(const Mat3& rotation);
+
+}  // namespace legged

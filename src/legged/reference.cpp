@@ -1,0 +1,47 @@
+#include "legged/reference.hpp"
+
+#include <cmath>
+
+namespace legged {
+
+double yaw_of(const Mat3& r) { return std::atan2(r(1, 0), r(0, 0)); }
+
+void make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,
+                    int steps, const ReferenceSettings& settings, Reference& out) {
+  out.dt = dt;
+  out.command = cmd;
+  out.steps.resize(static_cast<std::size_t>(steps + 1));
+  const double yaw0 = yaw_of(state.rotation);
+  Vec3 p(state.position.x(), state.position.y(), settings.ground_height + robot.nominal_height);
+  const Vec3 v_cmd0 = Eigen::AngleAxisd(yaw0, Vec3::UnitZ()).toRotationMatrix() * Vec3(cmd.vx, cmd.vy, 0.0);
+  const Eigen::Vector2d correction = settings.raibert_gain * (state.velocity.head<2>() - v_cmd0.head<2>());
+  for (int k = 0; k <= steps; ++k) {
+    const double yaw = yaw0 + cmd.yaw_rate * dt * k;
+    const Mat3 rz = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
+    StepReference& s = out.steps[static_cast<std::size_t>(k)];
+    s.rotation = rz;
+    s.velocity = rz * Vec3(cmd.vx, cmd.vy, 0.0);
+    s.angular_velocity = Vec3(0, 0, cmd.yaw_rate);
+    s.position = p;
+    // Raibert: half the stance length ahead, plus a correction for the
+    // present velocity error (which only the first steps can act on).
+    Eigen::Vector2d offset = s.velocity.head<2>() * settings.stance_duration * 0.5 + correction;
+    if (offset.norm() > settings.max_foot_offset) offset *= settings.max_foot_offset / offset.norm();
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      const Vec3 hip = p + rz * robot.legs[static_cast<std::size_t>(i)].hip;
+      s.feet.col(i) = Vec3(hip.x() + offset.x(), hip.y() + offset.y(), settings.ground_height);
+    }
+    // Integrate with the mid-step heading, exact for constant speed and turn rate to O(dt^2).
+    const double yaw_mid = yaw + 0.5 * cmd.yaw_rate * dt;
+    p += Eigen::AngleAxisd(yaw_mid, Vec3::UnitZ()).toRotationMatrix() * Vec3(cmd.vx, cmd.vy, 0.0) * dt;
+  }
+}
+
+Reference make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,
+                         int steps, const ReferenceSettings& settings) {
+  Reference r;
+  make_reference(robot, state, cmd, dt, steps, settings, r);
+  return r;
+}
+
+}  // namespace legged

@@ -1,0 +1,137 @@
+// The MPC: physics of its plans (weight support, friction pyramid, swing and
+// stance constraints, velocity tracking), warm and fresh solves agreeing,
+// and failures as statuses.
+#include <gtest/gtest.h>
+
+#include "legged/gait.hpp"
+#include "legged/mpc.hpp"
+
+namespace {
+
+using namespace legged;
+
+RobotModel load(const char* name) { return RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR "/") + name); }
+
+std::vector<ContactMode> modes_of(const ContactSchedule& s) { return s.modes; }
+
+void expect_constraints(const RobotModel& robot, const MpcSolution& sol, double tol = 1e-6) {
+  const double mu = robot.friction;
+  for (std::size_t k = 0; k < sol.inputs.size(); ++k) {
+    const auto& mode = sol.modes[k];
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      const Vec3 f = sol.inputs[k].forces.col(i);
+      if (mode.stance(i)) {
+        EXPECT_GE(f.z(), -tol) << "step " << k << " leg " << i;
+        EXPECT_LE(f.z(), robot.max_normal_force + tol);
+        EXPECT_LE(std::abs(f.x()), mu * f.z() + tol) << "pyramid, step " << k << " leg " << i;
+        EXPECT_LE(std::abs(f.y()), mu * f.z() + tol) << "pyramid, step " << k << " leg " << i;
+        // A stance foot does not move.
+        EXPECT_EQ(sol.inputs[k].foot_velocities.col(i).norm(), 0.0);
+        EXPECT_LT((sol.states[k + 1].feet.col(i) - sol.states[k].feet.col(i)).norm(), 1e-12);
+      } else {
+        EXPECT_EQ(f.norm(), 0.0) << "a swing leg carries no force, step " << k << " leg " << i;
+      }
+    }
+  }
+}
+
+TEST(Mpc, StandingForcesCarryTheWeight) {
+  for (const char* name : {"quadruped.ini", "tripod.ini"}) {
+    const auto robot = load(name);
+    Mpc mpc(robot, MpcSettings::control());
+    const BodyState x0 = standing_state(robot);
+    const auto ref = make_reference(robot, x0, {}, 0.02, 20);
+    const auto sol = mpc.solve(x0, std::vector<ContactMode>(20, ContactMode::all_stance(robot.leg_count())), ref);
+    ASSERT_TRUE(sol.usable()) << name << ": " << to_string(sol.status) << " " << sol.message;
+    EXPECT_EQ(sol.status, MpcStatus::ok) << sol.message;
+    // Within 1 % over the first half of the horizon (the applied inputs).
+    // Near its end the force reference mg/N_leg outweighs the little effect a
+    // last input still has on the state (no terminal cost, as in the paper):
+    // the tripod's rear leg, which must carry mg/2, drifts towards mg/3.
+    for (std::size_t k = 0; k < sol.inputs.size() / 2; ++k) {
+      const double fz = sol.inputs[k].forces.row(2).sum();
+      EXPECT_NEAR(fz, robot.weight(), 0.01 * robot.weight()) << name << " step " << k;
+    }
+    expect_constraints(robot, sol);
+    EXPECT_LT(std::abs(sol.states.back().position.z() - robot.nominal_height), 0.005) << name;
+  }
+}
+
+TEST(Mpc, TrotAtOneMeterPerSecondTracksTheCommand) {
+  const auto robot = load("quadruped.ini");
+  Mpc mpc(robot, MpcSettings::control());
+  BodyState x0 = standing_state(robot);
+  x0.velocity.x() = 1.0;
+  const VelocityCommand cmd{1.0, 0.0, 0.0};
+  const auto ref = make_reference(robot, x0, cmd, 0.02, 20);
+  const auto gait = FixedGait::named("trot", robot, 0.4);
+  const auto sol = mpc.solve(x0, modes_of(gait.schedule(0.0, 0.02, 20)), ref);
+  ASSERT_TRUE(sol.usable()) << sol.message;
+  expect_constraints(robot, sol);
+  double mean_vx = 0;
+  for (std::size_t k = 1; k < sol.states.size(); ++k) mean_vx += sol.states[k].velocity.x() / 20.0;
+  EXPECT_NEAR(mean_vx, 1.0, 0.1);
+  // The body moves forward as commanded and stays up.
+  EXPECT_NEAR(sol.states.back().position.x(), 0.4, 0.05);
+  EXPECT_NEAR(sol.states.back().position.z(), robot.nominal_height, 0.02);
+}
+
+TEST(Mpc, WarmAndFreshSolvesAgree) {
+  const auto robot = load("quadruped.ini");
+  BodyState x0 = standing_state(robot);
+  x0.velocity = Vec3(0.6, 0.1, 0.0);
+  x0.angular_velocity = Vec3(0.2, -0.1, 0.3);
+  const auto ref = make_reference(robot, x0, {0.8, 0.0, 0.2}, 0.1, 6);
+  const auto modes = modes_of(FixedGait::named("trot", robot, 0.4).schedule(0.0, 0.1, 6));
+
+  Mpc fresh(robot, MpcSettings::rollout());
+  const auto a = fresh.solve(x0, modes, ref);
+  // Another Mpc that solved something else first, then this problem again.
+  Mpc reused(robot, MpcSettings::rollout());
+  const auto other = reused.solve(standing_state(robot), std::vector<ContactMode>(6, ContactMode::all_stance(4)),
+                                  make_reference(robot, standing_state(robot), {}, 0.1, 6));
+  ASSERT_TRUE(other.usable());
+  const auto b = reused.solve(x0, modes, ref);
+  // ... and warm-started from its own answer.
+  const auto c = reused.solve(x0, modes, ref, &a);
+  ASSERT_TRUE(a.usable() && b.usable() && c.usable());
+  EXPECT_NEAR(a.cost, b.cost, 1e-6 * a.cost);
+  EXPECT_NEAR(a.cost, c.cost, 1e-4 * a.cost);
+  EXPECT_LE(c.iterations, a.iterations);
+}
+
+TEST(Mpc, SteppingIsPreferredWhenFeetFallBehind) {
+  // At 1.5 m/s with footholds moving with the body, standing still on four
+  // feet costs more than a trot whose swing feet follow.
+  const auto robot = load("quadruped.ini");
+  Mpc mpc(robot, MpcSettings::rollout());
+  BodyState x0 = standing_state(robot);
+  x0.velocity.x() = 1.5;
+  const auto ref = make_reference(robot, x0, {1.5, 0, 0}, 0.1, 6);
+  const auto stand = mpc.solve(x0, std::vector<ContactMode>(6, ContactMode::all_stance(4)), ref);
+  const auto trot = mpc.solve(x0, modes_of(FixedGait::named("trot", robot, 0.4).schedule(0.0, 0.1, 6)), ref);
+  ASSERT_TRUE(stand.usable() && trot.usable());
+  EXPECT_LT(trot.cost, stand.cost);
+}
+
+TEST(Mpc, BadInputIsAStatusNotACrash) {
+  const auto robot = load("quadruped.ini");
+  Mpc mpc(robot, MpcSettings::rollout());
+  BodyState x0 = standing_state(robot);
+  const auto ref = make_reference(robot, x0, {}, 0.1, 6);
+  const std::vector<ContactMode> modes(6, ContactMode::all_stance(4));
+  x0.velocity.x() = std::nan("");
+  auto sol = mpc.solve(x0, modes, ref);
+  EXPECT_EQ(sol.status, MpcStatus::invalid_input);
+  EXPECT_FALSE(sol.usable());
+  EXPECT_NE(sol.message.find("not finite"), std::string::npos);
+  sol = mpc.solve(standing_state(robot), std::vector<ContactMode>(5, ContactMode::all_stance(4)), ref);
+  EXPECT_EQ(sol.status, MpcStatus::invalid_input);
+  sol = mpc.solve(standing_state(robot), std::vector<ContactMode>(6, ContactMode::all_stance(3)), ref);
+  EXPECT_EQ(sol.status, MpcStatus::invalid_input);
+  // After bad calls a good one still works.
+  sol = mpc.solve(standing_state(robot), modes, ref);
+  EXPECT_EQ(sol.status, MpcStatus::ok) << sol.message;
+}
+
+}  // namespace
