@@ -38,15 +38,31 @@ struct MpcWeights {
   Eigen::Vector2d foot_velocity{1e1, 1e1};
 };
 
+// How the friction pyramid |f_x|, |f_y| <= mu f_z, 0 <= f_z <= f_max (and the
+// foot speed limit) become a problem Ceres can solve exactly:
+//  box:    f = f_z (mu a, mu b, 1), v = v; with Ceres bounds on f_z, a, b, v;
+//  smooth: f_z = f_max sigmoid(s), a = tanh(alpha), b = tanh(beta),
+//          v = v_max tanh(w): unbounded variables, so Ceres' bounded path
+//          (projected steps) is never taken; the constraints still hold
+//          exactly, the boundary is approached asymptotically.
+enum class FrictionParameterization { box, smooth };
+
 struct MpcSettings {
   int steps = 20;             // horizon length N
   double dt = 0.02;           // s
   MpcWeights weights;
-  int max_iterations = 30;    // Ceres iterations
+  int max_iterations = 50;    // Ceres iterations (cold smooth solves need ~30, warm ~1-20)
   double max_foot_speed = 5;  // m/s, bound on a swing foot's horizontal speed
+  FrictionParameterization friction = FrictionParameterization::smooth;
+  double function_tolerance = 1e-6;  // Ceres: stop when |delta cost| / cost falls below
 
-  static MpcSettings control() { return {}; }                      // 20 x 0.02 s
-  static MpcSettings rollout() { return {6, 0.1, {}, 30, 5.0}; }   // 6 x 0.1 s (the tree grid)
+  static MpcSettings control() { return {}; }  // 20 x 0.02 s
+  static MpcSettings rollout() {               // 6 x 0.1 s (the tree grid)
+    MpcSettings s;
+    s.steps = 6;
+    s.dt = 0.1;
+    return s;
+  }
 };
 
 enum class MpcStatus {
@@ -70,6 +86,10 @@ struct MpcSolution {
 
   [[nodiscard]] bool usable() const noexcept { return status == MpcStatus::ok || status == MpcStatus::not_converged; }
 };
+
+// A warm start for the next control cycle: `sol` moved `steps` steps earlier
+// (the last step's variables repeat at the end). Writes into `out`.
+void shift_warm_start(const MpcSolution& sol, int steps, MpcSolution& out);
 
 class Mpc {
  public:
@@ -96,6 +116,7 @@ class Mpc {
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
+  bool debug_ = false;
 };
 
 }  // namespace legged

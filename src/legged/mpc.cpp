@@ -27,6 +27,71 @@ constexpr int velocity_block = 2;  // v_x, v_y
 constexpr int block_stride = force_block + velocity_block;
 }  // namespace
 
+// The map from a leg's solver variables to its force (and foot velocity),
+// with its Jacobian, for either parameterisation.
+struct VariableMap {
+  bool smooth;
+  double mu, f_max, v_max;
+
+  static double sigmoid(double s) { return 1.0 / (1.0 + std::exp(-s)); }
+
+  // f = J-able map of theta (3); dfdt(r, c) = d f_r / d theta_c.
+  void force(const double* t, Vec3& f, Mat3* dfdt) const {
+    double fz, a, b, dfz, da, db;
+    if (smooth) {
+      const double sg = sigmoid(t[0]);
+      fz = f_max * sg;
+      dfz = f_max * sg * (1.0 - sg);
+      a = std::tanh(t[1]);
+      b = std::tanh(t[2]);
+      da = 1.0 - a * a;
+      db = 1.0 - b * b;
+    } else {
+      fz = t[0];
+      a = t[1];
+      b = t[2];
+      dfz = da = db = 1.0;
+    }
+    f = Vec3(mu * a * fz, mu * b * fz, fz);
+    if (dfdt) {
+      dfdt->col(0) = dfz * Vec3(mu * a, mu * b, 1.0);
+      dfdt->col(1) = Vec3(mu * fz * da, 0.0, 0.0);
+      dfdt->col(2) = Vec3(0.0, mu * fz * db, 0.0);
+    }
+  }
+  void velocity(const double* t, Eigen::Vector2d& v, Eigen::Vector2d* dvdt) const {
+    if (smooth) {
+      v = Eigen::Vector2d(v_max * std::tanh(t[0]), v_max * std::tanh(t[1]));
+      if (dvdt) *dvdt = Eigen::Vector2d(v_max - v[0] * v[0] / v_max, v_max - v[1] * v[1] / v_max);
+    } else {
+      v = Eigen::Vector2d(t[0], t[1]);
+      if (dvdt) *dvdt = Eigen::Vector2d::Ones();
+    }
+  }
+  // Variables for a force with f_z and friction fractions a, b (clipped inside).
+  void force_variables(double fz, double a, double b, double* t) const {
+    if (smooth) {
+      const double x = std::clamp(fz / f_max, 1e-6, 1.0 - 1e-6);
+      t[0] = std::log(x / (1.0 - x));
+      t[1] = std::atanh(std::clamp(a, -0.999999, 0.999999));
+      t[2] = std::atanh(std::clamp(b, -0.999999, 0.999999));
+    } else {
+      t[0] = std::clamp(fz, 0.0, f_max);
+      t[1] = std::clamp(a, -1.0, 1.0);
+      t[2] = std::clamp(b, -1.0, 1.0);
+    }
+  }
+  void velocity_variables(double vx, double vy, double* t) const {
+    if (smooth) {
+      t[0] = std::atanh(std::clamp(vx / v_max, -0.999999, 0.999999));
+      t[1] = std::atanh(std::clamp(vy / v_max, -0.999999, 0.999999));
+    } else {
+      t[0] = std::clamp(vx, -v_max, v_max);
+      t[1] = std::clamp(vy, -v_max, v_max);
+    }
+  }
+};
+
 struct Mpc::Impl {
   RobotModel robot;
   MpcSettings settings;
@@ -44,10 +109,15 @@ struct Mpc::Impl {
   Eigen::MatrixXd G, G_next;
   Eigen::VectorXd h, h_next, x0_vec, U;
   std::vector<ContactMode> modes;
+  VariableMap map;
 
   class Cost : public ceres::CostFunction {
    public:
-    explicit Cost(const Impl& impl) : impl_(impl), scratch_u_(Eigen::VectorXd::Zero(impl.N * impl.nu)) {
+    explicit Cost(const Impl& impl)
+        : impl_(impl),
+          scratch_u_(Eigen::VectorXd::Zero(impl.N * impl.nu)),
+          dforce_(static_cast<std::size_t>(impl.N * impl.L), Mat3::Zero()),
+          dvel_(static_cast<std::size_t>(impl.N * impl.L), Eigen::Vector2d::Zero()) {
       set_num_residuals(impl.rows);
       for (int k = 0; k < impl.N; ++k)
         for (int i = 0; i < impl.L; ++i) {
@@ -57,21 +127,25 @@ struct Mpc::Impl {
     }
     bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
       const Impl& s = impl_;
-      const double mu = s.robot.friction;
       Eigen::Map<Eigen::VectorXd> r(residuals, s.rows);
-      // U from the parameters.
       Eigen::VectorXd& U = scratch_u_;
-      for (int k = 0; k < s.N; ++k)
+      U.setZero();
+      for (int k = 0; k < s.N; ++k) {
+        const ContactMode& mode = s.modes[static_cast<std::size_t>(k)];
         for (int i = 0; i < s.L; ++i) {
-          const double* f = parameters[2 * (k * s.L + i)];
-          const double* v = parameters[2 * (k * s.L + i) + 1];
           const int base = k * s.nu;
-          U[base + s.layout.force(i) + 0] = mu * f[1] * f[0];
-          U[base + s.layout.force(i) + 1] = mu * f[2] * f[0];
-          U[base + s.layout.force(i) + 2] = f[0];
-          U[base + s.layout.foot_velocity(i) + 0] = v[0];
-          U[base + s.layout.foot_velocity(i) + 1] = v[1];
+          const std::size_t b = static_cast<std::size_t>(k * s.L + i);
+          if (mode.stance(i)) {
+            Vec3 f;
+            s.map.force(parameters[2 * b], f, &dforce_[b]);
+            U.segment<3>(base + s.layout.force(i)) = f;
+          } else {
+            Eigen::Vector2d v;
+            s.map.velocity(parameters[2 * b + 1], v, &dvel_[b]);
+            U.segment<2>(base + s.layout.foot_velocity(i)) = v;
+          }
         }
+      }
       r.noalias() = s.M * U;
       r += s.m;
       if (!jacobians) return r.allFinite();
@@ -79,26 +153,20 @@ struct Mpc::Impl {
         const int first_row = k * s.rows_per_step;
         const int n_rows = s.rows - first_row;
         for (int i = 0; i < s.L; ++i) {
-          const int jf = 2 * (k * s.L + i);
-          const int col_f = k * s.nu + s.layout.force(i);
+          const std::size_t b = static_cast<std::size_t>(k * s.L + i);
+          const int jf = static_cast<int>(2 * b);
           if (double* J = jacobians[jf]) {
-            const double* f = parameters[jf];
+            const int col_f = k * s.nu + s.layout.force(i);
             Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, force_block, Eigen::RowMajor>> Jm(J, s.rows, force_block);
             Jm.topRows(first_row).setZero();
-            const auto Mx = s.M.col(col_f).tail(n_rows);
-            const auto My = s.M.col(col_f + 1).tail(n_rows);
-            const auto Mz = s.M.col(col_f + 2).tail(n_rows);
-            Jm.col(0).tail(n_rows) = mu * f[1] * Mx + mu * f[2] * My + Mz;
-            Jm.col(1).tail(n_rows) = mu * f[0] * Mx;
-            Jm.col(2).tail(n_rows) = mu * f[0] * My;
+            Jm.bottomRows(n_rows).noalias() = s.M.block(first_row, col_f, n_rows, 3) * dforce_[b];
           }
           if (double* J = jacobians[jf + 1]) {
             const int col_v = k * s.nu + s.layout.foot_velocity(i);
             Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, velocity_block, Eigen::RowMajor>> Jm(J, s.rows,
                                                                                                 velocity_block);
             Jm.topRows(first_row).setZero();
-            Jm.col(0).tail(n_rows) = s.M.col(col_v).tail(n_rows);
-            Jm.col(1).tail(n_rows) = s.M.col(col_v + 1).tail(n_rows);
+            Jm.bottomRows(n_rows).noalias() = s.M.block(first_row, col_v, n_rows, 2) * dvel_[b].asDiagonal();
           }
         }
       }
@@ -107,7 +175,10 @@ struct Mpc::Impl {
 
    private:
     const Impl& impl_;
-    mutable Eigen::VectorXd scratch_u_;  // Ceres evaluates on one thread (num_threads = 1)
+    // Scratch; Ceres evaluates on one thread (num_threads = 1).
+    mutable Eigen::VectorXd scratch_u_;
+    mutable std::vector<Mat3> dforce_;
+    mutable std::vector<Eigen::Vector2d> dvel_;
   };
 
   std::unique_ptr<Cost> cost;
@@ -116,7 +187,11 @@ struct Mpc::Impl {
   ceres::Solver::Options options;
 
   Impl(const RobotModel& r, const MpcSettings& s)
-      : robot(r), settings(s), dynamics(r), layout(dynamics.layout()) {
+      : robot(r),
+        settings(s),
+        dynamics(r),
+        layout(dynamics.layout()),
+        map{s.friction == FrictionParameterization::smooth, r.friction, r.max_normal_force, s.max_foot_speed} {
     if (s.steps < 1) throw std::invalid_argument("MpcSettings::steps must be >= 1");
     if (!(s.dt > 0)) throw std::invalid_argument("MpcSettings::dt must be > 0");
     if (s.max_iterations < 1) throw std::invalid_argument("MpcSettings::max_iterations must be >= 1");
@@ -148,7 +223,7 @@ struct Mpc::Impl {
       blocks.push_back(&theta[static_cast<std::size_t>(b * block_stride + force_block)]);
     }
     problem->AddResidualBlock(cost.get(), nullptr, blocks);
-    for (int b = 0; b < N * L; ++b) {
+    for (int b = 0; b < N * L && !map.smooth; ++b) {
       double* f = blocks[static_cast<std::size_t>(2 * b)];
       double* v = blocks[static_cast<std::size_t>(2 * b + 1)];
       problem->SetParameterLowerBound(f, 0, 0.0);
@@ -168,7 +243,7 @@ struct Mpc::Impl {
     options.minimizer_type = ceres::TRUST_REGION;
     options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
     options.max_num_iterations = s.max_iterations;
-    options.function_tolerance = 1e-8;
+    options.function_tolerance = s.function_tolerance;
     options.gradient_tolerance = 1e-10;
     options.parameter_tolerance = 1e-8;
     options.num_threads = 1;
@@ -283,22 +358,18 @@ struct Mpc::Impl {
         const bool same = use_warm && warm->modes[static_cast<std::size_t>(k)].stance(i) == mode.stance(i);
         if (mode.stance(i)) {
           if (same) {
-            f[0] = std::clamp(warm->parameters[off], 0.0, robot.max_normal_force);
-            f[1] = std::clamp(warm->parameters[off + 1], -1.0, 1.0);
-            f[2] = std::clamp(warm->parameters[off + 2], -1.0, 1.0);
+            std::copy_n(warm->parameters.begin() + static_cast<std::ptrdiff_t>(off), force_block, f);
           } else {
-            f[0] = std::min(mg / mode.stance_count(), robot.max_normal_force);
-            f[1] = f[2] = 0.0;
+            map.force_variables(mg / mode.stance_count(), 0.0, 0.0, f);
           }
-          v[0] = v[1] = 0.0;
+          map.velocity_variables(0.0, 0.0, v);  // held constant, unused
         } else {
-          f[0] = f[1] = f[2] = 0.0;
+          map.force_variables(0.0, 0.0, 0.0, f);  // held constant, unused
           if (same) {
-            v[0] = std::clamp(warm->parameters[off + 3], -settings.max_foot_speed, settings.max_foot_speed);
-            v[1] = std::clamp(warm->parameters[off + 4], -settings.max_foot_speed, settings.max_foot_speed);
+            std::copy_n(warm->parameters.begin() + static_cast<std::ptrdiff_t>(off + force_block), velocity_block, v);
           } else {
-            v[0] = ref.steps[static_cast<std::size_t>(k)].velocity.x();
-            v[1] = ref.steps[static_cast<std::size_t>(k)].velocity.y();
+            const auto& rv = ref.steps[static_cast<std::size_t>(k)].velocity;
+            map.velocity_variables(rv.x(), rv.y(), v);
           }
         }
         set_constant(2 * (k * L + i), f, !mode.stance(i));
@@ -308,17 +379,19 @@ struct Mpc::Impl {
   }
 
   void extract(const BodyState& x0, MpcSolution& out) {
-    const double mu = robot.friction;
+    U.setZero();
     for (int k = 0; k < N; ++k)
       for (int i = 0; i < L; ++i) {
-        const double* f = force_ptr(k, i);
-        const double* v = velocity_ptr(k, i);
         const int base = k * nu;
-        U[base + layout.force(i)] = mu * f[1] * f[0];
-        U[base + layout.force(i) + 1] = mu * f[2] * f[0];
-        U[base + layout.force(i) + 2] = f[0];
-        U[base + layout.foot_velocity(i)] = v[0];
-        U[base + layout.foot_velocity(i) + 1] = v[1];
+        if (modes[static_cast<std::size_t>(k)].stance(i)) {
+          Vec3 f;
+          map.force(force_ptr(k, i), f, nullptr);
+          U.segment<3>(base + layout.force(i)) = f;
+        } else {
+          Eigen::Vector2d v;
+          map.velocity(velocity_ptr(k, i), v, nullptr);
+          U.segment<2>(base + layout.foot_velocity(i)) = v;
+        }
       }
     out.cost = (M * U + m).squaredNorm();
     out.states.resize(static_cast<std::size_t>(N + 1));
@@ -345,7 +418,22 @@ struct Mpc::Impl {
   }
 };
 
-Mpc::Mpc(const RobotModel& robot, const MpcSettings& settings) : impl_(std::make_unique<Impl>(robot, settings)) {}
+void shift_warm_start(const MpcSolution& sol, int steps, MpcSolution& out) {
+  const auto n = sol.modes.size();
+  out.modes.resize(n);
+  out.parameters.resize(sol.parameters.size());
+  if (n == 0) return;
+  const std::size_t per_step = sol.parameters.size() / n;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t from = std::min(k + static_cast<std::size_t>(std::max(steps, 0)), n - 1);
+    out.modes[k] = sol.modes[from];
+    std::copy_n(sol.parameters.begin() + static_cast<std::ptrdiff_t>(from * per_step), per_step,
+                out.parameters.begin() + static_cast<std::ptrdiff_t>(k * per_step));
+  }
+}
+
+Mpc::Mpc(const RobotModel& robot, const MpcSettings& settings)
+    : impl_(std::make_unique<Impl>(robot, settings)), debug_(std::getenv("MCTS_GAIT_MPC_DEBUG") != nullptr) {}
 Mpc::~Mpc() = default;
 Mpc::Mpc(Mpc&&) noexcept = default;
 Mpc& Mpc::operator=(Mpc&&) noexcept = default;
@@ -390,7 +478,8 @@ void Mpc::solve(const BodyState& x0, const std::vector<ContactMode>& modes, cons
 
   ceres::Solver::Summary summary;
   ceres::Solve(s.options, s.problem.get(), &summary);
-  if (std::getenv("MCTS_GAIT_MPC_DEBUG")) std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
+  // MCTS_GAIT_MPC_DEBUG=1 prints Ceres' report of every solve (for tuning).
+  if (debug_) std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
   out.iterations = static_cast<int>(summary.iterations.size());
   s.extract(x0, out);
   const bool finite = std::isfinite(out.cost) && std::all_of(s.theta.begin(), s.theta.end(), [](double v) { return std::isfinite(v); });

@@ -1,0 +1,176 @@
+// MPC solve times (Google Benchmark; read the medians of repetitions):
+//  BM_RolloutSolve*: the gait planner's rollout problem, 6 x 0.1 s,
+//    quadruped, warm-started from a parent's solution (a sequence that shares
+//    all but the last steps), disturbed initial states;
+//  BM_ControlSolve*: the controller's problem, 20 x 0.02 s, warm-started from
+//    the previous cycle's solution shifted by one step, the state perturbed
+//    as in closed loop.
+// Counters: solves/s, iterations per solve, mean cost, and the largest
+// friction-pyramid violation seen (max(|fx|, |fy|) - mu fz, N; <= 0 holds).
+#include <benchmark/benchmark.h>
+
+#include <mcts/rng.hpp>
+
+#include "legged/gait.hpp"
+#include "legged/mpc.hpp"
+
+#ifndef MCTS_GAIT_CONFIG_DIR
+#error "MCTS_GAIT_CONFIG_DIR must name examples/config"
+#endif
+
+namespace {
+
+using namespace legged;
+
+const RobotModel& quadruped() {
+  static const RobotModel r = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
+  return r;
+}
+
+double cone_violation(const RobotModel& robot, const MpcSolution& s) {
+  double worst = -1e300;
+  for (std::size_t k = 0; k < s.inputs.size(); ++k)
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      if (!s.modes[k].stance(i)) continue;
+      const Vec3 f = s.inputs[k].forces.col(i);
+      worst = std::max(worst, std::max(std::abs(f.x()), std::abs(f.y())) - robot.friction * f.z());
+    }
+  return worst;
+}
+
+// A random contact sequence that obeys the 0.2 s minimum swing from standing.
+std::vector<ContactMode> random_sequence(mcts::Rng& rng, std::size_t steps, double dt) {
+  const MinSwingRule rule{0.2};
+  SwingClock clock = SwingClock::standing(4);
+  std::vector<ContactMode> seq, options;
+  for (std::size_t k = 0; k < steps; ++k) {
+    options.clear();
+    rule.feasible(clock, options);
+    seq.push_back(options[rng.uniform_index(options.size())]);
+    clock = clock.after(seq.back(), dt);
+  }
+  return seq;
+}
+
+struct Case {
+  BodyState x0;
+  Reference ref;
+  std::vector<ContactMode> parent, child;
+};
+
+// Speeds 0.5..2 m/s, a push-like velocity disturbance, a parent sequence and a
+// child that differs in the last two steps.
+std::vector<Case> rollout_cases(bool trot) {
+  const auto& robot = quadruped();
+  mcts::Rng rng(12345);
+  std::vector<Case> cases;
+  const auto trot_modes = FixedGait::named("trot", robot, 0.4).schedule(0.0, 0.1, 6).modes;
+  for (int c = 0; c < 32; ++c) {
+    Case k;
+    const double speed = 0.5 + 1.5 * rng.uniform01();
+    k.x0 = standing_state(robot);
+    k.x0.velocity = Vec3(speed + 0.3 * (rng.uniform01() - 0.5), 0.3 * (rng.uniform01() - 0.5), 0.0);
+    k.x0.angular_velocity = Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), 0.2 * (rng.uniform01() - 0.5));
+    k.ref = make_reference(robot, k.x0, {speed, 0.0, 0.0}, 0.1, 6);
+    k.parent = trot ? trot_modes : random_sequence(rng, 6, 0.1);
+    k.child = k.parent;
+    if (!trot) {
+      // Re-draw the last two steps feasibly.
+      SwingClock clock = SwingClock::standing(4);
+      for (std::size_t s = 0; s < 4; ++s) clock = clock.after(k.child[s], 0.1);
+      std::vector<ContactMode> options;
+      for (std::size_t s = 4; s < 6; ++s) {
+        options.clear();
+        MinSwingRule{0.2}.feasible(clock, options);
+        k.child[s] = options[rng.uniform_index(options.size())];
+        clock = clock.after(k.child[s], 0.1);
+      }
+    }
+    cases.push_back(std::move(k));
+  }
+  return cases;
+}
+
+void run_rollouts(benchmark::State& state, bool trot, bool warm,
+                  FrictionParameterization friction = FrictionParameterization::smooth) {
+  const auto& robot = quadruped();
+  const auto cases = rollout_cases(trot);
+  MpcSettings settings = MpcSettings::rollout();
+  settings.friction = friction;
+  Mpc mpc(robot, settings);
+  std::vector<MpcSolution> parents(cases.size());
+  for (std::size_t c = 0; c < cases.size(); ++c) mpc.solve(cases[c].x0, cases[c].parent, cases[c].ref, nullptr, parents[c]);
+  MpcSolution out;
+  std::size_t c = 0;
+  double iterations = 0, cost = 0, worst = -1e300, solves = 0, failed = 0;
+  for (auto _ : state) {
+    const Case& k = cases[c];
+    mpc.solve(k.x0, k.child, k.ref, warm ? &parents[c] : nullptr, out);
+    iterations += out.iterations;
+    cost += out.cost;
+    solves += 1;
+    failed += out.usable() ? 0 : 1;
+    worst = std::max(worst, cone_violation(robot, out));
+    c = (c + 1) % cases.size();
+  }
+  state.counters["solves/s"] = benchmark::Counter(solves, benchmark::Counter::kIsRate);
+  state.counters["iters"] = iterations / solves;
+  state.counters["cost"] = cost / solves;
+  state.counters["cone_violation_N"] = worst;
+  state.counters["failed"] = failed;
+}
+
+void BM_RolloutSolveTrotWarm(benchmark::State& s) { run_rollouts(s, true, true); }
+void BM_RolloutSolveRandomWarm(benchmark::State& s) { run_rollouts(s, false, true); }
+void BM_RolloutSolveRandomCold(benchmark::State& s) { run_rollouts(s, false, false); }
+void BM_RolloutSolveRandomWarmBoxBounds(benchmark::State& s) {
+  run_rollouts(s, false, true, FrictionParameterization::box);
+}
+BENCHMARK(BM_RolloutSolveTrotWarm)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RolloutSolveRandomWarmBoxBounds)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RolloutSolveRandomWarm)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RolloutSolveRandomCold)->Unit(benchmark::kMicrosecond);
+
+// Closed-loop-like: trot at 1 m/s; each cycle starts from the previous plan's
+// next state plus noise, the schedule advanced by one 0.02 s step.
+void BM_ControlSolveTrotWarm(benchmark::State& state) {
+  const auto& robot = quadruped();
+  Mpc mpc(robot, MpcSettings::control());
+  const auto gait = FixedGait::named("trot", robot, 0.4);
+  mcts::Rng rng(7);
+  BodyState x = standing_state(robot);
+  x.velocity.x() = 1.0;
+  const VelocityCommand cmd{1.0, 0.0, 0.0};
+  MpcSolution sol, warm;
+  Reference ref;
+  double t = 0, iterations = 0, cost = 0, worst = -1e300, solves = 0, failed = 0;
+  bool have = false;
+  for (auto _ : state) {
+    make_reference(robot, x, cmd, 0.02, 20, {}, ref);
+    const auto modes = gait.schedule(t, 0.02, 20).modes;
+    mpc.solve(x, modes, ref, have ? &warm : nullptr, sol);
+    iterations += sol.iterations;
+    cost += sol.cost;
+    solves += 1;
+    failed += sol.usable() ? 0 : 1;
+    worst = std::max(worst, cone_violation(robot, sol));
+    if (sol.usable()) {
+      shift_warm_start(sol, 1, warm);
+      have = true;
+      x = sol.states[1];
+      x.velocity += Vec3(0.02 * (rng.uniform01() - 0.5), 0.02 * (rng.uniform01() - 0.5), 0.02 * (rng.uniform01() - 0.5));
+      x.angular_velocity += Vec3(0.05 * (rng.uniform01() - 0.5), 0.05 * (rng.uniform01() - 0.5), 0.0);
+    }
+    t += 0.02;
+  }
+  state.counters["solves/s"] = benchmark::Counter(solves, benchmark::Counter::kIsRate);
+  state.counters["iters"] = iterations / solves;
+  state.counters["cost"] = cost / solves;
+  state.counters["cone_violation_N"] = worst;
+  state.counters["failed"] = failed;
+}
+BENCHMARK(BM_ControlSolveTrotWarm)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
