@@ -97,11 +97,8 @@ struct Mpc::Impl {
   MpcSettings settings;
   SrbDynamics dynamics;
   StateLayout layout;
-  int N, L, nx, nu, rows_per_step, rows;
+  int N, L, nx, nu;
 
-  // Condensed problem: residuals r = M U + m, U = all inputs in order.
-  Eigen::MatrixXd M;
-  Eigen::VectorXd m;
 
   std::vector<double> theta;  // N x L x (3 + 2)
   std::vector<LinearStep> steps;
@@ -111,63 +108,72 @@ struct Mpc::Impl {
   std::vector<ContactMode> modes;
   VariableMap map;
 
+  // Square-root form of the condensed cost over the active inputs.
+  int sqrt_rows = 0;                  // N * 3L: the most active inputs a horizon can have
+  int active = 0;                     // active inputs this solve
+  std::vector<int> active_offset;     // per leg block (k, i): its first column in U_a
+  std::vector<int> active_column;     // U_a column -> U column
+  std::vector<char> block_is_force;   // per leg block: stance (force active) or swing
+  std::vector<int> step_active_end;   // per step: end of its inputs in U_a
+  Eigen::MatrixXd H, Lt, dense;
+  Eigen::VectorXd dense_m;
+  Eigen::VectorXd q, g;
+  double cost_offset = 0;             // ||M U + m||^2 = ||Lt U_a + q||^2 + cost_offset
+  bool factor_ok = false;
+  std::vector<double> candidate;
+  Eigen::VectorXd unconstrained, residual_scratch;
+
   class Cost : public ceres::CostFunction {
    public:
     explicit Cost(const Impl& impl)
         : impl_(impl),
-          scratch_u_(Eigen::VectorXd::Zero(impl.N * impl.nu)),
+          scratch_u_(Eigen::VectorXd::Zero(impl.sqrt_rows)),
           dforce_(static_cast<std::size_t>(impl.N * impl.L), Mat3::Zero()),
           dvel_(static_cast<std::size_t>(impl.N * impl.L), Eigen::Vector2d::Zero()) {
-      set_num_residuals(impl.rows);
+      set_num_residuals(impl.sqrt_rows);
       for (int k = 0; k < impl.N; ++k)
         for (int i = 0; i < impl.L; ++i) {
           mutable_parameter_block_sizes()->push_back(force_block);
           mutable_parameter_block_sizes()->push_back(velocity_block);
         }
     }
+    // r = Lt U_a + q (padded with zero rows), U_a the active inputs (stance
+    // forces, swing foot velocities): the condensed cost less a constant,
+    // with one row per active input (see condense()).
     bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
       const Impl& s = impl_;
-      Eigen::Map<Eigen::VectorXd> r(residuals, s.rows);
-      Eigen::VectorXd& U = scratch_u_;
-      U.setZero();
-      for (int k = 0; k < s.N; ++k) {
-        const ContactMode& mode = s.modes[static_cast<std::size_t>(k)];
-        for (int i = 0; i < s.L; ++i) {
-          const int base = k * s.nu;
-          const std::size_t b = static_cast<std::size_t>(k * s.L + i);
-          if (mode.stance(i)) {
-            Vec3 f;
-            s.map.force(parameters[2 * b], f, &dforce_[b]);
-            U.segment<3>(base + s.layout.force(i)) = f;
-          } else {
-            Eigen::Vector2d v;
-            s.map.velocity(parameters[2 * b + 1], v, &dvel_[b]);
-            U.segment<2>(base + s.layout.foot_velocity(i)) = v;
-          }
+      const int na = s.active;
+      Eigen::Map<Eigen::VectorXd> r(residuals, s.sqrt_rows);
+      Eigen::VectorXd& Ua = scratch_u_;
+      for (std::size_t b = 0; b < s.active_offset.size(); ++b) {
+        const int off = s.active_offset[b];
+        if (s.block_is_force[b]) {
+          Vec3 f;
+          s.map.force(parameters[2 * b], f, &dforce_[b]);
+          Ua.segment<3>(off) = f;
+        } else {
+          Eigen::Vector2d v;
+          s.map.velocity(parameters[2 * b + 1], v, &dvel_[b]);
+          Ua.segment<2>(off) = v;
         }
       }
-      r.noalias() = s.M * U;
-      r += s.m;
+      r.head(na).noalias() = s.Lt.topLeftCorner(na, na).triangularView<Eigen::Upper>() * Ua.head(na);
+      r.head(na) += s.q.head(na);
+      r.tail(s.sqrt_rows - na).setZero();
       if (!jacobians) return r.allFinite();
-      for (int k = 0; k < s.N; ++k) {
-        const int first_row = k * s.rows_per_step;
-        const int n_rows = s.rows - first_row;
-        for (int i = 0; i < s.L; ++i) {
-          const std::size_t b = static_cast<std::size_t>(k * s.L + i);
-          const int jf = static_cast<int>(2 * b);
-          if (double* J = jacobians[jf]) {
-            const int col_f = k * s.nu + s.layout.force(i);
-            Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, force_block, Eigen::RowMajor>> Jm(J, s.rows, force_block);
-            Jm.topRows(first_row).setZero();
-            Jm.bottomRows(n_rows).noalias() = s.M.block(first_row, col_f, n_rows, 3) * dforce_[b];
+      for (std::size_t b = 0; b < s.active_offset.size(); ++b) {
+        const int off = s.active_offset[b];
+        if (s.block_is_force[b]) {
+          if (double* J = jacobians[2 * b]) {
+            Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, force_block, Eigen::RowMajor>> Jm(J, s.sqrt_rows, force_block);
+            Jm.setZero();
+            // Lt is upper triangular: rows below off + 3 of these columns are zero.
+            Jm.topRows(off + 3).noalias() = s.Lt.block(0, off, off + 3, 3) * dforce_[b];
           }
-          if (double* J = jacobians[jf + 1]) {
-            const int col_v = k * s.nu + s.layout.foot_velocity(i);
-            Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, velocity_block, Eigen::RowMajor>> Jm(J, s.rows,
-                                                                                                velocity_block);
-            Jm.topRows(first_row).setZero();
-            Jm.bottomRows(n_rows).noalias() = s.M.block(first_row, col_v, n_rows, 2) * dvel_[b].asDiagonal();
-          }
+        } else if (double* J = jacobians[2 * b + 1]) {
+          Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, velocity_block, Eigen::RowMajor>> Jm(J, s.sqrt_rows, velocity_block);
+          Jm.setZero();
+          Jm.topRows(off + 2).noalias() = s.Lt.block(0, off, off + 2, 2) * dvel_[b].asDiagonal();
         }
       }
       return r.allFinite();
@@ -199,15 +205,24 @@ struct Mpc::Impl {
     L = r.leg_count();
     nx = layout.nx();
     nu = layout.nu();
-    rows_per_step = 12 + 2 * L + 3 * L + 2 * L;
-    rows = N * rows_per_step;
-    M.setZero(rows, N * nu);
-    m.setZero(rows);
+    sqrt_rows = N * 3 * L;
+    active_offset.assign(static_cast<std::size_t>(N * L), 0);
+    block_is_force.assign(static_cast<std::size_t>(N * L), 0);
+    active_column.reserve(static_cast<std::size_t>(sqrt_rows));
+    step_active_end.assign(static_cast<std::size_t>(N), 0);
+    dense.setZero(12 + 2 * L, sqrt_rows);
+    dense_m.setZero(12 + 2 * L);
+    H.setZero(sqrt_rows, sqrt_rows);
+    Lt.setZero(sqrt_rows, sqrt_rows);
+    q.setZero(sqrt_rows);
+    g.setZero(sqrt_rows);
+    unconstrained.setZero(sqrt_rows);
+    residual_scratch.setZero(sqrt_rows);
     theta.assign(static_cast<std::size_t>(N * L * block_stride), 0.0);
     steps.resize(static_cast<std::size_t>(N));
     rotation_op.resize(static_cast<std::size_t>(N + 1));
-    G.setZero(nx, N * nu);
-    G_next.setZero(nx, N * nu);
+    G.setZero(nx, sqrt_rows);
+    G_next.setZero(nx, sqrt_rows);
     h.setZero(nx);
     h_next.setZero(nx);
     x0_vec.setZero(nx);
@@ -263,13 +278,40 @@ struct Mpc::Impl {
   }
 
   // Build M, m (and the per-step linearisations) for this solve.
+  // Which inputs the solver varies: stance forces (3 each) and swing foot
+  // velocities (2 each), in step order. U_a is the vector of them.
+  void select_active() {
+    active_column.clear();
+    for (int k = 0; k < N; ++k) {
+      const ContactMode& mode = modes[static_cast<std::size_t>(k)];
+      for (int i = 0; i < L; ++i) {
+        const auto b = static_cast<std::size_t>(k * L + i);
+        active_offset[b] = static_cast<int>(active_column.size());
+        block_is_force[b] = mode.stance(i);
+        const int first = k * nu + (mode.stance(i) ? layout.force(i) : layout.foot_velocity(i));
+        for (int c = 0; c < (mode.stance(i) ? 3 : 2); ++c) active_column.push_back(first + c);
+      }
+      step_active_end[static_cast<std::size_t>(k)] = static_cast<int>(active_column.size());
+    }
+    active = static_cast<int>(active_column.size());
+  }
+
+  // Condense the horizon into the cost ||Lt U_a + q||^2 + cost_offset.
+  //  - the states are affine in the inputs: x_k = G_k U_a + h_k (G_k has
+  //    columns only for inputs before step k);
+  //  - the residuals of step k are the weighted errors of x_{k+1} (body and
+  //    feet: dense rows) and of u_k (forces, swing foot velocities: one
+  //    input each, so they only add to the diagonal);
+  //  - H = sum of the dense rows' outer products + diagonal, = Lt^T Lt.
   void condense(const BodyState& x0, const Reference& ref) {
     const double mg = robot.weight();
     const MpcWeights& w = settings.weights;
-    const Vec3 sq_p = w.position.cwiseSqrt(), sq_v = w.velocity.cwiseSqrt(), sq_xi = w.orientation.cwiseSqrt(),
-               sq_w = w.angular_velocity.cwiseSqrt(), sq_foot = w.foot.cwiseSqrt(), sq_f = w.force.cwiseSqrt();
+    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 12 + 2 * max_legs, 1> sq_dense(12 + 2 * L), ref_dense(12 + 2 * L);
     const Eigen::Vector2d sq_fv = w.foot_velocity.cwiseSqrt();
+    const Vec3 sq_f = w.force.cwiseSqrt();
+    const int dense_rows = 12 + 2 * L;
 
+    select_active();
     // Operating points: the reference pose and turn rate, feet where they are
     // (stance) or where they are headed (after a swing), forces sharing the
     // weight among the stance legs.
@@ -277,10 +319,12 @@ struct Mpc::Impl {
     Feet nominal_feet = x0.feet;
     OperatingPoint op;
     dynamics.to_vector(x0, rotation_op[0], x0_vec);
-    G.setZero();
     h = x0_vec;
-    M.setZero();
-    m.setZero();
+    auto Hs = H.topLeftCorner(active, active);
+    Hs.setZero();
+    g.head(active).setZero();
+    double mm = 0;  // m^T m
+    int past = 0;   // active inputs before step k
     for (int k = 0; k < N; ++k) {
       const auto ku = static_cast<std::size_t>(k);
       const StepReference& rk = ref.steps[ku];
@@ -299,51 +343,76 @@ struct Mpc::Impl {
       dynamics.linearize(op, mode, settings.dt, lin);
       rotation_op[ku + 1] = rotation_op[ku] * so3::exp(settings.dt * op.angular_velocity);
 
-      // x_{k+1} = A x_k + B u_k + d, as G_next U + h_next.
-      // Only the first k blocks of G (x_k) are live: u_k, u_k+1, ... do not act yet.
-      const int past = k * nu, cols = (k + 1) * nu;
+      // x_{k+1} = A x_k + B u_k + d.
+      const int now = step_active_end[ku];
       G_next.leftCols(past).noalias() = lin.A * G.leftCols(past);
-      G_next.middleCols(past, nu) = lin.B;
+      for (int c = past; c < now; ++c) G_next.col(c) = lin.B.col(active_column[static_cast<std::size_t>(c)] - k * nu);
       h_next.noalias() = lin.A * h;
       h_next += lin.d;
 
-      const int row = k * rows_per_step;
-      // Body: p, v, xi, omega of x_{k+1} against the reference at t_{k+1}.
-      Eigen::Matrix<double, 12, 1> sq_body, ref_body;
-      sq_body << sq_p, sq_v, sq_xi, sq_w;
-      ref_body << rn.position, rn.velocity, Vec3::Zero(), rn.angular_velocity;
-      M.block(row, 0, 12, cols) = sq_body.asDiagonal() * G_next.topRows(12).leftCols(cols);
-      m.segment<12>(row) = sq_body.cwiseProduct(h_next.head<12>() - ref_body);
-      int r = row + 12;
-      // Feet (x, y) against the foothold references.
-      for (int i = 0; i < L; ++i) {
-        for (int a = 0; a < 2; ++a, ++r) {
-          const int xr = layout.foot(i) + a;
-          M.block(r, 0, 1, cols) = sq_foot[a] * G_next.row(xr).leftCols(cols);
-          m[r] = sq_foot[a] * (h_next[xr] - rn.feet(a, i));
+      // Dense rows: p, v, xi, omega of x_{k+1} against the reference at
+      // t_{k+1}, and the feet (x, y) against their foothold references.
+      sq_dense.head<3>() = w.position.cwiseSqrt();
+      sq_dense.segment<3>(3) = w.velocity.cwiseSqrt();
+      sq_dense.segment<3>(6) = w.orientation.cwiseSqrt();
+      sq_dense.segment<3>(9) = w.angular_velocity.cwiseSqrt();
+      ref_dense.head<3>() = rn.position;
+      ref_dense.segment<3>(3) = rn.velocity;
+      ref_dense.segment<3>(6).setZero();
+      ref_dense.segment<3>(9) = rn.angular_velocity;
+      auto Md = dense.topLeftCorner(dense_rows, now);
+      auto md = dense_m.head(dense_rows);
+      Md.topRows(12) = sq_dense.head<12>().asDiagonal() * G_next.topRows(12).leftCols(now);
+      md.head(12) = sq_dense.head<12>().cwiseProduct(h_next.head<12>() - ref_dense.head<12>());
+      for (int i = 0; i < L; ++i)
+        for (int a = 0; a < 2; ++a) {
+          const int row = 12 + 2 * i + a, xr = layout.foot(i) + a;
+          const double sw = std::sqrt(w.foot[a]);
+          Md.row(row) = sw * G_next.row(xr).leftCols(now);
+          md[row] = sw * (h_next[xr] - rn.feet(a, i));
         }
-      }
-      // Forces against mg / N_leg (all legs, as the paper's cost).
-      for (int i = 0; i < L; ++i) {
-        for (int a = 0; a < 3; ++a, ++r) {
-          M(r, k * nu + layout.force(i) + a) = sq_f[a];
-          m[r] = -sq_f[a] * (a == 2 ? mg / L : 0.0);
-        }
-      }
-      // Swing foot velocity against the reference CoM velocity at t_k. (Against
-      // the predicted CoM velocity, as the paper's text can be read, the term
+      H.topLeftCorner(now, now).selfadjointView<Eigen::Lower>().rankUpdate(Md.transpose());
+      g.head(now).noalias() += Md.transpose() * md;
+      mm += md.squaredNorm();
+
+      // Diagonal rows: forces against mg / N_leg (all legs, as the paper's
+      // cost: a swing leg's zero force pays a constant), and swing foot
+      // velocities against the reference CoM velocity at t_k. (Against the
+      // predicted CoM velocity, as the paper's text can be read, the term
       // pulls the body towards its fast swing feet: 1.13 m/s planned for a
       // 1 m/s command in a trot. See docs/design-notes.md.)
       for (int i = 0; i < L; ++i) {
-        for (int a = 0; a < 2; ++a, ++r) {
-          if (mode.stance(i)) continue;  // a stance foot's velocity is zero by constraint: no term
-          M(r, k * nu + layout.foot_velocity(i) + a) = sq_fv[a];
-          m[r] = -sq_fv[a] * rk.velocity[a];
+        const int off = active_offset[static_cast<std::size_t>(k * L + i)];
+        for (int a = 0; a < 3; ++a) {
+          const double target = a == 2 ? mg / L : 0.0;
+          const double mr = -sq_f[a] * target;
+          mm += mr * mr;
+          if (mode.stance(i)) {
+            H(off + a, off + a) += sq_f[a] * sq_f[a];
+            g[off + a] += sq_f[a] * mr;
+          }
+        }
+        if (!mode.stance(i)) {
+          for (int a = 0; a < 2; ++a) {
+            const double mr = -sq_fv[a] * rk.velocity[a];
+            mm += mr * mr;
+            H(off + a, off + a) += sq_fv[a] * sq_fv[a];
+            g[off + a] += sq_fv[a] * mr;
+          }
         }
       }
       G.swap(G_next);
       h.swap(h_next);
+      past = now;
     }
+    // H = L L^T (in place, lower), Lt = L^T, q = L^-1 g.
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(Hs);
+    factor_ok = llt.info() == Eigen::Success && Hs.allFinite();
+    if (!factor_ok) return;
+    Lt.topLeftCorner(active, active) = Hs.triangularView<Eigen::Lower>().transpose();
+    q.head(active) = g.head(active);
+    Hs.triangularView<Eigen::Lower>().solveInPlace(q.head(active));
+    cost_offset = mm - q.head(active).squaredNorm();
   }
 
   void initialize(const Reference& ref, const MpcSolution* warm) {
@@ -376,6 +445,54 @@ struct Mpc::Impl {
         set_constant(2 * (k * L + i) + 1, v, mode.stance(i));
       }
     }
+    // A second start: the optimum without the pyramid (one triangular solve,
+    // the factor is at hand), pulled inside it. Where the pyramid is not
+    // active this is the answer; elsewhere it is usually close. Keep the
+    // better of the two starts.
+    candidate = theta;
+    Eigen::VectorXd& ua = unconstrained;
+    ua.head(active) = -q.head(active);
+    Lt.topLeftCorner(active, active).triangularView<Eigen::Upper>().solveInPlace(ua.head(active));
+    for (int k = 0; k < N; ++k) {
+      const ContactMode& mode = modes[static_cast<std::size_t>(k)];
+      for (int i = 0; i < L; ++i) {
+        const auto b = static_cast<std::size_t>(k * L + i);
+        const int off = active_offset[b];
+        double* t = &candidate[b * block_stride];
+        if (mode.stance(i)) {
+          // Pulled well inside: a start deep in the saturation of the smooth
+          // map has no gradient to leave it by.
+          const double floor = 0.1 * mg / mode.stance_count();
+          const double fz = std::clamp(ua[off + 2], floor, 0.9 * robot.max_normal_force);
+          map.force_variables(fz, std::clamp(ua[off] / (robot.friction * fz), -0.9, 0.9),
+                              std::clamp(ua[off + 1] / (robot.friction * fz), -0.9, 0.9), t);
+        } else {
+          map.velocity_variables(ua[off], ua[off + 1], t + force_block);
+        }
+      }
+    }
+    if (cost_of(candidate) < cost_of(theta)) theta = candidate;
+  }
+
+  // ||Lt U_a + q||^2 at the variables `t`.
+  double cost_of(const std::vector<double>& t) {
+    Eigen::VectorXd& ua = unconstrained;
+    for (std::size_t b = 0; b < active_offset.size(); ++b) {
+      const int off = active_offset[b];
+      if (block_is_force[b]) {
+        Vec3 f;
+        map.force(&t[b * block_stride], f, nullptr);
+        ua.segment<3>(off) = f;
+      } else {
+        Eigen::Vector2d v;
+        map.velocity(&t[b * block_stride + force_block], v, nullptr);
+        ua.segment<2>(off) = v;
+      }
+    }
+    Eigen::VectorXd& r = residual_scratch;
+    r.head(active).noalias() = Lt.topLeftCorner(active, active).triangularView<Eigen::Upper>() * ua.head(active);
+    r.head(active) += q.head(active);
+    return r.head(active).squaredNorm();
   }
 
   void extract(const BodyState& x0, MpcSolution& out) {
@@ -393,7 +510,7 @@ struct Mpc::Impl {
           U.segment<2>(base + layout.foot_velocity(i)) = v;
         }
       }
-    out.cost = (M * U + m).squaredNorm();
+    out.cost = cost_of(theta) + cost_offset;
     out.states.resize(static_cast<std::size_t>(N + 1));
     out.inputs.resize(static_cast<std::size_t>(N));
     out.states[0] = x0;
@@ -473,7 +590,7 @@ void Mpc::solve(const BodyState& x0, const std::vector<ContactMode>& modes, cons
   }
   s.modes = modes;
   s.condense(x0, reference);
-  if (!s.M.allFinite() || !s.m.allFinite()) return fail(MpcStatus::invalid_input, "the linearised problem is not finite");
+  if (!s.factor_ok) return fail(MpcStatus::solver_failed, "the condensed problem is not finite or not positive definite");
   s.initialize(reference, warm);
 
   ceres::Solver::Summary summary;
