@@ -120,7 +120,9 @@ void SrbDynamics::linearize(const OperatingPoint& op, const ContactMode& mode, d
   BodyInput u;
   u.forces = op.forces;
   const BodyState next = step(s, mode, u, dt);
-  Eigen::VectorXd x_op(nx), x_next(nx), u_op(nu);
+  // Fixed capacity (no heap): this runs once per step of every MPC solve.
+  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 12 + 3 * max_legs, 1>;
+  Vec x_op(nx), x_next(nx), u_op(nu);
   to_vector(s, op.rotation, x_op);
   to_vector(next, op.rotation * so3::exp(dt * w), x_next);
   to_vector(u, u_op);
