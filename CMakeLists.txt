@@ -85,11 +85,13 @@ install(FILES
   ${PROJECT_BINARY_DIR}/mcts_gaitConfigVersion.cmake
   DESTINATION ${MCTS_GAIT_CMAKE_DIR})
 
+if(MCTS_GAIT_BUILD_TESTS)
+  enable_testing()
+endif()
 if(MCTS_GAIT_BUILD_EXAMPLES)
   add_subdirectory(examples)
 endif()
 if(MCTS_GAIT_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 if(MCTS_GAIT_BUILD_BENCH)

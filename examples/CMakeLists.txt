@@ -6,3 +6,17 @@ add_executable(scheduling scheduling.cpp)
 target_link_libraries(scheduling PRIVATE mcts_gait::mcts Boost::program_options mcts_gait_warnings)
 target_include_directories(scheduling PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
+
+# The executables answer --help and name a bad option.
+if(MCTS_GAIT_BUILD_TESTS)
+  add_test(NAME examples.connect_four.help COMMAND connect_four --help)
+  set_tests_properties(examples.connect_four.help PROPERTIES PASS_REGULAR_EXPRESSION "--iterations")
+  add_test(NAME examples.connect_four.bad_opponent COMMAND connect_four --opponent foo)
+  set_tests_properties(examples.connect_four.bad_opponent PROPERTIES WILL_FAIL TRUE)
+  add_test(NAME examples.connect_four.plays COMMAND connect_four --iterations 200 --seed 3)
+  set_tests_properties(examples.connect_four.plays PROPERTIES PASS_REGULAR_EXPRESSION "wins|draw")
+  add_test(NAME examples.scheduling.help COMMAND scheduling --help)
+  set_tests_properties(examples.scheduling.help PROPERTIES PASS_REGULAR_EXPRESSION "--jobs")
+  add_test(NAME examples.scheduling.bad_jobs COMMAND scheduling --jobs 99)
+  set_tests_properties(examples.scheduling.bad_jobs PROPERTIES WILL_FAIL TRUE)
+endif()

@@ -7,6 +7,8 @@
 
 #include <mcts/mcts.hpp>
 
+#include "cli.hpp"
+
 #include "domains/connect_four.hpp"
 
 namespace po = boost::program_options;
@@ -24,17 +26,7 @@ int main(int argc, char** argv) {
       ("threads", po::value<std::size_t>()->default_value(1), "rollout threads")
       ("dot", po::value<std::string>(), "write the search tree of MCTS's first move as Graphviz DOT here");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, desc), vm);
-    po::notify(vm);
-  } catch (const std::exception& e) {
-    std::cerr << "connect_four: " << e.what() << "\n" << desc << "\n";
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << desc << "\n";
-    return 0;
-  }
+  if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "connect_four", vm)) return *exit_code;
   const auto iterations = vm["iterations"].as<std::uint64_t>();
   const auto seed = vm["seed"].as<std::uint64_t>();
   const auto opponent = vm["opponent"].as<std::string>();

@@ -6,6 +6,8 @@
 
 #include <mcts/mcts.hpp>
 
+#include "cli.hpp"
+
 #include "domains/scheduling.hpp"
 
 namespace po = boost::program_options;
@@ -23,17 +25,7 @@ int main(int argc, char** argv) {
       ("rollouts", po::value<std::size_t>()->default_value(9), "random completions per new node")
       ("threads", po::value<std::size_t>()->default_value(1), "rollout threads");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, desc), vm);
-    po::notify(vm);
-  } catch (const std::exception& e) {
-    std::cerr << "scheduling: " << e.what() << "\n" << desc << "\n";
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << desc << "\n";
-    return 0;
-  }
+  if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "scheduling", vm)) return *exit_code;
   const auto n = vm["jobs"].as<std::size_t>();
   if (n < 1 || n > 10) {
     std::cerr << "scheduling: --jobs must be in 1..10 (got " << n << ")\n";
