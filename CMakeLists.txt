@@ -59,7 +59,8 @@ add_library(legged
   src/legged/gait.cpp
   src/legged/dynamics.cpp
   src/legged/reference.cpp
-  src/legged/mpc.cpp)
+  src/legged/mpc.cpp
+  src/legged/gait_planner.cpp)
 add_library(mcts_gait::legged ALIAS legged)
 target_include_directories(legged PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

@@ -17,6 +17,10 @@ struct Options {
   std::uint64_t seed = 0;                 // same seed => same search
   std::size_t threads = 1;                // rollouts of one expansion run on this many threads
   std::uint32_t max_nodes = 1u << 22;     // arena cap; reaching it stops the search (StopReason::node_limit)
+  // Scale the exploration term by the spread (max - min) of the values
+  // sampled since the root was set, so that `exploration` means the same
+  // whatever the units of the cost (off: the paper's raw formula).
+  bool normalize_exploration = false;
 
   // Throws std::invalid_argument naming the field when a value is unusable.
   void validate() const {

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <exception>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <utility>
@@ -149,6 +150,8 @@ class Search {
   // restart too, so run(state, budget) depends only on seed, state and budget.
   void reset(const State& root) {
     next_serial_ = 0;
+    lowest_sample_ = std::numeric_limits<double>::infinity();
+    highest_sample_ = -std::numeric_limits<double>::infinity();
     tree_.make_root(root, next_serial_++);
   }
 
@@ -203,8 +206,9 @@ class Search {
       NodeId best = g.first_child;
       double best_priority = -std::numeric_limits<double>::infinity();
       const std::uint32_t parent_visits = g.stats.visits;
+      const double exploration = options_.exploration * exploration_scale();
       for (NodeId c : tree_.children(id)) {
-        const double p = select_.priority(tree_.stats(c), parent_visits, options_.exploration);
+        const double p = select_.priority(tree_.stats(c), parent_visits, exploration);
         if (p > best_priority) {
           best_priority = p;
           best = c;
@@ -288,6 +292,8 @@ class Search {
     }
     for (std::size_t i = 0; i < total; ++i) {
       if (std::isnan(samples_[i])) throw std::runtime_error("mcts::Search: a rollout returned NaN");
+      lowest_sample_ = std::min(lowest_sample_, samples_[i]);
+      highest_sample_ = std::max(highest_sample_, samples_[i]);
     }
   }
 
@@ -312,6 +318,12 @@ class Search {
     result.tree_nodes = tree_.created();
   }
 
+  // 1, or the spread of the sampled values (Options::normalize_exploration).
+  [[nodiscard]] double exploration_scale() const noexcept {
+    if (!options_.normalize_exploration || !(highest_sample_ > lowest_sample_)) return 1.0;
+    return highest_sample_ - lowest_sample_;
+  }
+
   static constexpr std::uint64_t shuffle_stream = 0xffffffffffffULL;
 
   D domain_;
@@ -327,6 +339,8 @@ class Search {
   std::vector<double> samples_;
   std::vector<NodeId> path_now_, path_before_, scratch_ids_;
   std::uint64_t next_serial_ = 0;
+  double lowest_sample_ = std::numeric_limits<double>::infinity();
+  double highest_sample_ = -std::numeric_limits<double>::infinity();
 };
 
 }  // namespace mcts

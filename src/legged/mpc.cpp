@@ -510,7 +510,8 @@ struct Mpc::Impl {
           U.segment<2>(base + layout.foot_velocity(i)) = v;
         }
       }
-    out.cost = cost_of(theta) + cost_offset;
+    // The square-root form loses ~1e-10 to rounding; a cost is never negative.
+    out.cost = std::max(0.0, cost_of(theta) + cost_offset);
     out.states.resize(static_cast<std::size_t>(N + 1));
     out.inputs.resize(static_cast<std::size_t>(N));
     out.states[0] = x0;

@@ -1,0 +1,163 @@
+// The MCTS gait planner: legged::GaitDomain (an mcts::Domain over contact
+// sequences on the tree grid) and legged::GaitPlanner (mcts::Search on it,
+// with the paper's Table I defaults), plus the exhaustive-enumeration
+// baseline that gives the true discrete optimum on short horizons.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <unordered_map>
+#include <vector>
+
+#include <mcts/mcts.hpp>
+
+#include "legged/contact.hpp"
+#include "legged/mpc.hpp"
+#include "legged/reference.hpp"
+#include "legged/robot_model.hpp"
+#include "legged/state.hpp"
+
+namespace legged {
+
+inline constexpr int max_horizon = 10;
+
+struct PlannerSettings {
+  int horizon = 6;                 // tree steps (paper: 6)
+  double dt = 0.1;                 // s per tree step (paper: 0.1)
+  double min_swing_time = 0.2;     // s (paper: 0.2)
+  double contact_cost = 100.0;     // R_c, per leg in the air per step (the paper gives no value; ours)
+  MpcSettings mpc = MpcSettings::rollout();  // steps and dt are set from horizon and dt
+  ReferenceSettings reference;
+  // c = 1.5 and n_sim = 9 as Table I; c scales with the spread of the costs
+  // seen (mcts::Options::normalize_exploration): the paper's raw c = 1.5
+  // against costs of hundreds is greedy (measured: at 0 m/s it never found
+  // standing still, J 213 instead of 0).
+  mcts::Options search{.exploration = 1.5, .rollouts_per_node = 9, .seed = 0, .threads = 1, .normalize_exploration = true};
+  mcts::Budget budget{.max_iterations = 50, .stop_at_full_depth = true};
+  bool cache = true;               // remember the cost of every full sequence solved in a plan
+  // The plan returned: the cheapest full sequence any rollout evaluated
+  // (true), or the tree's recommended path (false: the paper's answer).
+  // Rollouts are deterministic MPC solves, so the cheapest one seen is a
+  // real, feasible, exactly-costed sequence; the tree path's mean cost is
+  // diluted by the exploration below it.
+  bool answer_best_evaluated = true;
+  double failed_solve_cost = 1e7;  // J of a sequence whose MPC failed (it must lose, not crash)
+};
+
+// A node of the search: the contact sequence chosen so far and the swing
+// clock at its end.
+struct GaitNode {
+  std::array<ContactMode, max_horizon> sequence{};
+  std::uint8_t depth = 0;
+  SwingClock clock;
+};
+
+// What one plan solves against: the measured state, its reference, and the
+// per-plan cache. Shared by the domain's copies; written only between plans.
+struct PlanContext {
+  BodyState state;
+  Reference reference;
+  SwingClock clock;
+  // Full sequence (packed) -> J. Guarded: rollouts run on several threads.
+  std::mutex cache_mutex;
+  std::unordered_map<std::uint64_t, double> cache;
+  std::atomic<std::uint64_t> solves{0}, cache_hits{0}, failed_solves{0};
+  // The cheapest full sequence evaluated (ties: the smaller key, so that the
+  // answer does not depend on the order threads finish in).
+  std::mutex best_mutex;
+  double best_cost = 0;
+  std::uint64_t best_key = 0;
+  std::vector<ContactMode> best_sequence;
+  void reset_best() {
+    best_cost = std::numeric_limits<double>::infinity();
+    best_key = std::numeric_limits<std::uint64_t>::max();
+    best_sequence.clear();
+  }
+};
+
+class GaitDomain {
+ public:
+  using State = GaitNode;
+  using Action = ContactMode;
+
+  GaitDomain(const RobotModel& robot, const PlannerSettings& settings, std::shared_ptr<PlanContext> context);
+
+  void actions(const State& s, std::vector<Action>& out) const;
+  [[nodiscard]] State apply(const State& s, const Action& a) const;
+  // One random feasible completion, solved with the MPC: J of the paper.
+  double rollout(const State& s, mcts::Rng& rng, std::size_t worker) const;
+
+  // J = sum_k J~_k + R_c (N_leg - stance legs) of a full sequence (cached).
+  double evaluate(const std::vector<ContactMode>& sequence, std::size_t worker) const;
+  [[nodiscard]] const PlannerSettings& settings() const noexcept { return settings_; }
+  [[nodiscard]] int legs() const noexcept { return legs_; }
+
+ private:
+  struct Workers;  // one Mpc (and scratch) per search thread
+  PlannerSettings settings_;
+  int legs_;
+  MinSwingRule rule_;
+  std::shared_ptr<PlanContext> context_;
+  std::shared_ptr<Workers> workers_;
+};
+
+struct PlanStats {
+  std::uint64_t iterations = 0;
+  std::uint64_t rollouts = 0;
+  std::uint64_t mpc_solves = 0;
+  std::uint64_t cache_hits = 0;
+  std::uint64_t failed_solves = 0;
+  double tree_path_cost = 0;  // J of the tree's recommended path (the paper's answer)
+  std::chrono::nanoseconds time{0};
+  mcts::StopReason stop = mcts::StopReason::not_run;
+};
+
+struct Plan {
+  ContactSchedule schedule;  // on the tree grid, `horizon` modes
+  double cost = 0;           // J of the schedule
+  PlanStats stats;
+};
+
+class GaitPlanner {
+ public:
+  GaitPlanner(const RobotModel& robot, PlannerSettings settings);
+
+  // Plan from the measured state and contact clock for the command.
+  Plan plan(const BodyState& state, const SwingClock& clock, const VelocityCommand& command);
+
+  [[nodiscard]] const PlannerSettings& settings() const noexcept { return settings_; }
+  // The cost J of any full sequence from the last plan's state (same MPC).
+  double evaluate(const std::vector<ContactMode>& sequence);
+
+ private:
+  // Extend `sequence` (from `start`) to the horizon, every leg landing as
+  // soon as the minimum-swing rule allows.
+  void land_all(const SwingClock& start, std::vector<ContactMode>& sequence) const;
+
+  RobotModel robot_;
+  PlannerSettings settings_;
+  std::shared_ptr<PlanContext> context_;
+  GaitDomain domain_;
+  mcts::Search<GaitDomain> search_;
+};
+
+// The true discrete optimum: every feasible sequence of the planner's horizon
+// from `clock`, each solved with the same MPC and cost. Exponential: for
+// short horizons (a quadruped has up to 16^horizon sequences).
+struct EnumerationResult {
+  std::vector<ContactMode> best;
+  double cost = 0;
+  std::uint64_t sequences = 0;
+  std::chrono::nanoseconds time{0};
+};
+EnumerationResult enumerate_optimum(const RobotModel& robot, const PlannerSettings& settings, const BodyState& state,
+                                    const SwingClock& clock, const VelocityCommand& command);
+
+// Pack a sequence (<= 10 modes of <= 6 legs) into a key.
+std::uint64_t pack(const ContactMode* modes, std::size_t n);
+
+}  // namespace legged

@@ -1,0 +1,128 @@
+// The MCTS gait planner against physics and against the exhaustive optimum.
+#include <gtest/gtest.h>
+
+#include "legged/gait.hpp"
+#include "legged/gait_planner.hpp"
+
+namespace {
+
+using namespace legged;
+
+RobotModel load(const char* name) { return RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR "/") + name); }
+
+// Small budgets keep the suite fast: each MPC solve is ~0.3-1.5 ms.
+PlannerSettings small(int horizon, std::uint64_t iterations, std::size_t rollouts = 3) {
+  PlannerSettings s;
+  s.horizon = horizon;
+  s.search.rollouts_per_node = rollouts;
+  s.budget = {.max_iterations = iterations, .stop_at_full_depth = true};
+  return s;
+}
+
+TEST(GaitPlanner, SettledRobotAtZeroSpeedStands) {
+  const auto robot = load("quadruped.ini");
+  GaitPlanner planner(robot, small(3, 5));
+  const auto plan = planner.plan(standing_state(robot), SwingClock::standing(4), {});
+  for (const auto& m : plan.schedule.modes) EXPECT_EQ(m, ContactMode::all_stance(4)) << m;
+  EXPECT_LT(plan.cost, 1e-6);
+  EXPECT_EQ(plan.stats.failed_solves, 0u);
+}
+
+TEST(GaitPlanner, PlansObeyTheMinimumSwingIncludingLegsInTheAir) {
+  const auto robot = load("quadruped.ini");
+  GaitPlanner planner(robot, small(4, 4));
+  BodyState x = standing_state(robot);
+  x.velocity.x() = 1.0;
+  // Legs 0 and 3 lifted 0.1 s ago: they must stay up one more 0.1 s step.
+  const SwingClock clock{ContactMode::parse("0110"), {0.1, 0, 0, 0.1, 0, 0}};
+  const auto plan = planner.plan(x, clock, {1.0, 0, 0});
+  ASSERT_EQ(plan.schedule.modes.size(), 4u);
+  EXPECT_FALSE(plan.schedule.modes[0].stance(0));
+  EXPECT_FALSE(plan.schedule.modes[0].stance(3));
+  EXPECT_TRUE(MinSwingRule{0.2}.allows(clock, plan.schedule.modes, 0.1));
+  EXPECT_GT(plan.stats.mpc_solves, 0u);
+}
+
+TEST(GaitPlanner, SteppingBeatsStandingAndTrotAtSpeed) {
+  const auto robot = load("quadruped.ini");
+  GaitPlanner planner(robot, small(4, 6));
+  BodyState x = standing_state(robot);
+  x.velocity.x() = 1.5;
+  const auto plan = planner.plan(x, SwingClock::standing(4), {1.5, 0, 0});
+  const double stand = planner.evaluate(std::vector<ContactMode>(4, ContactMode::all_stance(4)));
+  const double trot = planner.evaluate(FixedGait::named("trot", robot, 0.4).schedule(0.0, 0.1, 4).modes);
+  EXPECT_LT(plan.cost, stand);
+  EXPECT_LE(plan.cost, trot);
+}
+
+// On a two-step horizon (at most 256 sequences) the planner's answer is the
+// exhaustive optimum on most cases and close on the rest.
+TEST(GaitPlanner, ReachesTheEnumerationOptimumOnAShortHorizon) {
+  const auto robot = load("quadruped.ini");
+  const PlannerSettings settings = small(2, 20, 9);
+  int exact = 0;
+  double ratio = 0;
+  const std::vector<std::pair<double, double>> cases{{0.5, 0.0}, {1.0, 0.2}, {1.5, -0.3}, {2.0, 0.4}, {2.5, 0.0}};
+  for (const auto& [speed, push] : cases) {
+    BodyState x = standing_state(robot);
+    x.velocity = Vec3(speed, push, 0.0);  // a lateral push as an initial velocity
+    const VelocityCommand cmd{speed, 0, 0};
+    GaitPlanner planner(robot, settings);
+    const auto plan = planner.plan(x, SwingClock::standing(4), cmd);
+    const auto best = enumerate_optimum(robot, settings, x, SwingClock::standing(4), cmd);
+    // From standing, a leg that lifts at step 1 stays up at step 2: sum_k C(4,k) 2^(4-k) = 3^4.
+    ASSERT_EQ(best.sequences, 81u);
+    EXPECT_GE(plan.cost, best.cost - 1e-6 * best.cost) << "nothing beats the enumeration";
+    if (plan.cost <= best.cost * (1 + 1e-9)) ++exact;
+    ratio += plan.cost / best.cost / cases.size();
+  }
+  EXPECT_GE(exact, 4) << exact << " of " << cases.size() << " exact";
+  EXPECT_LE(ratio, 1.05);
+}
+
+TEST(GaitPlanner, SameSeedSamePlanForAnyThreadCount) {
+  const auto robot = load("quadruped.ini");
+  BodyState x = standing_state(robot);
+  x.velocity = Vec3(1.2, 0.1, 0.0);
+  Plan one;
+  for (std::size_t threads : {1u, 2u}) {
+    PlannerSettings s = small(3, 3);
+    s.search.threads = threads;
+    s.search.seed = 11;
+    GaitPlanner planner(robot, s);
+    const auto plan = planner.plan(x, SwingClock::standing(4), {1.2, 0, 0});
+    if (threads == 1) {
+      one = plan;
+    } else {
+      EXPECT_EQ(plan.schedule.modes, one.schedule.modes);
+      EXPECT_EQ(plan.cost, one.cost);
+      EXPECT_EQ(plan.stats.iterations, one.stats.iterations);
+    }
+  }
+}
+
+TEST(GaitPlanner, TripodPlansWithNoCodeChange) {
+  const auto robot = load("tripod.ini");
+  GaitPlanner planner(robot, small(3, 4));
+  BodyState x = standing_state(robot);
+  x.velocity.x() = 0.5;
+  const auto plan = planner.plan(x, SwingClock::standing(3), {0.5, 0, 0});
+  ASSERT_EQ(plan.schedule.modes.size(), 3u);
+  for (const auto& m : plan.schedule.modes) EXPECT_EQ(m.legs(), 3);
+  EXPECT_TRUE(std::isfinite(plan.cost));
+  EXPECT_EQ(plan.stats.failed_solves, 0u);
+}
+
+TEST(GaitPlanner, BadInputThrowsWithAReason) {
+  const auto robot = load("quadruped.ini");
+  GaitPlanner planner(robot, small(2, 2));
+  BodyState x = standing_state(robot);
+  x.position.z() = std::nan("");
+  EXPECT_THROW(planner.plan(x, SwingClock::standing(4), {}), std::invalid_argument);
+  EXPECT_THROW(planner.plan(standing_state(robot), SwingClock::standing(3), {}), std::invalid_argument);
+  PlannerSettings bad = small(2, 2);
+  bad.horizon = 0;
+  EXPECT_THROW(GaitPlanner(robot, bad), std::invalid_argument);
+}
+
+}  // namespace
