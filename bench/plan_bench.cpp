@@ -1,0 +1,116 @@
+// The gait planner on a fixed, seeded set of cases (speeds 0..2.5 m/s, a
+// random push on the initial state), against the exhaustive optimum where the
+// horizon allows. Writes a CSV and prints, last:
+//   cases N  mcts/exact mean X  plan median Y ms  solves/plan Z  bonmin/mcts time W
+#include <boost/program_options.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <numbers>
+
+#include <mcts/rng.hpp>
+
+#include "legged/gait_planner.hpp"
+
+namespace po = boost::program_options;
+using namespace legged;
+
+namespace {
+double median(std::vector<double> v) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  po::options_description desc("plan_bench: MCTS gait plans against the exhaustive optimum\nOptions");
+  desc.add_options()
+      ("help,h", "show this help")
+      ("robot", po::value<std::string>()->default_value(MCTS_GAIT_CONFIG_DIR "/quadruped.ini"), "robot config")
+      ("cases", po::value<int>()->default_value(50), "number of seeded cases")
+      ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the case set")
+      ("horizon", po::value<int>()->default_value(3), "tree steps of 0.1 s (the paper: 6)")
+      ("iterations", po::value<std::uint64_t>()->default_value(50), "MCTS iteration budget")
+      ("rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
+      ("threads", po::value<std::size_t>()->default_value(1), "rollout threads")
+      ("exact-max-horizon", po::value<int>()->default_value(3), "enumerate the optimum only up to this horizon")
+      ("push", po::value<double>()->default_value(30.0), "mean push magnitude, N (applied for 0.1 s to the initial state)")
+      ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5 (no cost scaling), answer = tree path")
+      ("csv", po::value<std::string>()->default_value("plan_bench.csv"), "output CSV");
+  po::variables_map vm;
+  try {
+    po::store(po::parse_command_line(argc, argv, desc), vm);
+    po::notify(vm);
+  } catch (const std::exception& e) {
+    std::cerr << "plan_bench: " << e.what() << "\n" << desc << "\n";
+    return 2;
+  }
+  if (vm.count("help")) {
+    std::cout << desc << "\n";
+    return 0;
+  }
+  try {
+    const auto robot = RobotModel::from_file(vm["robot"].as<std::string>());
+    const int cases = vm["cases"].as<int>();
+    if (cases < 1) throw std::invalid_argument("--cases must be >= 1");
+    PlannerSettings settings;
+    settings.horizon = vm["horizon"].as<int>();
+    settings.search.rollouts_per_node = vm["rollouts"].as<std::size_t>();
+    settings.search.threads = vm["threads"].as<std::size_t>();
+    settings.budget = {.max_iterations = vm["iterations"].as<std::uint64_t>(), .stop_at_full_depth = true};
+    if (vm["paper"].as<bool>()) {
+      settings.search.normalize_exploration = false;
+      settings.answer_best_evaluated = false;
+    }
+    const bool exact = settings.horizon <= vm["exact-max-horizon"].as<int>();
+    GaitPlanner planner(robot, settings);
+    std::ofstream csv(vm["csv"].as<std::string>());
+    if (!csv) throw std::runtime_error("cannot write --csv '" + vm["csv"].as<std::string>() + "'");
+    csv << "case,speed,push_x,push_y,mcts_cost,exact_cost,ratio,plan_ms,mpc_solves,cache_hits,iterations,exact_ms,sequences\n";
+
+    mcts::Rng rng(vm["seed"].as<std::uint64_t>());
+    std::vector<double> ratios, plan_ms, solves, exact_ms;
+    for (int c = 0; c < cases; ++c) {
+      const double speed = 2.5 * rng.uniform01();
+      const double force = 2.0 * vm["push"].as<double>() * rng.uniform01();  // mean = --push
+      const double angle = 2 * std::numbers::pi * rng.uniform01();
+      BodyState x = standing_state(robot);
+      x.velocity = Vec3(speed, 0, 0) + Vec3(std::cos(angle), std::sin(angle), 0) * force * 0.1 / robot.mass;
+      const VelocityCommand cmd{speed, 0, 0};
+      const auto plan = planner.plan(x, SwingClock::standing(robot.leg_count()), cmd);
+      plan_ms.push_back(plan.stats.time.count() * 1e-6);
+      solves.push_back(static_cast<double>(plan.stats.mpc_solves));
+      double best = std::nan(""), ems = std::nan("");
+      std::uint64_t sequences = 0;
+      if (exact) {
+        const auto e = enumerate_optimum(robot, settings, x, SwingClock::standing(robot.leg_count()), cmd);
+        best = e.cost;
+        ems = e.time.count() * 1e-6;
+        sequences = e.sequences;
+        ratios.push_back(best > 0 ? plan.cost / best : 1.0);
+        exact_ms.push_back(ems);
+      }
+      csv << c << ',' << speed << ',' << x.velocity.x() - speed << ',' << x.velocity.y() << ',' << plan.cost << ','
+          << best << ',' << (exact ? plan.cost / best : std::nan("")) << ',' << plan_ms.back() << ','
+          << plan.stats.mpc_solves << ',' << plan.stats.cache_hits << ',' << plan.stats.iterations << ',' << ems << ','
+          << sequences << '\n';
+      std::cerr << "case " << c + 1 << "/" << cases << "  v " << speed << "  mcts " << plan.cost << "  exact " << best
+                << "  plan " << plan_ms.back() << " ms\n";
+    }
+    double mean_ratio = 0;
+    for (double r : ratios) mean_ratio += r / static_cast<double>(ratios.size());
+    double mean_solves = 0;
+    for (double s : solves) mean_solves += s / cases;
+    std::cout << "cases " << cases << "  mcts/exact mean " << (exact ? mean_ratio : std::nan("")) << "  plan median "
+              << median(plan_ms) << " ms  solves/plan " << mean_solves << "  bonmin/mcts time n/a"
+              << (exact ? "  (enumeration/mcts time " + std::to_string(median(exact_ms) / median(plan_ms)) + ")" : "")
+              << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << "plan_bench: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
