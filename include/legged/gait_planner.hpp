@@ -24,6 +24,9 @@
 namespace legged {
 
 inline constexpr int max_horizon = 10;
+// GaitNode keeps its sequence in a ring this long, so that tree reuse can
+// move the root forward without re-basing the stored states.
+inline constexpr int sequence_ring = 16;
 
 struct PlannerSettings {
   int horizon = 6;                 // tree steps (paper: 6)
@@ -39,6 +42,10 @@ struct PlannerSettings {
   mcts::Options search{.exploration = 1.5, .rollouts_per_node = 9, .seed = 0, .threads = 1, .normalize_exploration = true};
   mcts::Budget budget{.max_iterations = 50, .stop_at_full_depth = true};
   bool cache = true;               // remember the cost of every full sequence solved in a plan
+  // Keep the subtree under the step just executed for the next plan (its
+  // statistics, from the previous state, act as a prior), when the measured
+  // contact mode is the one that plan's first step commanded.
+  bool reuse_tree = true;
   // The plan returned: the cheapest full sequence any rollout evaluated
   // (true), or the tree's recommended path (false: the paper's answer).
   // Rollouts are deterministic MPC solves, so the cheapest one seen is a
@@ -49,16 +56,18 @@ struct PlannerSettings {
 };
 
 // A node of the search: the contact sequence chosen so far and the swing
-// clock at its end.
+// clock at its end. Step k of the sequence is sequence[k % sequence_ring];
+// depth counts from the first plan's root (tree reuse moves the root on).
 struct GaitNode {
-  std::array<ContactMode, max_horizon> sequence{};
-  std::uint8_t depth = 0;
+  std::array<ContactMode, sequence_ring> sequence{};
+  std::uint32_t depth = 0;
   SwingClock clock;
 };
 
 // What one plan solves against: the measured state, its reference, and the
 // per-plan cache. Shared by the domain's copies; written only between plans.
 struct PlanContext {
+  std::uint32_t root_depth = 0;  // depth of the search's root (grows with tree reuse)
   BodyState state;
   Reference reference;
   SwingClock clock;
@@ -112,6 +121,7 @@ struct PlanStats {
   std::uint64_t cache_hits = 0;
   std::uint64_t failed_solves = 0;
   double tree_path_cost = 0;  // J of the tree's recommended path (the paper's answer)
+  bool reused_tree = false;   // the search went on from the previous plan's subtree
   std::chrono::nanoseconds time{0};
   mcts::StopReason stop = mcts::StopReason::not_run;
 };
@@ -143,6 +153,7 @@ class GaitPlanner {
   std::shared_ptr<PlanContext> context_;
   GaitDomain domain_;
   mcts::Search<GaitDomain> search_;
+  std::vector<ContactMode> last_plan_;
 };
 
 // The true discrete optimum: every feasible sequence of the planner's horizon

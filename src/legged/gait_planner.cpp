@@ -50,14 +50,14 @@ GaitDomain::GaitDomain(const RobotModel& robot, const PlannerSettings& settings,
 }
 
 void GaitDomain::actions(const State& s, std::vector<Action>& out) const {
-  if (s.depth >= settings_.horizon) return;
+  if (s.depth >= context_->root_depth + static_cast<std::uint32_t>(settings_.horizon)) return;
   rule_.feasible(s.clock, out);
 }
 
 GaitDomain::State GaitDomain::apply(const State& s, const Action& a) const {
   State n = s;
-  n.sequence[s.depth] = a;
-  n.depth = static_cast<std::uint8_t>(s.depth + 1);
+  n.sequence[s.depth % sequence_ring] = a;
+  n.depth = s.depth + 1;
   n.clock = s.clock.after(a, settings_.dt);
   return n;
 }
@@ -65,7 +65,8 @@ GaitDomain::State GaitDomain::apply(const State& s, const Action& a) const {
 double GaitDomain::rollout(const State& s, mcts::Rng& rng, std::size_t worker) const {
   auto& seq = workers_->sequence[worker];
   auto& options = workers_->options[worker];
-  seq.assign(s.sequence.begin(), s.sequence.begin() + s.depth);
+  seq.clear();
+  for (std::uint32_t k = context_->root_depth; k < s.depth; ++k) seq.push_back(s.sequence[k % sequence_ring]);
   SwingClock clock = s.clock;
   while (static_cast<int>(seq.size()) < settings_.horizon) {
     options.clear();
@@ -147,11 +148,22 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
   land_all(clock, landing);
   domain_.evaluate(landing, 0);
 
-  GaitNode root;
-  root.clock = clock;
-  const auto r = search_.run(root, settings_.budget);
-
+  // Tree reuse: the previous plan's first step was executed if the robot is
+  // now in that contact mode.
   Plan plan;
+  mcts::Result<GaitDomain> r;
+  if (settings_.reuse_tree && !last_plan_.empty() && clock.mode == last_plan_.front() && !search_.tree().empty() &&
+      search_.advance(last_plan_.front())) {
+    ctx.root_depth += 1;
+    plan.stats.reused_tree = true;
+    r = search_.run(settings_.budget);
+  } else {
+    ctx.root_depth = 0;
+    GaitNode root;
+    root.clock = clock;
+    r = search_.run(root, settings_.budget);
+  }
+
   plan.schedule.dt = settings_.dt;
   plan.schedule.modes = r.actions;  // cut short (deadline): completed by landing
   land_all(clock, plan.schedule.modes);
@@ -168,6 +180,7 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
   plan.stats.failed_solves = ctx.failed_solves;
   plan.stats.stop = r.stop;
   plan.stats.time = std::chrono::steady_clock::now() - start;
+  last_plan_ = plan.schedule.modes;
   return plan;
 }
 

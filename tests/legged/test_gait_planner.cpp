@@ -126,3 +126,31 @@ TEST(GaitPlanner, BadInputThrowsWithAReason) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(GaitPlanner, ReusesTheTreeAfterTheExecutedStep) {
+  const auto robot = load("quadruped.ini");
+  GaitPlanner planner(robot, small(3, 6));
+  BodyState x = standing_state(robot);
+  x.velocity.x() = 1.0;
+  const VelocityCommand cmd{1.0, 0, 0};
+  const auto first = planner.plan(x, SwingClock::standing(4), cmd);
+  EXPECT_FALSE(first.stats.reused_tree);
+  // The robot did what the first step said for 0.1 s.
+  const SwingClock next = SwingClock::standing(4).after(first.schedule.modes.front(), 0.1);
+  x.position.x() += 0.1;
+  const auto second = planner.plan(x, next, cmd);
+  EXPECT_TRUE(second.stats.reused_tree);
+  ASSERT_EQ(second.schedule.modes.size(), 3u);
+  EXPECT_TRUE(MinSwingRule{0.2}.allows(next, second.schedule.modes, 0.1));
+  EXPECT_TRUE(std::isfinite(second.cost));
+  // A contact mode other than the one planned: start afresh.
+  const SwingClock other = SwingClock::standing(4);
+  if (!(other.mode == first.schedule.modes.front())) {
+    const auto third = planner.plan(x, other, cmd);
+    EXPECT_FALSE(third.stats.reused_tree);
+  }
+}
+
+}  // namespace
