@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <numbers>
+#include <sstream>
 
 #include <mcts/rng.hpp>
 
@@ -38,6 +39,8 @@ int main(int argc, char** argv) {
       ("threads", po::value<std::size_t>()->default_value(1), "rollout threads")
       ("exact-max-horizon", po::value<int>()->default_value(3), "enumerate the optimum only up to this horizon")
       ("push", po::value<double>()->default_value(30.0), "mean push magnitude, N (applied for 0.1 s to the initial state)")
+      ("expansion-limits", po::value<std::string>()->default_value(""),
+       "also plan each case with the search cut at these iteration counts, e.g. 3,4,5,6 (the paper's last figure)")
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5 (no cost scaling), answer = tree path")
       ("csv", po::value<std::string>()->default_value("plan_bench.csv"), "output CSV");
   po::variables_map vm;
@@ -66,10 +69,39 @@ int main(int argc, char** argv) {
       settings.answer_best_evaluated = false;
     }
     const bool exact = settings.horizon <= vm["exact-max-horizon"].as<int>();
+    settings.reuse_tree = false;  // every case is its own situation
     GaitPlanner planner(robot, settings);
     std::ofstream csv(vm["csv"].as<std::string>());
     if (!csv) throw std::runtime_error("cannot write --csv '" + vm["csv"].as<std::string>() + "'");
-    csv << "case,speed,push_x,push_y,mcts_cost,exact_cost,ratio,plan_ms,mpc_solves,cache_hits,iterations,exact_ms,sequences\n";
+    std::vector<std::uint64_t> limits;
+    {
+      std::stringstream in(vm["expansion-limits"].as<std::string>());
+      std::string item;
+      while (std::getline(in, item, ',')) {
+        if (item.empty()) continue;
+        std::size_t used = 0;
+        long v = 0;
+        try {
+          v = std::stol(item, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used != item.size() || v < 1) throw std::invalid_argument("--expansion-limits: '" + item + "' is not a count >= 1");
+        limits.push_back(static_cast<std::uint64_t>(v));
+      }
+    }
+    std::vector<GaitPlanner> limited;
+    for (auto l : limits) {
+      PlannerSettings s = settings;
+      s.budget.max_iterations = l;
+      s.budget.stop_at_full_depth = false;
+      s.reuse_tree = false;
+      limited.emplace_back(robot, s);
+    }
+    std::vector<std::vector<double>> limited_ratio(limits.size()), limited_ms(limits.size());
+    csv << "case,speed,push_x,push_y,mcts_cost,exact_cost,ratio,plan_ms,mpc_solves,cache_hits,iterations,exact_ms,sequences";
+    for (auto l : limits) csv << ",cost_cut" << l << ",ms_cut" << l;
+    csv << "\n";
 
     mcts::Rng rng(vm["seed"].as<std::uint64_t>());
     std::vector<double> ratios, plan_ms, solves, exact_ms;
@@ -96,7 +128,14 @@ int main(int argc, char** argv) {
       csv << c << ',' << speed << ',' << x.velocity.x() - speed << ',' << x.velocity.y() << ',' << plan.cost << ','
           << best << ',' << (exact ? plan.cost / best : std::nan("")) << ',' << plan_ms.back() << ','
           << plan.stats.mpc_solves << ',' << plan.stats.cache_hits << ',' << plan.stats.iterations << ',' << ems << ','
-          << sequences << '\n';
+          << sequences;
+      for (std::size_t l = 0; l < limits.size(); ++l) {
+        const auto p = limited[l].plan(x, SwingClock::standing(robot.leg_count()), cmd);
+        csv << ',' << p.cost << ',' << p.stats.time.count() * 1e-6;
+        limited_ratio[l].push_back(p.cost / plan.cost);
+        limited_ms[l].push_back(p.stats.time.count() * 1e-6);
+      }
+      csv << '\n';
       std::cerr << "case " << c + 1 << "/" << cases << "  v " << speed << "  mcts " << plan.cost << "  exact " << best
                 << "  plan " << plan_ms.back() << " ms\n";
     }
@@ -104,6 +143,12 @@ int main(int argc, char** argv) {
     for (double r : ratios) mean_ratio += r / static_cast<double>(ratios.size());
     double mean_solves = 0;
     for (double s : solves) mean_solves += s / cases;
+    for (std::size_t l = 0; l < limits.size(); ++l) {
+      double mean = 0;
+      for (double r : limited_ratio[l]) mean += r / cases;
+      std::cout << "cut at " << limits[l] << " expansions: cost / unbounded mean " << mean << "  plan median "
+                << median(limited_ms[l]) << " ms\n";
+    }
     std::cout << "cases " << cases << "  mcts/exact mean " << (exact ? mean_ratio : std::nan("")) << "  plan median "
               << median(plan_ms) << " ms  solves/plan " << mean_solves << "  bonmin/mcts time n/a"
               << (exact ? "  (enumeration/mcts time " + std::to_string(median(exact_ms) / median(plan_ms)) + ")" : "")
