@@ -13,6 +13,7 @@
 
 #include <mcts/rng.hpp>
 
+#include "cli.hpp"
 #include "legged/gait_planner.hpp"
 
 namespace po = boost::program_options;
@@ -44,17 +45,7 @@ int main(int argc, char** argv) {
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5 (no cost scaling), answer = tree path")
       ("csv", po::value<std::string>()->default_value("plan_bench.csv"), "output CSV");
   po::variables_map vm;
-  try {
-    po::store(po::parse_command_line(argc, argv, desc), vm);
-    po::notify(vm);
-  } catch (const std::exception& e) {
-    std::cerr << "plan_bench: " << e.what() << "\n" << desc << "\n";
-    return 2;
-  }
-  if (vm.count("help")) {
-    std::cout << desc << "\n";
-    return 0;
-  }
+  if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "plan_bench", vm)) return *exit_code;
   try {
     const auto robot = RobotModel::from_file(vm["robot"].as<std::string>());
     const int cases = vm["cases"].as<int>();
