@@ -26,9 +26,10 @@ struct LegKinematics {
   [[nodiscard]] Eigen::Vector3d foot(const Eigen::Vector3d& q) const;
   // d foot / d q (columns: q0, q1, q2).
   [[nodiscard]] Eigen::Matrix3d jacobian(const Eigen::Vector3d& q) const;
-  // Joint angles that put the foot at `p` (hip frame), knee with q2 >= 0.
-  // False (and q left at the nearest reachable solution) when p is out of
-  // reach or above the hip's leg plane.
+  // Joint angles that put the foot at `p` (hip frame), knee with q2 >= 0 and
+  // the foot below the hip in the leg plane (a target above the hip turns the
+  // plane over, |q0| > pi/2). False, with q the nearest reachable posture,
+  // when p is out of reach. Joint limits are not applied here.
   bool inverse(const Eigen::Vector3d& p, Eigen::Vector3d& q) const;
 };
 

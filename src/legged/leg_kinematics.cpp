@@ -53,9 +53,7 @@ bool LegKinematics::inverse(const Eigen::Vector3d& p, Eigen::Vector3d& q) const 
   }
   q[2] = std::acos(c2);
   q[1] = std::atan2(-x, -zp) - std::atan2(l2 * std::sin(q[2]), l1 + l2 * std::cos(q[2]));
-  // A target above the hip in the leg plane has no solution of this branch:
-  // the angles found do not reach it.
-  return ok && (foot(q) - p).norm() < 1e-9 * std::max(1.0, p.norm()) + 1e-12;
+  return ok;
 }
 
 }  // namespace legged

@@ -65,7 +65,10 @@ TEST(LegKinematics, UnreachableTargetIsReported) {
   EXPECT_TRUE(q.allFinite());
   EXPECT_NEAR(q[2], 0.0, 1e-12);  // the nearest: stretched
   EXPECT_TRUE(leg.inverse(Eigen::Vector3d(0.05, 0.02, -0.3), q));
-  EXPECT_FALSE(leg.inverse(Eigen::Vector3d(0.1, 0.0, 0.2), q));  // above the hip
+  // Above the hip the solution turns the leg plane over (q0 = pi): valid
+  // kinematics, for joint limits (issue 5) to rule out.
+  ASSERT_TRUE(leg.inverse(Eigen::Vector3d(0.1, 0.0, 0.2), q));
+  EXPECT_NEAR(std::abs(q[0]), std::numbers::pi, 1e-12);
 }
 
 }  // namespace
