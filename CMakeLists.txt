@@ -61,7 +61,8 @@ add_library(legged
   src/legged/reference.cpp
   src/legged/mpc.cpp
   src/legged/gait_planner.cpp
-  src/legged/leg_kinematics.cpp)
+  src/legged/leg_kinematics.cpp
+  src/legged/leg_controller.cpp)
 add_library(mcts_gait::legged ALIAS legged)
 target_include_directories(legged PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
