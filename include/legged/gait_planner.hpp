@@ -70,7 +70,6 @@ struct PlanContext {
   std::uint32_t root_depth = 0;  // depth of the search's root (grows with tree reuse)
   BodyState state;
   Reference reference;
-  SwingClock clock;
   // Full sequence (packed) -> J. Guarded: rollouts run on several threads.
   std::mutex cache_mutex;
   std::unordered_map<std::uint64_t, double> cache;

@@ -134,7 +134,6 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
                                 " legs, the robot " + std::to_string(robot_.leg_count()));
   PlanContext& ctx = *context_;
   ctx.state = state;
-  ctx.clock = clock;
   make_reference(robot_, state, command, settings_.dt, settings_.horizon, settings_.reference, ctx.reference);
   ctx.cache.clear();
   ctx.solves = 0;
@@ -208,7 +207,6 @@ EnumerationResult enumerate_optimum(const RobotModel& robot, const PlannerSettin
   s.search.threads = 1;
   auto ctx = std::make_shared<PlanContext>();
   ctx->state = state;
-  ctx->clock = clock;
   GaitDomain domain(robot, s, ctx);
   make_reference(robot, state, command, domain.settings().dt, domain.settings().horizon, domain.settings().reference,
                  ctx->reference);
