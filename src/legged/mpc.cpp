@@ -99,7 +99,6 @@ struct Mpc::Impl {
   StateLayout layout;
   int N, L, nx, nu;
 
-
   std::vector<double> theta;  // N x L x (3 + 2)
   std::vector<LinearStep> steps;
   std::vector<Mat3> rotation_op;
@@ -145,18 +144,8 @@ struct Mpc::Impl {
       const int na = s.active;
       Eigen::Map<Eigen::VectorXd> r(residuals, s.sqrt_rows);
       Eigen::VectorXd& Ua = scratch_u_;
-      for (std::size_t b = 0; b < s.active_offset.size(); ++b) {
-        const int off = s.active_offset[b];
-        if (s.block_is_force[b]) {
-          Vec3 f;
-          s.map.force(parameters[2 * b], f, &dforce_[b]);
-          Ua.segment<3>(off) = f;
-        } else {
-          Eigen::Vector2d v;
-          s.map.velocity(parameters[2 * b + 1], v, &dvel_[b]);
-          Ua.segment<2>(off) = v;
-        }
-      }
+      s.active_inputs([&](std::size_t b) { return parameters[2 * b]; },
+                      [&](std::size_t b) { return parameters[2 * b + 1]; }, Ua, &dforce_, &dvel_);
       r.head(na).noalias() = s.Lt.topLeftCorner(na, na).triangularView<Eigen::Upper>() * Ua.head(na);
       r.head(na) += s.q.head(na);
       r.tail(s.sqrt_rows - na).setZero();
@@ -474,21 +463,32 @@ struct Mpc::Impl {
     if (cost_of(candidate) < cost_of(theta)) theta = candidate;
   }
 
-  // ||Lt U_a + q||^2 at the variables `t`.
-  double cost_of(const std::vector<double>& t) {
-    Eigen::VectorXd& ua = unconstrained;
+  // U_a from the solver's variables: block b's force variables at
+  // force_vars(b), its velocity variables at velocity_vars(b); the map's
+  // Jacobians go to dforce / dvel when given.
+  template <class ForceVars, class VelocityVars>
+  void active_inputs(ForceVars force_vars, VelocityVars velocity_vars, Eigen::VectorXd& ua, std::vector<Mat3>* dforce,
+                     std::vector<Eigen::Vector2d>* dvel) const {
     for (std::size_t b = 0; b < active_offset.size(); ++b) {
       const int off = active_offset[b];
       if (block_is_force[b]) {
         Vec3 f;
-        map.force(&t[b * block_stride], f, nullptr);
+        map.force(force_vars(b), f, dforce ? &(*dforce)[b] : nullptr);
         ua.segment<3>(off) = f;
       } else {
         Eigen::Vector2d v;
-        map.velocity(&t[b * block_stride + force_block], v, nullptr);
+        map.velocity(velocity_vars(b), v, dvel ? &(*dvel)[b] : nullptr);
         ua.segment<2>(off) = v;
       }
     }
+  }
+
+  // ||Lt U_a + q||^2 at the variables `t`.
+  // Leaves U_a in `unconstrained` and the residual in `residual_scratch`.
+  double cost_of(const std::vector<double>& t) {
+    Eigen::VectorXd& ua = unconstrained;
+    active_inputs([&](std::size_t b) { return &t[b * block_stride]; },
+                  [&](std::size_t b) { return &t[b * block_stride + force_block]; }, ua, nullptr, nullptr);
     Eigen::VectorXd& r = residual_scratch;
     r.head(active).noalias() = Lt.topLeftCorner(active, active).triangularView<Eigen::Upper>() * ua.head(active);
     r.head(active) += q.head(active);
@@ -496,22 +496,11 @@ struct Mpc::Impl {
   }
 
   void extract(const BodyState& x0, MpcSolution& out) {
-    U.setZero();
-    for (int k = 0; k < N; ++k)
-      for (int i = 0; i < L; ++i) {
-        const int base = k * nu;
-        if (modes[static_cast<std::size_t>(k)].stance(i)) {
-          Vec3 f;
-          map.force(force_ptr(k, i), f, nullptr);
-          U.segment<3>(base + layout.force(i)) = f;
-        } else {
-          Eigen::Vector2d v;
-          map.velocity(velocity_ptr(k, i), v, nullptr);
-          U.segment<2>(base + layout.foot_velocity(i)) = v;
-        }
-      }
     // The square-root form loses ~1e-10 to rounding; a cost is never negative.
     out.cost = std::max(0.0, cost_of(theta) + cost_offset);
+    // All inputs: the active ones (left in `unconstrained` by cost_of), zero elsewhere.
+    U.setZero();
+    for (int c = 0; c < active; ++c) U[active_column[static_cast<std::size_t>(c)]] = unconstrained[c];
     out.states.resize(static_cast<std::size_t>(N + 1));
     out.inputs.resize(static_cast<std::size_t>(N));
     out.states[0] = x0;
