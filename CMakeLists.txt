@@ -62,7 +62,9 @@ add_library(legged
   src/legged/mpc.cpp
   src/legged/gait_planner.cpp
   src/legged/leg_kinematics.cpp
-  src/legged/leg_controller.cpp)
+  src/legged/leg_controller.cpp
+  src/legged/controller.cpp
+  src/legged/active_set_qp.cpp)
 add_library(mcts_gait::legged ALIAS legged)
 target_include_directories(legged PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -90,6 +92,9 @@ install(FILES
 
 if(MCTS_GAIT_BUILD_TESTS)
   enable_testing()
+endif()
+if(MCTS_GAIT_BUILD_EXAMPLES OR MCTS_GAIT_BUILD_TESTS OR MCTS_GAIT_BUILD_BENCH)
+  add_subdirectory(examples/sim)
 endif()
 if(MCTS_GAIT_BUILD_EXAMPLES)
   add_subdirectory(examples)

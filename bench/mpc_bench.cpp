@@ -92,11 +92,13 @@ std::vector<Case> rollout_cases(bool trot) {
 }
 
 void run_rollouts(benchmark::State& state, bool trot, bool warm,
-                  FrictionParameterization friction = FrictionParameterization::smooth) {
+                  FrictionParameterization friction = FrictionParameterization::smooth,
+                  MpcSolver solver = MpcSolver::ceres) {
   const auto& robot = quadruped();
   const auto cases = rollout_cases(trot);
   MpcSettings settings = MpcSettings::rollout();
   settings.friction = friction;
+  settings.solver = solver;
   Mpc mpc(robot, settings);
   std::vector<MpcSolution> parents(cases.size());
   for (std::size_t c = 0; c < cases.size(); ++c) mpc.solve(cases[c].x0, cases[c].parent, cases[c].ref, nullptr, parents[c]);
@@ -126,6 +128,15 @@ void BM_RolloutSolveRandomCold(benchmark::State& s) { run_rollouts(s, false, fal
 void BM_RolloutSolveRandomWarmBoxBounds(benchmark::State& s) {
   run_rollouts(s, false, true, FrictionParameterization::box);
 }
+// The exact QP (the default solver): no warm start.
+void BM_RolloutSolveTrotActiveSet(benchmark::State& s) {
+  run_rollouts(s, true, false, FrictionParameterization::smooth, MpcSolver::active_set);
+}
+void BM_RolloutSolveRandomActiveSet(benchmark::State& s) {
+  run_rollouts(s, false, false, FrictionParameterization::smooth, MpcSolver::active_set);
+}
+BENCHMARK(BM_RolloutSolveTrotActiveSet)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RolloutSolveRandomActiveSet)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutSolveTrotWarm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutSolveRandomWarmBoxBounds)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutSolveRandomWarm)->Unit(benchmark::kMicrosecond);
@@ -133,9 +144,11 @@ BENCHMARK(BM_RolloutSolveRandomCold)->Unit(benchmark::kMicrosecond);
 
 // Closed-loop-like: trot at 1 m/s; each cycle starts from the previous plan's
 // next state plus noise, the schedule advanced by one 0.02 s step.
-void BM_ControlSolveTrotWarm(benchmark::State& state) {
+void control_solves(benchmark::State& state, MpcSolver solver) {
   const auto& robot = quadruped();
-  Mpc mpc(robot, MpcSettings::control());
+  MpcSettings settings = MpcSettings::control();
+  settings.solver = solver;
+  Mpc mpc(robot, settings);
   const auto gait = FixedGait::named("trot", robot, 0.4);
   mcts::Rng rng(7);
   BodyState x = standing_state(robot);
@@ -169,7 +182,10 @@ void BM_ControlSolveTrotWarm(benchmark::State& state) {
   state.counters["cone_violation_N"] = worst;
   state.counters["failed"] = failed;
 }
+void BM_ControlSolveTrotWarm(benchmark::State& s) { control_solves(s, MpcSolver::ceres); }
+void BM_ControlSolveTrotActiveSet(benchmark::State& s) { control_solves(s, MpcSolver::active_set); }
 BENCHMARK(BM_ControlSolveTrotWarm)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ControlSolveTrotActiveSet)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

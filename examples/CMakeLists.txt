@@ -6,6 +6,10 @@ add_executable(scheduling scheduling.cpp)
 target_link_libraries(scheduling PRIVATE mcts_gait::mcts Boost::program_options mcts_gait_warnings)
 target_include_directories(scheduling PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
+add_executable(walk walk.cpp)
+target_link_libraries(walk PRIVATE mcts_gait_sim Boost::program_options mcts_gait_warnings)
+target_include_directories(walk PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(walk PRIVATE MCTS_GAIT_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 
 # The executables answer --help and name a bad option.
 if(MCTS_GAIT_BUILD_TESTS)

@@ -47,6 +47,14 @@ struct MpcWeights {
 //          exactly, the boundary is approached asymptotically.
 enum class FrictionParameterization { box, smooth };
 
+// How the condensed problem is solved:
+//  active_set: it is a convex QP in the direct forces (the pyramid is
+//              linear): the exact optimum by a dual active-set method
+//              (legged/active_set_qp.hpp); no warm start needed, none used;
+//  ceres:      bounded nonlinear least squares over the friction
+//              parameterisation above, warm-startable (the original solver).
+enum class MpcSolver { active_set, ceres };
+
 struct MpcSettings {
   int steps = 20;             // horizon length N
   double dt = 0.02;           // s
@@ -55,6 +63,7 @@ struct MpcSettings {
   double max_foot_speed = 5;  // m/s, bound on a swing foot's horizontal speed
   FrictionParameterization friction = FrictionParameterization::smooth;
   double function_tolerance = 1e-6;  // Ceres: stop when |delta cost| / cost falls below
+  MpcSolver solver = MpcSolver::active_set;
 
   static MpcSettings control() { return {}; }  // 20 x 0.02 s
   static MpcSettings rollout() {               // 6 x 0.1 s (the tree grid)
@@ -77,7 +86,7 @@ struct MpcSolution {
   MpcStatus status = MpcStatus::invalid_input;
   std::string message;                // why, when not ok
   double cost = 0;                    // J~ = sum_k of the weighted squared errors
-  int iterations = 0;
+  int iterations = 0;                 // Ceres iterations, or active-set steps
   std::chrono::nanoseconds solve_time{0};
   std::vector<BodyState> states;      // x_0 .. x_N (linear model prediction)
   std::vector<BodyInput> inputs;      // u_0 .. u_{N-1}

@@ -1,4 +1,5 @@
 #include "legged/mpc.hpp"
+#include "legged/active_set_qp.hpp"
 
 #include <ceres/ceres.h>
 
@@ -120,6 +121,8 @@ struct Mpc::Impl {
   double cost_offset = 0;             // ||M U + m||^2 = ||Lt U_a + q||^2 + cost_offset
   bool factor_ok = false;
   std::vector<double> candidate;
+  std::vector<QpConstraint> constraints;
+  ActiveSetQp qp;
   Eigen::VectorXd unconstrained, residual_scratch;
 
   class Cost : public ceres::CostFunction {
@@ -216,6 +219,8 @@ struct Mpc::Impl {
     h_next.setZero(nx);
     x0_vec.setZero(nx);
     U.setZero(N * nu);
+    constraints.reserve(static_cast<std::size_t>(N * L * 5));
+    qp.reserve(sqrt_rows, N * L * 5);
 
     cost = std::make_unique<Cost>(*this);
     ceres::Problem::Options po;
@@ -495,10 +500,58 @@ struct Mpc::Impl {
     return r.head(active).squaredNorm();
   }
 
+  // The QP over U_a directly: stance forces in the pyramid with f_z <= f_max,
+  // swing foot speeds in their box. Leaves U_a in `unconstrained`, theta
+  // set to match (for warm starts of the Ceres path).
+  QpStatus solve_qp() {
+    constraints.clear();
+    const double mu = robot.friction, f_max = robot.max_normal_force, v_max = settings.max_foot_speed;
+    for (std::size_t b = 0; b < active_offset.size(); ++b) {
+      const int o = active_offset[b];
+      if (block_is_force[b]) {
+        constraints.push_back({{o + 2, o}, {mu, -1.0}, 0.0});      // mu fz - fx >= 0
+        constraints.push_back({{o + 2, o}, {mu, 1.0}, 0.0});       // mu fz + fx >= 0
+        constraints.push_back({{o + 2, o + 1}, {mu, -1.0}, 0.0});
+        constraints.push_back({{o + 2, o + 1}, {mu, 1.0}, 0.0});
+        constraints.push_back({{o + 2, -1}, {-1.0, 0.0}, -f_max});  // fz <= f_max
+      } else {
+        for (int a = 0; a < 2; ++a) {
+          constraints.push_back({{o + a, -1}, {1.0, 0.0}, -v_max});
+          constraints.push_back({{o + a, -1}, {-1.0, 0.0}, -v_max});
+        }
+      }
+    }
+    auto ua = unconstrained.head(active);
+    const QpStatus st = qp.solve(Lt.topLeftCorner(active, active), g.head(active), constraints, ua);
+    for (std::size_t b = 0; b < active_offset.size(); ++b) {
+      const int o = active_offset[b];
+      double* t = &theta[b * block_stride];
+      if (block_is_force[b]) {
+        const double fz = ua[o + 2];
+        const double a = fz > 1e-12 ? ua[o] / (mu * fz) : 0.0, bb = fz > 1e-12 ? ua[o + 1] / (mu * fz) : 0.0;
+        map.force_variables(fz, a, bb, t);
+        map.velocity_variables(0.0, 0.0, t + force_block);
+      } else {
+        map.force_variables(0.0, 0.0, 0.0, t);
+        map.velocity_variables(ua[o], ua[o + 1], t + force_block);
+      }
+    }
+    return st;
+  }
+
+  // ||Lt U_a + q||^2 for U_a in `unconstrained`.
+  double cost_of_inputs() {
+    Eigen::VectorXd& r = residual_scratch;
+    r.head(active).noalias() = Lt.topLeftCorner(active, active).triangularView<Eigen::Upper>() * unconstrained.head(active);
+    r.head(active) += q.head(active);
+    return r.head(active).squaredNorm();
+  }
+
+  // The solution from U_a in `unconstrained` (and the variables theta).
   void extract(const BodyState& x0, MpcSolution& out) {
     // The square-root form loses ~1e-10 to rounding; a cost is never negative.
-    out.cost = std::max(0.0, cost_of(theta) + cost_offset);
-    // All inputs: the active ones (left in `unconstrained` by cost_of), zero elsewhere.
+    out.cost = std::max(0.0, cost_of_inputs() + cost_offset);
+    // All inputs: the active ones, zero elsewhere.
     U.setZero();
     for (int c = 0; c < active; ++c) U[active_column[static_cast<std::size_t>(c)]] = unconstrained[c];
     out.states.resize(static_cast<std::size_t>(N + 1));
@@ -581,6 +634,19 @@ void Mpc::solve(const BodyState& x0, const std::vector<ContactMode>& modes, cons
   s.modes = modes;
   s.condense(x0, reference);
   if (!s.factor_ok) return fail(MpcStatus::solver_failed, "the condensed problem is not finite or not positive definite");
+  if (s.settings.solver == MpcSolver::active_set) {
+    const QpStatus st = s.solve_qp();
+    out.iterations = s.qp.iterations();
+    if (st != QpStatus::optimal)
+      return fail(MpcStatus::solver_failed, st == QpStatus::infeasible        ? "active-set QP: infeasible"
+                                            : st == QpStatus::iteration_limit ? "active-set QP: iteration limit"
+                                                                              : "active-set QP: not finite");
+    s.extract(x0, out);
+    if (!std::isfinite(out.cost)) return fail(MpcStatus::solver_failed, "the solution is not finite");
+    out.status = MpcStatus::ok;
+    out.solve_time = std::chrono::steady_clock::now() - start;
+    return;
+  }
   s.initialize(reference, warm);
 
   ceres::Solver::Summary summary;
@@ -588,6 +654,7 @@ void Mpc::solve(const BodyState& x0, const std::vector<ContactMode>& modes, cons
   // MCTS_GAIT_MPC_DEBUG=1 prints Ceres' report of every solve (for tuning).
   if (debug_) std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
   out.iterations = static_cast<int>(summary.iterations.size());
+  s.cost_of(s.theta);  // U_a of the solver's variables into `unconstrained`
   s.extract(x0, out);
   const bool finite = std::isfinite(out.cost) && std::all_of(s.theta.begin(), s.theta.end(), [](double v) { return std::isfinite(v); });
   if (!finite) {

@@ -5,6 +5,7 @@
 
 #include "legged/gait.hpp"
 #include "legged/mpc.hpp"
+#include "mcts/rng.hpp"
 
 namespace {
 
@@ -135,3 +136,41 @@ TEST(Mpc, BadInputIsAStatusNotACrash) {
 }
 
 }  // namespace
+
+// The exact QP and Ceres solve the same problem: on random feasible
+// sequences from disturbed states the QP's plan obeys every constraint to
+// 1e-6 N and costs no more than Ceres' (which stops at a tolerance).
+TEST(Mpc, ActiveSetOptimumIsFeasibleAndNoWorseThanCeres) {
+  const auto robot = load("quadruped.ini");
+  MpcSettings qp_settings = MpcSettings::rollout(), ceres_settings = MpcSettings::rollout();
+  qp_settings.solver = MpcSolver::active_set;
+  ceres_settings.solver = MpcSolver::ceres;
+  ceres_settings.max_iterations = 200;
+  Mpc qp(robot, qp_settings), ceres(robot, ceres_settings);
+  mcts::Rng rng(99);
+  const MinSwingRule rule{0.2};
+  double worst_ratio = 0;
+  for (int c = 0; c < 40; ++c) {
+    BodyState x0 = standing_state(robot);
+    const double speed = 2.0 * rng.uniform01();
+    x0.velocity = Vec3(speed + 0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), 0.0);
+    x0.angular_velocity = Vec3(0.5 * (rng.uniform01() - 0.5), 0.5 * (rng.uniform01() - 0.5), 0.0);
+    const auto ref = make_reference(robot, x0, {speed, 0.0, 0.0}, 0.1, 6);
+    SwingClock clock = SwingClock::standing(4);
+    std::vector<ContactMode> seq, options;
+    for (int k = 0; k < 6; ++k) {
+      options.clear();
+      rule.feasible(clock, options);
+      seq.push_back(options[rng.uniform_index(options.size())]);
+      clock = clock.after(seq.back(), 0.1);
+    }
+    const auto a = qp.solve(x0, seq, ref);
+    const auto b = ceres.solve(x0, seq, ref);
+    ASSERT_EQ(a.status, MpcStatus::ok) << a.message;
+    ASSERT_TRUE(b.usable());
+    expect_constraints(robot, a, 1e-6);
+    EXPECT_LE(a.cost, b.cost * (1 + 1e-6) + 1e-6) << "case " << c;
+    worst_ratio = std::max(worst_ratio, b.cost / std::max(a.cost, 1e-9));
+  }
+  RecordProperty("ceres_over_qp_worst", std::to_string(worst_ratio));
+}

@@ -1,0 +1,56 @@
+// One closed-loop run: the ODE robot driven by legged::Controller at 1 kHz,
+// with a CSV log and the figures the `walk` example prints. Shared by the
+// `walk` executable, the closed-loop tests and the paper experiments.
+#pragma once
+
+#include <array>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "legged/controller.hpp"
+#include "sim/simulation.hpp"
+
+namespace sim {
+
+struct RunSettings {
+  legged::ControllerSettings controller;
+  SimSettings sim;
+  legged::VelocityCommand command;
+  double duration = 5.0;           // s of simulated time
+  double x = 0, y = 0, yaw = 0;    // start pose
+  std::string log_path;            // CSV, one row per ms; empty = no log
+  std::ostream* progress = nullptr;  // a line per `progress_every` s of simulated time, if set
+  double progress_every = 1.0;
+  bool stop_on_fall = true;        // end the run at the first fall
+};
+
+struct RunResult {
+  bool fell = false;
+  std::string fall_reason;
+  double sim_time = 0;             // s simulated
+  double wall_time = 0;            // s
+  double realtime = 0;             // sim_time / wall_time
+  double distance = 0;             // m, horizontal, start to end
+  // Mean velocity (displacement / time) over the settled part of the run,
+  // [min(1 s, T/2), T], in the heading frame of the command, against the
+  // command: |v_mean - v_cmd| (m/s); the mean forward speed alone.
+  double speed_error = 0;
+  double mean_forward_speed = 0;
+  double mean_yaw_rate = 0;        // rad/s over the settled part
+  double height_error_max = 0;     // m, max |trunk z - nominal| over the settled part
+  double mean_mpc_cost = 0;        // mean J~ of the MPC solves over the settled part
+  std::vector<double> plan_times;  // s, per plan
+  std::vector<double> mpc_times;   // s, per MPC solve
+  std::array<int, legged::max_legs> lift_offs{};  // per leg, over the whole run
+  std::uint64_t mpc_failures = 0, plan_failures = 0, events = 0;
+  std::vector<std::string> event_log;  // "t: what", the first 100
+};
+
+RunResult run(const legged::RobotModel& robot, const RunSettings& settings);
+
+double median(std::vector<double> v);
+// The last line `walk` prints.
+std::string summary_line(const RunResult& r);
+
+}  // namespace sim

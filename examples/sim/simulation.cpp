@@ -1,0 +1,343 @@
+#include "sim/simulation.hpp"
+
+#include <ode/ode.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdint>
+#include <mutex>
+
+namespace sim {
+namespace {
+
+using Mat3 = Eigen::Matrix3d;
+
+std::once_flag ode_init;
+
+Mat3 rot_x(double a) { return Eigen::AngleAxisd(a, Vec3::UnitX()).toRotationMatrix(); }
+Mat3 rot_y(double a) { return Eigen::AngleAxisd(a, Vec3::UnitY()).toRotationMatrix(); }
+
+void set_rotation(dBodyID b, const Mat3& r) {
+  dMatrix3 m;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) m[4 * i + j] = r(i, j);
+    m[4 * i + 3] = 0;
+  }
+  dBodySetRotation(b, m);
+}
+Mat3 rotation_of(dBodyID b) {
+  const dReal* m = dBodyGetRotation(b);
+  Mat3 r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = m[4 * i + j];
+  return r;
+}
+Vec3 vec(const dReal* v) { return {v[0], v[1], v[2]}; }
+
+// Geom tags (dGeomSetData): feet carry 1 + leg, other robot parts a negative code.
+constexpr std::intptr_t trunk_tag = -1;
+constexpr std::intptr_t knee_tag = -2;
+
+}  // namespace
+
+struct Simulation::Impl {
+  legged::RobotModel robot;
+  SimSettings settings;
+  dWorldID world = nullptr;
+  dSpaceID space = nullptr;
+  dGeomID ground = nullptr;
+  dJointGroupID contacts = nullptr;
+  dBodyID trunk = nullptr;
+  struct LegParts {
+    dBodyID hip = nullptr, upper = nullptr, lower = nullptr;
+    dJointID joint[3] = {nullptr, nullptr, nullptr};
+    dGeomID foot = nullptr, knee = nullptr;
+  };
+  std::array<LegParts, legged::max_legs> legs{};
+  std::array<double, 3> angle_sign{1.0, 1.0, 1.0};
+  legged::JointTorques torques{};
+  std::array<bool, legged::max_legs> foot_contact{};
+  double time = 0;
+  bool fallen = false;
+  std::string fall_reason;
+  double soft_erp = 0.2, soft_cfm = 1e-5;
+
+  void build(double x, double y, double yaw);
+  void place(const Vec3& p, const Mat3& r, const std::array<Vec3, legged::max_legs>& q);
+  static void near_callback(void* data, dGeomID a, dGeomID b);
+  void collide(dGeomID robot_geom, dGeomID other);
+};
+
+void Simulation::Impl::build(double x, double y, double yaw) {
+  const auto& r = robot;
+  const int n = r.leg_count();
+  world = dWorldCreate();
+  dWorldSetGravity(world, 0, 0, -r.gravity);
+  space = dSimpleSpaceCreate(nullptr);
+  ground = dCreatePlane(space, 0, 0, 1, 0);
+  contacts = dJointGroupCreate(0);
+  // ERP and CFM of a spring-damper contact (ODE manual, "Soft constraint").
+  const double h = settings.dt, k = settings.contact_stiffness, c = settings.contact_damping;
+  soft_erp = h * k / (h * k + c);
+  soft_cfm = 1.0 / (h * k + c);
+
+  const double leg_mass = 2 * settings.link_mass + settings.hip_mass;
+  const double trunk_mass = r.mass - n * leg_mass;
+  if (!(trunk_mass > 0.2 * r.mass))
+    throw SimError("link_mass: the legs (" + std::to_string(n * leg_mass) + " kg) leave the trunk too little of " +
+                   std::to_string(r.mass) + " kg");
+
+  // Build at q = 0 (legs straight down) high above the ground, so that every
+  // hinge's zero angle is the straight leg; then place the standing posture.
+  const Vec3 p0(0, 0, 2.0);
+  trunk = dBodyCreate(world);
+  dMass m;
+  dMassSetParameters(&m, trunk_mass, 0, 0, 0, r.inertia(0, 0), r.inertia(1, 1), r.inertia(2, 2), r.inertia(0, 1),
+                     r.inertia(0, 2), r.inertia(1, 2));
+  dBodySetMass(trunk, &m);
+  dBodySetPosition(trunk, p0.x(), p0.y(), p0.z());
+  dGeomID box = dCreateBox(space, r.body_size.x(), r.body_size.y(), r.body_size.z());
+  dGeomSetBody(box, trunk);
+  dGeomSetData(box, reinterpret_cast<void*>(trunk_tag));
+
+  const double l1 = r.upper_length, l2 = r.lower_length, link_radius = 0.015;
+  for (int i = 0; i < n; ++i) {
+    auto& leg = legs[static_cast<std::size_t>(i)];
+    const Vec3 hip = p0 + r.legs[static_cast<std::size_t>(i)].hip;
+    leg.hip = dBodyCreate(world);
+    dMassSetSphereTotal(&m, settings.hip_mass, 0.03);
+    dBodySetMass(leg.hip, &m);
+    dBodySetPosition(leg.hip, hip.x(), hip.y(), hip.z());
+    leg.upper = dBodyCreate(world);
+    dMassSetCapsuleTotal(&m, settings.link_mass, 3, link_radius, l1);
+    dBodySetMass(leg.upper, &m);
+    dBodySetPosition(leg.upper, hip.x(), hip.y(), hip.z() - l1 / 2);
+    leg.lower = dBodyCreate(world);
+    dMassSetCapsuleTotal(&m, settings.link_mass, 3, link_radius, l2);
+    dBodySetMass(leg.lower, &m);
+    dBodySetPosition(leg.lower, hip.x(), hip.y(), hip.z() - l1 - l2 / 2);
+
+    // Hinges: body 1 the child, body 2 the parent.
+    leg.joint[0] = dJointCreateHinge(world, nullptr);
+    dJointAttach(leg.joint[0], leg.hip, trunk);
+    dJointSetHingeAnchor(leg.joint[0], hip.x(), hip.y(), hip.z());
+    dJointSetHingeAxis(leg.joint[0], 1, 0, 0);
+    leg.joint[1] = dJointCreateHinge(world, nullptr);
+    dJointAttach(leg.joint[1], leg.upper, leg.hip);
+    dJointSetHingeAnchor(leg.joint[1], hip.x(), hip.y(), hip.z());
+    dJointSetHingeAxis(leg.joint[1], 0, 1, 0);
+    leg.joint[2] = dJointCreateHinge(world, nullptr);
+    dJointAttach(leg.joint[2], leg.lower, leg.upper);
+    dJointSetHingeAnchor(leg.joint[2], hip.x(), hip.y(), hip.z() - l1);
+    dJointSetHingeAxis(leg.joint[2], 0, 1, 0);
+
+    leg.foot = dCreateSphere(space, r.foot_radius);
+    dGeomSetBody(leg.foot, leg.lower);
+    dGeomSetOffsetPosition(leg.foot, 0, 0, -l2 / 2);
+    dGeomSetData(leg.foot, reinterpret_cast<void*>(static_cast<std::intptr_t>(1 + i)));
+    leg.knee = dCreateSphere(space, 0.025);
+    dGeomSetBody(leg.knee, leg.upper);
+    dGeomSetOffsetPosition(leg.knee, 0, 0, -l1 / 2);
+    dGeomSetData(leg.knee, reinterpret_cast<void*>(knee_tag));
+  }
+
+  // Which way ODE counts each hinge's angle against ours (child turning
+  // positively about the axis): read it off a known posture.
+  std::array<Vec3, legged::max_legs> probe{};
+  probe.fill(Vec3(0.1, 0.2, 0.3));
+  place(p0, Mat3::Identity(), probe);
+  for (int j = 0; j < 3; ++j) angle_sign[static_cast<std::size_t>(j)] = dJointGetHingeAngle(legs[0].joint[j]) * probe[0][j] > 0 ? 1.0 : -1.0;
+
+  // Standing: feet on the ground under the hips.
+  const Mat3 rot = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
+  const Vec3 p(x, y, r.nominal_height);
+  const legged::LegKinematics kin = legged::LegKinematics::of(r);
+  std::array<Vec3, legged::max_legs> q{};
+  for (int i = 0; i < n; ++i) {
+    const Vec3 foot_center_hip(0, 0, -(r.nominal_height - r.foot_radius));
+    if (!kin.inverse(foot_center_hip, q[static_cast<std::size_t>(i)]))
+      throw SimError("nominal_height: the feet cannot reach the ground");
+  }
+  place(p, rot, q);
+}
+
+void Simulation::Impl::place(const Vec3& p, const Mat3& rot, const std::array<Vec3, legged::max_legs>& q) {
+  const double l1 = robot.upper_length, l2 = robot.lower_length;
+  auto put = [](dBodyID b, const Vec3& at, const Mat3& r) {
+    dBodySetPosition(b, at.x(), at.y(), at.z());
+    set_rotation(b, r);
+    dBodySetLinearVel(b, 0, 0, 0);
+    dBodySetAngularVel(b, 0, 0, 0);
+  };
+  put(trunk, p, rot);
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    const auto& leg = legs[static_cast<std::size_t>(i)];
+    const Vec3& qi = q[static_cast<std::size_t>(i)];
+    const Vec3 hip = p + rot * robot.legs[static_cast<std::size_t>(i)].hip;
+    const Mat3 r_hip = rot * rot_x(qi[0]);
+    const Mat3 r_upper = r_hip * rot_y(qi[1]);
+    const Mat3 r_lower = r_hip * rot_y(qi[1] + qi[2]);
+    const Vec3 knee = hip + r_upper * Vec3(0, 0, -l1);
+    put(leg.hip, hip, r_hip);
+    put(leg.upper, hip + r_upper * Vec3(0, 0, -l1 / 2), r_upper);
+    put(leg.lower, knee + r_lower * Vec3(0, 0, -l2 / 2), r_lower);
+  }
+}
+
+void Simulation::Impl::near_callback(void* data, dGeomID a, dGeomID b) {
+  auto* self = static_cast<Impl*>(data);
+  if (a == self->ground) self->collide(b, a);
+  else if (b == self->ground) self->collide(a, b);
+  // robot-robot pairs are ignored: the legs may pass through each other
+}
+
+void Simulation::Impl::collide(dGeomID part, dGeomID other) {
+  constexpr int max_contacts = 4;
+  dContact c[max_contacts];
+  const int n = dCollide(part, other, max_contacts, &c[0].geom, sizeof(dContact));
+  if (n == 0) return;
+  const auto tag = reinterpret_cast<std::intptr_t>(dGeomGetData(part));
+  if (tag > 0) {
+    foot_contact[static_cast<std::size_t>(tag - 1)] = true;
+  } else if (!fallen) {
+    fallen = true;
+    fall_reason = std::string(tag == trunk_tag ? "the trunk" : "a knee") + " touched the ground at t = " +
+                  std::to_string(time) + " s";
+  }
+  for (int k = 0; k < n; ++k) {
+    auto& s = c[k].surface;
+    s.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
+    s.mu = robot.friction;
+    s.soft_erp = soft_erp;
+    s.soft_cfm = soft_cfm;
+    const double x = c[k].geom.pos[0], y = c[k].geom.pos[1];
+    if (settings.slippery && settings.slippery->contains(x, y)) s.mu = settings.slippery->friction;
+    if (settings.treadmills) {
+      // The part is body 1: the constraint drives its velocity along fdir1 to motion1.
+      s.mode |= dContactFDir1 | dContactMotion1;
+      c[k].fdir1[0] = 1;
+      c[k].fdir1[1] = 0;
+      c[k].fdir1[2] = 0;
+      c[k].fdir1[3] = 0;
+      s.motion1 = y > 0 ? settings.treadmills->left_speed : settings.treadmills->right_speed;
+    }
+    dJointID j = dJointCreateContact(world, contacts, &c[k]);
+    dJointAttach(j, dGeomGetBody(part), nullptr);
+  }
+}
+
+Simulation::Simulation(const legged::RobotModel& robot, const SimSettings& settings, double x, double y, double yaw)
+    : impl_(std::make_unique<Impl>()) {
+  if (!(settings.dt > 0 && settings.dt <= 0.01)) throw SimError("dt: must be in (0, 0.01] s");
+  if (!(settings.link_mass > 0) || !(settings.hip_mass > 0)) throw SimError("link_mass/hip_mass: must be > 0");
+  if (!(settings.contact_stiffness > 0) || !(settings.contact_damping >= 0))
+    throw SimError("contact_stiffness/contact_damping: must be > 0 / >= 0");
+  for (const auto& p : settings.pushes)
+    if (!(p.duration > 0) || !std::isfinite(p.start) || !p.force.allFinite())
+      throw SimError("push: duration must be > 0, start and force finite");
+  if (settings.slippery &&
+      !(settings.slippery->x_max > settings.slippery->x_min && settings.slippery->y_max > settings.slippery->y_min &&
+        settings.slippery->friction >= 0))
+    throw SimError("slippery patch: needs x_min < x_max, y_min < y_max and friction >= 0");
+  if (settings.treadmills && !(std::isfinite(settings.treadmills->left_speed) && std::isfinite(settings.treadmills->right_speed)))
+    throw SimError("treadmill: belt speeds must be finite");
+  std::call_once(ode_init, [] { dInitODE2(0); });
+  impl_->robot = robot;
+  impl_->settings = settings;
+  impl_->build(x, y, yaw);
+}
+
+Simulation::~Simulation() {
+  if (!impl_) return;
+  if (impl_->contacts) dJointGroupDestroy(impl_->contacts);
+  if (impl_->space) dSpaceDestroy(impl_->space);
+  if (impl_->world) dWorldDestroy(impl_->world);
+}
+
+void Simulation::set_torques(const legged::JointTorques& tau) {
+  const Vec3& lim = impl_->robot.max_joint_torque;
+  for (int i = 0; i < impl_->robot.leg_count(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    impl_->torques[k] = tau[k].allFinite() ? Vec3(tau[k].cwiseMax(-lim).cwiseMin(lim)) : Vec3::Zero();
+  }
+}
+
+void Simulation::step() {
+  auto& s = *impl_;
+  for (int i = 0; i < s.robot.leg_count(); ++i)
+    for (int j = 0; j < 3; ++j)
+      dJointAddHingeTorque(s.legs[static_cast<std::size_t>(i)].joint[j], s.torques[static_cast<std::size_t>(i)][j]);
+  const Vec3 f = push_force();
+  if (!f.isZero()) dBodyAddForce(s.trunk, f.x(), f.y(), f.z());
+  s.foot_contact.fill(false);
+  dSpaceCollide(s.space, &s, &Impl::near_callback);
+  dWorldStep(s.world, s.settings.dt);
+  dJointGroupEmpty(s.contacts);
+  s.time += s.settings.dt;
+  if (!s.fallen && rotation_of(s.trunk)(2, 2) < 0.5) {
+    s.fallen = true;
+    s.fall_reason = "the trunk tipped over 60 degrees at t = " + std::to_string(s.time) + " s";
+  }
+  const Vec3 p = vec(dBodyGetPosition(s.trunk));
+  if (!s.fallen && !p.allFinite()) {
+    s.fallen = true;
+    s.fall_reason = "the simulation diverged (NaN) at t = " + std::to_string(s.time) + " s";
+  }
+}
+
+double Simulation::time() const noexcept { return impl_->time; }
+bool Simulation::fallen() const noexcept { return impl_->fallen; }
+const std::string& Simulation::fall_reason() const noexcept { return impl_->fall_reason; }
+
+Vec3 Simulation::push_force() const {
+  Vec3 f = Vec3::Zero();
+  for (const auto& p : impl_->settings.pushes)
+    if (impl_->time >= p.start && impl_->time < p.start + p.duration) f += p.force;
+  return f;
+}
+
+legged::Measurement Simulation::measure() const {
+  const auto& s = *impl_;
+  legged::Measurement m;
+  m.time = s.time;
+  m.body.position = vec(dBodyGetPosition(s.trunk));
+  m.body.velocity = vec(dBodyGetLinearVel(s.trunk));
+  m.body.rotation = rotation_of(s.trunk);
+  m.body.angular_velocity = m.body.rotation.transpose() * vec(dBodyGetAngularVel(s.trunk));
+  for (int i = 0; i < s.robot.leg_count(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const auto& leg = s.legs[k];
+    m.body.feet.col(i) = vec(dGeomGetPosition(leg.foot)) - Vec3(0, 0, s.robot.foot_radius);
+    for (int j = 0; j < 3; ++j) {
+      const auto jj = static_cast<std::size_t>(j);
+      m.q[k][j] = s.angle_sign[jj] * dJointGetHingeAngle(leg.joint[j]);
+      m.qdot[k][j] = s.angle_sign[jj] * dJointGetHingeAngleRate(leg.joint[j]);
+    }
+    m.contact[k] = s.foot_contact[k];
+  }
+  return m;
+}
+
+void Simulation::set_posture(const Vec3& trunk_position, const Eigen::Matrix3d& trunk_rotation,
+                             const std::array<Vec3, legged::max_legs>& q) {
+  impl_->place(trunk_position, trunk_rotation, q);
+}
+
+double Simulation::total_mass() const {
+  dMass m;
+  double total = 0;
+  auto add = [&](dBodyID b) {
+    dBodyGetMass(b, &m);
+    total += m.mass;
+  };
+  add(impl_->trunk);
+  for (int i = 0; i < impl_->robot.leg_count(); ++i) {
+    const auto& leg = impl_->legs[static_cast<std::size_t>(i)];
+    add(leg.hip);
+    add(leg.upper);
+    add(leg.lower);
+  }
+  return total;
+}
+
+}  // namespace sim

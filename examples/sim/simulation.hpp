@@ -1,0 +1,98 @@
+// The ODE simulation of a legged robot built from a legged::RobotModel: a
+// trunk box, 3-DOF legs (hip ab/adduction, hip flexion, knee) with light
+// links, sphere feet, torque-controlled hinges, and the terrain features of
+// the paper's scenarios (pushes, two treadmills, a slippery patch). This is
+// the only code in the project that knows ODE.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "legged/controller.hpp"
+#include "legged/robot_model.hpp"
+
+namespace sim {
+
+using Vec3 = Eigen::Vector3d;
+
+// A force on the trunk's centre of mass, world frame, over [start, start + duration).
+struct Push {
+  double start = 1.0;     // s
+  double duration = 0.1;  // s
+  Vec3 force = Vec3::Zero();  // N
+};
+
+// Two belts along world x, split at y = 0: `left` under y > 0, `right` under
+// y <= 0. A belt speed is the ground surface's velocity along +x (m/s).
+struct Treadmills {
+  double left_speed = 0.0;
+  double right_speed = 0.0;
+};
+
+// A rectangle of the ground (world x, y) with its own friction coefficient.
+struct Patch {
+  double x_min = 0, x_max = 0, y_min = 0, y_max = 0;
+  double friction = 0.0;
+  [[nodiscard]] bool contains(double x, double y) const { return x >= x_min && x <= x_max && y >= y_min && y <= y_max; }
+};
+
+struct SimSettings {
+  double dt = 0.001;                  // s (1 kHz)
+  double link_mass = 0.15;            // kg per thigh and per shank; the trunk gets the rest of the config's mass
+  double hip_mass = 0.1;              // kg, the small body between the ab/ad and flexion hinges
+  double contact_stiffness = 1e5;     // N/m, ground contact (ODE's ERP/CFM are set from these)
+  double contact_damping = 1e3;       // N s/m
+  std::vector<Push> pushes;
+  std::optional<Treadmills> treadmills;
+  std::optional<Patch> slippery;
+};
+
+// Thrown for settings the simulation cannot run (names the field).
+class SimError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+class Simulation {
+ public:
+  // The robot standing at (x, y) with heading `yaw`, trunk at its nominal
+  // height, feet on the ground under the hips.
+  Simulation(const legged::RobotModel& robot, const SimSettings& settings, double x = 0, double y = 0, double yaw = 0);
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  // Joint torques (hip ab/ad, hip flexion, knee per leg), applied from the
+  // next step on; clamped to the config's limits.
+  void set_torques(const legged::JointTorques& tau);
+  // Advance one dt.
+  void step();
+
+  [[nodiscard]] double time() const noexcept;
+  // The true state (the paper's controller uses it; a real robot would put
+  // an estimator here): trunk pose and velocity, foot contact points, joint
+  // angles and rates, which feet touch the ground.
+  [[nodiscard]] legged::Measurement measure() const;
+  // Some body other than a foot has touched the ground (sticky), or the
+  // trunk has tipped over.
+  [[nodiscard]] bool fallen() const noexcept;
+  [[nodiscard]] const std::string& fall_reason() const noexcept;
+  // Joint angles the simulation reads for a posture it was set to (tests).
+  void set_posture(const Vec3& trunk_position, const Eigen::Matrix3d& trunk_rotation,
+                   const std::array<Vec3, legged::max_legs>& q);
+  // Mass of all bodies (trunk + links), kg.
+  [[nodiscard]] double total_mass() const;
+  // Trunk's applied external force this step (the active pushes), world, N.
+  [[nodiscard]] Vec3 push_force() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace sim

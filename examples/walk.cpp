@@ -1,0 +1,156 @@
+// walk: a legged robot from a config file walks in ODE on MCTS-planned or
+// fixed gaits. Writes a CSV log (and the events) into --out; exits 1 when the
+// robot fell, 2 for a bad option. The last line printed is the summary.
+#include <boost/program_options.hpp>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "sim/run.hpp"
+
+namespace po = boost::program_options;
+
+namespace {
+
+// "a:b:c..." -> numbers; throws naming the option.
+std::vector<double> numbers(const std::string& option, const std::string& text, std::size_t count) {
+  std::vector<double> v;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ':')) {
+    std::size_t used = 0;
+    double x = 0;
+    try {
+      x = std::stod(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != part.size() || part.empty() || !std::isfinite(x))
+      throw std::invalid_argument("--" + option + ": '" + part + "' is not a number");
+    v.push_back(x);
+  }
+  if (v.size() != count)
+    throw std::invalid_argument("--" + option + ": expected " + std::to_string(count) + " numbers separated by ':', got '" +
+                                text + "'");
+  return v;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  po::options_description desc(
+      "walk: a legged robot walks in ODE on MCTS-planned (or fixed) gaits\n"
+      "  walk --robot examples/config/tripod.ini --gait mcts --vx 0.5 --duration 5 --out runs/tripod\n"
+      "Options");
+  desc.add_options()
+      ("help,h", "show this help")
+      ("robot", po::value<std::string>()->default_value(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini"), "robot config (INI)")
+      ("gait", po::value<std::string>()->default_value("mcts"), "mcts, trot, pace, bound, walk, pronk or stand")
+      ("gait-period", po::value<double>()->default_value(0.5), "s, period of a fixed gait")
+      ("vx", po::value<double>()->default_value(0.5), "forward speed command, m/s (heading frame)")
+      ("vy", po::value<double>()->default_value(0.0), "lateral speed command, m/s")
+      ("yaw-rate", po::value<double>()->default_value(0.0), "turn rate command, rad/s")
+      ("duration", po::value<double>()->default_value(5.0), "simulated time, s")
+      ("seed", po::value<std::uint64_t>()->default_value(0), "seed of the planner's random rollouts")
+      ("out", po::value<std::string>()->default_value(""), "directory for log.csv and events.txt (none: no files)")
+      ("push", po::value<std::vector<std::string>>()->composing(),
+       "push on the trunk, start:duration:fx:fy (s, s, N, N, world frame); repeatable")
+      ("treadmill-left", po::value<double>(), "belt speed under the left side (y > 0), m/s along +x")
+      ("treadmill-right", po::value<double>(), "belt speed under the right side (y <= 0), m/s along +x")
+      ("slippery", po::value<std::string>(), "zero-friction patch x_min:x_max:y_min:y_max (m, world)")
+      ("slippery-friction", po::value<double>()->default_value(0.0), "friction coefficient of the patch")
+      ("plan-iterations", po::value<std::uint64_t>()->default_value(50), "MCTS iterations per plan")
+      ("plan-rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
+      ("plan-horizon", po::value<int>()->default_value(6), "tree steps of 0.1 s")
+      ("threads", po::value<std::size_t>()->default_value(1), "planner rollout threads")
+      ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5, answer = the tree's path")
+      ("quiet,q", po::bool_switch(), "no progress lines");
+  po::variables_map vm;
+  if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "walk", vm)) return *exit_code;
+
+  sim::RunSettings run;
+  legged::RobotModel robot;
+  try {
+    robot = legged::RobotModel::from_file(vm["robot"].as<std::string>());
+    auto& c = run.controller;
+    c.gait = vm["gait"].as<std::string>();
+    c.gait_period = vm["gait-period"].as<double>();
+    c.planner.search.seed = vm["seed"].as<std::uint64_t>();
+    c.planner.search.threads = vm["threads"].as<std::size_t>();
+    c.planner.search.rollouts_per_node = vm["plan-rollouts"].as<std::size_t>();
+    c.planner.budget.max_iterations = vm["plan-iterations"].as<std::uint64_t>();
+    c.planner.horizon = vm["plan-horizon"].as<int>();
+    if (c.planner.search.threads < 1 || c.planner.search.threads > 64) throw std::invalid_argument("--threads: must be in 1..64");
+    if (c.planner.search.rollouts_per_node < 1) throw std::invalid_argument("--plan-rollouts: must be >= 1");
+    if (c.planner.budget.max_iterations < 1) throw std::invalid_argument("--plan-iterations: must be >= 1");
+    if (c.planner.horizon < 5 || c.planner.horizon > legged::max_horizon)
+      throw std::invalid_argument("--plan-horizon: must be in 5.." + std::to_string(legged::max_horizon) +
+                                  " (a plan covers the 0.1 s until the next plan plus the MPC's 0.4 s)");
+    if (vm["paper"].as<bool>()) {
+      c.planner.search.normalize_exploration = false;
+      c.planner.answer_best_evaluated = false;
+    }
+    run.command = {vm["vx"].as<double>(), vm["vy"].as<double>(), vm["yaw-rate"].as<double>()};
+    if (!std::isfinite(run.command.vx) || !std::isfinite(run.command.vy) || !std::isfinite(run.command.yaw_rate) ||
+        std::abs(run.command.vx) > 5 || std::abs(run.command.vy) > 5 || std::abs(run.command.yaw_rate) > 5)
+      throw std::invalid_argument("--vx/--vy/--yaw-rate: must be finite and within +-5");
+    run.duration = vm["duration"].as<double>();
+    if (!(run.duration > 0) || run.duration > 3600) throw std::invalid_argument("--duration: must be in (0, 3600] s");
+    if (vm.count("push"))
+      for (const auto& p : vm["push"].as<std::vector<std::string>>()) {
+        const auto v = numbers("push", p, 4);
+        if (!(v[1] > 0)) throw std::invalid_argument("--push: the duration must be > 0 (got '" + p + "')");
+        run.sim.pushes.push_back({v[0], v[1], {v[2], v[3], 0.0}});
+      }
+    if (vm.count("treadmill-left") || vm.count("treadmill-right")) {
+      run.sim.treadmills = sim::Treadmills{vm.count("treadmill-left") ? vm["treadmill-left"].as<double>() : 0.0,
+                                           vm.count("treadmill-right") ? vm["treadmill-right"].as<double>() : 0.0};
+    }
+    if (vm.count("slippery")) {
+      const auto v = numbers("slippery", vm["slippery"].as<std::string>(), 4);
+      if (!(v[1] > v[0] && v[3] > v[2])) throw std::invalid_argument("--slippery: needs x_min < x_max and y_min < y_max");
+      const double mu = vm["slippery-friction"].as<double>();
+      if (!(mu >= 0)) throw std::invalid_argument("--slippery-friction: must be >= 0");
+      run.sim.slippery = sim::Patch{v[0], v[1], v[2], v[3], mu};
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "walk: " << e.what() << "\n";
+    return 2;
+  }
+
+  const std::string out = vm["out"].as<std::string>();
+  try {
+    if (!out.empty()) {
+      std::filesystem::create_directories(out);
+      run.log_path = out + "/log.csv";
+    }
+    if (!vm["quiet"].as<bool>()) run.progress = &std::cout;
+    std::cout << "walk: " << robot.name << " (" << robot.leg_count() << " legs), gait " << run.controller.gait
+              << ", command vx " << run.command.vx << " vy " << run.command.vy << " yaw rate " << run.command.yaw_rate
+              << ", " << run.duration << " s\n"
+              << std::flush;
+    const sim::RunResult r = sim::run(robot, run);
+    if (!out.empty()) {
+      std::ofstream events(out + "/events.txt");
+      for (const auto& e : r.event_log) events << e << "\n";
+      if (r.fell) events << "fell: " << r.fall_reason << "\n";
+    }
+    for (std::size_t i = 0; i < r.event_log.size() && i < 10; ++i) std::cout << "event " << r.event_log[i] << "\n";
+    if (r.fell) std::cout << "fell: " << r.fall_reason << "\n";
+    std::cout << "lift-offs per leg:";
+    for (int i = 0; i < robot.leg_count(); ++i)
+      std::cout << ' ' << robot.legs[static_cast<std::size_t>(i)].name << ' ' << r.lift_offs[static_cast<std::size_t>(i)];
+    std::cout << "  mean forward speed " << r.mean_forward_speed << " m/s  mean MPC cost " << r.mean_mpc_cost
+              << "  MPC failures " << r.mpc_failures << "  plan failures " << r.plan_failures << "\n";
+    if (!out.empty()) std::cout << "log: " << run.log_path << "\n";
+    std::cout << sim::summary_line(r) << std::endl;
+    return r.fell ? 1 : 0;
+  } catch (const std::exception& e) {
+    std::cerr << "walk: " << e.what() << "\n";
+    return 2;
+  }
+}

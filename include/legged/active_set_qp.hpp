@@ -1,0 +1,58 @@
+// A dense strictly convex QP solver, the dual active-set method of Goldfarb
+// and Idnani (Math. Programming 27, 1983), for the MPC's condensed problem:
+//
+//   min 1/2 x' H x + g' x   s.t.   c_i' x >= b_i,  i = 1..m,
+//
+// with H = U' U given by its upper Cholesky factor U (the MPC has it at hand)
+// and each constraint touching at most two variables (a friction-pyramid
+// face, a force or speed bound), stored sparsely. It starts from the
+// unconstrained minimum and adds violated constraints one at a time, keeping
+// the QR factors of the active normals in the metric of H, so every step
+// costs O(n^2) and the answer is the exact optimum (not an interior point
+// approximation). Workspace is sized once by reserve(); solve() then
+// allocates nothing.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace legged {
+
+struct QpConstraint {
+  int index[2] = {0, -1};        // variables (index[1] = -1: a one-variable constraint)
+  double coefficient[2] = {1.0, 0.0};
+  double bound = 0.0;            // c' x >= bound
+};
+
+enum class QpStatus { optimal, infeasible, iteration_limit, invalid };
+
+class ActiveSetQp {
+ public:
+  void reserve(int variables, int constraints);
+
+  // x: in/out (out: the optimum). U: n x n upper triangular with H = U'U.
+  QpStatus solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eigen::Ref<const Eigen::VectorXd>& g,
+                 const std::vector<QpConstraint>& constraints, Eigen::Ref<Eigen::VectorXd> x, int max_iterations = -1);
+
+  [[nodiscard]] int iterations() const noexcept { return iterations_; }
+  [[nodiscard]] int active_count() const noexcept { return q_; }
+  // Multiplier of constraint i at the optimum (0 if inactive).
+  [[nodiscard]] double multiplier(int i) const;
+
+ private:
+  [[nodiscard]] double dot(const QpConstraint& c, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+    double s = c.coefficient[0] * x[c.index[0]];
+    if (c.index[1] >= 0) s += c.coefficient[1] * x[c.index[1]];
+    return s;
+  }
+  void drop(int l, int n);
+
+  Eigen::MatrixXd J_, R_, Us_;
+  Eigen::VectorXd d_, z_, r_, u_, scale_;
+  std::vector<QpConstraint> scaled_;
+  std::vector<int> active_;
+  std::vector<char> is_active_;
+  int q_ = 0, iterations_ = 0;
+};
+
+}  // namespace legged
