@@ -23,4 +23,20 @@ if(MCTS_GAIT_BUILD_TESTS)
   set_tests_properties(examples.scheduling.help PROPERTIES PASS_REGULAR_EXPRESSION "--jobs")
   add_test(NAME examples.scheduling.bad_jobs COMMAND scheduling --jobs 99)
   set_tests_properties(examples.scheduling.bad_jobs PROPERTIES WILL_FAIL TRUE)
+  # walk: --help lists the options; each bad value is an error naming the option (exit 2).
+  add_test(NAME examples.walk.help COMMAND walk --help)
+  set_tests_properties(examples.walk.help PROPERTIES PASS_REGULAR_EXPRESSION "--treadmill-left")
+  foreach(bad "gait;gallop;--gait: unknown gait" "vx;nan;--vx" "duration;-1;--duration" "push;1:0.1:x:0;--push"
+              "push;1:0:10:0;--push" "slippery;1:0:0:1;--slippery" "plan-horizon;3;--plan-horizon"
+              "threads;0;--threads" "robot;/nonexistent.ini;nonexistent")
+    list(GET bad 0 option)
+    list(GET bad 1 value)
+    list(GET bad 2 expect)
+    add_test(NAME examples.walk.bad_${option}_${value} COMMAND walk --${option} ${value} --duration 0.1 -q)
+    set_tests_properties(examples.walk.bad_${option}_${value} PROPERTIES
+      PASS_REGULAR_EXPRESSION "${expect}" WILL_FAIL FALSE)
+  endforeach()
+  # A short stand: exits 0 and prints the summary line last.
+  add_test(NAME examples.walk.stand COMMAND walk --gait stand --vx 0 --duration 0.5 -q)
+  set_tests_properties(examples.walk.stand PROPERTIES PASS_REGULAR_EXPRESSION "distance [0-9.]+ m  speed error .* realtime [0-9.]+")
 endif()

@@ -1,6 +1,7 @@
 // walk: a legged robot from a config file walks in ODE on MCTS-planned or
 // fixed gaits. Writes a CSV log (and the events) into --out; exits 1 when the
 // robot fell, 2 for a bad option. The last line printed is the summary.
+#include <algorithm>
 #include <boost/program_options.hpp>
 #include <filesystem>
 #include <fstream>
@@ -67,6 +68,11 @@ int main(int argc, char** argv) {
       ("plan-rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
       ("plan-horizon", po::value<int>()->default_value(6), "tree steps of 0.1 s")
       ("threads", po::value<std::size_t>()->default_value(1), "planner rollout threads")
+      ("contact-cost", po::value<double>()->default_value(legged::PlannerSettings{}.contact_cost),
+       "R_c: cost per leg in the air per tree step")
+      ("max-reach", po::value<double>()->default_value(0.0),
+       "m, a stance foot's horizontal reach from its hip (0: from the leg geometry, < 0: no reach rule)")
+      ("no-tree-reuse", po::bool_switch(), "plan every time from a fresh tree")
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5, answer = the tree's path")
       ("quiet,q", po::bool_switch(), "no progress lines");
   po::variables_map vm;
@@ -78,6 +84,12 @@ int main(int argc, char** argv) {
     robot = legged::RobotModel::from_file(vm["robot"].as<std::string>());
     auto& c = run.controller;
     c.gait = vm["gait"].as<std::string>();
+    const auto& known = legged::FixedGait::names();
+    if (c.gait != "mcts" && std::find(known.begin(), known.end(), c.gait) == known.end()) {
+      std::string list = "mcts";
+      for (const auto& g : known) list += ", " + g;
+      throw std::invalid_argument("--gait: unknown gait '" + c.gait + "' (known: " + list + ")");
+    }
     c.gait_period = vm["gait-period"].as<double>();
     c.planner.search.seed = vm["seed"].as<std::uint64_t>();
     c.planner.search.threads = vm["threads"].as<std::size_t>();
@@ -90,6 +102,11 @@ int main(int argc, char** argv) {
     if (c.planner.horizon < 5 || c.planner.horizon > legged::max_horizon)
       throw std::invalid_argument("--plan-horizon: must be in 5.." + std::to_string(legged::max_horizon) +
                                   " (a plan covers the 0.1 s until the next plan plus the MPC's 0.4 s)");
+    c.planner.contact_cost = vm["contact-cost"].as<double>();
+    if (!(c.planner.contact_cost >= 0)) throw std::invalid_argument("--contact-cost: must be >= 0");
+    c.planner.max_reach = vm["max-reach"].as<double>();
+    if (!std::isfinite(c.planner.max_reach)) throw std::invalid_argument("--max-reach: must be finite");
+    c.planner.reuse_tree = !vm["no-tree-reuse"].as<bool>();
     if (vm["paper"].as<bool>()) {
       c.planner.search.normalize_exploration = false;
       c.planner.answer_best_evaluated = false;

@@ -20,8 +20,10 @@ case "${1:-}" in
   demo)
     scripts/install-deps.sh
     build release
-    step "demo: MCTS (UCB1 + negamax) plays Connect Four against a random player"
-    ./build/release/examples/connect_four --iterations 2000 --seed 1
+    step "demo: the quadruped walks 5 s at 1.5 m/s on MCTS-planned gaits (ODE)"
+    ./build/release/examples/walk --robot examples/config/quadruped.ini --gait mcts --vx 1.5 --duration 5 \
+      --out runs/quadruped
+    /usr/bin/python3 tools/plot_gait.py runs/quadruped/log.csv -o runs/quadruped/gait.png
     ;;
   test)
     scripts/install-deps.sh

@@ -66,3 +66,11 @@ legged_test(test_legged_gait_planner legged/test_gait_planner.cpp)
 legged_test(test_legged_leg_kinematics legged/test_leg_kinematics.cpp)
 legged_test(test_legged_leg_controller legged/test_leg_controller.cpp)
 legged_test(test_legged_active_set_qp legged/test_active_set_qp.cpp)
+
+# The ODE simulation and the closed loop (examples/sim).
+function(sim_test name)
+  legged_test(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE mcts_gait_sim)
+endfunction()
+sim_test(test_sim_simulation sim/test_simulation.cpp)
+sim_test(test_sim_closed_loop sim/test_closed_loop.cpp)

@@ -84,7 +84,8 @@ class Controller {
   Controller(const Controller&) = delete;
   Controller& operator=(const Controller&) = delete;
 
-  void set_command(const VelocityCommand& command) { command_ = command; }
+  // Throws std::invalid_argument for a non-finite command.
+  void set_command(const VelocityCommand& command);
   [[nodiscard]] const VelocityCommand& command() const noexcept { return command_; }
   // The command being tracked now (the user's, rate limited).
   [[nodiscard]] const VelocityCommand& tracked_command() const noexcept { return tracked_; }

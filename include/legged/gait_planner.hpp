@@ -32,7 +32,7 @@ struct PlannerSettings {
   int horizon = 6;                 // tree steps (paper: 6)
   double dt = 0.1;                 // s per tree step (paper: 0.1)
   double min_swing_time = 0.2;     // s (paper: 0.2)
-  double contact_cost = 100.0;     // R_c, per leg in the air per step (the paper gives no value; ours)
+  double contact_cost = 30.0;      // R_c, per leg in the air per step (the paper gives no value; ours, see docs/design-notes.md)
   MpcSettings mpc = MpcSettings::rollout();  // steps and dt are set from horizon and dt
   ReferenceSettings reference;
   // c = 1.5 and n_sim = 9 as Table I; c scales with the spread of the costs
@@ -53,6 +53,22 @@ struct PlannerSettings {
   // diluted by the exploration below it.
   bool answer_best_evaluated = true;
   double failed_solve_cost = 1e7;  // J of a sequence whose MPC failed (it must lose, not crash)
+  // Leg reach: a stance foot must stay within this horizontal distance (m)
+  // of its hip, at the end of every step (hips from the reference pose; a
+  // foot that lands goes to its reference foothold). The rigid-body model
+  // knows no leg workspace: without this the planner kept feet in stance
+  // 0.6 m behind their hips at 1 m/s (for the contact reward), and the robot
+  // fell. 0: 0.8 x the horizontal reach at the nominal height,
+  // sqrt((l1 + l2)^2 - (h - r)^2) (0.26 m for examples/config/quadruped.ini);
+  // negative: no reach rule (the paper's planner).
+  double max_reach = 0.0;
+  // Support: at least this many legs in stance at every step. 0: 2 for
+  // robots of 3 or more legs, 1 for a biped; negative: no rule (the
+  // paper's planner, which allows flight). The rigid-body MPC rates a body
+  // on one leg as merely expensive; our whole-body controller cannot hold it
+  // (measured: on one leg at 1 m/s the foot lost contact under the 250 N the
+  // MPC asked for, and the robot fell within 0.2 s).
+  int min_stance_legs = 0;
 };
 
 // A node of the search: the contact sequence chosen so far and the swing
@@ -62,6 +78,8 @@ struct GaitNode {
   std::array<ContactMode, sequence_ring> sequence{};
   std::uint32_t depth = 0;
   SwingClock clock;
+  // Where each stance foot stands (world x, y), for the reach rule.
+  std::array<std::array<double, 2>, max_legs> feet{};
 };
 
 // What one plan solves against: the measured state, its reference, and the
@@ -103,11 +121,24 @@ class GaitDomain {
   double evaluate(const std::vector<ContactMode>& sequence, std::size_t worker) const;
   [[nodiscard]] const PlannerSettings& settings() const noexcept { return settings_; }
   [[nodiscard]] int legs() const noexcept { return legs_; }
+  // The reach rule's distance (m; <= 0: off).
+  [[nodiscard]] double reach() const noexcept { return reach_; }
+  [[nodiscard]] int min_stance_legs() const noexcept { return min_stance_; }
+  // Whether `seq` (from the node `from`) obeys the domain's rules step by step.
+  [[nodiscard]] bool obeys_rules(State from, const std::vector<ContactMode>& seq) const;
+  // Whether leg `leg` may be in stance over the next step of `s` (landing
+  // now if it is in the air).
+  [[nodiscard]] bool reachable(const State& s, int leg) const;
+  // The root of a plan from the measured state and contact clock.
+  [[nodiscard]] State root(const BodyState& state, const SwingClock& clock) const;
 
  private:
   struct Workers;  // one Mpc (and scratch) per search thread
   PlannerSettings settings_;
   int legs_;
+  double reach_ = 0;
+  int min_stance_ = 0;
+  std::vector<Vec3> hips_;
   MinSwingRule rule_;
   std::shared_ptr<PlanContext> context_;
   std::shared_ptr<Workers> workers_;
@@ -144,8 +175,8 @@ class GaitPlanner {
 
  private:
   // Extend `sequence` (from `start`) to the horizon, every leg landing as
-  // soon as the minimum-swing rule allows.
-  void land_all(const SwingClock& start, std::vector<ContactMode>& sequence) const;
+  // soon as the domain's rules allow.
+  void land_all(GaitNode start, std::vector<ContactMode>& sequence) const;
 
   RobotModel robot_;
   PlannerSettings settings_;

@@ -47,6 +47,12 @@ Controller::Controller(const RobotModel& robot, ControllerSettings settings)
 
 Controller::~Controller() = default;
 
+void Controller::set_command(const VelocityCommand& command) {
+  if (!std::isfinite(command.vx) || !std::isfinite(command.vy) || !std::isfinite(command.yaw_rate))
+    throw std::invalid_argument("Controller::set_command: vx, vy and yaw_rate must be finite");
+  command_ = command;
+}
+
 ContactMode Controller::scheduled_mode(double t) const {
   const int n = robot_.leg_count();
   if (status_.safe_stance) return ContactMode::all_stance(n);

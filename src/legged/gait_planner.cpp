@@ -1,6 +1,8 @@
 #include "legged/gait_planner.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
 
 namespace legged {
@@ -38,6 +40,19 @@ GaitDomain::GaitDomain(const RobotModel& robot, const PlannerSettings& settings,
       rule_{settings_.min_swing_time},
       context_(std::move(context)),
       workers_(std::make_shared<Workers>()) {
+  for (const auto& leg : robot.legs) hips_.push_back(leg.hip);
+  if (settings_.max_reach > 0) {
+    reach_ = settings_.max_reach;
+  } else if (settings_.max_reach == 0) {
+    const double l = robot.upper_length + robot.lower_length, h = robot.nominal_height - robot.foot_radius;
+    reach_ = 0.8 * std::sqrt(std::max(l * l - h * h, 0.0));
+  } else {
+    reach_ = -1;
+  }
+  if (settings_.min_stance_legs > legs_)
+    throw std::invalid_argument("PlannerSettings::min_stance_legs: " + std::to_string(settings_.min_stance_legs) +
+                                " is more than the robot's " + std::to_string(legs_) + " legs");
+  min_stance_ = settings_.min_stance_legs == 0 ? (legs_ >= 3 ? 2 : 1) : std::max(settings_.min_stance_legs, 0);
   const std::size_t n = settings_.search.threads;
   for (std::size_t w = 0; w < n; ++w) {
     workers_->mpc.push_back(std::make_unique<Mpc>(robot, settings_.mpc));
@@ -49,9 +64,66 @@ GaitDomain::GaitDomain(const RobotModel& robot, const PlannerSettings& settings,
   }
 }
 
+bool GaitDomain::reachable(const State& s, int leg) const {
+  if (!(reach_ > 0)) return true;
+  const auto& steps = context_->reference.steps;
+  const auto k = static_cast<std::size_t>(s.depth - context_->root_depth);
+  if (k + 1 >= steps.size()) return true;
+  const auto i = static_cast<std::size_t>(leg);
+  double fx, fy;
+  if (s.clock.mode.stance(leg)) {
+    fx = s.feet[i][0];
+    fy = s.feet[i][1];
+  } else {
+    fx = steps[k].feet(0, leg);
+    fy = steps[k].feet(1, leg);
+  }
+  const StepReference& end = steps[k + 1];
+  const Vec3 hip = end.position + end.rotation * hips_[i];
+  return std::hypot(fx - hip.x(), fy - hip.y()) <= reach_;
+}
+
+GaitDomain::State GaitDomain::root(const BodyState& state, const SwingClock& clock) const {
+  State r;
+  r.depth = context_->root_depth;
+  r.clock = clock;
+  for (int i = 0; i < legs_; ++i) r.feet[static_cast<std::size_t>(i)] = {state.feet(0, i), state.feet(1, i)};
+  return r;
+}
+
 void GaitDomain::actions(const State& s, std::vector<Action>& out) const {
   if (s.depth >= context_->root_depth + static_cast<std::uint32_t>(settings_.horizon)) return;
-  rule_.feasible(s.clock, out);
+  const auto first = static_cast<std::ptrdiff_t>(out.size());
+  rule_.feasible(s.clock, out);  // never empty: all-swing is always allowed
+  // Keep the modes that pass `ok`, unless none does (then the rule gives way).
+  auto filter = [&](auto ok) {
+    const auto begin = out.begin() + first;
+    if (std::none_of(begin, out.end(), ok)) return;
+    out.erase(std::remove_if(begin, out.end(), [&](const ContactMode& m) { return !ok(m); }), out.end());
+  };
+  // Support first: the most legs down that the minimum swing allows, up to
+  // min_stance_legs (a rule that cannot be met is met as far as it can).
+  int most = 0;
+  for (auto it = out.begin() + first; it != out.end(); ++it) most = std::max(most, it->stance_count());
+  const int support = std::min(min_stance_, most);
+  filter([&](const ContactMode& m) { return m.stance_count() >= support; });
+  if (!(reach_ > 0)) return;
+  // Reach: legs that may not stand over this step.
+  unsigned blocked = 0;
+  for (int i = 0; i < legs_; ++i)
+    if (!reachable(s, i)) blocked |= 1u << i;
+  if (blocked != 0) filter([&](const ContactMode& m) { return (m.bits() & blocked) == 0; });
+}
+
+bool GaitDomain::obeys_rules(State from, const std::vector<ContactMode>& seq) const {
+  std::vector<ContactMode> options;
+  for (const auto& m : seq) {
+    options.clear();
+    actions(from, options);
+    if (std::find(options.begin(), options.end(), m) == options.end()) return false;
+    from = apply(from, m);
+  }
+  return true;
 }
 
 GaitDomain::State GaitDomain::apply(const State& s, const Action& a) const {
@@ -59,6 +131,11 @@ GaitDomain::State GaitDomain::apply(const State& s, const Action& a) const {
   n.sequence[s.depth % sequence_ring] = a;
   n.depth = s.depth + 1;
   n.clock = s.clock.after(a, settings_.dt);
+  const auto& steps = context_->reference.steps;
+  const auto k = static_cast<std::size_t>(s.depth - context_->root_depth);
+  for (int i = 0; i < legs_; ++i)
+    if (a.stance(i) && !s.clock.mode.stance(i) && k < steps.size())
+      n.feet[static_cast<std::size_t>(i)] = {steps[k].feet(0, i), steps[k].feet(1, i)};
   return n;
 }
 
@@ -67,13 +144,13 @@ double GaitDomain::rollout(const State& s, mcts::Rng& rng, std::size_t worker) c
   auto& options = workers_->options[worker];
   seq.clear();
   for (std::uint32_t k = context_->root_depth; k < s.depth; ++k) seq.push_back(s.sequence[k % sequence_ring]);
-  SwingClock clock = s.clock;
+  State cur = s;
   while (static_cast<int>(seq.size()) < settings_.horizon) {
     options.clear();
-    rule_.feasible(clock, options);
+    actions(cur, options);
     const ContactMode m = options[rng.uniform_index(options.size())];
     seq.push_back(m);
-    clock = clock.after(m, settings_.dt);
+    cur = apply(cur, m);
   }
   return evaluate(seq, worker);
 }
@@ -144,7 +221,8 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
   // A candidate that random rollouts almost never draw: every leg down as
   // soon as the minimum-swing rule allows (standing still, at 0 m/s).
   std::vector<ContactMode> landing;
-  land_all(clock, landing);
+  const GaitNode start_node = domain_.root(state, clock);
+  land_all(start_node, landing);
   domain_.evaluate(landing, 0);
 
   // Tree reuse: the previous plan's first step was executed if the robot is
@@ -158,17 +236,20 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
     r = search_.run(settings_.budget);
   } else {
     ctx.root_depth = 0;
-    GaitNode root;
-    root.clock = clock;
-    r = search_.run(root, settings_.budget);
+    r = search_.run(domain_.root(state, clock), settings_.budget);
   }
 
   plan.schedule.dt = settings_.dt;
   plan.schedule.modes = r.actions;  // cut short (deadline): completed by landing
-  land_all(clock, plan.schedule.modes);
+  const GaitNode root = domain_.root(state, clock);
+  land_all(root, plan.schedule.modes);
   plan.cost = domain_.evaluate(plan.schedule.modes, 0);
   plan.stats.tree_path_cost = plan.cost;
-  if (settings_.answer_best_evaluated && !ctx.best_sequence.empty() && ctx.best_cost < plan.cost) {
+  // A reused subtree was expanded against the previous plan's state: its
+  // path may break the rules from this one. The rollouts' sequences never do.
+  const bool path_ok = domain_.obeys_rules(root, plan.schedule.modes);
+  if (!ctx.best_sequence.empty() &&
+      (!path_ok || (settings_.answer_best_evaluated && ctx.best_cost < plan.cost))) {
     plan.schedule.modes = ctx.best_sequence;
     plan.cost = ctx.best_cost;
   }
@@ -185,18 +266,18 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
 
 double GaitPlanner::evaluate(const std::vector<ContactMode>& sequence) { return domain_.evaluate(sequence, 0); }
 
-void GaitPlanner::land_all(const SwingClock& start, std::vector<ContactMode>& sequence) const {
-  SwingClock c = start;
-  for (const auto& m : sequence) c = c.after(m, settings_.dt);
+void GaitPlanner::land_all(GaitNode node, std::vector<ContactMode>& sequence) const {
+  for (const auto& m : sequence) node = domain_.apply(node, m);
+  std::vector<ContactMode> options;
   while (static_cast<int>(sequence.size()) < settings_.horizon) {
-    ContactMode m = ContactMode::all_stance(robot_.leg_count());
-    for (int i = 0; i < robot_.leg_count(); ++i) {
-      const bool must_stay_up =
-          !c.mode.stance(i) && c.air_time[static_cast<std::size_t>(i)] + 1e-9 < settings_.min_swing_time;
-      if (must_stay_up) m = m.with(i, false);
-    }
+    // The allowed mode with the most legs down (the first of equals).
+    options.clear();
+    domain_.actions(node, options);
+    const ContactMode m = *std::max_element(options.begin(), options.end(), [](const ContactMode& a, const ContactMode& b) {
+      return a.stance_count() < b.stance_count();
+    });
     sequence.push_back(m);
-    c = c.after(m, settings_.dt);
+    node = domain_.apply(node, m);
   }
 }
 
@@ -210,13 +291,12 @@ EnumerationResult enumerate_optimum(const RobotModel& robot, const PlannerSettin
   GaitDomain domain(robot, s, ctx);
   make_reference(robot, state, command, domain.settings().dt, domain.settings().horizon, domain.settings().reference,
                  ctx->reference);
-  const MinSwingRule rule{domain.settings().min_swing_time};
   EnumerationResult best;
   best.cost = std::numeric_limits<double>::infinity();
   std::vector<ContactMode> seq;
   std::vector<std::vector<ContactMode>> options(static_cast<std::size_t>(domain.settings().horizon));
   // Depth-first over every feasible sequence.
-  auto dfs = [&](auto&& self, const SwingClock& c) -> void {
+  auto dfs = [&](auto&& self, const GaitNode& node) -> void {
     const auto depth = seq.size();
     if (static_cast<int>(depth) == domain.settings().horizon) {
       const double j = domain.evaluate(seq, 0);
@@ -229,15 +309,15 @@ EnumerationResult enumerate_optimum(const RobotModel& robot, const PlannerSettin
     }
     auto& opts = options[depth];
     opts.clear();
-    rule.feasible(c, opts);
+    domain.actions(node, opts);
     for (std::size_t o = 0; o < opts.size(); ++o) {
       const ContactMode m = options[depth][o];
       seq.push_back(m);
-      self(self, c.after(m, domain.settings().dt));
+      self(self, domain.apply(node, m));
       seq.pop_back();
     }
   };
-  dfs(dfs, clock);
+  dfs(dfs, domain.root(state, clock));
   best.time = std::chrono::steady_clock::now() - start;
   return best;
 }

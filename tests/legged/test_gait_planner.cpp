@@ -1,6 +1,8 @@
 // The MCTS gait planner against physics and against the exhaustive optimum.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "legged/gait.hpp"
 #include "legged/gait_planner.hpp"
 
@@ -59,7 +61,9 @@ TEST(GaitPlanner, SteppingBeatsStandingAndTrotAtSpeed) {
 // exhaustive optimum on most cases and close on the rest.
 TEST(GaitPlanner, ReachesTheEnumerationOptimumOnAShortHorizon) {
   const auto robot = load("quadruped.ini");
-  const PlannerSettings settings = small(2, 20, 9);
+  PlannerSettings settings = small(2, 20, 9);
+  settings.max_reach = -1;  // the minimum-swing rule alone: 81 sequences
+  settings.min_stance_legs = -1;
   int exact = 0;
   double ratio = 0;
   const std::vector<std::pair<double, double>> cases{{0.5, 0.0}, {1.0, 0.2}, {1.5, -0.3}, {2.0, 0.4}, {2.5, 0.0}};
@@ -78,6 +82,68 @@ TEST(GaitPlanner, ReachesTheEnumerationOptimumOnAShortHorizon) {
   }
   EXPECT_GE(exact, 4) << exact << " of " << cases.size() << " exact";
   EXPECT_LE(ratio, 1.05);
+}
+
+// The reach rule: no plan keeps a stance foot further than the reach from
+// its hip (hips on the reference pose) where reach and support can both be
+// met; it prunes the enumeration at speed and nothing when standing still.
+TEST(GaitPlanner, StanceFeetStayWithinReach) {
+  const auto robot = load("quadruped.ini");
+  for (double speed : {0.0, 0.5, 1.0}) {
+    PlannerSettings settings = small(3, 20, 3);
+    BodyState x = standing_state(robot);
+    x.velocity = Vec3(speed, 0, 0);
+    const VelocityCommand cmd{speed, 0, 0};
+    GaitPlanner planner(robot, settings);
+    const auto plan = planner.plan(x, SwingClock::standing(4), cmd);
+    // Replay the plan: feet stand where they landed (the reference foothold).
+    const auto ref = make_reference(robot, x, cmd, settings.dt, settings.horizon, settings.reference);
+    const double reach = 0.8 * std::sqrt(std::pow(robot.upper_length + robot.lower_length, 2) -
+                                         std::pow(robot.nominal_height - robot.foot_radius, 2));
+    Feet feet = x.feet;
+    ContactMode before = ContactMode::all_stance(4);
+    for (std::size_t k = 0; k < plan.schedule.modes.size(); ++k) {
+      const ContactMode m = plan.schedule.modes[k];
+      for (int i = 0; i < 4; ++i) {
+        if (!m.stance(i)) continue;
+        if (!before.stance(i)) feet.col(i) = ref.steps[k].feet.col(i);
+        const Vec3 hip = ref.steps[k + 1].position + ref.steps[k + 1].rotation * robot.legs[static_cast<std::size_t>(i)].hip;
+        EXPECT_LE((feet.col(i) - hip).head<2>().norm(), reach + 1e-9) << "speed " << speed << " step " << k << " leg " << i;
+      }
+      before = m;
+    }
+    PlannerSettings off = settings;
+    off.max_reach = -1;
+    const auto pruned = enumerate_optimum(robot, settings, x, SwingClock::standing(4), cmd);
+    const auto all = enumerate_optimum(robot, off, x, SwingClock::standing(4), cmd);
+    if (speed < 1.0) EXPECT_EQ(pruned.sequences, all.sequences);  // 0.15 m in 0.3 s: all in reach
+    else EXPECT_LT(pruned.sequences, all.sequences) << "speed " << speed;
+    EXPECT_GE(pruned.cost, all.cost - 1e-9) << "a rule can only remove sequences";
+  }
+}
+
+// Support: at least two legs down at every step of every plan and of every
+// enumerated sequence, even where the reach rule must give way for it (from
+// standing with the body already at 2.5 m/s, every foot is soon out of reach
+// while the lifted ones may not land yet).
+TEST(GaitPlanner, AtLeastTwoLegsCarryTheBody) {
+  for (const char* name : {"quadruped.ini", "tripod.ini"}) {
+    const auto robot = load(name);
+    const int n = robot.leg_count();
+    for (double speed : {0.5, 2.5}) {
+      const PlannerSettings settings = small(3, 20, 3);
+      BodyState x = standing_state(robot);
+      x.velocity = Vec3(speed, 0, 0);
+      GaitPlanner planner(robot, settings);
+      const auto plan = planner.plan(x, SwingClock::standing(n), {speed, 0, 0});
+      for (const auto& m : plan.schedule.modes) EXPECT_GE(m.stance_count(), 2) << name << " " << speed << ": " << m;
+      const auto best = enumerate_optimum(robot, settings, x, SwingClock::standing(n), {speed, 0, 0});
+      for (const auto& m : best.best) EXPECT_GE(m.stance_count(), 2) << name << " " << speed << ": " << m;
+    }
+  }
+  PlannerSettings too_many;
+  too_many.min_stance_legs = 5;
+  EXPECT_THROW(GaitPlanner(load("quadruped.ini"), too_many), std::invalid_argument);
 }
 
 TEST(GaitPlanner, SameSeedSamePlanForAnyThreadCount) {

@@ -1,0 +1,164 @@
+// The whole framework in ODE: the robots stand, trot, walk on MCTS-planned
+// gaits and recover from a push; the controller's fallbacks answer bad
+// settings and failures. Short runs: the suite must stay fast.
+#include <gtest/gtest.h>
+
+#include "sim/run.hpp"
+
+namespace {
+
+using legged::RobotModel;
+using legged::Vec3;
+
+RobotModel load(const char* name) { return RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR "/") + name); }
+
+// MCTS settings for the tests: the closed loop's default search, with a
+// budget cut to keep the suite fast (see docs/results.md for the figures).
+sim::RunSettings mcts_run(double vx, double duration) {
+  sim::RunSettings run;
+  run.controller.gait = "mcts";
+  run.controller.planner.budget.max_iterations = 50;
+  run.controller.planner.search.rollouts_per_node = 1;
+  run.command.vx = vx;
+  run.duration = duration;
+  return run;
+}
+
+TEST(ClosedLoop, StandsThreeSecondsAtItsHeight) {
+  const auto robot = load("quadruped.ini");
+  sim::RunSettings run;
+  run.controller.gait = "stand";
+  run.duration = 3.0;
+  const auto r = sim::run(robot, run);
+  ASSERT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_LT(r.height_error_max, 0.02);
+  EXPECT_LT(r.distance, 0.05);
+}
+
+TEST(ClosedLoop, TrotsAtHalfAMeterPerSecond) {
+  const auto robot = load("quadruped.ini");
+  sim::RunSettings run;
+  run.controller.gait = "trot";
+  run.command.vx = 0.5;
+  run.duration = 3.0;
+  const auto r = sim::run(robot, run);
+  ASSERT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_NEAR(r.mean_forward_speed, 0.5, 0.1);
+  EXPECT_EQ(r.mpc_failures, 0u);
+  // A trot lifts every leg about once per period (0.5 s): 6 in 3 s.
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.lift_offs[static_cast<std::size_t>(i)], 6, 1) << "leg " << i;
+}
+
+TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecond) {
+  const auto robot = load("quadruped.ini");
+  const auto r = sim::run(robot, mcts_run(1.0, 2.0));
+  ASSERT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.plan_times.size(), 20u);  // 10 Hz
+  EXPECT_GT(r.distance, 0.8);
+  // It steps: every leg lifts at least twice.
+  for (int i = 0; i < 4; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 2) << "leg " << i;
+}
+
+TEST(ClosedLoop, TripodWalksOnMctsGaits) {
+  const auto robot = load("tripod.ini");
+  const auto r = sim::run(robot, mcts_run(0.5, 2.0));
+  ASSERT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_GT(r.distance, 0.4);
+  for (int i = 0; i < 3; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 1) << "leg " << i;
+}
+
+TEST(ClosedLoop, TrotRecoversFromASidewaysPush) {
+  const auto robot = load("quadruped.ini");
+  sim::RunSettings run;
+  run.controller.gait = "trot";
+  run.command.vx = 0.5;
+  run.duration = 4.0;
+  run.sim.pushes.push_back({1.5, 0.1, Vec3(0, 80, 0)});  // 8 N s sideways
+  const auto r = sim::run(robot, run);
+  ASSERT_FALSE(r.fell) << r.fall_reason;
+  // Recovered: back at the commanded speed over the run's settled part.
+  EXPECT_NEAR(r.mean_forward_speed, 0.5, 0.15);
+}
+
+TEST(ClosedLoop, BadControllerSettingsNameTheSetting) {
+  const auto robot = load("quadruped.ini");
+  auto message = [&](legged::ControllerSettings s) {
+    try {
+      legged::Controller c(robot, s);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no exception");
+  };
+  legged::ControllerSettings s;
+  s.gait = "gallop";
+  EXPECT_NE(message(s).find("gallop"), std::string::npos);
+  s = {};
+  s.planner.dt = 0.03;
+  EXPECT_NE(message(s).find("planner.dt"), std::string::npos);
+  s = {};
+  s.planner.horizon = 3;
+  EXPECT_NE(message(s).find("planner.horizon"), std::string::npos);
+  s = {};
+  s.max_acceleration = 0;
+  EXPECT_NE(message(s).find("max_acceleration"), std::string::npos);
+}
+
+TEST(ClosedLoop, ANanMeasurementGivesZeroTorquesAndSaysSo) {
+  const auto robot = load("quadruped.ini");
+  legged::ControllerSettings s;
+  s.gait = "stand";
+  legged::Controller c(robot, s);
+  legged::Measurement m;
+  m.body = legged::standing_state(robot);
+  m.body.velocity.x() = std::nan("");
+  legged::JointTorques tau;
+  tau.fill(Vec3::Ones());
+  c.update(m, tau);
+  for (const auto& t : tau) EXPECT_EQ(t.norm(), 0.0);
+  EXPECT_NE(c.status().event.find("not finite"), std::string::npos);
+}
+
+// A state the MPC cannot solve (a velocity of 1e200 m/s overflows its
+// cost): the controller bridges with the last good solution for
+// max_mpc_failures solves, then stands in the safe stance, and says so.
+TEST(ClosedLoop, FailedMpcSolvesFallBackToTheLastGoodSolutionThenSafeStance) {
+  const auto robot = load("quadruped.ini");
+  legged::ControllerSettings s;
+  s.gait = "trot";
+  s.max_mpc_failures = 3;
+  legged::Controller c(robot, s);
+  legged::Measurement m;
+  m.body = legged::standing_state(robot);
+  legged::JointTorques tau;
+  c.update(m, tau);
+  ASSERT_TRUE(c.mpc_solution().usable());
+  std::vector<std::string> events;
+  for (int k = 1; k <= 5; ++k) {
+    m.time = 0.02 * k;
+    m.body.velocity.x() = 1e200;
+    c.update(m, tau);
+    ASSERT_TRUE(c.status().solved);
+    EXPECT_FALSE(c.mpc_solution().usable());
+    events.push_back(c.status().event);
+    for (const auto& t : tau) EXPECT_TRUE(t.allFinite());
+  }
+  for (int k = 0; k < 3; ++k) EXPECT_NE(events[static_cast<std::size_t>(k)].find("last good solution"), std::string::npos) << events[static_cast<std::size_t>(k)];
+  EXPECT_NE(events[3].find("safe stance"), std::string::npos) << events[3];
+  EXPECT_TRUE(c.status().safe_stance);
+  EXPECT_EQ(c.status().mode, legged::ContactMode::all_stance(4));
+  EXPECT_EQ(c.status().mpc_failures, 5u);
+  // In the safe stance with no good solution, the legs share the weight.
+  EXPECT_NEAR(c.status().forces.row(2).sum(), robot.weight(), 1e-9);
+}
+
+TEST(ClosedLoop, ANonFiniteCommandIsRejected) {
+  const auto robot = load("quadruped.ini");
+  legged::ControllerSettings s;
+  s.gait = "stand";
+  legged::Controller c(robot, s);
+  EXPECT_THROW(c.set_command({std::nan(""), 0, 0}), std::invalid_argument);
+  EXPECT_THROW(c.set_command({0, 0, INFINITY}), std::invalid_argument);
+}
+
+}  // namespace
