@@ -62,6 +62,17 @@ struct Simulation::Impl {
   std::string fall_reason;
   double soft_erp = 0.2, soft_cfm = 1e-5;
 
+  Impl() = default;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
+  // Here, not in ~Simulation: a constructor that throws after the world
+  // exists must free it too.
+  ~Impl() {
+    if (contacts) dJointGroupDestroy(contacts);
+    if (space) dSpaceDestroy(space);
+    if (world) dWorldDestroy(world);
+  }
+
   void build(double x, double y, double yaw);
   void place(const Vec3& p, const Mat3& r, const std::array<Vec3, legged::max_legs>& q);
   static void near_callback(void* data, dGeomID a, dGeomID b);
@@ -247,12 +258,7 @@ Simulation::Simulation(const legged::RobotModel& robot, const SimSettings& setti
   impl_->build(x, y, yaw);
 }
 
-Simulation::~Simulation() {
-  if (!impl_) return;
-  if (impl_->contacts) dJointGroupDestroy(impl_->contacts);
-  if (impl_->space) dSpaceDestroy(impl_->space);
-  if (impl_->world) dWorldDestroy(impl_->world);
-}
+Simulation::~Simulation() = default;
 
 void Simulation::set_torques(const legged::JointTorques& tau) {
   const Vec3& lim = impl_->robot.max_joint_torque;
