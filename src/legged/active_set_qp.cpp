@@ -100,17 +100,21 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
     if (c.index[1] >= 0) c.coefficient[1] *= D[c.index[1]];
     scaled_[static_cast<std::size_t>(i)] = c;
   }
-  // J = (U D)^-1 (so that J J' = (D H D)^-1), y = -(D H D)^-1 D g.
+  // y = -(D H D)^-1 D g by two triangular solves with Us = U D. J = Us^-1
+  // (so that J J' = (D H D)^-1) is formed only when a constraint is
+  // violated: O(n^3), and on the control grid the unconstrained optimum is
+  // often feasible already.
   auto J = J_.topLeftCorner(n, n);
-  J.setIdentity();
   auto Us = Us_.topLeftCorner(n, n);
   Us.triangularView<Eigen::Upper>() = U * D.asDiagonal();
-  Us.triangularView<Eigen::Upper>().solveInPlace(J);
   auto d = d_.head(n);
   auto z = z_.head(n);
-  d.noalias() = J.transpose() * D.cwiseProduct(g);
-  x.noalias() = -J * d;
+  d = D.cwiseProduct(g);
+  Us.triangularView<Eigen::Upper>().transpose().solveInPlace(d);
+  x = -d;
+  Us.triangularView<Eigen::Upper>().solveInPlace(x);
   if (!x.allFinite()) return QpStatus::invalid;
+  bool have_j = false;
   const std::vector<QpConstraint>& cs = scaled_;
 
   // Scale of the slack test: the largest bound.
@@ -135,8 +139,11 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
         p = i;
       }
     }
-    if (p < 0) {
-      return finish(QpStatus::optimal);
+    if (p < 0) return finish(QpStatus::optimal);
+    if (!have_j) {
+      J.setIdentity();
+      Us.triangularView<Eigen::Upper>().solveInPlace(J);
+      have_j = true;
     }
     const QpConstraint& np = cs[static_cast<std::size_t>(p)];
     u_[q_] = 0.0;
