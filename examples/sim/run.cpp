@@ -48,7 +48,8 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
 
   RunResult r;
   const auto steps = static_cast<long>(std::llround(settings.duration / settings.sim.dt));
-  const double settle = std::min(1.0, settings.duration / 2);
+  const double settle = settings.measure_from >= 0 ? std::min(settings.measure_from, settings.duration)
+                                                   : std::min(1.0, settings.duration / 2);
   const auto wall0 = std::chrono::steady_clock::now();
   legged::JointTorques tau{};
   legged::Measurement m = sim.measure();
@@ -66,7 +67,10 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
     controller.update(m, tau);
     const auto& st = controller.status();
     if (st.planned) r.plan_times.push_back(st.plan_time);
-    if (st.solved) r.mpc_times.push_back(st.mpc_time);
+    if (st.solved) {
+      r.mpc_times.push_back(st.mpc_time);
+      r.modes.push_back(st.mode);
+    }
     if (!st.event.empty()) {
       ++r.events;
       if (r.event_log.size() < 100) {
@@ -154,6 +158,19 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   r.mpc_failures = st.mpc_failures;
   r.plan_failures = st.plan_failures;
   return r;
+}
+
+int limit_cycle_period(const std::vector<legged::ContactMode>& modes, double dt, double window, double max_period) {
+  const auto w = static_cast<std::size_t>(std::llround(window / dt));
+  const auto pmax = static_cast<std::size_t>(std::llround(max_period / dt));
+  if (modes.size() < w + pmax || w == 0) return 0;
+  const std::size_t first = modes.size() - w;
+  for (std::size_t p = 1; p <= pmax; ++p) {
+    bool same = true;
+    for (std::size_t t = first; t < modes.size() && same; ++t) same = modes[t] == modes[t - p];
+    if (same) return static_cast<int>(p);
+  }
+  return 0;
 }
 
 std::string summary_line(const RunResult& r) {

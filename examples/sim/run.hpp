@@ -23,6 +23,8 @@ struct RunSettings {
   std::ostream* progress = nullptr;  // a line per `progress_every` s of simulated time, if set
   double progress_every = 1.0;
   bool stop_on_fall = true;        // end the run at the first fall
+  // Start of the window the means are taken over (s); negative: min(1 s, T/2).
+  double measure_from = -1;
 };
 
 struct RunResult {
@@ -33,7 +35,7 @@ struct RunResult {
   double realtime = 0;             // sim_time / wall_time
   double distance = 0;             // m, horizontal, start to end
   // Mean velocity (displacement / time) over the settled part of the run,
-  // [min(1 s, T/2), T], in the heading frame of the command, against the
+  // [measure_from, T] (default min(1 s, T/2)), in the heading frame of the command, against the
   // command: |v_mean - v_cmd| (m/s); the mean forward speed alone.
   double speed_error = 0;
   double mean_forward_speed = 0;
@@ -45,7 +47,13 @@ struct RunResult {
   std::array<int, legged::max_legs> lift_offs{};  // per leg, over the whole run
   std::uint64_t mpc_failures = 0, plan_failures = 0, events = 0;
   std::vector<std::string> event_log;  // "t: what", the first 100
+  std::vector<legged::ContactMode> modes;  // the mode executed at each MPC solve (every 0.02 s)
 };
+
+// The period of the executed contact pattern over the last `window` seconds
+// of `modes` (sampled every `dt`): the smallest P (in samples, up to
+// max_period) with modes[t] == modes[t - P] over the window, or 0 if none.
+int limit_cycle_period(const std::vector<legged::ContactMode>& modes, double dt, double window, double max_period);
 
 RunResult run(const legged::RobotModel& robot, const RunSettings& settings);
 

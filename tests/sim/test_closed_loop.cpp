@@ -3,6 +3,7 @@
 // settings and failures. Short runs: the suite must stay fast.
 #include <gtest/gtest.h>
 
+#include "mcts/rng.hpp"
 #include "sim/run.hpp"
 
 namespace {
@@ -47,6 +48,14 @@ TEST(ClosedLoop, TrotsAtHalfAMeterPerSecond) {
   EXPECT_EQ(r.mpc_failures, 0u);
   // A trot lifts every leg about once per period (0.5 s): 6 in 3 s.
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.lift_offs[static_cast<std::size_t>(i)], 6, 1) << "leg " << i;
+  // ... and the limit-cycle detector finds that period in what it executed.
+  ASSERT_EQ(r.modes.size(), 150u);  // a mode per MPC solve, 50 Hz
+  EXPECT_EQ(sim::limit_cycle_period(r.modes, 0.02, 1.0, 2.0), 25);  // 25 x 0.02 s
+  // A pattern that never repeats within the lag has no period.
+  std::vector<legged::ContactMode> noise;
+  mcts::Rng rng(5);
+  for (unsigned k = 0; k < 200; ++k) noise.push_back({static_cast<std::uint8_t>(rng.uniform_index(16)), 4});
+  EXPECT_EQ(sim::limit_cycle_period(noise, 0.02, 1.0, 1.0), 0);
 }
 
 TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecond) {

@@ -1,0 +1,352 @@
+// experiments: the paper's closed-loop experiments in ODE (issue 6), as
+// seeded case lists that split across machines.
+//
+//   experiments run cost-vs-speed --csv out.csv            # all cases here
+//   experiments run cost-vs-speed --shard 2/8 --csv s2.csv # every 8th case, from the 2nd
+//   experiments merge --out all.csv s1.csv ... s8.csv      # = the single-machine CSV
+//
+// A case is a pure function of its parameters (the simulation and the planner
+// are deterministic for a seed), so the merged shards equal one run except
+// for the wall-clock columns (plan_ms, mpc_ms, realtime).
+#include <algorithm>
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <numbers>
+
+#include "mcts/rng.hpp"
+#include "sim/run.hpp"
+
+namespace po = boost::program_options;
+
+namespace {
+
+struct Case {
+  int id = 0;
+  std::string experiment;
+  std::string robot = "quadruped.ini";  // in examples/config
+  std::string param;                    // what varies besides gait and speed (a push level, a scenario)
+  std::uint64_t seed = 1;
+  sim::RunSettings run;
+};
+
+const char* header =
+    "id,experiment,robot,gait,speed,param,seed,fell,mean_mpc_cost,speed_error,mean_forward_speed,distance,"
+    "period_s,lift_offs,plan_ms,mpc_ms,realtime";
+
+double ramp_time(double v) { return std::abs(v) / legged::ControllerSettings{}.max_acceleration; }
+
+Case make_case(const std::string& experiment, const std::string& gait, double speed, std::uint64_t seed,
+               double duration) {
+  Case c;
+  c.experiment = experiment;
+  c.seed = seed;
+  c.run.controller.gait = gait;
+  c.run.controller.planner.search.seed = seed;
+  c.run.command.vx = speed;
+  c.run.duration = duration;
+  return c;
+}
+
+const std::vector<std::string> all_gaits{"mcts", "trot", "pace", "bound"};
+
+// 1. Gait cost over speed (the paper's "cost comparison of MCTS with
+// predefined gaits"): the mean MPC running cost over 3 s of steady walking
+// (after the command ramp and 1 s), MCTS against trot, pace and bound.
+void cost_vs_speed(bool quick, std::vector<Case>& out) {
+  const std::vector<double> speeds = quick ? std::vector<double>{1.0} : std::vector<double>{1.0, 1.5, 2.0, 2.5, 3.0};
+  const std::vector<std::string> gaits = quick ? std::vector<std::string>{"mcts", "trot"} : all_gaits;
+  const std::vector<std::uint64_t> seeds = quick ? std::vector<std::uint64_t>{1} : std::vector<std::uint64_t>{1, 2, 3};
+  const double window = quick ? 1.0 : 3.0;
+  for (double v : speeds)
+    for (const auto& g : gaits)
+      for (std::uint64_t s : (g == "mcts" ? seeds : std::vector<std::uint64_t>{1})) {
+        const double settle = ramp_time(v) + 1.0;
+        Case c = make_case("cost-vs-speed", g, v, s, settle + window);
+        c.run.measure_from = settle;
+        out.push_back(std::move(c));
+      }
+}
+
+// 2. Robustness (the paper's "fraction of failed simulations at a defined
+// force magnitude"): three pushes of 0.2 s at about t = 2, 3.5 and 5 s, each
+// in a random direction averaging 90 degrees from the motion (normal, sd 30
+// degrees, random side), at 0.5 and 1.5 m/s; a failure is a fall.
+int push_trials = 250;  // --trials
+
+void push_robustness(bool quick, std::vector<Case>& out) {
+  const std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.5};
+  const std::vector<std::string> gaits = quick ? std::vector<std::string>{"mcts"} : all_gaits;
+  const std::vector<double> forces = quick ? std::vector<double>{100} : std::vector<double>{50, 100, 150, 200};
+  const int trials = quick ? 1 : push_trials;
+  for (double v : speeds)
+    for (const auto& g : gaits)
+      for (double f : forces)
+        for (int t = 0; t < trials; ++t) {
+          const auto seed = static_cast<std::uint64_t>(1000 * f + t);
+          Case c = make_case("push-robustness", g, v, seed, quick ? 3.0 : 6.5);
+          mcts::Rng rng(seed);
+          for (double at : quick ? std::vector<double>{1.0, 1.8, 2.6} : std::vector<double>{2.0, 3.5, 5.0}) {
+            // Box-Muller for the angle's normal draw.
+            const double u1 = std::max(rng.uniform01(), 1e-12), u2 = rng.uniform01();
+            const double z = std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
+            const double side = rng.uniform01() < 0.5 ? -1.0 : 1.0;
+            const double angle = side * (std::numbers::pi / 2 + z * std::numbers::pi / 6);
+            const double start = at + 0.3 * (rng.uniform01() - 0.5);
+            c.run.sim.pushes.push_back({start, 0.2, {f * std::cos(angle), f * std::sin(angle), 0.0}});
+          }
+          std::ostringstream p;
+          p << f << "N";
+          c.param = p.str();
+          out.push_back(std::move(c));
+        }
+}
+
+// 3. Limit cycle: MCTS at 1.5 m/s replanning every 0.1 s; the period of the
+// executed contact pattern over the last 4 s of 10 s (0: none found up to 2 s).
+void limit_cycle(bool quick, std::vector<Case>& out) {
+  const std::vector<std::uint64_t> seeds = quick ? std::vector<std::uint64_t>{1} : std::vector<std::uint64_t>{1, 2, 3, 4, 5};
+  for (std::uint64_t s : seeds) out.push_back(make_case("limit-cycle", "mcts", 1.5, s, quick ? 4.0 : 10.0));
+  if (!quick) out.push_back(make_case("limit-cycle", "trot", 1.5, 1, 10.0));  // a known period: 0.5 s
+}
+
+// 4. Terrain: spinning at 1 rad/s with the left belt at 0.2 m/s and the right
+// one still; standing with the front-left foot on a frictionless patch and a
+// 40 N sideways push. Scored by the trunk's drift (distance from the start)
+// and falls; MCTS against trot (and stand on the patch).
+void terrain(bool quick, std::vector<Case>& out) {
+  const std::vector<std::uint64_t> seeds = quick ? std::vector<std::uint64_t>{1} : std::vector<std::uint64_t>{1, 2, 3};
+  const std::vector<std::string> spinners = quick ? std::vector<std::string>{"mcts"} : std::vector<std::string>{"mcts", "trot"};
+  const std::vector<std::string> standers =
+      quick ? std::vector<std::string>{"mcts"} : std::vector<std::string>{"mcts", "trot", "stand"};
+  for (const auto& g : spinners)
+    for (std::uint64_t s : (g == "mcts" ? seeds : std::vector<std::uint64_t>{1})) {
+      Case c = make_case("terrain", g, 0.0, s, quick ? 2.0 : 5.0);
+      c.run.command.yaw_rate = 1.0;
+      c.run.sim.treadmills = sim::Treadmills{0.2, 0.0};
+      c.param = "spin-treadmill";
+      out.push_back(std::move(c));
+    }
+  for (const auto& g : standers)
+    for (std::uint64_t s : (g == "mcts" ? seeds : std::vector<std::uint64_t>{1})) {
+      Case c = make_case("terrain", g, 0.0, s, quick ? 3.0 : 5.0);
+      c.run.sim.slippery = sim::Patch{0.15, 0.45, 0.0, 0.25, 0.0};  // under the front-left foot (0.3, 0.1)
+      c.run.sim.pushes.push_back({2.0, 0.2, {0.0, 40.0, 0.0}});
+      c.param = "slippery-foot";
+      out.push_back(std::move(c));
+    }
+}
+
+// 5. The three-legged robot at 0.5 m/s: its gait and lift-offs per leg.
+void tripod(bool quick, std::vector<Case>& out) {
+  const std::vector<std::uint64_t> seeds = quick ? std::vector<std::uint64_t>{1} : std::vector<std::uint64_t>{1, 2, 3};
+  for (std::uint64_t s : seeds) {
+    Case c = make_case("tripod", "mcts", 0.5, s, quick ? 2.0 : 8.0);
+    c.robot = "tripod.ini";
+    out.push_back(std::move(c));
+  }
+}
+
+const std::vector<std::string> experiment_names{"cost-vs-speed", "push-robustness", "limit-cycle", "terrain", "tripod"};
+
+std::vector<Case> cases_of(const std::string& experiment, bool quick) {
+  std::vector<Case> cases;
+  if (experiment == "cost-vs-speed") cost_vs_speed(quick, cases);
+  else if (experiment == "push-robustness") push_robustness(quick, cases);
+  else if (experiment == "limit-cycle") limit_cycle(quick, cases);
+  else if (experiment == "terrain") terrain(quick, cases);
+  else if (experiment == "tripod") tripod(quick, cases);
+  else {
+    std::string known;
+    for (const auto& n : experiment_names) known += (known.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("unknown experiment '" + experiment + "' (known: " + known + ")");
+  }
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    cases[i].id = static_cast<int>(i);
+    cases[i].run.stop_on_fall = true;
+  }
+  return cases;
+}
+
+// "k/N" -> (k, N) with 1 <= k <= N.
+std::pair<int, int> parse_shard(const std::string& s) {
+  const auto slash = s.find('/');
+  int k = 0, n = 0;
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("");
+    std::size_t used = 0;
+    k = std::stoi(s.substr(0, slash), &used);
+    if (used != slash) throw std::invalid_argument("");
+    n = std::stoi(s.substr(slash + 1), &used);
+    if (used != s.size() - slash - 1) throw std::invalid_argument("");
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--shard: '" + s + "' is not k/N");
+  }
+  if (n < 1 || k < 1 || k > n) throw std::invalid_argument("--shard: need 1 <= k <= N (got '" + s + "')");
+  return {k, n};
+}
+
+int run(const std::string& experiment, bool quick, const std::string& shard, const std::string& config_dir,
+        const std::string& csv_path) {
+  const auto [k, n] = parse_shard(shard);
+  const auto cases = cases_of(experiment, quick);
+  std::map<std::string, legged::RobotModel> robots;
+  std::ofstream csv(csv_path);
+  if (!csv) throw std::runtime_error("--csv: cannot write '" + csv_path + "'");
+  csv << header << "\n" << std::setprecision(10);
+  int done = 0, mine = 0;
+  for (const auto& c : cases)
+    if (c.id % n == k - 1) ++mine;
+  for (const auto& c : cases) {
+    if (c.id % n != k - 1) continue;
+    auto it = robots.find(c.robot);
+    if (it == robots.end()) it = robots.emplace(c.robot, legged::RobotModel::from_file(config_dir + "/" + c.robot)).first;
+    const auto& robot = it->second;
+    const auto r = sim::run(robot, c.run);
+    // The period over the last 4 s (less on short runs), lags up to 2 s.
+    const double window = std::min(4.0, c.run.duration - 3.0);
+    const int period = r.fell || window < 0.5 ? 0 : sim::limit_cycle_period(r.modes, 0.02, window, 2.0);
+    std::string lifts;
+    for (int i = 0; i < robot.leg_count(); ++i)
+      lifts += (i ? ";" : "") + robot.legs[static_cast<std::size_t>(i)].name + ":" +
+               std::to_string(r.lift_offs[static_cast<std::size_t>(i)]);
+    csv << c.id << ',' << c.experiment << ',' << robot.name << ',' << c.run.controller.gait << ',' << c.run.command.vx
+        << ',' << c.param << ',' << c.seed << ',' << (r.fell ? 1 : 0) << ',' << r.mean_mpc_cost << ',' << r.speed_error
+        << ',' << r.mean_forward_speed << ',' << r.distance << ',' << period * 0.02 << ',' << lifts << ','
+        << sim::median(r.plan_times) * 1e3 << ',' << sim::median(r.mpc_times) * 1e3 << ',' << r.realtime << "\n";
+    csv.flush();
+    ++done;
+    std::cerr << "experiments: case " << c.id << " (" << done << "/" << mine << " of shard " << k << "/" << n
+              << "): " << c.experiment << " " << c.run.controller.gait << " " << c.run.command.vx << " m/s " << c.param
+              << " seed " << c.seed << "  cost " << r.mean_mpc_cost << "  drift " << r.distance
+              << (r.fell ? "  FELL" : "") << "\n";
+  }
+  std::cout << "experiments: " << experiment << " shard " << k << "/" << n << ": " << done << " cases -> " << csv_path
+            << "\n";
+  return 0;
+}
+
+// Merge shard CSVs: one header, rows by id, each id once; then the table.
+int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
+  if (inputs.empty()) throw std::invalid_argument("merge: no input CSVs");
+  std::map<int, std::string> rows;
+  for (const auto& path : inputs) {
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error("merge: cannot read '" + path + "'");
+    std::string line;
+    if (!std::getline(in, line) || line != header)
+      throw std::runtime_error("merge: '" + path + "' does not start with the experiments header");
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      const int id = std::stoi(line.substr(0, line.find(',')));
+      if (!rows.emplace(id, line).second)
+        throw std::runtime_error("merge: case " + std::to_string(id) + " appears twice (overlapping shards?)");
+    }
+  }
+  std::ofstream out(out_path);
+  if (!out) throw std::runtime_error("merge: cannot write '" + out_path + "'");
+  out << header << "\n";
+  for (const auto& [id, line] : rows) out << line << "\n";
+  const int expected = rows.rbegin()->first + 1;
+  if (static_cast<int>(rows.size()) != expected)
+    std::cerr << "merge: warning: " << expected - static_cast<int>(rows.size()) << " case ids below "
+              << expected << " are missing (a shard not merged?)\n";
+  // Table: per experiment, robot, gait, speed and param: runs, falls with a
+  // 95 % Wilson interval of the fall fraction, mean cost and drift of the runs
+  // that did not fall, the periods found, the lift-offs.
+  struct Group {
+    int runs = 0, falls = 0;
+    double cost = 0, drift = 0;
+    std::string periods, lifts;
+  };
+  std::map<std::string, Group> groups;
+  for (const auto& [id, line] : rows) {
+    std::vector<std::string> f;
+    std::stringstream ss(line);
+    std::string x;
+    while (std::getline(ss, x, ',')) f.push_back(x);
+    if (f.size() < 17) throw std::runtime_error("merge: case " + std::to_string(id) + " has too few columns");
+    auto& g = groups[f[1] + " " + f[2] + " " + f[3] + " " + f[4] + " m/s " + f[5]];
+    g.runs += 1;
+    const bool fell = f[7] == "1";
+    g.falls += fell ? 1 : 0;
+    if (!fell) {
+      g.cost += std::stod(f[8]);
+      g.drift += std::stod(f[11]);
+    }
+    if (g.periods.size() < 60) g.periods += (g.periods.empty() ? "" : " ") + f[12];
+    if (g.lifts.size() < 60) g.lifts += (g.lifts.empty() ? "" : " ") + f[13];
+  }
+  std::cout << "group | runs | falls (95 % CI of the fraction) | mean cost | mean drift m | period s | lift-offs\n";
+  for (const auto& [name, g] : groups) {
+    const double n = g.runs, p = g.falls / n, z = 1.96;
+    const double centre = (p + z * z / (2 * n)) / (1 + z * z / n);
+    const double half = z * std::sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n);
+    const int ok = g.runs - g.falls;
+    std::cout << name << " | " << g.runs << " | " << g.falls << " (" << std::fixed << std::setprecision(2)
+              << std::max(0.0, centre - half) << "-" << std::min(1.0, centre + half) << ") | " << std::setprecision(0)
+              << (ok ? g.cost / ok : 0.0) << " | " << std::setprecision(3) << (ok ? g.drift / ok : 0.0) << " | "
+              << g.periods << " | " << g.lifts << std::defaultfloat << "\n";
+  }
+  std::cout << "experiments: merged " << rows.size() << " cases -> " << out_path << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  po::options_description desc(
+      "experiments: the paper's closed-loop experiments, sharded\n"
+      "  experiments run EXPERIMENT [--quick] [--shard k/N] --csv F\n"
+      "    EXPERIMENT: cost-vs-speed, push-robustness, limit-cycle, terrain, tripod\n"
+      "  experiments merge --out F a.csv b.csv ...\n"
+      "Options");
+  desc.add_options()("help,h", "show this help")
+      ("command", po::value<std::string>(), "run | merge")
+      ("args", po::value<std::vector<std::string>>()->multitoken(), "the experiment (run) or the CSVs (merge)")
+      ("quick", po::bool_switch(), "a small sample (CI's smoke test, a minute on 2 cores)")
+      ("trials", po::value<int>()->default_value(250), "push-robustness: runs per gait, speed and force level")
+      ("shard", po::value<std::string>()->default_value("1/1"), "k/N: run cases with id % N == k - 1")
+      ("config-dir", po::value<std::string>()->default_value(MCTS_GAIT_CONFIG_DIR), "where the robot configs are")
+      ("csv", po::value<std::string>()->default_value("experiments.csv"), "output CSV (run)")
+      ("out", po::value<std::string>()->default_value("experiments.csv"), "merged CSV (merge)");
+  po::positional_options_description pos;
+  pos.add("command", 1).add("args", -1);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(desc).positional(pos).run(), vm);
+    po::notify(vm);
+  } catch (const std::exception& e) {
+    std::cerr << "experiments: " << e.what() << "\n" << desc << "\n";
+    return 2;
+  }
+  if (vm.count("help") || !vm.count("command")) {
+    std::cout << desc << "\n";
+    return vm.count("help") ? 0 : 2;
+  }
+  try {
+    const auto cmd = vm["command"].as<std::string>();
+    const auto args = vm.count("args") ? vm["args"].as<std::vector<std::string>>() : std::vector<std::string>{};
+    push_trials = vm["trials"].as<int>();
+    if (push_trials < 1) throw std::invalid_argument("--trials: must be >= 1");
+    if (cmd == "run") {
+      if (args.size() != 1)
+        throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod)");
+      return run(args[0], vm["quick"].as<bool>(), vm["shard"].as<std::string>(), vm["config-dir"].as<std::string>(),
+                 vm["csv"].as<std::string>());
+    }
+    if (cmd == "merge") return merge(args, vm["out"].as<std::string>());
+    throw std::invalid_argument("unknown command '" + cmd + "' (run or merge)");
+  } catch (const std::exception& e) {
+    std::cerr << "experiments: " << e.what() << "\n";
+    return 2;
+  }
+}

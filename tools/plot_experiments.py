@@ -1,0 +1,64 @@
+#!/usr/bin/python3
+"""Plot a merged `experiments` CSV.
+
+    tools/plot_experiments.py cost-vs-speed.csv -o cost-vs-speed.png
+
+cost-vs-speed: mean MPC running cost over the steady window against the
+commanded speed, one line per gait (the paper's cost-comparison figure); a
+run that fell is drawn as a red cross at its cost and left out of the mean.
+Needs Debian's python3-matplotlib.
+"""
+import argparse
+import csv
+import statistics
+import sys
+from collections import defaultdict
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("csv", help="merged CSV from `experiments merge`")
+    ap.add_argument("-o", "--output", default=None, help="image (default: the CSV's name with .png)")
+    a = ap.parse_args()
+    try:
+        with open(a.csv, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        sys.exit(f"plot_experiments: {e}")
+    if not rows or "mean_mpc_cost" not in rows[0]:
+        sys.exit(f"plot_experiments: {a.csv} is not an experiments CSV")
+    experiments = {r["experiment"] for r in rows}
+    if experiments != {"cost-vs-speed"}:
+        sys.exit(f"plot_experiments: only cost-vs-speed is plotted so far (got {sorted(experiments)})")
+
+    ok, fell = defaultdict(list), defaultdict(list)
+    for r in rows:
+        key = (r["gait"], float(r["speed"]))
+        (fell if r["fell"] == "1" else ok)[key].append(float(r["mean_mpc_cost"]))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for gait in sorted({g for g, _ in list(ok) + list(fell)}, key=lambda g: (g != "mcts", g)):
+        speeds = sorted(v for g, v in ok if g == gait)
+        means = [statistics.mean(ok[(gait, v)]) for v in speeds]
+        sds = [statistics.pstdev(ok[(gait, v)]) for v in speeds]
+        ax.errorbar(speeds, means, yerr=sds, marker="o", capsize=3, label=gait, lw=2.5 if gait == "mcts" else 1.2)
+        for (g, v), costs in fell.items():
+            if g == gait:
+                ax.plot([v] * len(costs), costs, "x", color="red", ms=9)
+    ax.set_xlabel("commanded speed (m/s)")
+    ax.set_ylabel("mean MPC running cost over the steady window")
+    ax.set_title("MCTS against fixed gaits (red x: the run fell)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    out = a.output or a.csv.rsplit(".", 1)[0] + ".png"
+    fig.savefig(out, dpi=110)
+    print(f"plot_experiments: wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
