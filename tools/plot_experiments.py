@@ -5,7 +5,8 @@
 
 cost-vs-speed: mean MPC running cost over the steady window against the
 commanded speed, one line per gait (the paper's cost-comparison figure); a
-run that fell is drawn as a red cross at its cost and left out of the mean.
+run that fell is left out of the mean and drawn as a cross in the "fell" row
+under the axis (its cost covers only part of the window, or none of it).
 Needs Debian's python3-matplotlib.
 """
 import argparse
@@ -41,17 +42,24 @@ def main():
         key = (r["gait"], float(r["speed"]))
         (fell if r["fell"] == "1" else ok)[key].append(float(r["mean_mpc_cost"]))
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for gait in sorted({g for g, _ in list(ok) + list(fell)}, key=lambda g: (g != "mcts", g)):
+    gaits = sorted({g for g, _ in list(ok) + list(fell)}, key=lambda g: (g != "mcts", g))
+    top = max([statistics.mean(c) for c in ok.values()] + [1.0])
+    for row, gait in enumerate(gaits):
         speeds = sorted(v for g, v in ok if g == gait)
         means = [statistics.mean(ok[(gait, v)]) for v in speeds]
         sds = [statistics.pstdev(ok[(gait, v)]) for v in speeds]
         ax.errorbar(speeds, means, yerr=sds, marker="o", capsize=3, label=gait, lw=2.5 if gait == "mcts" else 1.2)
+        y = -0.08 * top * (row + 1)
         for (g, v), costs in fell.items():
             if g == gait:
-                ax.plot([v] * len(costs), costs, "x", color="red", ms=9)
+                ax.plot([v], [y], "x", color=ax.lines[-1].get_color(), ms=9, mew=2)
+        ax.text(ax.get_xlim()[0] if False else min(v for _, v in list(ok) + list(fell)) - 0.25, y, f"fell ({gait})",
+                va="center", fontsize=7)
     ax.set_xlabel("commanded speed (m/s)")
     ax.set_ylabel("mean MPC running cost over the steady window")
-    ax.set_title("MCTS against fixed gaits (red x: the run fell)")
+    ax.axhline(0, color="black", lw=0.5)
+    ax.set_xlim(min(v for _, v in list(ok) + list(fell)) - 0.3, max(v for _, v in list(ok) + list(fell)) + 0.1)
+    ax.set_title("MCTS against fixed gaits (crosses below the axis: runs that fell)")
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
