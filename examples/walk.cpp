@@ -2,6 +2,7 @@
 // fixed gaits. Writes a CSV log (and the events) into --out; exits 1 when the
 // robot fell, 2 for a bad option. The last line printed is the summary.
 #include <algorithm>
+#include <chrono>
 #include <boost/program_options.hpp>
 #include <filesystem>
 #include <fstream>
@@ -67,6 +68,8 @@ int main(int argc, char** argv) {
       ("plan-iterations", po::value<std::uint64_t>()->default_value(50), "MCTS iterations per plan")
       ("plan-rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
       ("plan-horizon", po::value<int>()->default_value(6), "tree steps of 0.1 s")
+      ("plan-deadline", po::value<double>()->default_value(0.0),
+       "ms of wall clock per plan, the search stops there (0: none; runs then depend on the machine's speed)")
       ("threads", po::value<std::size_t>()->default_value(1), "planner rollout threads")
       ("contact-cost", po::value<double>()->default_value(legged::PlannerSettings{}.contact_cost),
        "R_c: cost per leg in the air per tree step")
@@ -96,6 +99,11 @@ int main(int argc, char** argv) {
     c.planner.search.rollouts_per_node = vm["plan-rollouts"].as<std::size_t>();
     c.planner.budget.max_iterations = vm["plan-iterations"].as<std::uint64_t>();
     c.planner.horizon = vm["plan-horizon"].as<int>();
+    const double deadline = vm["plan-deadline"].as<double>();
+    if (!(deadline >= 0) || deadline > 1e6) throw std::invalid_argument("--plan-deadline: must be in [0, 1e6] ms");
+    if (deadline > 0)
+      c.planner.budget.time_limit = std::chrono::duration_cast<std::chrono::nanoseconds>(
+          std::chrono::duration<double, std::milli>(deadline));
     if (c.planner.search.threads < 1 || c.planner.search.threads > 64) throw std::invalid_argument("--threads: must be in 1..64");
     if (c.planner.search.rollouts_per_node < 1) throw std::invalid_argument("--plan-rollouts: must be >= 1");
     if (c.planner.budget.max_iterations < 1) throw std::invalid_argument("--plan-iterations: must be >= 1");
