@@ -79,17 +79,24 @@ void cost_vs_speed(bool quick, std::vector<Case>& out) {
 // 2. Robustness (the paper's "fraction of failed simulations at a defined
 // force magnitude"): three pushes of 0.2 s at about t = 2, 3.5 and 5 s, each
 // in a random direction averaging 90 degrees from the motion (normal, sd 30
-// degrees, random side), at 0.5 and 1.5 m/s; a failure is a fall.
+// degrees, random side), at 0.5 m/s (50-200 N) and 1.5 m/s (10-50 N); a
+// failure is a fall.
 int push_trials = 250;  // --trials
 
 void push_robustness(bool quick, std::vector<Case>& out) {
   const std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.5};
   const std::vector<std::string> gaits = quick ? std::vector<std::string>{"mcts"} : all_gaits;
-  const std::vector<double> forces = quick ? std::vector<double>{100} : std::vector<double>{50, 100, 150, 200};
+  // Force levels per speed: at 1.5 m/s every gait fell 10 of 10 already at
+  // 50 N (the first push, 10 N s sideways, topples a fast trot), so the
+  // levels there are lower, for fractions between 0 and 1.
+  auto forces = [&](double v) {
+    if (quick) return std::vector<double>{100};
+    return v < 1.0 ? std::vector<double>{50, 100, 150, 200} : std::vector<double>{10, 20, 35, 50};
+  };
   const int trials = quick ? 1 : push_trials;
   for (double v : speeds)
     for (const auto& g : gaits)
-      for (double f : forces)
+      for (double f : forces(v))
         for (int t = 0; t < trials; ++t) {
           const auto seed = static_cast<std::uint64_t>(1000 * f + t);
           Case c = make_case("push-robustness", g, v, seed, quick ? 3.0 : 6.5);
