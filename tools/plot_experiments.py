@@ -3,6 +3,9 @@
 
     tools/plot_experiments.py cost-vs-speed.csv -o cost-vs-speed.png
 
+push-robustness: the fraction of runs that fell against the push force,
+with 95 % Wilson intervals, one panel per speed, one line per gait.
+
 cost-vs-speed: mean MPC running cost over the steady window against the
 commanded speed, one line per gait (the paper's cost-comparison figure); a
 run that fell is left out of the mean and drawn as a cross in the "fell" row
@@ -34,8 +37,12 @@ def main():
     if not rows or "mean_mpc_cost" not in rows[0]:
         sys.exit(f"plot_experiments: {a.csv} is not an experiments CSV")
     experiments = {r["experiment"] for r in rows}
+    out = a.output or a.csv.rsplit(".", 1)[0] + ".png"
+    if experiments == {"push-robustness"}:
+        plot_pushes(rows, out)
+        return
     if experiments != {"cost-vs-speed"}:
-        sys.exit(f"plot_experiments: only cost-vs-speed is plotted so far (got {sorted(experiments)})")
+        sys.exit(f"plot_experiments: cost-vs-speed and push-robustness are plotted (got {sorted(experiments)})")
 
     ok, fell = defaultdict(list), defaultdict(list)
     for r in rows:
@@ -63,7 +70,40 @@ def main():
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    out = a.output or a.csv.rsplit(".", 1)[0] + ".png"
+    fig.savefig(out, dpi=110)
+    print(f"plot_experiments: wrote {out}")
+
+
+def wilson(k, n, z=1.96):
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * ((p * (1 - p) / n + z * z / (4 * n * n)) ** 0.5) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def plot_pushes(rows, out):
+    runs = defaultdict(lambda: [0, 0])  # (speed, gait, force) -> [falls, runs]
+    for r in rows:
+        key = (float(r["speed"]), r["gait"], float(r["param"].rstrip("N")))
+        runs[key][0] += int(r["fell"])
+        runs[key][1] += 1
+    speeds = sorted({k[0] for k in runs})
+    fig, axes = plt.subplots(1, len(speeds), figsize=(6 * len(speeds), 4.2), squeeze=False)
+    for ax, v in zip(axes[0], speeds):
+        for gait in sorted({k[1] for k in runs if k[0] == v}, key=lambda g: (g != "mcts", g)):
+            forces = sorted(k[2] for k in runs if k[0] == v and k[1] == gait)
+            frac = [runs[(v, gait, f)][0] / runs[(v, gait, f)][1] for f in forces]
+            lo_hi = [wilson(*runs[(v, gait, f)]) for f in forces]
+            err = [[p - lo for p, (lo, _) in zip(frac, lo_hi)], [hi - p for p, (_, hi) in zip(frac, lo_hi)]]
+            ax.errorbar(forces, frac, yerr=err, marker="o", capsize=3, label=gait, lw=2.5 if gait == "mcts" else 1.2)
+        n = runs[next(k for k in runs if k[0] == v)][1]
+        ax.set_title(f"{v} m/s, {n} runs per point (95 % Wilson intervals)")
+        ax.set_xlabel("push force (N), three pushes of 0.2 s")
+        ax.set_ylabel("fraction of runs that fell")
+        ax.set_ylim(-0.05, 1.05)
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
     fig.savefig(out, dpi=110)
     print(f"plot_experiments: wrote {out}")
 
