@@ -141,8 +141,13 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
     }
     if (p < 0) return finish(QpStatus::optimal);
     if (!have_j) {
-      J.setIdentity();
-      Us.triangularView<Eigen::Upper>().solveInPlace(J);
+      // J = Us^-1, upper triangular: column j solves the leading (j+1)
+      // block against e_j (vector solves: no heap, n^3/6 flops).
+      J.setZero();
+      for (int j = 0; j < n; ++j) {
+        J(j, j) = 1.0;
+        Us.topLeftCorner(j + 1, j + 1).triangularView<Eigen::Upper>().solveInPlace(J.col(j).head(j + 1));
+      }
       have_j = true;
     }
     const QpConstraint& np = cs[static_cast<std::size_t>(p)];

@@ -124,6 +124,7 @@ struct Mpc::Impl {
   std::vector<QpConstraint> constraints;
   ActiveSetQp qp;
   Eigen::VectorXd unconstrained, residual_scratch;
+  Eigen::VectorXd x_scratch, xn_scratch;  // extract()'s rollout, sized once
 
   class Cost : public ceres::CostFunction {
    public:
@@ -210,6 +211,8 @@ struct Mpc::Impl {
     g.setZero(sqrt_rows);
     unconstrained.setZero(sqrt_rows);
     residual_scratch.setZero(sqrt_rows);
+    x_scratch.setZero(nx);
+    xn_scratch.setZero(nx);
     theta.assign(static_cast<std::size_t>(N * L * block_stride), 0.0);
     steps.resize(static_cast<std::size_t>(N));
     rotation_op.resize(static_cast<std::size_t>(N + 1));
@@ -557,7 +560,9 @@ struct Mpc::Impl {
     out.states.resize(static_cast<std::size_t>(N + 1));
     out.inputs.resize(static_cast<std::size_t>(N));
     out.states[0] = x0;
-    Eigen::VectorXd x = x0_vec, xn(nx);
+    Eigen::VectorXd& x = x_scratch;
+    Eigen::VectorXd& xn = xn_scratch;
+    x = x0_vec;
     for (int k = 0; k < N; ++k) {
       const auto ku = static_cast<std::size_t>(k);
       const LinearStep& lin = steps[ku];

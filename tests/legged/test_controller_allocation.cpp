@@ -1,0 +1,78 @@
+// A warm controller tick (torque law every ms, an MPC solve every 20 ms)
+// allocates nothing: operator new is replaced to count, and so is malloc
+// (Eigen allocates through it) where no sanitizer owns malloc.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "legged/controller.hpp"
+
+namespace {
+std::atomic<bool> counting{false};
+std::atomic<std::size_t> allocations{0};
+void count() {
+  if (counting.load(std::memory_order_relaxed)) allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
+void* operator new(std::size_t n) {
+  count();
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__) && defined(__GLIBC__)
+#define COUNTS_MALLOC 1
+extern "C" void* __libc_malloc(std::size_t);
+extern "C" void* malloc(std::size_t n) {
+  count();
+  return __libc_malloc(n);
+}
+#endif
+
+namespace {
+
+using namespace legged;
+
+TEST(ControllerAllocation, WarmTicksAllocateNothing) {
+  const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini");
+  for (const char* gait : {"trot", "stand"}) {
+    ControllerSettings s;
+    s.gait = gait;
+    Controller c(robot, s);
+    c.set_command({0.5, 0.0, 0.0});
+    Measurement m;
+    m.body = standing_state(robot);
+    JointTorques tau{};
+    // Warm: a full gait period and more (every leg has lifted and landed),
+    // with the state drifting a little as in a real loop.
+    auto tick = [&](int k) {
+      m.time = 0.001 * k;
+      m.body.position.x() = 0.5 * m.time;
+      m.body.velocity.x() = 0.5;
+      for (int i = 0; i < 4; ++i) m.q[static_cast<std::size_t>(i)] = Vec3(0.0, 0.7, -1.4 + 0.001 * (k % 7));
+      c.update(m, tau);
+    };
+    int k = 0;
+    for (; k < 1200; ++k) tick(k);
+    allocations = 0;
+    counting = true;
+    for (; k < 2200; ++k) tick(k);  // 1 s: 1000 torque ticks, 50 MPC solves
+    counting = false;
+    EXPECT_EQ(allocations.load(), 0u) << gait;
+    EXPECT_GT(c.status().mpc_solves, 100u);
+    EXPECT_EQ(c.status().mpc_failures, 0u);
+  }
+#ifndef COUNTS_MALLOC
+  GTEST_SKIP() << "malloc is the sanitizer's here: only operator new was counted";
+#endif
+}
+
+}  // namespace
