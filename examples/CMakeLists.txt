@@ -28,7 +28,8 @@ if(MCTS_GAIT_BUILD_TESTS)
   set_tests_properties(examples.walk.help PROPERTIES PASS_REGULAR_EXPRESSION "--treadmill-left")
   foreach(bad "gait;gallop;--gait: unknown gait" "vx;nan;--vx" "duration;-1;--duration" "push;1:0.1:x:0;--push"
               "push;1:0:10:0;--push" "slippery;1:0:0:1;--slippery" "plan-horizon;3;--plan-horizon"
-              "threads;0;--threads" "plan-deadline;-1;--plan-deadline" "robot;/nonexistent.ini;nonexistent")
+              "threads;0;--threads" "plan-deadline;-1;--plan-deadline" "raibert-gain;-1;--raibert-gain"
+              "robot;/nonexistent.ini;nonexistent")
     list(GET bad 0 option)
     list(GET bad 1 value)
     list(GET bad 2 expect)

@@ -75,6 +75,8 @@ int main(int argc, char** argv) {
        "R_c: cost per leg in the air per tree step")
       ("max-reach", po::value<double>()->default_value(0.0),
        "m, a stance foot's horizontal reach from its hip (0: from the leg geometry, < 0: no reach rule)")
+      ("raibert-gain", po::value<double>()->default_value(legged::ReferenceSettings{}.raibert_gain),
+       "s, k of the foothold correction k (v - v_cmd)")
       ("no-tree-reuse", po::bool_switch(), "plan every time from a fresh tree")
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5, answer = the tree's path")
       ("quiet,q", po::bool_switch(), "no progress lines");
@@ -115,6 +117,9 @@ int main(int argc, char** argv) {
     c.planner.max_reach = vm["max-reach"].as<double>();
     if (!std::isfinite(c.planner.max_reach)) throw std::invalid_argument("--max-reach: must be finite");
     c.planner.reuse_tree = !vm["no-tree-reuse"].as<bool>();
+    c.reference.raibert_gain = vm["raibert-gain"].as<double>();
+    if (!(c.reference.raibert_gain >= 0) || c.reference.raibert_gain > 1)
+      throw std::invalid_argument("--raibert-gain: must be in [0, 1] s");
     if (vm["paper"].as<bool>()) {
       c.planner.search.normalize_exploration = false;
       c.planner.answer_best_evaluated = false;
