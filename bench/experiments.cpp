@@ -40,7 +40,7 @@ struct Case {
 
 const char* header =
     "id,experiment,robot,gait,speed,param,seed,fell,mean_mpc_cost,speed_error,mean_forward_speed,distance,"
-    "period_s,lift_offs,plan_ms,mpc_ms,realtime";
+    "mean_yaw_rate,period_s,lift_offs,plan_ms,mpc_ms,realtime";
 
 double ramp_time(double v) { return std::abs(v) / legged::ControllerSettings{}.max_acceleration; }
 
@@ -227,7 +227,8 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
                std::to_string(r.lift_offs[static_cast<std::size_t>(i)]);
     csv << c.id << ',' << c.experiment << ',' << robot.name << ',' << c.run.controller.gait << ',' << c.run.command.vx
         << ',' << c.param << ',' << c.seed << ',' << (r.fell ? 1 : 0) << ',' << r.mean_mpc_cost << ',' << r.speed_error
-        << ',' << r.mean_forward_speed << ',' << r.distance << ',' << period * 0.02 << ',' << lifts << ','
+        << ',' << r.mean_forward_speed << ',' << r.distance << ',' << r.mean_yaw_rate << ',' << period * 0.02 << ','
+        << lifts << ','
         << sim::median(r.plan_times) * 1e3 << ',' << sim::median(r.mpc_times) * 1e3 << ',' << r.realtime << "\n";
     csv.flush();
     ++done;
@@ -271,7 +272,7 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
   // that did not fall, the periods found, the lift-offs.
   struct Group {
     int runs = 0, falls = 0;
-    double cost = 0, drift = 0;
+    double cost = 0, drift = 0, yaw_rate = 0;
     std::string periods, lifts;
   };
   std::map<std::string, Group> groups;
@@ -280,7 +281,7 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
     std::stringstream ss(line);
     std::string x;
     while (std::getline(ss, x, ',')) f.push_back(x);
-    if (f.size() < 17) throw std::runtime_error("merge: case " + std::to_string(id) + " has too few columns");
+    if (f.size() < 18) throw std::runtime_error("merge: case " + std::to_string(id) + " has too few columns");
     auto& g = groups[f[1] + " " + f[2] + " " + f[3] + " " + f[4] + " m/s " + f[5]];
     g.runs += 1;
     const bool fell = f[7] == "1";
@@ -288,11 +289,12 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
     if (!fell) {
       g.cost += std::stod(f[8]);
       g.drift += std::stod(f[11]);
+      g.yaw_rate += std::stod(f[12]);
     }
-    if (g.periods.size() < 60) g.periods += (g.periods.empty() ? "" : " ") + f[12];
-    if (g.lifts.size() < 60) g.lifts += (g.lifts.empty() ? "" : " ") + f[13];
+    if (g.periods.size() < 60) g.periods += (g.periods.empty() ? "" : " ") + f[13];
+    if (g.lifts.size() < 60) g.lifts += (g.lifts.empty() ? "" : " ") + f[14];
   }
-  std::cout << "group | runs | falls (95 % CI of the fraction) | mean cost | mean drift m | period s | lift-offs\n";
+  std::cout << "group | runs | falls (95 % CI of the fraction) | mean cost | mean drift m | mean yaw rate | period s | lift-offs\n";
   for (const auto& [name, g] : groups) {
     const double n = g.runs, p = g.falls / n, z = 1.96;
     const double centre = (p + z * z / (2 * n)) / (1 + z * z / n);
@@ -301,6 +303,7 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
     std::cout << name << " | " << g.runs << " | " << g.falls << " (" << std::fixed << std::setprecision(2)
               << std::max(0.0, centre - half) << "-" << std::min(1.0, centre + half) << ") | " << std::setprecision(0)
               << (ok ? g.cost / ok : 0.0) << " | " << std::setprecision(3) << (ok ? g.drift / ok : 0.0) << " | "
+              << (ok ? g.yaw_rate / ok : 0.0) << " | "
               << g.periods << " | " << g.lifts << std::defaultfloat << "\n";
   }
   std::cout << "experiments: merged " << rows.size() << " cases -> " << out_path << "\n";

@@ -174,7 +174,8 @@ int main(int argc, char** argv) {
     std::cout << "lift-offs per leg:";
     for (int i = 0; i < robot.leg_count(); ++i)
       std::cout << ' ' << robot.legs[static_cast<std::size_t>(i)].name << ' ' << r.lift_offs[static_cast<std::size_t>(i)];
-    std::cout << "  mean forward speed " << r.mean_forward_speed << " m/s  mean MPC cost " << r.mean_mpc_cost
+    std::cout << "  mean forward speed " << r.mean_forward_speed << " m/s  mean yaw rate " << r.mean_yaw_rate
+              << " rad/s  mean MPC cost " << r.mean_mpc_cost
               << "  MPC failures " << r.mpc_failures << "  plan failures " << r.plan_failures << "\n";
     if (!out.empty()) std::cout << "log: " << run.log_path << "\n";
     std::cout << sim::summary_line(r) << std::endl;
