@@ -3,6 +3,9 @@
 
     tools/plot_experiments.py cost-vs-speed.csv -o cost-vs-speed.png
 
+terrain: drift (distance from the start) per scenario and gait, falls
+marked. tripod: lift-offs per leg for each seed.
+
 push-robustness: the fraction of runs that fell against the push force,
 with 95 % Wilson intervals, one panel per speed, one line per gait.
 
@@ -41,8 +44,15 @@ def main():
     if experiments == {"push-robustness"}:
         plot_pushes(rows, out)
         return
+    if experiments == {"terrain"}:
+        plot_terrain(rows, out)
+        return
+    if experiments == {"tripod"}:
+        plot_lift_offs(rows, out)
+        return
     if experiments != {"cost-vs-speed"}:
-        sys.exit(f"plot_experiments: cost-vs-speed and push-robustness are plotted (got {sorted(experiments)})")
+        sys.exit("plot_experiments: cost-vs-speed, push-robustness, terrain and tripod are plotted "
+                 f"(got {sorted(experiments)})")
 
     ok, fell = defaultdict(list), defaultdict(list)
     for r in rows:
@@ -103,6 +113,53 @@ def plot_pushes(rows, out):
         ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
         ax.legend()
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"plot_experiments: wrote {out}")
+
+
+
+def plot_terrain(rows, out):
+    scenarios = sorted({r["param"] for r in rows})
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(5 * len(scenarios), 4), squeeze=False)
+    for ax, sc in zip(axes[0], scenarios):
+        group = defaultdict(list)
+        for r in rows:
+            if r["param"] == sc:
+                group[r["gait"]].append(r)
+        gaits = sorted(group, key=lambda g: (g != "mcts", g))
+        drift = [statistics.mean(float(r["distance"]) for r in group[g]) for g in gaits]
+        bars = ax.bar(gaits, drift, color=["tab:blue" if g == "mcts" else "tab:gray" for g in gaits])
+        for b, g in zip(bars, gaits):
+            falls = sum(r["fell"] == "1" for r in group[g])
+            label = f"{len(group[g])} runs, {falls} fell"
+            if "mean_yaw_rate" in group[g][0]:
+                label += f"\nyaw {statistics.mean(float(r['mean_yaw_rate']) for r in group[g]):.2f} rad/s"
+            ax.annotate(label, (b.get_x() + b.get_width() / 2, b.get_height()), ha="center", va="bottom", fontsize=8)
+        ax.set_title(sc)
+        ax.set_ylabel("trunk drift from the start (m)")
+        ax.set_ylim(0, max(drift) * 1.35 + 1e-3)
+        ax.grid(alpha=0.3, axis="y")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"plot_experiments: wrote {out}")
+
+
+def plot_lift_offs(rows, out):
+    fig, ax = plt.subplots(figsize=(6, 4))
+    width = 0.8 / len(rows)
+    for j, r in enumerate(rows):
+        legs = [part.split(":") for part in r["lift_offs"].split(";")]
+        names = [n for n, _ in legs]
+        counts = [int(c) for _, c in legs]
+        xs = [i + (j - (len(rows) - 1) / 2) * width for i in range(len(legs))]
+        ax.bar(xs, counts, width, label=f"seed {r['seed']}" + (" (fell)" if r["fell"] == "1" else ""))
+    ax.set_xticks(range(len(names)))
+    ax.set_xticklabels(names)
+    ax.set_ylabel("lift-offs")
+    ax.set_title(f"{rows[0]['robot']} on MCTS gaits at {rows[0]['speed']} m/s: steps per leg")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     print(f"plot_experiments: wrote {out}")
