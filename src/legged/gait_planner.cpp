@@ -218,30 +218,25 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
   ctx.failed_solves = 0;
   ctx.reset_best();
 
-  // A candidate that random rollouts almost never draw: every leg down as
-  // soon as the minimum-swing rule allows (standing still, at 0 m/s).
-  std::vector<ContactMode> landing;
-  const GaitNode start_node = domain_.root(state, clock);
-  land_all(start_node, landing);
-  domain_.evaluate(landing, 0);
-
   // Tree reuse: the previous plan's first step was executed if the robot is
   // now in that contact mode.
   Plan plan;
-  mcts::Result<GaitDomain> r;
-  if (settings_.reuse_tree && !last_plan_.empty() && clock.mode == last_plan_.front() && !search_.tree().empty() &&
-      search_.advance(last_plan_.front())) {
-    ctx.root_depth += 1;
-    plan.stats.reused_tree = true;
-    r = search_.run(settings_.budget);
-  } else {
-    ctx.root_depth = 0;
-    r = search_.run(domain_.root(state, clock), settings_.budget);
-  }
+  const bool reuse = settings_.reuse_tree && !last_plan_.empty() && clock.mode == last_plan_.front() &&
+                     !search_.tree().empty() && search_.advance(last_plan_.front());
+  ctx.root_depth = reuse ? ctx.root_depth + 1 : 0;
+  plan.stats.reused_tree = reuse;
+  const GaitNode root = domain_.root(state, clock);
+
+  // A candidate that random rollouts almost never draw: every leg down as
+  // soon as the domain's rules allow (standing still, at 0 m/s).
+  std::vector<ContactMode> landing;
+  land_all(root, landing);
+  domain_.evaluate(landing, 0);
+
+  const mcts::Result<GaitDomain> r = reuse ? search_.run(settings_.budget) : search_.run(root, settings_.budget);
 
   plan.schedule.dt = settings_.dt;
   plan.schedule.modes = r.actions;  // cut short (deadline): completed by landing
-  const GaitNode root = domain_.root(state, clock);
   land_all(root, plan.schedule.modes);
   plan.cost = domain_.evaluate(plan.schedule.modes, 0);
   plan.stats.tree_path_cost = plan.cost;
