@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <numbers>
 #include <ostream>
 #include <sstream>
 #include <stdexcept>
@@ -83,7 +84,7 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
       if (previous.stance(i) && !st.mode.stance(i)) ++r.lift_offs[static_cast<std::size_t>(i)];
     previous = st.mode;
     const double yaw = legged::yaw_of(m.body.rotation);
-    yaw_unwrapped += std::remainder(yaw - last_yaw, 2 * 3.141592653589793);
+    yaw_unwrapped += std::remainder(yaw - last_yaw, 2 * std::numbers::pi);
     last_yaw = yaw;
     if (!settled && m.time >= settle) {
       settled = true;
