@@ -13,24 +13,26 @@ using legged::Vec3;
 
 RobotModel load(const char* name) { return RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR "/") + name); }
 
-// MCTS settings for the tests: the closed loop's default search, with a
-// budget cut to keep the suite fast (see docs/results.md for the figures).
-sim::RunSettings mcts_run(double vx, double duration) {
+sim::RunSettings walk_run(const char* gait, double vx, double duration) {
   sim::RunSettings run;
-  run.controller.gait = "mcts";
-  run.controller.planner.budget.max_iterations = 50;
-  run.controller.planner.search.rollouts_per_node = 1;
+  run.controller.gait = gait;
   run.command.vx = vx;
   run.duration = duration;
   return run;
 }
 
+// MCTS settings for the tests: the closed loop's default search, with a
+// budget cut to keep the suite fast (see docs/results.md for the figures).
+sim::RunSettings mcts_run(double vx, double duration) {
+  sim::RunSettings run = walk_run("mcts", vx, duration);
+  run.controller.planner.budget.max_iterations = 50;
+  run.controller.planner.search.rollouts_per_node = 1;
+  return run;
+}
+
 TEST(ClosedLoop, StandsThreeSecondsAtItsHeight) {
   const auto robot = load("quadruped.ini");
-  sim::RunSettings run;
-  run.controller.gait = "stand";
-  run.duration = 3.0;
-  const auto r = sim::run(robot, run);
+  const auto r = sim::run(robot, walk_run("stand", 0.0, 3.0));
   ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_LT(r.height_error_max, 0.02);
   EXPECT_LT(r.distance, 0.05);
@@ -38,11 +40,7 @@ TEST(ClosedLoop, StandsThreeSecondsAtItsHeight) {
 
 TEST(ClosedLoop, TrotsAtHalfAMeterPerSecond) {
   const auto robot = load("quadruped.ini");
-  sim::RunSettings run;
-  run.controller.gait = "trot";
-  run.command.vx = 0.5;
-  run.duration = 3.0;
-  const auto r = sim::run(robot, run);
+  const auto r = sim::run(robot, walk_run("trot", 0.5, 3.0));
   ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_NEAR(r.mean_forward_speed, 0.5, 0.1);
   EXPECT_EQ(r.mpc_failures, 0u);
@@ -78,10 +76,7 @@ TEST(ClosedLoop, TripodWalksOnMctsGaits) {
 
 TEST(ClosedLoop, TrotRecoversFromASidewaysPush) {
   const auto robot = load("quadruped.ini");
-  sim::RunSettings run;
-  run.controller.gait = "trot";
-  run.command.vx = 0.5;
-  run.duration = 4.0;
+  sim::RunSettings run = walk_run("trot", 0.5, 4.0);
   run.sim.pushes.push_back({1.5, 0.1, Vec3(0, 80, 0)});  // 8 N s sideways
   const auto r = sim::run(robot, run);
   ASSERT_FALSE(r.fell) << r.fall_reason;
