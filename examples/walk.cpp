@@ -177,6 +177,9 @@ int main(int argc, char** argv) {
     std::cout << "  mean forward speed " << r.mean_forward_speed << " m/s  mean yaw rate " << r.mean_yaw_rate
               << " rad/s  mean MPC cost " << r.mean_mpc_cost
               << "  MPC failures " << r.mpc_failures << "  plan failures " << r.plan_failures << "\n";
+    if (!r.plan_solves.empty())
+      std::cout << "plans " << r.plan_solves.size() << "  MPC solves per plan: median " << sim::median(r.plan_solves)
+                << "  max " << *std::max_element(r.plan_solves.begin(), r.plan_solves.end()) << "\n";
     if (!out.empty()) std::cout << "log: " << run.log_path << "\n";
     std::cout << sim::summary_line(r) << std::endl;
     return r.fell ? 1 : 0;

@@ -43,7 +43,7 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
     for (int i = 0; i < n; ++i) log << ",c" << i;
     for (int i = 0; i < n; ++i) log << ",touch" << i;
     for (int i = 0; i < n; ++i) log << ",f" << i << "x,f" << i << "y,f" << i << "z";
-    log << ",mpc_cost,mpc_ms,plan_ms,push_x,push_y,event\n";
+    log << ",mpc_cost,mpc_ms,plan_ms,plan_solves,push_x,push_y,event\n";
     log << std::setprecision(6);
   }
 
@@ -67,7 +67,10 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
     m = sim.measure();
     controller.update(m, tau);
     const auto& st = controller.status();
-    if (st.planned) r.plan_times.push_back(st.plan_time);
+    if (st.planned) {
+      r.plan_times.push_back(st.plan_time);
+      r.plan_solves.push_back(static_cast<double>(st.plan_stats.mpc_solves));
+    }
     if (st.solved) {
       r.mpc_times.push_back(st.mpc_time);
       r.modes.push_back(st.mode);
@@ -111,7 +114,7 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
       for (int i = 0; i < n; ++i) log << ',' << (m.contact[static_cast<std::size_t>(i)] ? 1 : 0);
       for (int i = 0; i < n; ++i) log << ',' << st.forces(0, i) << ',' << st.forces(1, i) << ',' << st.forces(2, i);
       log << ',' << st.mpc_cost << ',' << (st.solved ? st.mpc_time * 1e3 : 0.0) << ','
-          << (st.planned ? st.plan_time * 1e3 : 0.0) << ',' << push.x() << ',' << push.y() << ',';
+          << (st.planned ? st.plan_time * 1e3 : 0.0) << ',' << (st.planned ? st.plan_stats.mpc_solves : 0) << ',' << push.x() << ',' << push.y() << ',';
       if (!st.event.empty()) {
         std::string e = st.event;
         std::replace(e.begin(), e.end(), ',', ';');

@@ -43,6 +43,7 @@ struct RunResult {
   double height_error_max = 0;     // m, max |trunk z - nominal| over the settled part
   double mean_mpc_cost = 0;        // mean J~ of the MPC solves over the settled part
   std::vector<double> plan_times;  // s, per plan
+  std::vector<double> plan_solves; // MPC solves per plan
   std::vector<double> mpc_times;   // s, per MPC solve
   std::array<int, legged::max_legs> lift_offs{};  // per leg, over the whole run
   std::uint64_t mpc_failures = 0, plan_failures = 0, events = 0;

@@ -68,6 +68,7 @@ struct ControllerStatus {
   double mpc_time = 0;              // s, the last MPC solve
   double plan_time = 0;             // s, the last plan
   double plan_cost = 0;             // J of the last plan
+  PlanStats plan_stats;             // the last plan's statistics (MPC solves, iterations, stop reason)
   bool solved = false;              // an MPC solve happened this tick
   bool planned = false;             // a plan happened this tick
   bool safe_stance = false;         // in the safe-stance fallback

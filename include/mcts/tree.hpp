@@ -131,6 +131,10 @@ class Tree {
       n = o;
       n.parent = new_parent;
       n.depth = static_cast<std::uint16_t>(o.depth - base_depth);
+      // A leaf is asked for its actions again: in a receding-horizon domain
+      // (the gait planner's) the old horizon is no longer the end, and a
+      // node kept as terminal would stop the next search at once.
+      if (o.generated && o.num_children == 0) n.generated = false;
       if (actions_[old_id]) assign(spare.actions_[id], *actions_[old_id]);
       if (o.created) {
         assign(spare.states_[id], *states_[old_id]);

@@ -75,6 +75,7 @@ void Controller::replan(const Measurement& m) {
     status_.plans += 1;
     status_.plan_time = std::chrono::duration<double>(plan.stats.time).count();
     status_.plan_cost = plan.cost;
+    status_.plan_stats = plan.stats;
     if (!std::isfinite(plan.cost) || plan.cost >= settings_.planner.failed_solve_cost ||
         plan.schedule.modes.empty())
       throw std::runtime_error("no sequence with a successful MPC solve");

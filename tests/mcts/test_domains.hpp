@@ -54,6 +54,28 @@ struct NoRepeat {
   }
 };
 
+// NoRepeat with a receding horizon: a sequence ends `horizon` steps after
+// the depth in *root_depth, which the caller moves on as it advances.
+struct Receding : NoRepeat {
+  const int* root_depth = nullptr;
+  int horizon = 2;
+  void actions(const State& s, std::vector<Action>& out) const {
+    if (s.depth >= *root_depth + horizon) return;
+    for (int a = 0; a < width; ++a)
+      if (feasible(s, a)) out.push_back(a);
+  }
+  double rollout(const State& s, mcts::Rng& rng) const {
+    State t = s;
+    std::vector<Action> acts;
+    for (;;) {
+      acts.clear();
+      actions(t, acts);
+      if (acts.empty()) return t.cost;
+      t = apply(t, acts[rng.uniform_index(acts.size())]);
+    }
+  }
+};
+
 // A rollout that takes a fixed wall time, for the deadline.
 struct Slow {
   using State = int;

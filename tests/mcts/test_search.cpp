@@ -12,6 +12,7 @@
 namespace {
 
 using test_domains::NoRepeat;
+using test_domains::Receding;
 namespace sch = examples::scheduling;
 
 // Walk every created node.
@@ -188,6 +189,26 @@ TEST(Search, AdvanceOnUnexpandedActionRestarts) {
   EXPECT_EQ(s.tree().created(), 1u);
   EXPECT_EQ(s.tree().state(s.tree().root()).depth, 2);
   EXPECT_EQ(s.tree().state(s.tree().root()).last, 2);
+}
+
+TEST(Search, AdvanceReopensTheLeavesOfARecedingHorizon) {
+  int root_depth = 0;
+  Receding d;
+  d.width = 2;
+  d.root_depth = &root_depth;
+  mcts::Search<Receding> s(d, mcts::Options{.rollouts_per_node = 1});
+  const mcts::Budget budget{.max_iterations = 100, .stop_at_full_depth = true};
+  const auto r = s.run(Receding::State{}, budget);
+  ASSERT_EQ(r.stop, mcts::StopReason::full_depth);
+  ASSERT_EQ(r.actions.size(), 2u);
+  ASSERT_TRUE(s.advance(r.actions.front()));
+  root_depth = 1;  // the horizon moves on with the root
+  const auto r2 = s.run(budget);
+  // The old horizon's leaves are not terminal any more: the search expands
+  // them and reaches the new horizon.
+  EXPECT_GT(r2.iterations, 0u);
+  EXPECT_EQ(r2.stop, mcts::StopReason::full_depth);
+  EXPECT_EQ(r2.actions.size(), 2u);
 }
 
 struct Throwing : NoRepeat {
