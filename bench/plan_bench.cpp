@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
       ("cases", po::value<int>()->default_value(50), "number of seeded cases")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the case set")
       ("horizon", po::value<int>()->default_value(3), "tree steps of 0.1 s (the paper: 6)")
-      ("iterations", po::value<std::uint64_t>()->default_value(50), "MCTS iteration budget")
+      ("iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iteration budget")
       ("rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
       ("threads", po::value<std::size_t>()->default_value(1), "rollout threads")
       ("exact-max-horizon", po::value<int>()->default_value(3), "enumerate the optimum only up to this horizon")

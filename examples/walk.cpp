@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
       ("treadmill-right", po::value<double>(), "belt speed under the right side (y <= 0), m/s along +x")
       ("slippery", po::value<std::string>(), "zero-friction patch x_min:x_max:y_min:y_max (m, world)")
       ("slippery-friction", po::value<double>()->default_value(0.0), "friction coefficient of the patch")
-      ("plan-iterations", po::value<std::uint64_t>()->default_value(50), "MCTS iterations per plan")
+      ("plan-iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iterations per plan")
       ("plan-rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
       ("plan-horizon", po::value<int>()->default_value(6), "tree steps of 0.1 s")
       ("plan-deadline", po::value<double>()->default_value(0.0),

@@ -40,7 +40,11 @@ struct PlannerSettings {
   // against costs of hundreds is greedy (measured: at 0 m/s it never found
   // standing still, J 213 instead of 0).
   mcts::Options search{.exploration = 1.5, .rollouts_per_node = 9, .seed = 0, .threads = 1, .normalize_exploration = true};
-  mcts::Budget budget{.max_iterations = 50, .stop_at_full_depth = true};
+  // 20 expansions: on plan_bench's 50 cases at the paper's horizon (6) the
+  // same plans as 50 (mean cost ratio 0.99994, none worse) with 384 MPC
+  // solves a plan instead of 623; in the closed loop at 0.5 m/s, where the
+  // tree is widest, 80-90 ms a plan instead of 160-240 (docs/design-notes.md).
+  mcts::Budget budget{.max_iterations = 20, .stop_at_full_depth = true};
   bool cache = true;               // remember the cost of every full sequence solved in a plan
   // Keep the subtree under the step just executed for the next plan (its
   // statistics, from the previous state, act as a prior), when the measured
