@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
       ("horizon", po::value<int>()->default_value(3), "tree steps of 0.1 s (the paper: 6)")
       ("iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iteration budget")
       ("rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
+      ("stable", po::value<std::uint64_t>()->default_value(PlannerSettings{}.budget.stable_iterations),
+       "stop once the recommended path is unchanged for this many iterations (0: never)")
       ("threads", po::value<std::size_t>()->default_value(1), "rollout threads")
       ("exact-max-horizon", po::value<int>()->default_value(3), "enumerate the optimum only up to this horizon")
       ("push", po::value<double>()->default_value(30.0), "mean push magnitude, N (applied for 0.1 s to the initial state)")
@@ -54,7 +56,9 @@ int main(int argc, char** argv) {
     settings.horizon = vm["horizon"].as<int>();
     settings.search.rollouts_per_node = vm["rollouts"].as<std::size_t>();
     settings.search.threads = vm["threads"].as<std::size_t>();
-    settings.budget = {.max_iterations = vm["iterations"].as<std::uint64_t>(), .stop_at_full_depth = true};
+    settings.budget = {.max_iterations = vm["iterations"].as<std::uint64_t>(),
+                       .stop_at_full_depth = true,
+                       .stable_iterations = vm["stable"].as<std::uint64_t>()};
     if (vm["paper"].as<bool>()) {
       settings.search.normalize_exploration = false;
       settings.answer_best_evaluated = false;

@@ -67,6 +67,8 @@ int main(int argc, char** argv) {
       ("slippery-friction", po::value<double>()->default_value(0.0), "friction coefficient of the patch")
       ("plan-iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iterations per plan")
       ("plan-rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
+      ("plan-stable", po::value<std::uint64_t>()->default_value(legged::PlannerSettings{}.budget.stable_iterations),
+       "stop a plan once its recommended path has not changed for this many iterations (0: never)")
       ("plan-horizon", po::value<int>()->default_value(6), "tree steps of 0.1 s")
       ("plan-deadline", po::value<double>()->default_value(0.0),
        "ms of wall clock per plan, the search stops there (0: none; runs then depend on the machine's speed)")
@@ -100,6 +102,7 @@ int main(int argc, char** argv) {
     c.planner.search.threads = vm["threads"].as<std::size_t>();
     c.planner.search.rollouts_per_node = vm["plan-rollouts"].as<std::size_t>();
     c.planner.budget.max_iterations = vm["plan-iterations"].as<std::uint64_t>();
+    c.planner.budget.stable_iterations = vm["plan-stable"].as<std::uint64_t>();
     c.planner.horizon = vm["plan-horizon"].as<int>();
     const double deadline = vm["plan-deadline"].as<double>();
     if (!(deadline >= 0) || deadline > 1e6) throw std::invalid_argument("--plan-deadline: must be in [0, 1e6] ms");
