@@ -11,6 +11,28 @@ add_executable(plan_bench plan_bench.cpp)
 target_link_libraries(plan_bench PRIVATE mcts_gait::legged Boost::program_options mcts_gait_warnings)
 target_include_directories(plan_bench PRIVATE ${PROJECT_SOURCE_DIR}/examples)  # cli.hpp
 target_compile_definitions(plan_bench PRIVATE MCTS_GAIT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
+# The MIQP baseline needs Bonmin (coinor-libbonmin-dev); without it plan_bench
+# says so and runs the rest.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BONMIN IMPORTED_TARGET bonmin)
+if(BONMIN_FOUND)
+  add_library(miqp_baseline STATIC miqp.cpp)
+  target_link_libraries(miqp_baseline PUBLIC mcts_gait::legged PRIVATE PkgConfig::BONMIN mcts_gait_warnings)
+  target_include_directories(miqp_baseline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  # Bonmin's and Ipopt's headers are not -Wpedantic clean.
+  target_compile_options(miqp_baseline PRIVATE -Wno-pedantic -Wno-unused-parameter)
+  target_link_libraries(plan_bench PRIVATE miqp_baseline)
+  target_compile_definitions(plan_bench PRIVATE MCTS_GAIT_HAVE_BONMIN=1)
+  if(MCTS_GAIT_BUILD_TESTS)
+    # The MIQP and the enumeration agree on the same problem (2 cases, horizon 3).
+    add_test(NAME bench.plan_bench.miqp_equals_enumeration
+      COMMAND plan_bench --horizon 3 --cases 2 --miqp --csv ${CMAKE_CURRENT_BINARY_DIR}/miqp_smoke.csv)
+    set_tests_properties(bench.plan_bench.miqp_equals_enumeration PROPERTIES
+      PASS_REGULAR_EXPRESSION "equal to the enumeration optimum in 2 of 2" TIMEOUT 300)
+  endif()
+else()
+  message(STATUS "mcts_gait: Bonmin not found (pkg-config bonmin): plan_bench without the MIQP baseline")
+endif()
 
 # The paper's closed-loop experiments (sharded; docs/results.md).
 add_executable(experiments experiments.cpp)

@@ -15,6 +15,9 @@
 
 #include "cli.hpp"
 #include "legged/gait_planner.hpp"
+#ifdef MCTS_GAIT_HAVE_BONMIN
+#include "miqp.hpp"
+#endif
 
 namespace po = boost::program_options;
 using namespace legged;
@@ -45,6 +48,10 @@ int main(int argc, char** argv) {
       ("expansion-limits", po::value<std::string>()->default_value(""),
        "also plan each case with the search cut at these iteration counts, e.g. 3,4,5,6 (the paper's last figure)")
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5 (no cost scaling), answer = tree path")
+      ("miqp", po::bool_switch(),
+       "also solve each case as the paper's MIQP with Bonmin; every method then solves the paper's problem (no reach "
+       "or support rule, the mode-independent linearisation)")
+      ("miqp-algorithm", po::value<std::string>()->default_value("B-BB"), "Bonmin algorithm: B-BB or B-QG")
       ("csv", po::value<std::string>()->default_value("plan_bench.csv"), "output CSV");
   po::variables_map vm;
   if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "plan_bench", vm)) return *exit_code;
@@ -64,6 +71,19 @@ int main(int argc, char** argv) {
       settings.answer_best_evaluated = false;
     }
     const bool exact = settings.horizon <= vm["exact-max-horizon"].as<int>();
+    const bool miqp = vm["miqp"].as<bool>();
+#ifndef MCTS_GAIT_HAVE_BONMIN
+    if (miqp) throw std::invalid_argument("--miqp: this build has no Bonmin (install coinor-libbonmin-dev, reconfigure)");
+#endif
+    const std::string miqp_algorithm = vm["miqp-algorithm"].as<std::string>();
+    if (miqp_algorithm != "B-BB" && miqp_algorithm != "B-QG")
+      throw std::invalid_argument("--miqp-algorithm: '" + miqp_algorithm + "' is not B-BB or B-QG (the others abort "
+                                  "with Debian's Cbc)");
+    if (miqp) {
+      settings.max_reach = -1;
+      settings.min_stance_legs = -1;
+      settings.mpc.linearization = Linearization::fixed;
+    }
     settings.reuse_tree = false;  // every case is its own situation
     GaitPlanner planner(robot, settings);
     std::ofstream csv(vm["csv"].as<std::string>());
@@ -95,11 +115,21 @@ int main(int argc, char** argv) {
     }
     std::vector<std::vector<double>> limited_ratio(limits.size()), limited_ms(limits.size());
     csv << "case,speed,push_x,push_y,mcts_cost,exact_cost,ratio,plan_ms,mpc_solves,cache_hits,iterations,exact_ms,sequences";
+    if (miqp) csv << ",miqp_status,miqp_objective,miqp_cost,miqp_ms,miqp_sequence,exact_sequence";
     for (auto l : limits) csv << ",cost_cut" << l << ",ms_cut" << l;
     csv << "\n";
 
     mcts::Rng rng(vm["seed"].as<std::uint64_t>());
-    std::vector<double> ratios, plan_ms, solves, exact_ms;
+    std::vector<double> ratios, plan_ms, solves, exact_ms, miqp_ms;
+    int miqp_agree = 0, miqp_compared = 0, miqp_unsolved = 0;
+    auto sequence_string = [](const std::vector<ContactMode>& seq) {
+      std::string out;
+      for (const auto& m : seq) {
+        if (!out.empty()) out += ' ';
+        out += m.str();
+      }
+      return out;
+    };
     for (int c = 0; c < cases; ++c) {
       const double speed = 2.5 * rng.uniform01();
       const double force = 2.0 * vm["push"].as<double>() * rng.uniform01();  // mean = --push
@@ -112,11 +142,13 @@ int main(int argc, char** argv) {
       solves.push_back(static_cast<double>(plan.stats.mpc_solves));
       double best = std::nan(""), ems = std::nan("");
       std::uint64_t sequences = 0;
+      std::vector<ContactMode> exact_sequence;
       if (exact) {
         const auto e = enumerate_optimum(robot, settings, x, SwingClock::standing(robot.leg_count()), cmd);
         best = e.cost;
         ems = e.time.count() * 1e-6;
         sequences = e.sequences;
+        exact_sequence = e.best;
         ratios.push_back(best > 0 ? plan.cost / best : 1.0);
         exact_ms.push_back(ems);
       }
@@ -124,6 +156,25 @@ int main(int argc, char** argv) {
           << best << ',' << (exact ? plan.cost / best : std::nan("")) << ',' << plan_ms.back() << ','
           << plan.stats.mpc_solves << ',' << plan.stats.cache_hits << ',' << plan.stats.iterations << ',' << ems << ','
           << sequences;
+#ifdef MCTS_GAIT_HAVE_BONMIN
+      if (miqp) {
+        const auto m = bench::solve_miqp(robot, settings, x, SwingClock::standing(robot.leg_count()), cmd,
+                                         {.algorithm = miqp_algorithm});
+        // The MIQP's sequence costed by the MPC the other methods use.
+        const double m_cost = m.solved ? planner.evaluate(m.best) : std::nan("");
+        miqp_ms.push_back(m.time.count() * 1e-6);
+        if (!m.solved) ++miqp_unsolved;
+        if (!exact && m.solved) ratios.push_back(m_cost > 0 ? plan.cost / m_cost : 1.0);
+        if (exact && m.solved) {
+          ++miqp_compared;
+          if (std::abs(m_cost - best) <= 1e-6 * std::max(1.0, best)) ++miqp_agree;
+        }
+        csv << ',' << m.status << ',' << m.cost << ',' << m_cost << ',' << miqp_ms.back() << ','
+            << sequence_string(m.best) << ',' << sequence_string(exact_sequence);
+        std::cerr << "  miqp " << m.status << "  objective " << m.cost << "  mpc cost " << m_cost << "  "
+                  << miqp_ms.back() << " ms\n";
+      }
+#endif
       for (std::size_t l = 0; l < limits.size(); ++l) {
         const auto p = limited[l].plan(x, SwingClock::standing(robot.leg_count()), cmd);
         csv << ',' << p.cost << ',' << p.stats.time.count() * 1e-6;
@@ -144,8 +195,19 @@ int main(int argc, char** argv) {
       std::cout << "cut at " << limits[l] << " expansions: cost / unbounded mean " << mean << "  plan median "
                 << median(limited_ms[l]) << " ms\n";
     }
-    std::cout << "cases " << cases << "  mcts/exact mean " << (exact ? mean_ratio : std::nan("")) << "  plan median "
-              << median(plan_ms) << " ms  solves/plan " << mean_solves << "  bonmin/mcts time n/a"
+    if (miqp)
+      std::cout << "miqp: " << miqp_ms.size() - static_cast<std::size_t>(miqp_unsolved) << " of " << miqp_ms.size()
+                << " solved, median " << median(miqp_ms) << " ms"
+                << (exact ? ", equal to the enumeration optimum in " + std::to_string(miqp_agree) + " of " +
+                                std::to_string(miqp_compared)
+                          : std::string())
+                << "\n";
+    std::ostringstream bonmin_ratio;
+    if (miqp) bonmin_ratio << median(miqp_ms) / median(plan_ms);
+    else bonmin_ratio << "n/a";
+    std::cout << "cases " << cases << "  mcts/exact mean " << (exact || miqp ? mean_ratio : std::nan(""))
+              << "  plan median " << median(plan_ms) << " ms  solves/plan " << mean_solves << "  bonmin/mcts time "
+              << bonmin_ratio.str()
               << (exact ? "  (enumeration/mcts time " + std::to_string(median(exact_ms) / median(plan_ms)) + ")" : "")
               << "\n";
   } catch (const std::exception& e) {

@@ -11,6 +11,7 @@ packages=(
   libode-dev                                   # the simulator of examples/
   libgtest-dev libgmock-dev                    # tests/
   libbenchmark-dev                             # bench/
+  coinor-libbonmin-dev                         # bench/: the MIQP baseline (Bonmin, Ipopt, Cbc)
   python3-matplotlib                           # tools/ (plots of the CSVs)
 )
 

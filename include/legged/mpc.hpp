@@ -55,6 +55,15 @@ enum class FrictionParameterization { box, smooth };
 //              parameterisation above, warm-startable (the original solver).
 enum class MpcSolver { active_set, ceres };
 
+// How each step is linearised. per_mode (default): about the reference pose
+// with the weight shared among that step's stance legs and swing feet at
+// their footholds. fixed: the same operating point whatever the contacts
+// (every foot at its foothold reference bearing mg / N_leg, every foot's
+// velocity an input): the dynamics no longer depend on the contact mode,
+// which is what a MIQP over the contacts needs; the exact baselines
+// (enumeration and the Bonmin MIQP) agree on it.
+enum class Linearization { per_mode, fixed };
+
 struct MpcSettings {
   int steps = 20;             // horizon length N
   double dt = 0.02;           // s
@@ -64,6 +73,7 @@ struct MpcSettings {
   FrictionParameterization friction = FrictionParameterization::smooth;
   double function_tolerance = 1e-6;  // Ceres: stop when |delta cost| / cost falls below
   MpcSolver solver = MpcSolver::active_set;
+  Linearization linearization = Linearization::per_mode;
 
   static MpcSettings control() { return {}; }  // 20 x 0.02 s
   static MpcSettings rollout() {               // 6 x 0.1 s (the tree grid)
@@ -99,6 +109,11 @@ struct MpcSolution {
 // A warm start for the next control cycle: `sol` moved `steps` steps earlier
 // (the last step's variables repeat at the end). Writes into `out`.
 void shift_warm_start(const MpcSolution& sol, int steps, MpcSolution& out);
+
+// One step of Linearization::fixed: about step `rk` of a reference (pose,
+// turn rate, footholds) with the body orientation `rotation_op`.
+void linearize_fixed(const SrbDynamics& dynamics, const StepReference& rk, const Mat3& rotation_op, double dt,
+                     LinearStep& out);
 
 class Mpc {
  public:

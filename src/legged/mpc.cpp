@@ -356,7 +356,8 @@ struct Mpc::Impl {
       }
       op.feet = nominal_feet;
       LinearStep& lin = steps[ku];
-      dynamics.linearize(op, mode, settings.dt, lin);
+      if (settings.linearization == Linearization::fixed) linearize_fixed(dynamics, rk, op.rotation, settings.dt, lin);
+      else dynamics.linearize(op, mode, settings.dt, lin);
       rotation_op[ku + 1] = rotation_op[ku] * so3::exp(settings.dt * op.angular_velocity);
 
       // x_{k+1} = A x_k + B u_k + d.
@@ -616,6 +617,22 @@ struct Mpc::Impl {
     out.modes = modes;
   }
 };
+
+void linearize_fixed(const SrbDynamics& dynamics, const StepReference& rk, const Mat3& rotation_op, double dt,
+                     LinearStep& out) {
+  const RobotModel& robot = dynamics.robot();
+  const int L = robot.leg_count();
+  OperatingPoint op;
+  op.position = rk.position;
+  op.rotation = rotation_op;
+  op.angular_velocity = rk.angular_velocity;
+  op.feet = rk.feet;
+  for (int i = 0; i < L; ++i) op.forces.col(i) = Vec3(0, 0, robot.weight() / L);
+  dynamics.linearize(op, ContactMode::all_stance(L), dt, out);
+  const StateLayout& layout = dynamics.layout();
+  for (int i = 0; i < L; ++i)
+    out.B.block<2, 2>(layout.foot(i), layout.foot_velocity(i)) = dt * Eigen::Matrix2d::Identity();
+}
 
 void shift_warm_start(const MpcSolution& sol, int steps, MpcSolution& out) {
   const auto n = sol.modes.size();

@@ -1,0 +1,45 @@
+// The paper's MIQP baseline: the gait planner's problem with the contacts as
+// binaries, solved by Bonmin (branch and bound over Ipopt QPs). Contacts
+// couple to the inputs by big-M constraints (a swing leg's force is zero,
+// a stance foot's velocity is zero), the minimum swing time is linear in the
+// binaries, and the dynamics are the mode-independent linearisation
+// (MpcSettings::linearization = fixed) that the enumeration shares, so that
+// on the same problem the two must find the same optimum.
+//
+// Scope: the paper's planner (no reach or support rule: PlannerSettings
+// max_reach < 0, min_stance_legs < 0). Only built when Bonmin is found
+// (coinor-libbonmin-dev).
+#pragma once
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "legged/contact.hpp"
+#include "legged/gait_planner.hpp"
+#include "legged/reference.hpp"
+#include "legged/robot_model.hpp"
+#include "legged/state.hpp"
+
+namespace bench {
+
+struct MiqpOptions {
+  std::string algorithm = "B-BB";  // B-BB (reference) or B-QG; others abort on Debian's Cbc
+  double time_limit = 600;         // s
+};
+
+struct MiqpResult {
+  bool solved = false;            // an optimum was proven
+  std::string status;             // Bonmin's answer, or the error
+  std::vector<legged::ContactMode> best;
+  double cost = 0;                // the MIQP objective at its optimum
+  std::chrono::nanoseconds time{0};
+};
+
+// Throws std::invalid_argument when `settings` asks for rules the MIQP does
+// not model or for the per-mode linearisation.
+MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSettings& settings,
+                      const legged::BodyState& state, const legged::SwingClock& clock,
+                      const legged::VelocityCommand& command, const MiqpOptions& options = {});
+
+}  // namespace bench
