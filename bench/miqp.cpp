@@ -331,7 +331,8 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
     opt->SetNumericValue("bonmin.time_limit", options.time_limit);
     opt->SetNumericValue("bonmin.allowable_gap", 0.0);
     opt->SetNumericValue("bonmin.allowable_fraction_gap", 0.0);
-    opt->SetIntegerValue("bonmin.bb_log_level", 0);
+    opt->SetIntegerValue("bonmin.bb_log_level", options.log_level);
+    if (options.cutoff > 0) opt->SetNumericValue("bonmin.cutoff", options.cutoff);
     opt->SetIntegerValue("bonmin.nlp_log_level", 0);
     opt->SetIntegerValue("bonmin.lp_log_level", 0);
     opt->SetIntegerValue("bonmin.milp_log_level", 0);

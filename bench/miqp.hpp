@@ -26,6 +26,11 @@ namespace bench {
 struct MiqpOptions {
   std::string algorithm = "B-BB";  // B-BB (reference) or B-QG; others abort on Debian's Cbc
   double time_limit = 600;         // s
+  // An upper bound on the optimum (e.g. the cost of a known sequence, such as
+  // the MCTS plan's): Bonmin prunes every node whose relaxation is above it.
+  // The optimum is still exact as long as the bound is not below it.
+  double cutoff = 0;               // 0: none
+  int log_level = 0;               // Bonmin's bb_log_level
 };
 
 struct MiqpResult {

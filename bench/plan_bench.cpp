@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
        "also solve each case as the paper's MIQP with Bonmin; every method then solves the paper's problem (no reach "
        "or support rule, the mode-independent linearisation)")
       ("miqp-algorithm", po::value<std::string>()->default_value("B-BB"), "Bonmin algorithm: B-BB or B-QG")
+      ("miqp-cutoff", po::bool_switch(), "give Bonmin the MCTS plan's cost as an upper bound (prunes; still exact)")
+      ("miqp-time-limit", po::value<double>()->default_value(600), "s per MIQP")
+      ("miqp-log", po::value<int>()->default_value(0), "Bonmin's branch-and-bound log level (0-3)")
       ("csv", po::value<std::string>()->default_value("plan_bench.csv"), "output CSV");
   po::variables_map vm;
   if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "plan_bench", vm)) return *exit_code;
@@ -76,6 +79,11 @@ int main(int argc, char** argv) {
     if (miqp) throw std::invalid_argument("--miqp: this build has no Bonmin (install coinor-libbonmin-dev, reconfigure)");
 #endif
     const std::string miqp_algorithm = vm["miqp-algorithm"].as<std::string>();
+    const bool miqp_cutoff = vm["miqp-cutoff"].as<bool>();
+    const double miqp_time_limit = vm["miqp-time-limit"].as<double>();
+    const int miqp_log = vm["miqp-log"].as<int>();
+    if (!(miqp_time_limit > 0)) throw std::invalid_argument("--miqp-time-limit: must be > 0 s");
+    if (miqp_log < 0 || miqp_log > 3) throw std::invalid_argument("--miqp-log: must be 0..3");
     if (miqp_algorithm != "B-BB" && miqp_algorithm != "B-QG")
       throw std::invalid_argument("--miqp-algorithm: '" + miqp_algorithm + "' is not B-BB or B-QG (the others abort "
                                   "with Debian's Cbc)");
@@ -159,7 +167,10 @@ int main(int argc, char** argv) {
 #ifdef MCTS_GAIT_HAVE_BONMIN
       if (miqp) {
         const auto m = bench::solve_miqp(robot, settings, x, SwingClock::standing(robot.leg_count()), cmd,
-                                         {.algorithm = miqp_algorithm});
+                                         {.algorithm = miqp_algorithm,
+                                          .time_limit = miqp_time_limit,
+                                          .cutoff = miqp_cutoff ? plan.cost * (1 + 1e-6) + 1e-6 : 0.0,
+                                          .log_level = miqp_log});
         // The MIQP's sequence costed by the MPC the other methods use.
         const double m_cost = m.solved ? planner.evaluate(m.best) : std::nan("");
         miqp_ms.push_back(m.time.count() * 1e-6);
