@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""Plot a plan_bench CSV: MCTS vs the exhaustive optimum (mean and standard
-deviation of cost and time, like the paper's MIQP-vs-MCTS figure) and, when
+"""Plot a plan_bench CSV: MCTS vs the exhaustive optimum and, from a
+`plan_bench --miqp` run, the Bonmin MIQP (mean and standard deviation of
+cost and time, like the paper's MIQP-vs-MCTS figure) and, when
 the CSV has cost_cut*/ms_cut* columns, cost and time against the expansion
 limit (the paper's last figure).
 
@@ -45,14 +46,21 @@ def main():
     cuts = sorted({int(k[len("cost_cut"):]) for k in rows[0] if k.startswith("cost_cut")})
 
     fig, axes = plt.subplots(1, 3 if cuts else 2, figsize=(13 if cuts else 9, 4))
-    labels = ["exact (enumeration)", "MCTS"]
-    cost = [mean_std([num(r, "exact_cost") for r in rows]), mean_std([num(r, "mcts_cost") for r in rows])]
-    time = [mean_std([num(r, "exact_ms") for r in rows]), mean_std([num(r, "plan_ms") for r in rows])]
-    axes[0].bar(labels, [c[0] for c in cost], yerr=[c[1] for c in cost], capsize=6, color=["#888", "#2a7"])
+    # One bar per method: (label, cost column, time column, colour).
+    methods = [("exact (enumeration)", "exact_cost", "exact_ms", "#888"), ("MCTS", "mcts_cost", "plan_ms", "#2a7")]
+    if "miqp_cost" in rows[0]:
+        methods.insert(1, ("MIQP (Bonmin)", "miqp_cost", "miqp_ms", "#36c"))
+    methods = [m for m in methods if not math.isnan(mean_std([num(r, m[1]) for r in rows])[0])]
+    labels = [m[0] for m in methods]
+    colours = [m[3] for m in methods]
+    cost = [mean_std([num(r, m[1]) for r in rows]) for m in methods]
+    time = [mean_std([num(r, m[2]) for r in rows]) for m in methods]
+    axes[0].bar(labels, [c[0] for c in cost], yerr=[c[1] for c in cost], capsize=6, color=colours)
     axes[0].set_ylabel("cost J (mean, std)")
     axes[0].set_title(f"(a) cost over {len(rows)} cases")
-    axes[1].bar(labels, [t[0] for t in time], yerr=[t[1] for t in time], capsize=6, color=["#888", "#2a7"])
-    axes[1].set_ylabel("solve time, ms (mean, std)")
+    axes[1].bar(labels, [t[0] for t in time], yerr=[t[1] for t in time], capsize=6, color=colours)
+    axes[1].set_ylabel("solve time, ms (mean, std; log scale)")
+    axes[1].set_yscale("log")
     axes[1].set_title("(b) time")
     if cuts:
         ratio = [mean_std([num(r, f"cost_cut{c}") / num(r, "mcts_cost") for r in rows]) for c in cuts]
