@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
       ("stable", po::value<std::uint64_t>()->default_value(PlannerSettings{}.budget.stable_iterations),
        "stop once the recommended path is unchanged for this many iterations (0: never)")
       ("threads", po::value<std::size_t>()->default_value(1), "rollout threads")
+      ("no-cache", po::bool_switch(), "solve every rollout, even of a sequence already solved in the plan")
       ("exact-max-horizon", po::value<int>()->default_value(3), "enumerate the optimum only up to this horizon")
       ("push", po::value<double>()->default_value(30.0), "mean push magnitude, N (applied for 0.1 s to the initial state)")
       ("expansion-limits", po::value<std::string>()->default_value(""),
@@ -66,6 +67,7 @@ int main(int argc, char** argv) {
     settings.horizon = vm["horizon"].as<int>();
     settings.search.rollouts_per_node = vm["rollouts"].as<std::size_t>();
     settings.search.threads = vm["threads"].as<std::size_t>();
+    settings.cache = !vm["no-cache"].as<bool>();
     settings.budget = {.max_iterations = vm["iterations"].as<std::uint64_t>(),
                        .stop_at_full_depth = true,
                        .stable_iterations = vm["stable"].as<std::uint64_t>()};
