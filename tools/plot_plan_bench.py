@@ -47,7 +47,7 @@ def main():
 
     fig, axes = plt.subplots(1, 3 if cuts else 2, figsize=(13 if cuts else 9, 4))
     # One bar per method: (label, cost column, time column, colour).
-    methods = [("exact (enumeration)", "exact_cost", "exact_ms", "#888"), ("MCTS", "mcts_cost", "plan_ms", "#2a7")]
+    methods = [("enumeration", "exact_cost", "exact_ms", "#888"), ("MCTS", "mcts_cost", "plan_ms", "#2a7")]
     if "miqp_cost" in rows[0]:
         methods.insert(1, ("MIQP (Bonmin)", "miqp_cost", "miqp_ms", "#36c"))
     methods = [m for m in methods if not math.isnan(mean_std([num(r, m[1]) for r in rows])[0])]
