@@ -77,6 +77,38 @@ TEST(Mpc, TrotAtOneMeterPerSecondTracksTheCommand) {
   EXPECT_NEAR(sol.states.back().position.z(), robot.nominal_height, 0.02);
 }
 
+// The mode-independent linearisation (the MIQP baseline's) still gives a
+// physical plan: a trot at 1 m/s within the constraints, moving as commanded.
+TEST(Mpc, FixedLinearizationPlansATrot) {
+  const auto robot = load("quadruped.ini");
+  BodyState x0 = standing_state(robot);
+  x0.velocity.x() = 1.0;
+  const VelocityCommand cmd{1.0, 0.0, 0.0};
+  const auto ref = make_reference(robot, x0, cmd, 0.02, 20);
+  const auto modes = modes_of(FixedGait::named("trot", robot, 0.4).schedule(0.0, 0.02, 20));
+  MpcSettings fixed = MpcSettings::control();
+  fixed.linearization = Linearization::fixed;
+  Mpc per_mode_mpc(robot, MpcSettings::control()), fixed_mpc(robot, fixed);
+  const auto a = per_mode_mpc.solve(x0, modes, ref);
+  const auto b = fixed_mpc.solve(x0, modes, ref);
+  ASSERT_TRUE(a.usable() && b.usable()) << a.message << b.message;
+  expect_constraints(robot, b);
+  // Both plans move the body 0.4 m in 0.4 s and keep it up (their ends are
+  // 4.5 cm apart: other operating points).
+  for (const auto* sol : {&a, &b}) {
+    EXPECT_NEAR(sol->states.back().position.x(), 0.4, 0.05);
+    EXPECT_NEAR(sol->states.back().position.z(), robot.nominal_height, 0.02);
+  }
+  // The fixed linearisation gives every foot a velocity input and the same
+  // A whatever the mode.
+  const SrbDynamics dyn(robot);
+  LinearStep s;
+  Mat3 rot = ref.steps[0].rotation;
+  linearize_fixed(dyn, ref.steps[0], rot, 0.02, s);
+  for (int i = 0; i < robot.leg_count(); ++i)
+    EXPECT_EQ(s.B(dyn.layout().foot(i), dyn.layout().foot_velocity(i)), 0.02) << "leg " << i;
+}
+
 TEST(Mpc, WarmAndFreshSolvesAgree) {
   const auto robot = load("quadruped.ini");
   BodyState x0 = standing_state(robot);
