@@ -6,7 +6,6 @@
 namespace legged {
 namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
-constexpr int blocked_inverse_max = 96;
 
 // Givens rotation (c, s) with [c s; -s c] [a; b] = [h; 0]; returns h.
 double givens(double a, double b, double& c, double& s) {
@@ -142,20 +141,14 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
     }
     if (p < 0) return finish(QpStatus::optimal);
     if (!have_j) {
-      // J = Us^-1, upper triangular. Up to blocked_inverse_max variables one
-      // blocked solve against the identity (its blocking buffers fit
-      // Eigen's stack allocation: no heap); above, column j solves the
-      // leading (j + 1) block against e_j (vector solves: no heap at any
-      // size, but slower).
-      if (n <= blocked_inverse_max) {
-        J.setIdentity();
-        Us.triangularView<Eigen::Upper>().solveInPlace(J);
-      } else {
-        J.setZero();
-        for (int j = 0; j < n; ++j) {
-          J(j, j) = 1.0;
-          Us.topLeftCorner(j + 1, j + 1).triangularView<Eigen::Upper>().solveInPlace(J.col(j).head(j + 1));
-        }
+      // J = Us^-1, upper triangular: column j solves the leading (j+1)
+      // block against e_j (vector solves: no heap, n^3/6 flops). One blocked
+      // solve against the identity was tried for the rollout sizes: no
+      // difference beyond this VM's noise in three A/B rounds.
+      J.setZero();
+      for (int j = 0; j < n; ++j) {
+        J(j, j) = 1.0;
+        Us.topLeftCorner(j + 1, j + 1).triangularView<Eigen::Upper>().solveInPlace(J.col(j).head(j + 1));
       }
       have_j = true;
     }
