@@ -52,6 +52,9 @@ class SrbDynamics {
   [[nodiscard]] BodyState step(const BodyState& s, const ContactMode& mode, const BodyInput& u, double dt) const;
 
   // The linearisation about `op`; writes into `out` (sized on first use).
+  // A is the identity in the velocity and feet rows; its position rows touch
+  // only (p, v) and its orientation rows only (xi, omega). The MPC's
+  // condensing relies on that structure (a test holds it).
   void linearize(const OperatingPoint& op, const ContactMode& mode, double dt, LinearStep& out) const;
 
   // Linear state of `s` relative to the operating rotation R_op.

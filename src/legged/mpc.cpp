@@ -23,25 +23,6 @@ const char* to_string(MpcStatus s) {
 }
 
 namespace {
-// Whether A is the identity in its velocity and feet rows, and its position
-// and orientation rows touch only (p, v) and (xi, omega): the structure the
-// condensing exploits (checked per step, so another linearisation stays
-// correct, only slower).
-bool identity_outside_p_xi_omega(const Eigen::MatrixXd& A) {
-  const Eigen::Index n = A.rows();
-  if (A.cols() != n || n < StateLayout::feet) return false;
-  for (Eigen::Index r = 0; r < n; ++r) {
-    const bool p_row = r < StateLayout::v, xi_row = r >= StateLayout::xi && r < StateLayout::omega;
-    const bool om_row = r >= StateLayout::omega && r < StateLayout::feet;
-    if (om_row) continue;
-    for (Eigen::Index c = 0; c < n; ++c) {
-      if (p_row && c < StateLayout::xi) continue;
-      if (xi_row && c >= StateLayout::xi && c < StateLayout::feet) continue;
-      if (A(r, c) != (p_row || xi_row ? 0.0 : (r == c ? 1.0 : 0.0))) return false;
-    }
-  }
-  return true;
-}
 constexpr int force_block = 3;     // f_z, a, b
 constexpr int velocity_block = 2;  // v_x, v_y
 constexpr int block_stride = force_block + velocity_block;
@@ -362,11 +343,11 @@ struct Mpc::Impl {
 
       // x_{k+1} = A x_k + B u_k + d.
       const int now = step_active_end[ku];
-      if (identity_outside_p_xi_omega(lin.A)) {
-        // SrbDynamics::linearize leaves A the identity in the velocity and
-        // feet rows and sparse in the position and orientation rows: 93
-        // instead of 576 flops per column for a quadruped (the dense
-        // product was 11 % of a rollout solve).
+      {
+        // A is the identity in the velocity and feet rows and sparse in the
+        // position and orientation rows (SrbDynamics::linearize): 93 instead
+        // of 576 flops per column for a quadruped (the dense product was
+        // 11 % of a rollout solve).
         auto Gn = G_next.leftCols(past);
         const auto Gc = G.leftCols(past);
         Gn = Gc;
@@ -375,8 +356,6 @@ struct Mpc::Impl {
         Gn.middleRows<3>(StateLayout::xi).noalias() =
             lin.A.block<3, 6>(StateLayout::xi, StateLayout::xi) * Gc.middleRows<6>(StateLayout::xi);
         Gn.middleRows<3>(StateLayout::omega).noalias() = lin.A.middleRows<3>(StateLayout::omega) * Gc;
-      } else {
-        G_next.leftCols(past).noalias() = lin.A * G.leftCols(past);
       }
       for (int c = past; c < now; ++c) G_next.col(c) = lin.B.col(active_column[static_cast<std::size_t>(c)] - k * nu);
       h_next.noalias() = lin.A * h;

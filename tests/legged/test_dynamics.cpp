@@ -66,6 +66,45 @@ TEST(Dynamics, AngularMomentumIsConservedWithoutTorque) {
 
 // The linear model agrees with the nonlinear one to second order: halving
 // the perturbation quarters the error.
+// The structure of A the MPC's condensing multiplies by: identity in the
+// velocity and feet rows, position rows only in (p, v), orientation rows
+// only in (xi, omega); for every contact mode (the fixed linearisation is
+// the all-stance one with more columns in B).
+TEST(Dynamics, LinearisedAIsIdentityOutsideThePositionOrientationAndSpinRows) {
+  for (const char* config : {"/quadruped.ini", "/tripod.ini"}) {
+    const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + config);
+    const SrbDynamics dyn(robot);
+    const int n = robot.leg_count(), nx = dyn.layout().nx();
+    auto check = [&](const Eigen::MatrixXd& A, const std::string& what) {
+      for (int r = 0; r < nx; ++r) {
+        if (r >= StateLayout::omega && r < StateLayout::feet) continue;  // dense
+        for (int c = 0; c < nx; ++c) {
+          const bool p_row = r < StateLayout::v, xi_row = r >= StateLayout::xi && r < StateLayout::omega;
+          if (p_row && c < StateLayout::xi) continue;
+          if (xi_row && c >= StateLayout::xi && c < StateLayout::feet) continue;
+          const double expected = p_row || xi_row ? 0.0 : (r == c ? 1.0 : 0.0);
+          EXPECT_EQ(A(r, c), expected) << config << " " << what << ": A(" << r << ", " << c << ")";
+        }
+      }
+    };
+    OperatingPoint op;
+    op.position = Vec3(0.2, -0.1, 0.31);
+    op.rotation = so3::exp(Vec3(0.05, -0.1, 0.6));
+    op.angular_velocity = Vec3(0.3, -0.2, 0.8);
+    const BodyState stand = standing_state(robot);
+    for (int i = 0; i < n; ++i) {
+      op.feet.col(i) = stand.feet.col(i) + Vec3(0.03 * i, -0.02, 0.0);
+      op.forces.col(i) = Vec3(4.0 * i, -3.0, robot.weight() / n);
+    }
+    LinearStep lin;
+    for (unsigned bits = 0; bits < (1u << n); ++bits) {
+      const ContactMode mode(static_cast<std::uint8_t>(bits), n);
+      dyn.linearize(op, mode, 0.1, lin);
+      check(lin.A, "mode " + mode.str());
+    }
+  }
+}
+
 TEST(Dynamics, LinearisationIsAccurateToSecondOrder) {
   for (const char* config : {"/quadruped.ini", "/tripod.ini"}) {
     const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + config);
