@@ -296,8 +296,11 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
       // until its air time reaches the minimum.
       const auto ui = static_cast<std::size_t>(i);
       const bool in_air_now = !clock.mode.stance(i);
-      if (in_air_now && clock.air_time[ui] + k * dt + 1e-9 < settings.min_swing_time)
+      if (in_air_now && clock.air_time[ui] + k * dt + 1e-9 < settings.min_swing_time) {
         P.x_u[static_cast<std::size_t>(c)] = 0;  // (then it is up at every step before k too)
+        P.start[static_cast<std::size_t>(c)] = 0;  // and starts in the air, carrying nothing
+        P.start[static_cast<std::size_t>(fz)] = 0;
+      }
       for (int j = 1; j < min_steps && k + j < N; ++j) {
         // c_{k-1} - c_k + c_{k+j} <= 1, with c_{-1} the plan-time contact.
         if (k == 0) {
@@ -313,13 +316,6 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
         }
       }
     }
-  // A leg in the air at plan time that must stay up has its start in the air.
-  for (int k = 0; k < N; ++k)
-    for (int i = 0; i < L; ++i)
-      if (P.x_u[static_cast<std::size_t>(c_index(k, i))] == 0) {
-        P.start[static_cast<std::size_t>(c_index(k, i))] = 0;
-        P.start[static_cast<std::size_t>(u_index(k, layout.force(i) + 2))] = 0;
-      }
 
   MiqpResult out;
   try {
