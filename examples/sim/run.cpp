@@ -43,6 +43,7 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
     for (int i = 0; i < n; ++i) log << ",c" << i;
     for (int i = 0; i < n; ++i) log << ",touch" << i;
     for (int i = 0; i < n; ++i) log << ",f" << i << "x,f" << i << "y,f" << i << "z";
+    for (int i = 0; i < n; ++i) log << ",p" << i << "x,p" << i << "y,p" << i << "z";
     log << ",mpc_cost,mpc_ms,plan_ms,plan_solves,push_x,push_y,event\n";
     log << std::setprecision(6);
   }
@@ -113,6 +114,7 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
       for (int i = 0; i < n; ++i) log << ',' << (st.mode.stance(i) ? 1 : 0);
       for (int i = 0; i < n; ++i) log << ',' << (m.contact[static_cast<std::size_t>(i)] ? 1 : 0);
       for (int i = 0; i < n; ++i) log << ',' << st.forces(0, i) << ',' << st.forces(1, i) << ',' << st.forces(2, i);
+      for (int i = 0; i < n; ++i) log << ',' << m.body.feet(0, i) << ',' << m.body.feet(1, i) << ',' << m.body.feet(2, i);
       log << ',' << st.mpc_cost << ',' << (st.solved ? st.mpc_time * 1e3 : 0.0) << ','
           << (st.planned ? st.plan_time * 1e3 : 0.0) << ',' << (st.planned ? st.plan_stats.mpc_solves : 0) << ',' << push.x() << ',' << push.y() << ',';
       if (!st.event.empty()) {

@@ -321,6 +321,7 @@ legged::Measurement Simulation::measure() const {
     }
     m.contact[k] = s.foot_contact[k];
   }
+  m.has_contact = true;
   return m;
 }
 

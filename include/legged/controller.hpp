@@ -36,7 +36,14 @@ struct Measurement {
   BodyState body;                          // trunk; body.feet = foot contact points (world)
   std::array<Vec3, max_legs> q{};          // joint angles
   std::array<Vec3, max_legs> qdot{};       // joint rates
-  std::array<bool, max_legs> contact{};    // foot touches the ground (logged, not used for control)
+  // Foot touches the ground, when has_contact. Used for one thing only: a
+  // leg whose stance has begun but whose foot has not touched down yet keeps
+  // reaching down (ControllerSettings::touchdown_depth) rather than pushing
+  // its force into the air. A real robot takes it from its contact
+  // estimator; without one (has_contact false) every foot is taken to land
+  // on schedule.
+  std::array<bool, max_legs> contact{};
+  bool has_contact = false;
 };
 
 struct ControllerSettings {
@@ -47,6 +54,13 @@ struct ControllerSettings {
   MpcSettings mpc = MpcSettings::control();  // solved every mpc.dt seconds
   ReferenceSettings reference;
   double swing_height = 0.08;        // m, apex above the higher end of the swing
+  // A late touchdown (stance scheduled, foot still in the air): the swing
+  // law holds the foot this far below its touchdown point, at rest in the
+  // world, until the foot touches. Measured without it: at 2.5 m/s the
+  // swing foot was 4 cm up at the scheduled touchdown, the stance force
+  // J^T f then threw it 0.3 m sideways in 40 ms and the robot fell (8 of
+  // 20 seeds). Negative: off (the stance force from the scheduled instant).
+  double touchdown_depth = 0.03;
   LegGains gains;
   // Consecutive failed MPC solves that are bridged with the last good
   // solution before the controller switches to a safe stance.
@@ -106,6 +120,10 @@ class Controller {
     bool active = false;
     double lift_off = 0;        // s
     SwingTrajectory trajectory; // world frame, foot contact point
+    // After a swing: the foot has touched the ground since its stance began.
+    // Until it has (a late touchdown), the leg keeps reaching for the ground
+    // instead of pushing a force into the air.
+    bool landed = true;
   };
 
   void replan(const Measurement& m);

@@ -22,6 +22,8 @@ Controller::Controller(const RobotModel& robot, ControllerSettings settings)
   if (!(settings_.mpc.dt > 0) || settings_.mpc.steps < 1)
     throw std::invalid_argument("ControllerSettings.mpc: dt must be > 0 and steps >= 1");
   if (!(settings_.swing_height >= 0)) throw std::invalid_argument("ControllerSettings.swing_height: must be >= 0");
+  if (!std::isfinite(settings_.touchdown_depth))
+    throw std::invalid_argument("ControllerSettings.touchdown_depth: must be a finite number of metres");
   if (!(settings_.max_acceleration > 0) || !(settings_.max_yaw_acceleration > 0))
     throw std::invalid_argument("ControllerSettings.max_acceleration/max_yaw_acceleration: must be > 0");
   if (settings_.max_mpc_failures < 0) throw std::invalid_argument("ControllerSettings.max_mpc_failures: must be >= 0");
@@ -193,6 +195,7 @@ void Controller::update(const Measurement& m, JointTorques& torques) {
         s.trajectory.start = m.body.feet.col(i);
         s.trajectory.target = m.body.feet.col(i);
         s.trajectory.height = settings_.swing_height;
+        s.landed = false;
       } else if (next.stance(i)) {
         s.active = false;
       }
@@ -226,14 +229,22 @@ void Controller::torques_for(const Measurement& m, JointTorques& torques) {
   const Vec3 omega_world = rot * m.body.angular_velocity;
   for (int i = 0; i < robot_.leg_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
+    auto& s = swing_[k];
+    Vec3 center, v;
     if (executing_.stance(i)) {
-      torques[k] = stance_torques(leg_, m.q[k], rot, forces_.col(i), robot_.max_joint_torque);
-      continue;
+      if (!m.has_contact || m.contact[k] || settings_.touchdown_depth < 0) s.landed = true;
+      if (s.landed) {
+        torques[k] = stance_torques(leg_, m.q[k], rot, forces_.col(i), robot_.max_joint_torque);
+        continue;
+      }
+      // Late touchdown: reach down below the touchdown point, at rest.
+      center = s.trajectory.target + Vec3(0, 0, robot_.foot_radius - settings_.touchdown_depth);
+      v.setZero();
+    } else {
+      const double ts = t - s.lift_off;
+      center = s.trajectory.position(ts) + Vec3(0, 0, robot_.foot_radius);
+      v = s.trajectory.velocity(ts);
     }
-    const auto& s = swing_[k];
-    const double ts = t - s.lift_off;
-    const Vec3 center = s.trajectory.position(ts) + Vec3(0, 0, robot_.foot_radius);
-    const Vec3 v = s.trajectory.velocity(ts);
     const Vec3 rel = center - m.body.position;
     const Vec3 target_hip = rot.transpose() * rel - robot_.legs[k].hip;
     const Vec3 v_body = rot.transpose() * (v - m.body.velocity - omega_world.cross(rel));

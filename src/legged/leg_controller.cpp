@@ -1,6 +1,7 @@
 #include "legged/leg_controller.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace legged {
 namespace {
@@ -9,6 +10,16 @@ double blend(double u) { return u * u * u * (10.0 + u * (-15.0 + 6.0 * u)); }
 double blend_rate(double u) { return 30.0 * u * u * (1.0 - u) * (1.0 - u); }
 
 Vec3 clamp(const Vec3& tau, const Vec3& limit) { return tau.cwiseMax(-limit).cwiseMin(limit); }
+
+// tau scaled by one factor so that every joint is within its limit: the foot
+// force J^-T tau keeps its direction (and so stays inside the friction
+// cone), only its size shrinks.
+Vec3 scale_into(const Vec3& tau, const Vec3& limit) {
+  double s = 1.0;
+  for (int j = 0; j < 3; ++j)
+    if (std::abs(tau[j]) > limit[j]) s = std::min(s, limit[j] / std::abs(tau[j]));
+  return s * tau;
+}
 }  // namespace
 
 Vec3 SwingTrajectory::position(double t) const {
@@ -32,7 +43,7 @@ Vec3 SwingTrajectory::velocity(double t) const {
 Vec3 stance_torques(const LegKinematics& leg, const Vec3& q, const Mat3& body_rotation, const Vec3& ground_force_world,
                     const Vec3& limit) {
   const Vec3 foot_force_body = -(body_rotation.transpose() * ground_force_world);
-  return clamp(leg.jacobian(q).transpose() * foot_force_body, limit);
+  return scale_into(leg.jacobian(q).transpose() * foot_force_body, limit);
 }
 
 Vec3 swing_torques(const LegKinematics& leg, const Vec3& q, const Vec3& qdot, const Vec3& foot_target_body,

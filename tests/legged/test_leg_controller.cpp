@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "legged/leg_controller.hpp"
+#include <cmath>
 #include <numbers>
 
 #include "legged/so3.hpp"
@@ -51,6 +52,22 @@ TEST(LegController, TorquesSaturateAtTheLimits) {
   const Vec3 tau = stance_torques(leg, Vec3(0, 0.7, 1.2), Mat3::Identity(), Vec3(0, 0, 1000), limit);
   EXPECT_LE(tau.cwiseAbs().maxCoeff(), 5.0 + 1e-12);
   EXPECT_NEAR(tau.cwiseAbs().maxCoeff(), 5.0, 1e-12);
+}
+
+// A stance force the joints cannot make is made smaller, not turned: the
+// foot force J^-T tau stays parallel to the one asked for, so a force inside
+// the friction cone stays inside it. (Clamping each joint on its own turned
+// a 249 N push with 119 N sideways into a mostly sideways one at 2.5 m/s.)
+TEST(LegController, SaturatedStanceForceKeepsItsDirection) {
+  const Vec3 q(0.15, -0.4, 1.3);  // foot well ahead of the hip: the hip flexion saturates first
+  const Vec3 f(-40.0, -119.0, 249.0);
+  const Vec3 limit(40, 40, 40);
+  const Vec3 tau = stance_torques(leg, q, Mat3::Identity(), f, limit);
+  ASSERT_NEAR(tau.cwiseAbs().maxCoeff(), 40.0, 1e-9);  // it did saturate
+  const Vec3 made = -(leg.jacobian(q).transpose().inverse() * tau);  // ground force on the foot
+  EXPECT_LT(made.norm(), f.norm());
+  EXPECT_NEAR(made.normalized().dot(f.normalized()), 1.0, 1e-12);
+  EXPECT_LE(std::hypot(made.x(), made.y()) / made.z(), std::hypot(f.x(), f.y()) / f.z() + 1e-12);
 }
 
 TEST(SwingTrajectory, StartsAndEndsAtRestAndClearsTheGround) {

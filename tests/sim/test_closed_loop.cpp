@@ -156,6 +156,60 @@ TEST(ClosedLoop, FailedMpcSolvesFallBackToTheLastGoodSolutionThenSafeStance) {
   EXPECT_NEAR(c.status().forces.row(2).sum(), robot.weight(), 1e-9);
 }
 
+// A foot still in the air when its stance begins (a late touchdown) keeps
+// reaching for the ground, at rest in the world, instead of pushing the MPC's
+// force into the air; once it touches it makes that force. Two controllers
+// see the same measurements except the touch flag of that foot.
+TEST(ClosedLoop, ALateTouchdownReachesDownInsteadOfPushing) {
+  const auto robot = load("quadruped.ini");
+  legged::ControllerSettings s;
+  s.gait = "trot";
+  legged::Controller on_time(robot, s), late(robot, s);
+  legged::Measurement m;
+  m.body = legged::standing_state(robot);
+  m.has_contact = true;
+  m.contact.fill(true);
+  const legged::LegKinematics leg = legged::LegKinematics::of(robot);
+  for (int i = 0; i < 4; ++i) {  // joint angles that agree with the feet
+    const auto k = static_cast<std::size_t>(i);
+    const Vec3 foot_centre = m.body.feet.col(i) + Vec3(0, 0, robot.foot_radius);
+    ASSERT_TRUE(leg.inverse(m.body.rotation.transpose() * (foot_centre - m.body.position) - robot.legs[k].hip, m.q[k]));
+  }
+  legged::JointTorques a{}, b{};
+  bool was_swinging = false, checked = false;
+  for (int k = 0; k < 1000 && !checked; ++k) {
+    m.time = 0.001 * k;
+    on_time.update(m, a);
+    const bool stance = on_time.status().mode.stance(0);
+    if (was_swinging && stance) {
+      // Leg 0's stance has just begun. The late foot has not touched.
+      legged::Measurement ml = m;
+      ml.contact[0] = false;
+      late.update(ml, b);
+      const Vec3 ground = on_time.status().forces.col(0);
+      ASSERT_GT(ground.z(), 10.0);
+      const legged::Mat3 jt_inv = leg.jacobian(m.q[0]).transpose().inverse();
+      const Vec3 pushed_on_time = jt_inv * a[0], pushed_late = jt_inv * b[0];  // force of the leg on its foot (body frame)
+      EXPECT_TRUE(pushed_on_time.isApprox(-(m.body.rotation.transpose() * ground), 1e-9));
+      EXPECT_GT((pushed_late - pushed_on_time).norm(), 0.5 * ground.norm());
+      EXPECT_LT(pushed_late.z(), 0.0);  // downwards, towards the ground
+      // Same MPC force either way; the other legs are untouched.
+      EXPECT_TRUE(late.status().forces.isApprox(on_time.status().forces));
+      for (std::size_t i = 1; i < 4; ++i) EXPECT_TRUE(a[i].isApprox(b[i])) << i;
+      // The next tick it touches: the force is made.
+      m.time = 0.001 * (k + 1);
+      on_time.update(m, a);
+      late.update(m, b);
+      EXPECT_TRUE(a[0].isApprox(b[0]));
+      checked = true;
+    } else {
+      late.update(m, b);
+    }
+    was_swinging = !stance;
+  }
+  EXPECT_TRUE(checked) << "leg 0 never landed in the first second of the trot";
+}
+
 TEST(ClosedLoop, ANonFiniteCommandIsRejected) {
   const auto robot = load("quadruped.ini");
   legged::ControllerSettings s;
