@@ -79,6 +79,9 @@ int main(int argc, char** argv) {
        "m, a stance foot's horizontal reach from its hip (0: from the leg geometry, < 0: no reach rule)")
       ("raibert-gain", po::value<double>()->default_value(legged::ReferenceSettings{}.raibert_gain),
        "s, k of the foothold correction k (v - v_cmd)")
+      ("touchdown-depth", po::value<double>()->default_value(legged::ControllerSettings{}.touchdown_depth),
+       "m: a foot late to touch down reaches this far below its touchdown point until it touches (< 0: off, "
+       "the stance force from the scheduled instant)")
       ("no-tree-reuse", po::bool_switch(), "plan every time from a fresh tree")
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5, answer = the tree's path")
       ("quiet,q", po::bool_switch(), "no progress lines");
@@ -120,6 +123,9 @@ int main(int argc, char** argv) {
     c.planner.max_reach = vm["max-reach"].as<double>();
     if (!std::isfinite(c.planner.max_reach)) throw std::invalid_argument("--max-reach: must be finite");
     c.planner.reuse_tree = !vm["no-tree-reuse"].as<bool>();
+    c.touchdown_depth = vm["touchdown-depth"].as<double>();
+    if (!std::isfinite(c.touchdown_depth) || c.touchdown_depth > 0.2)
+      throw std::invalid_argument("--touchdown-depth: must be a finite number of metres, at most 0.2");
     c.reference.raibert_gain = vm["raibert-gain"].as<double>();
     if (!(c.reference.raibert_gain >= 0) || c.reference.raibert_gain > 1)
       throw std::invalid_argument("--raibert-gain: must be in [0, 1] s");
