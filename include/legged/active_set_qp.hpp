@@ -7,9 +7,10 @@
 // and each constraint touching at most two variables (a friction-pyramid
 // face, a force or speed bound), stored sparsely. It starts from the
 // unconstrained minimum and adds violated constraints one at a time, keeping
-// the QR factors of the active normals in the metric of H, so every step
-// costs O(n^2) and the answer is the exact optimum (not an interior point
-// approximation). Workspace is sized once by reserve(); solve() then
+// the thin QR factors of the active normals in the metric of H (Q R =
+// U^-T N_active, the range-space form: no n x n inverse factor is formed),
+// so every step costs O(n^2) and the answer is the exact optimum (not an
+// interior point approximation). Workspace is sized once by reserve(); solve() then
 // allocates nothing.
 #pragma once
 
@@ -47,8 +48,8 @@ class ActiveSetQp {
   }
   void drop(int l, int n);
 
-  Eigen::MatrixXd J_, R_, Us_;
-  Eigen::VectorXd d_, z_, r_, u_, scale_;
+  Eigen::MatrixXd Q_, R_, Us_;
+  Eigen::VectorXd w_, v_, z_, d1_, r_, u_, scale_;
   std::vector<QpConstraint> scaled_;
   std::vector<int> active_;
   std::vector<char> is_active_;

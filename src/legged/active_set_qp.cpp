@@ -22,11 +22,13 @@ double givens(double a, double b, double& c, double& s) {
 }  // namespace
 
 void ActiveSetQp::reserve(int variables, int constraints) {
-  if (J_.rows() < variables) {
-    J_.resize(variables, variables);
+  if (Q_.rows() < variables) {
+    Q_.resize(variables, variables);
     R_.resize(variables, variables);
-    d_.resize(variables);
+    w_.resize(variables);
+    v_.resize(variables);
     z_.resize(variables);
+    d1_.resize(variables);
     r_.resize(variables);
     u_.resize(variables + 1);
     scale_.resize(variables);
@@ -43,8 +45,9 @@ double ActiveSetQp::multiplier(int i) const {
   return 0.0;
 }
 
-// Remove active constraint l (position in the active set) and restore R to
-// upper triangular with rotations, applied to J's columns alike.
+// Remove active constraint l (position in the active set): R loses column l
+// and is made upper triangular again by rotations of rows (j, j+1), applied
+// to Q's columns alike so that Q R stays U^-T N_active.
 void ActiveSetQp::drop(int l, int n) {
   for (int j = l; j < q_ - 1; ++j) {
     active_[static_cast<std::size_t>(j)] = active_[static_cast<std::size_t>(j + 1)];
@@ -64,9 +67,9 @@ void ActiveSetQp::drop(int l, int n) {
       R_(j + 1, k) = -s * a + c * b;
     }
     for (int k = 0; k < n; ++k) {
-      const double a = J_(k, j), b = J_(k, j + 1);
-      J_(k, j) = c * a + s * b;
-      J_(k, j + 1) = -s * a + c * b;
+      const double a = Q_(k, j), b = Q_(k, j + 1);
+      Q_(k, j) = c * a + s * b;
+      Q_(k, j + 1) = -s * a + c * b;
     }
   }
 }
@@ -86,7 +89,7 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
 
   // Jacobi scaling, x = D y with D_ii = 1 / sqrt(H_ii) (H_ii = |U e_i|^2):
   // the MPC mixes forces of ~100 N with speeds of ~1 m/s and weights from
-  // 1e-3 to 3e4; unscaled, the rotations lose the orthogonality that keeps
+  // 1e-3 to 3e4; unscaled, the factors lose the orthogonality that keeps
   // the active constraints exact (measured: 0.4 N pyramid violations).
   auto D = scale_.head(n);
   for (int i = 0; i < n; ++i) {
@@ -100,21 +103,17 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
     if (c.index[1] >= 0) c.coefficient[1] *= D[c.index[1]];
     scaled_[static_cast<std::size_t>(i)] = c;
   }
-  // y = -(D H D)^-1 D g by two triangular solves with Us = U D. J = Us^-1
-  // (so that J J' = (D H D)^-1) is formed only when a constraint is
-  // violated: O(n^3), and on the control grid the unconstrained optimum is
-  // often feasible already.
-  auto J = J_.topLeftCorner(n, n);
+  // y = -(D H D)^-1 D g by two triangular solves with Us = U D.
   auto Us = Us_.topLeftCorner(n, n);
   Us.triangularView<Eigen::Upper>() = U * D.asDiagonal();
-  auto d = d_.head(n);
+  auto w = w_.head(n);
+  auto v = v_.head(n);
   auto z = z_.head(n);
-  d = D.cwiseProduct(g);
-  Us.triangularView<Eigen::Upper>().transpose().solveInPlace(d);
-  x = -d;
+  w = D.cwiseProduct(g);
+  Us.triangularView<Eigen::Upper>().transpose().solveInPlace(w);
+  x = -w;
   Us.triangularView<Eigen::Upper>().solveInPlace(x);
   if (!x.allFinite()) return QpStatus::invalid;
-  bool have_j = false;
   const std::vector<QpConstraint>& cs = scaled_;
 
   // Scale of the slack test: the largest bound.
@@ -140,31 +139,39 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
       }
     }
     if (p < 0) return finish(QpStatus::optimal);
-    if (!have_j) {
-      // J = Us^-1, upper triangular: column j solves the leading (j+1)
-      // block against e_j (vector solves: no heap, n^3/6 flops). One blocked
-      // solve against the identity was tried for the rollout sizes: no
-      // difference beyond this VM's noise in three A/B rounds.
-      J.setZero();
-      for (int j = 0; j < n; ++j) {
-        J(j, j) = 1.0;
-        Us.topLeftCorner(j + 1, j + 1).triangularView<Eigen::Upper>().solveInPlace(J.col(j).head(j + 1));
-      }
-      have_j = true;
-    }
     const QpConstraint& np = cs[static_cast<std::size_t>(p)];
     u_[q_] = 0.0;
+    // w = Us^-T n_p: n_p has at most two entries, so w is zero above the
+    // first of them and only the trailing block of Us takes part. It does
+    // not change while p is being added.
+    const int i0 = np.index[1] >= 0 ? std::min(np.index[0], np.index[1]) : np.index[0];
+    w.setZero();
+    w[np.index[0]] = np.coefficient[0];
+    if (np.index[1] >= 0) w[np.index[1]] += np.coefficient[1];
+    Us.bottomRightCorner(n - i0, n - i0).triangularView<Eigen::Upper>().transpose().solveInPlace(w.tail(n - i0));
 
     // Step 2: move until p is satisfied, dropping constraints whose
     // multiplier would turn negative on the way.
     while (true) {
       if (++iterations_ > max_iterations) return finish(QpStatus::iteration_limit);
-      // d = J' n_p (n_p has at most two entries).
-      d = np.coefficient[0] * J.row(np.index[0]).transpose();
-      if (np.index[1] >= 0) d += np.coefficient[1] * J.row(np.index[1]).transpose();
-      z.noalias() = J.rightCols(n - q_) * d.tail(n - q_);
+      // With Q R = Us^-T N_active (Q: n x q, orthonormal columns):
+      // d1 = Q' w, v = w - Q d1 (twice, for orthogonality), the primal step
+      // z = Us^-1 v and the dual step r = R^-1 d1.
+      auto Q = Q_.topLeftCorner(n, q_);
+      auto d1 = d1_.head(q_);
+      d1.noalias() = Q.transpose() * w;
+      v = w;
+      v.noalias() -= Q * d1;
+      {
+        auto e = r_.head(q_);
+        e.noalias() = Q.transpose() * v;
+        v.noalias() -= Q * e;
+        d1 += e;
+      }
+      z = v;
+      Us.triangularView<Eigen::Upper>().solveInPlace(z);
       auto r = r_.head(q_);
-      r = d.head(q_);
+      r = d1;
       R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(r);
       // Partial step: the first active multiplier to reach zero.
       double t1 = inf;
@@ -175,8 +182,8 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
           l = j;
         }
       // Full step: p becomes active.
-      const double zn = d.tail(n - q_).squaredNorm();  // = z' n_p
-      const double t2 = zn > 1e-14 * (1.0 + d.squaredNorm()) ? -sp / zn : inf;
+      const double zn = v.squaredNorm();  // = z' n_p
+      const double t2 = zn > 1e-14 * (1.0 + w.squaredNorm()) ? -sp / zn : inf;
       const double t = std::min(t1, t2);
       if (t == inf) return finish(QpStatus::infeasible);
       if (t2 == inf) {
@@ -191,19 +198,11 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
       for (int j = 0; j < q_; ++j) u_[j] -= t * r[j];
       u_[q_] += t;
       if (t == t2) {
-        // Add p: rotate d's tail onto its entry q (J's columns alike), R gets d's head.
-        for (int j = n - 1; j > q_; --j) {
-          if (d[j] == 0.0) continue;  // nothing to rotate (and no sign flip of d[j - 1] without J's)
-          double c, s;
-          d[j - 1] = givens(d[j - 1], d[j], c, s);
-          d[j] = 0.0;
-          for (int k = 0; k < n; ++k) {
-            const double a = J(k, j - 1), b = J(k, j);
-            J(k, j - 1) = c * a + s * b;
-            J(k, j) = -s * a + c * b;
-          }
-        }
-        R_.col(q_).head(q_ + 1) = d.head(q_ + 1);
+        // Add p: Q gains v / |v|, R the column (d1, |v|).
+        const double vn = std::sqrt(zn);
+        Q_.col(q_).head(n) = v / vn;
+        R_.col(q_).head(q_) = d1;
+        R_(q_, q_) = vn;
         active_.push_back(p);
         is_active_[static_cast<std::size_t>(p)] = 1;
         ++q_;
