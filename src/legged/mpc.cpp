@@ -417,12 +417,20 @@ struct Mpc::Impl {
       past = now;
     }
     // H = L L^T (in place, lower), Lt = L^T, q = L^-1 g.
-    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>, Eigen::Lower> llt(Hs);
-    factor_ok = llt.info() == Eigen::Success && Hs.allFinite();
+    // Eigen's blocked in-place factorisation itself: Eigen::LLT would also
+    // sum |H| column by column for an rcond() never asked for (8 % of the
+    // condensing, perf on plan_bench). A NaN or inf anywhere in the lower
+    // triangle reaches the diagonal of L (every L(i,i) is a square root of
+    // H(i,i) less the squares of row i), so the diagonal and q are checked.
+    using Factor = Eigen::Block<Eigen::MatrixXd, Eigen::Dynamic, Eigen::Dynamic>;
+    Factor F = H.topLeftCorner(active, active);
+    factor_ok = Eigen::internal::llt_inplace<double, Eigen::Lower>::blocked(F) == -1 && F.diagonal().allFinite();
     if (!factor_ok) return;
     Lt.topLeftCorner(active, active) = Hs.triangularView<Eigen::Lower>().transpose();
     q.head(active) = g.head(active);
     Hs.triangularView<Eigen::Lower>().solveInPlace(q.head(active));
+    factor_ok = q.head(active).allFinite();
+    if (!factor_ok) return;
     cost_offset = mm - q.head(active).squaredNorm();
   }
 
