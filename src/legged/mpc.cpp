@@ -117,6 +117,7 @@ struct Mpc::Impl {
   std::vector<int> step_active_end;   // per step: end of its inputs in U_a
   Eigen::MatrixXd H, Lt, dense;
   Eigen::VectorXd dense_m;
+  std::vector<int> foot_nz;  // nonzero columns of one foot row of G (condense)
   Eigen::VectorXd q, g;
   double cost_offset = 0;             // ||M U + m||^2 = ||Lt U_a + q||^2 + cost_offset
   bool factor_ok = false;
@@ -205,6 +206,7 @@ struct Mpc::Impl {
     step_active_end.assign(static_cast<std::size_t>(N), 0);
     dense.setZero(12 + 2 * L, sqrt_rows);
     dense_m.setZero(12 + 2 * L);
+    foot_nz.reserve(static_cast<std::size_t>(sqrt_rows));
     H.setZero(sqrt_rows, sqrt_rows);
     Lt.setZero(sqrt_rows, sqrt_rows);
     q.setZero(sqrt_rows);
@@ -297,16 +299,16 @@ struct Mpc::Impl {
   //  - the states are affine in the inputs: x_k = G_k U_a + h_k (G_k has
   //    columns only for inputs before step k);
   //  - the residuals of step k are the weighted errors of x_{k+1} (body and
-  //    feet: dense rows) and of u_k (forces, swing foot velocities: one
-  //    input each, so they only add to the diagonal);
-  //  - H = sum of the dense rows' outer products + diagonal, = Lt^T Lt.
+  //    feet) and of u_k (forces, swing foot velocities: one input each, so
+  //    they only add to the diagonal);
+  //  - H = sum of those rows' outer products (the body rows dense, the feet
+  //    rows sparse) + diagonal, = Lt^T Lt.
   void condense(const BodyState& x0, const Reference& ref) {
     const double mg = robot.weight();
     const MpcWeights& w = settings.weights;
     Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 12 + 2 * max_legs, 1> sq_dense(12 + 2 * L), ref_dense(12 + 2 * L);
     const Eigen::Vector2d sq_fv = w.foot_velocity.cwiseSqrt();
     const Vec3 sq_f = w.force.cwiseSqrt();
-    const int dense_rows = 12 + 2 * L;
 
     select_active();
     // Operating points: the reference pose and turn rate, feet where they are
@@ -371,20 +373,33 @@ struct Mpc::Impl {
       ref_dense.segment<3>(3) = rn.velocity;
       ref_dense.segment<3>(6).setZero();
       ref_dense.segment<3>(9) = rn.angular_velocity;
-      auto Md = dense.topLeftCorner(dense_rows, now);
-      auto md = dense_m.head(dense_rows);
-      Md.topRows(12) = sq_dense.head<12>().asDiagonal() * G_next.topRows(12).leftCols(now);
-      md.head(12) = sq_dense.head<12>().cwiseProduct(h_next.head<12>() - ref_dense.head<12>());
-      for (int i = 0; i < L; ++i)
-        for (int a = 0; a < 2; ++a) {
-          const int row = 12 + 2 * i + a, xr = layout.foot(i) + a;
-          const double sw = std::sqrt(w.foot[a]);
-          Md.row(row) = sw * G_next.row(xr).leftCols(now);
-          md[row] = sw * (h_next[xr] - rn.feet(a, i));
-        }
+      // The body rows are dense; a foot row of G has entries only in that
+      // foot's own velocity columns (its x, y integrate its swing velocity),
+      // so its outer product is added entry by entry: 12 instead of 20
+      // rows in the dense update for a quadruped.
+      auto Md = dense.topLeftCorner(12, now);
+      auto md = dense_m.head(12);
+      Md = sq_dense.head<12>().asDiagonal() * G_next.topRows(12).leftCols(now);
+      md = sq_dense.head<12>().cwiseProduct(h_next.head<12>() - ref_dense.head<12>());
       H.topLeftCorner(now, now).selfadjointView<Eigen::Lower>().rankUpdate(Md.transpose());
       g.head(now).noalias() += Md.transpose() * md;
       mm += md.squaredNorm();
+      for (int i = 0; i < L; ++i)
+        for (int a = 0; a < 2; ++a) {
+          const int xr = layout.foot(i) + a;
+          const double sw = std::sqrt(w.foot[a]);
+          const double m_row = sw * (h_next[xr] - rn.feet(a, i));
+          mm += m_row * m_row;
+          foot_nz.clear();
+          for (int c = 0; c < now; ++c)
+            if (G_next(xr, c) != 0.0) foot_nz.push_back(c);
+          for (std::size_t u = 0; u < foot_nz.size(); ++u) {
+            const int cu = foot_nz[u];
+            const double gu = sw * G_next(xr, cu);
+            g[cu] += gu * m_row;
+            for (std::size_t v = 0; v <= u; ++v) H(cu, foot_nz[v]) += gu * sw * G_next(xr, foot_nz[v]);  // lower: cu >= cv
+          }
+        }
 
       // Diagonal rows: forces against mg / N_leg (all legs, as the paper's
       // cost: a swing leg's zero force pays a constant), and swing foot
