@@ -136,6 +136,63 @@ TEST(ActiveSetQp, FrictionPyramidsOnRandomProblemsMeetKkt) {
   }
 }
 
+// Every constraint given twice more (once scaled by 3): redundant copies
+// change neither the optimum nor the KKT conditions.
+TEST(ActiveSetQp, RedundantCopiesGiveTheSameOptimum) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> nd;
+  ActiveSetQp qp;
+  for (int trial = 0; trial < 30; ++trial) {
+    const int forces = 4 + trial % 5, n = 3 * forces;
+    Eigen::MatrixXd A(n + 3, n);
+    for (int r = 0; r < A.rows(); ++r)
+      for (int c = 0; c < n; ++c) A(r, c) = nd(rng);
+    const Eigen::MatrixXd H = A.transpose() * A + 1e-2 * Eigen::MatrixXd::Identity(n, n);
+    Eigen::VectorXd g(n);
+    for (int i = 0; i < n; ++i) g[i] = 20.0 * nd(rng);
+    std::vector<QpConstraint> cs, copies;
+    for (int f = 0; f < forces; ++f) {
+      const int x = 3 * f, y = x + 1, z = x + 2;
+      for (const QpConstraint& c : {two(z, 0.7, x, -1, 0), two(z, 0.7, x, 1, 0), two(z, 0.7, y, -1, 0),
+                                    two(z, 0.7, y, 1, 0), one(z, -1, -5)}) {
+        cs.push_back(c);
+        copies.push_back(c);
+        copies.push_back(c);
+        QpConstraint scaled = c;
+        scaled.coefficient[0] *= 3;
+        scaled.coefficient[1] *= 3;
+        scaled.bound *= 3;
+        copies.push_back(scaled);
+      }
+    }
+    Eigen::VectorXd x(n), x_copies(n);
+    ASSERT_EQ(qp.solve(upper_factor(H), g, cs, x), QpStatus::optimal) << "trial " << trial;
+    ASSERT_EQ(qp.solve(upper_factor(H), g, copies, x_copies), QpStatus::optimal) << "trial " << trial;
+    EXPECT_LE((x - x_copies).lpNorm<Eigen::Infinity>(), 1e-7 * (1 + x.lpNorm<Eigen::Infinity>())) << "trial " << trial;
+    expect_kkt(H, g, copies, qp, x_copies, 1e-7);
+  }
+}
+
+// min x^2 + y^2 s.t. x + y >= 2, x - y >= 1, x >= 1.6. From (0, 0) the
+// method adds the first two (at (1.5, 0.5)); the third is then violated and
+// its normal (1, 0) lies in the span of the two active ones: no primal step
+// can serve it until a multiplier reaches zero and x - y >= 1 is dropped.
+// Optimum (1.6, 0.4), multipliers 0.8 (x + y >= 2) and 2.4 (x >= 1.6).
+TEST(ActiveSetQp, ADependentNormalDropsAConstraint) {
+  const Eigen::MatrixXd H = 2 * Eigen::MatrixXd::Identity(2, 2);
+  const Eigen::VectorXd g = Eigen::VectorXd::Zero(2);
+  const std::vector<QpConstraint> cs{two(0, 1, 1, 1, 2), two(0, 1, 1, -1, 1), one(0, 1, 1.6)};
+  ActiveSetQp qp;
+  Eigen::VectorXd x(2);
+  ASSERT_EQ(qp.solve(upper_factor(H), g, cs, x), QpStatus::optimal);
+  EXPECT_NEAR(x[0], 1.6, 1e-12);
+  EXPECT_NEAR(x[1], 0.4, 1e-12);
+  EXPECT_NEAR(qp.multiplier(0), 0.8, 1e-12);
+  EXPECT_EQ(qp.multiplier(1), 0.0);
+  EXPECT_NEAR(qp.multiplier(2), 2.4, 1e-12);
+  EXPECT_EQ(qp.active_count(), 2);
+}
+
 TEST(ActiveSetQp, InfeasibleIsReported) {
   Eigen::MatrixXd H = Eigen::MatrixXd::Identity(1, 1);
   Eigen::VectorXd g = Eigen::VectorXd::Zero(1);
