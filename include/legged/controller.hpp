@@ -138,6 +138,7 @@ class Controller {
   VelocityCommand command_, tracked_;
   std::optional<FixedGait> fixed_;
   std::unique_ptr<GaitPlanner> planner_;
+  Plan plan_;                            // the last plan (storage reused)
   Mpc mpc_;
   Reference reference_;
   MpcSolution solution_, warm_, good_;  // last solve, its shifted warm start, last usable solve

@@ -10,7 +10,6 @@
 #include <limits>
 #include <memory>
 #include <mutex>
-#include <unordered_map>
 #include <vector>
 
 #include <mcts/mcts.hpp>
@@ -86,6 +85,69 @@ struct GaitNode {
   std::array<std::array<double, 2>, max_legs> feet{};
 };
 
+// The per-plan cache: packed full sequence -> J, open addressing with linear
+// probing. clear() is O(1) (a new generation); the table grows (doubles)
+// only when it is half full, so once it has grown to a plan's size, plans
+// allocate nothing for it. Not thread-safe on its own (PlanContext guards it).
+class SequenceCache {
+ public:
+  // The cost stored for `key`, or nullptr.
+  [[nodiscard]] const double* find(std::uint64_t key) const noexcept {
+    if (slots_.empty()) return nullptr;
+    for (std::size_t i = index(key);; i = (i + 1) & mask_) {
+      const Slot& s = slots_[i];
+      if (s.generation != generation_) return nullptr;
+      if (s.key == key) return &s.value;
+    }
+  }
+  // Store `value` for `key` (a key already there keeps its first value).
+  void insert(std::uint64_t key, double value) {
+    if (2 * (size_ + 1) > slots_.size()) grow();
+    for (std::size_t i = index(key);; i = (i + 1) & mask_) {
+      Slot& s = slots_[i];
+      if (s.generation != generation_) {
+        s = {key, value, generation_};
+        ++size_;
+        return;
+      }
+      if (s.key == key) return;
+    }
+  }
+  void clear() noexcept {
+    size_ = 0;
+    if (++generation_ == 0) {  // wrapped: stale stamps could match again
+      for (Slot& s : slots_) s.generation = 0;
+      generation_ = 1;
+    }
+  }
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+  [[nodiscard]] std::size_t capacity() const noexcept { return slots_.size() / 2; }
+
+ private:
+  struct Slot {
+    std::uint64_t key = 0;
+    double value = 0;
+    std::uint32_t generation = 0;
+  };
+  [[nodiscard]] std::size_t index(std::uint64_t key) const noexcept {
+    return static_cast<std::size_t>((key * 0x9e3779b97f4a7c15ULL) >> 20) & mask_;
+  }
+  void grow() {
+    std::vector<Slot> old;
+    old.swap(slots_);
+    slots_.assign(old.empty() ? 1024 : 2 * old.size(), Slot{});
+    mask_ = slots_.size() - 1;
+    const std::uint32_t live = generation_;
+    generation_ = 1;
+    size_ = 0;
+    for (const Slot& s : old)
+      if (s.generation == live) insert(s.key, s.value);
+  }
+  std::vector<Slot> slots_;
+  std::size_t mask_ = 0, size_ = 0;
+  std::uint32_t generation_ = 1;
+};
+
 // What one plan solves against: the measured state, its reference, and the
 // per-plan cache. Shared by the domain's copies; written only between plans.
 struct PlanContext {
@@ -94,7 +156,7 @@ struct PlanContext {
   Reference reference;
   // Full sequence (packed) -> J. Guarded: rollouts run on several threads.
   std::mutex cache_mutex;
-  std::unordered_map<std::uint64_t, double> cache;
+  SequenceCache cache;
   std::atomic<std::uint64_t> solves{0}, cache_hits{0}, failed_solves{0};
   // The cheapest full sequence evaluated (ties: the smaller key, so that the
   // answer does not depend on the order threads finish in).
@@ -128,8 +190,11 @@ class GaitDomain {
   // The reach rule's distance (m; <= 0: off).
   [[nodiscard]] double reach() const noexcept { return reach_; }
   [[nodiscard]] int min_stance_legs() const noexcept { return min_stance_; }
-  // Whether `seq` (from the node `from`) obeys the domain's rules step by step.
+  // Whether `seq` (from the node `from`) obeys the domain's rules step by step
+  // (`scratch`: room for the options of a step, so that a warm call does not
+  // allocate).
   [[nodiscard]] bool obeys_rules(State from, const std::vector<ContactMode>& seq) const;
+  [[nodiscard]] bool obeys_rules(State from, const std::vector<ContactMode>& seq, std::vector<ContactMode>& scratch) const;
   // Whether leg `leg` may be in stance over the next step of `s` (landing
   // now if it is in the air).
   [[nodiscard]] bool reachable(const State& s, int leg) const;
@@ -172,6 +237,9 @@ class GaitPlanner {
 
   // Plan from the measured state and contact clock for the command.
   Plan plan(const BodyState& state, const SwingClock& clock, const VelocityCommand& command);
+  // The same into `out`, reusing its storage: once the planner's tables and
+  // `out` have grown to a plan's size, a plan allocates nothing.
+  void plan_into(const BodyState& state, const SwingClock& clock, const VelocityCommand& command, Plan& out);
 
   [[nodiscard]] const PlannerSettings& settings() const noexcept { return settings_; }
   // The cost J of any full sequence from the last plan's state (same MPC).
@@ -180,7 +248,7 @@ class GaitPlanner {
  private:
   // Extend `sequence` (from `start`) to the horizon, every leg landing as
   // soon as the domain's rules allow.
-  void land_all(GaitNode start, std::vector<ContactMode>& sequence) const;
+  void land_all(GaitNode start, std::vector<ContactMode>& sequence);
 
   RobotModel robot_;
   PlannerSettings settings_;
@@ -188,6 +256,9 @@ class GaitPlanner {
   GaitDomain domain_;
   mcts::Search<GaitDomain> search_;
   std::vector<ContactMode> last_plan_;
+  // Scratch of plan_into, kept so that warm plans do not allocate.
+  mcts::Result<GaitDomain> result_;
+  std::vector<ContactMode> landing_, options_;
 };
 
 // The true discrete optimum: every feasible sequence of the planner's horizon

@@ -73,7 +73,8 @@ void Controller::enter_safe_stance(const Measurement& m, const std::string& why)
 void Controller::replan(const Measurement& m) {
   const double t = m.time - start_time_;
   try {
-    const Plan plan = planner_->plan(m.body, clock_, tracked_);
+    planner_->plan_into(m.body, clock_, tracked_, plan_);
+    const Plan& plan = plan_;
     status_.plans += 1;
     status_.plan_time = std::chrono::duration<double>(plan.stats.time).count();
     status_.plan_cost = plan.cost;

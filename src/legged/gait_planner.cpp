@@ -117,6 +117,10 @@ void GaitDomain::actions(const State& s, std::vector<Action>& out) const {
 
 bool GaitDomain::obeys_rules(State from, const std::vector<ContactMode>& seq) const {
   std::vector<ContactMode> options;
+  return obeys_rules(from, seq, options);
+}
+
+bool GaitDomain::obeys_rules(State from, const std::vector<ContactMode>& seq, std::vector<ContactMode>& options) const {
   for (const auto& m : seq) {
     options.clear();
     actions(from, options);
@@ -160,9 +164,9 @@ double GaitDomain::evaluate(const std::vector<ContactMode>& sequence, std::size_
   const std::uint64_t key = pack(sequence.data(), sequence.size());
   if (settings_.cache) {
     std::lock_guard lock(ctx.cache_mutex);
-    if (auto it = ctx.cache.find(key); it != ctx.cache.end()) {
+    if (const double* hit = ctx.cache.find(key)) {
       ctx.cache_hits.fetch_add(1, std::memory_order_relaxed);
-      return it->second;
+      return *hit;
     }
   }
   Mpc& mpc = *workers_->mpc[worker];
@@ -183,7 +187,7 @@ double GaitDomain::evaluate(const std::vector<ContactMode>& sequence, std::size_
   }
   if (settings_.cache) {
     std::lock_guard lock(ctx.cache_mutex);
-    ctx.cache.emplace(key, j);
+    ctx.cache.insert(key, j);
   }
   {
     std::lock_guard lock(ctx.best_mutex);
@@ -204,6 +208,13 @@ GaitPlanner::GaitPlanner(const RobotModel& robot, PlannerSettings settings)
       search_(domain_, settings_.search) {}
 
 Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const VelocityCommand& command) {
+  Plan plan;
+  plan_into(state, clock, command, plan);
+  return plan;
+}
+
+void GaitPlanner::plan_into(const BodyState& state, const SwingClock& clock, const VelocityCommand& command,
+                            Plan& plan) {
   const auto start = std::chrono::steady_clock::now();
   if (!state.finite()) throw std::invalid_argument("GaitPlanner::plan: the state is not finite");
   if (clock.mode.legs() != robot_.leg_count())
@@ -220,7 +231,7 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
 
   // Tree reuse: the previous plan's first step was executed if the robot is
   // now in that contact mode.
-  Plan plan;
+  plan.stats = {};
   const bool reuse = settings_.reuse_tree && !last_plan_.empty() && clock.mode == last_plan_.front() &&
                      !search_.tree().empty() && search_.advance(last_plan_.front());
   ctx.root_depth = reuse ? ctx.root_depth + 1 : 0;
@@ -229,11 +240,13 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
 
   // A candidate that random rollouts almost never draw: every leg down as
   // soon as the domain's rules allow (standing still, at 0 m/s).
-  std::vector<ContactMode> landing;
-  land_all(root, landing);
-  domain_.evaluate(landing, 0);
+  landing_.clear();
+  land_all(root, landing_);
+  domain_.evaluate(landing_, 0);
 
-  const mcts::Result<GaitDomain> r = reuse ? search_.run(settings_.budget) : search_.run(root, settings_.budget);
+  if (!reuse) search_.reset(root);
+  search_.run_into(settings_.budget, result_);
+  const mcts::Result<GaitDomain>& r = result_;
 
   plan.schedule.dt = settings_.dt;
   plan.schedule.modes = r.actions;  // cut short (deadline): completed by landing
@@ -242,7 +255,7 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
   plan.stats.tree_path_cost = plan.cost;
   // A reused subtree was expanded against the previous plan's state: its
   // path may break the rules from this one. The rollouts' sequences never do.
-  const bool path_ok = domain_.obeys_rules(root, plan.schedule.modes);
+  const bool path_ok = domain_.obeys_rules(root, plan.schedule.modes, options_);
   if (!ctx.best_sequence.empty() &&
       (!path_ok || (settings_.answer_best_evaluated && ctx.best_cost < plan.cost))) {
     plan.schedule.modes = ctx.best_sequence;
@@ -256,14 +269,13 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
   plan.stats.stop = r.stop;
   plan.stats.time = std::chrono::steady_clock::now() - start;
   last_plan_ = plan.schedule.modes;
-  return plan;
 }
 
 double GaitPlanner::evaluate(const std::vector<ContactMode>& sequence) { return domain_.evaluate(sequence, 0); }
 
-void GaitPlanner::land_all(GaitNode node, std::vector<ContactMode>& sequence) const {
+void GaitPlanner::land_all(GaitNode node, std::vector<ContactMode>& sequence) {
   for (const auto& m : sequence) node = domain_.apply(node, m);
-  std::vector<ContactMode> options;
+  std::vector<ContactMode>& options = options_;
   while (static_cast<int>(sequence.size()) < settings_.horizon) {
     // The allowed mode with the most legs down (the first of equals).
     options.clear();

@@ -1,11 +1,13 @@
-// A warm controller tick (torque law every ms, an MPC solve every 20 ms)
-// allocates nothing: operator new is replaced to count, and so is malloc
-// (Eigen allocates through it) where no sanitizer owns malloc.
+// A warm controller tick (torque law every ms, an MPC solve every 20 ms, an
+// MCTS plan every 100 ms) allocates nothing: operator new is replaced to
+// count, and so is malloc (Eigen allocates through it) where no sanitizer
+// owns malloc.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <string>
 
 #include "legged/controller.hpp"
 
@@ -43,9 +45,13 @@ using namespace legged;
 
 TEST(ControllerAllocation, WarmTicksAllocateNothing) {
   const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini");
-  for (const char* gait : {"trot", "stand"}) {
+  for (const char* gait : {"trot", "stand", "mcts"}) {
     ControllerSettings s;
     s.gait = gait;
+    // MCTS: the planner at a cut budget (the suite must stay fast); the
+    // search, its cache and the MPC rollouts are the same code at any budget.
+    s.planner.budget.max_iterations = 10;
+    s.planner.search.rollouts_per_node = 3;
     Controller c(robot, s);
     c.set_command({0.5, 0.0, 0.0});
     Measurement m;
@@ -66,8 +72,12 @@ TEST(ControllerAllocation, WarmTicksAllocateNothing) {
     counting = true;
     for (; k < 2200; ++k) tick(k);  // 1 s: 1000 torque ticks, 50 MPC solves
     counting = false;
-    EXPECT_EQ(allocations.load(), 0u) << gait;
+    EXPECT_EQ(allocations.load(), 0u) << gait << " plans " << c.status().plans;
     EXPECT_GT(c.status().mpc_solves, 100u);
+    if (std::string(gait) == "mcts") {
+      EXPECT_EQ(c.status().plans, 22u);  // 10 of them while counting
+      EXPECT_EQ(c.status().plan_failures, 0u);
+    }
     EXPECT_EQ(c.status().mpc_failures, 0u);
   }
 #ifndef COUNTS_MALLOC

@@ -21,6 +21,34 @@ PlannerSettings small(int horizon, std::uint64_t iterations, std::size_t rollout
   return s;
 }
 
+// The per-plan cache: what was stored is found, a key keeps its first value,
+// clear() forgets everything, and growing (past half full) loses nothing.
+TEST(SequenceCache, StoresFindsForgetsAndGrows) {
+  SequenceCache c;
+  EXPECT_EQ(c.find(42), nullptr);
+  std::vector<std::uint64_t> keys;
+  for (std::uint64_t k = 0; k < 5000; ++k) keys.push_back((k * 2654435761ULL) ^ (k << 40));  // spread and clustered bits
+  for (std::size_t i = 0; i < keys.size(); ++i) c.insert(keys[i], static_cast<double>(i));
+  EXPECT_EQ(c.size(), keys.size());
+  EXPECT_GE(c.capacity(), keys.size());
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    const double* v = c.find(keys[i]);
+    ASSERT_NE(v, nullptr) << i;
+    EXPECT_EQ(*v, static_cast<double>(i));
+  }
+  c.insert(keys[7], -1.0);
+  EXPECT_EQ(*c.find(keys[7]), 7.0);
+  EXPECT_EQ(c.find(keys.back() + 1), nullptr);
+  const std::size_t capacity = c.capacity();
+  c.clear();
+  EXPECT_EQ(c.size(), 0u);
+  EXPECT_EQ(c.capacity(), capacity);  // storage kept
+  for (std::uint64_t k : keys) EXPECT_EQ(c.find(k), nullptr);
+  c.insert(keys[3], 9.0);
+  EXPECT_EQ(*c.find(keys[3]), 9.0);
+  EXPECT_EQ(c.find(keys[4]), nullptr);
+}
+
 TEST(GaitPlanner, SettledRobotAtZeroSpeedStands) {
   const auto robot = load("quadruped.ini");
   GaitPlanner planner(robot, small(3, 5));
