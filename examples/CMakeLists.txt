@@ -29,7 +29,7 @@ if(MCTS_GAIT_BUILD_TESTS)
   foreach(bad "gait;gallop;--gait: unknown gait" "vx;nan;--vx" "duration;-1;--duration" "push;1:0.1:x:0;--push"
               "push;1:0:10:0;--push" "slippery;1:0:0:1;--slippery" "plan-horizon;3;--plan-horizon"
               "threads;0;--threads" "plan-deadline;-1;--plan-deadline" "raibert-gain;-1;--raibert-gain"
-              "touchdown-depth;nan;--touchdown-depth"
+              "touchdown-depth;nan;--touchdown-depth" "reuse-max-error;nan;--reuse-max-error"
               "robot;/nonexistent.ini;nonexistent")
     list(GET bad 0 option)
     list(GET bad 1 value)

@@ -83,6 +83,8 @@ int main(int argc, char** argv) {
        "m: a foot late to touch down reaches this far below its touchdown point until it touches (< 0: off, "
        "the stance force from the scheduled instant)")
       ("no-tree-reuse", po::bool_switch(), "plan every time from a fresh tree")
+      ("reuse-max-error", po::value<double>()->default_value(legged::PlannerSettings{}.reuse_max_velocity_error),
+       "m/s: reuse the tree only while the CoM velocity is within this of the last plan's prediction (< 0: always)")
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5, answer = the tree's path")
       ("quiet,q", po::bool_switch(), "no progress lines");
   po::variables_map vm;
@@ -123,6 +125,9 @@ int main(int argc, char** argv) {
     c.planner.max_reach = vm["max-reach"].as<double>();
     if (!std::isfinite(c.planner.max_reach)) throw std::invalid_argument("--max-reach: must be finite");
     c.planner.reuse_tree = !vm["no-tree-reuse"].as<bool>();
+    c.planner.reuse_max_velocity_error = vm["reuse-max-error"].as<double>();
+    if (!std::isfinite(c.planner.reuse_max_velocity_error))
+      throw std::invalid_argument("--reuse-max-error: must be a finite number of m/s");
     c.touchdown_depth = vm["touchdown-depth"].as<double>();
     if (!std::isfinite(c.touchdown_depth) || c.touchdown_depth > 0.2)
       throw std::invalid_argument("--touchdown-depth: must be a finite number of metres, at most 0.2");

@@ -49,6 +49,13 @@ struct PlannerSettings {
   // statistics, from the previous state, act as a prior), when the measured
   // contact mode is the one that plan's first step commanded.
   bool reuse_tree = true;
+  // Reuse only while the robot moves as planned: when >= 0, the tree is
+  // dropped if the measured CoM velocity differs by more than this (m/s)
+  // from the one the last plan's MPC predicted for now (a push, a slip).
+  // Negative: off (reuse whenever the contact mode matches). Measured at
+  // 1.5 m/s under three 50 N pushes: reuse 32 of 60 runs fell, a fresh tree
+  // every plan 7 of 60 (docs/results.md).
+  double reuse_max_velocity_error = -1.0;
   // The plan returned: the cheapest full sequence any rollout evaluated
   // (true), or the tree's recommended path (false: the paper's answer).
   // Rollouts are deterministic MPC solves, so the cheapest one seen is a
@@ -200,6 +207,9 @@ class GaitDomain {
   [[nodiscard]] bool reachable(const State& s, int leg) const;
   // The root of a plan from the measured state and contact clock.
   [[nodiscard]] State root(const BodyState& state, const SwingClock& clock) const;
+  // The MPC's predicted state one tree step (dt) after the plan's state, for
+  // `sequence` (solved with worker 0's MPC). False when that solve failed.
+  bool predict_next(const std::vector<ContactMode>& sequence, BodyState& next) const;
 
  private:
   struct Workers;  // one Mpc (and scratch) per search thread
@@ -256,6 +266,9 @@ class GaitPlanner {
   GaitDomain domain_;
   mcts::Search<GaitDomain> search_;
   std::vector<ContactMode> last_plan_;
+  // The last plan's predicted state at the next plan (reuse_max_velocity_error).
+  BodyState predicted_;
+  bool have_prediction_ = false;
   // Scratch of plan_into, kept so that warm plans do not allocate.
   mcts::Result<GaitDomain> result_;
   std::vector<ContactMode> landing_, options_;

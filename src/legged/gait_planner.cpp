@@ -27,6 +27,8 @@ PlannerSettings checked(PlannerSettings s) {
   if (!(s.dt > 0)) throw std::invalid_argument("PlannerSettings::dt must be > 0");
   if (!(s.min_swing_time >= 0)) throw std::invalid_argument("PlannerSettings::min_swing_time must be >= 0");
   if (!(s.contact_cost >= 0)) throw std::invalid_argument("PlannerSettings::contact_cost must be >= 0");
+  if (std::isnan(s.reuse_max_velocity_error))
+    throw std::invalid_argument("PlannerSettings::reuse_max_velocity_error must be a number (negative: off)");
   s.mpc.steps = s.horizon;
   s.mpc.dt = s.dt;
   s.search.validate();
@@ -200,6 +202,15 @@ double GaitDomain::evaluate(const std::vector<ContactMode>& sequence, std::size_
   return j;
 }
 
+bool GaitDomain::predict_next(const std::vector<ContactMode>& sequence, BodyState& next) const {
+  Mpc& mpc = *workers_->mpc[0];
+  MpcSolution& sol = workers_->solution[0];
+  mpc.solve(context_->state, sequence, context_->reference, nullptr, sol);
+  if (!sol.usable() || sol.states.size() < 2) return false;
+  next = sol.states[1];
+  return true;
+}
+
 GaitPlanner::GaitPlanner(const RobotModel& robot, PlannerSettings settings)
     : robot_(robot),
       settings_(checked(std::move(settings))),
@@ -232,7 +243,10 @@ void GaitPlanner::plan_into(const BodyState& state, const SwingClock& clock, con
   // Tree reuse: the previous plan's first step was executed if the robot is
   // now in that contact mode.
   plan.stats = {};
-  const bool reuse = settings_.reuse_tree && !last_plan_.empty() && clock.mode == last_plan_.front() &&
+  const bool as_planned = settings_.reuse_max_velocity_error < 0 ||
+                          (have_prediction_ && (state.velocity - predicted_.velocity).norm() <=
+                                                   settings_.reuse_max_velocity_error);
+  const bool reuse = settings_.reuse_tree && as_planned && !last_plan_.empty() && clock.mode == last_plan_.front() &&
                      !search_.tree().empty() && search_.advance(last_plan_.front());
   ctx.root_depth = reuse ? ctx.root_depth + 1 : 0;
   plan.stats.reused_tree = reuse;
@@ -267,6 +281,8 @@ void GaitPlanner::plan_into(const BodyState& state, const SwingClock& clock, con
   plan.stats.cache_hits = ctx.cache_hits;
   plan.stats.failed_solves = ctx.failed_solves;
   plan.stats.stop = r.stop;
+  if (settings_.reuse_max_velocity_error >= 0)
+    have_prediction_ = domain_.predict_next(plan.schedule.modes, predicted_);
   plan.stats.time = std::chrono::steady_clock::now() - start;
   last_plan_ = plan.schedule.modes;
 }

@@ -247,4 +247,28 @@ TEST(GaitPlanner, ReusesTheTreeAfterTheExecutedStep) {
   }
 }
 
+// reuse_max_velocity_error: a robot pushed off its predicted velocity plans
+// from a fresh tree; one within the bound (a huge bound here) keeps it.
+TEST(GaitPlanner, DropsTheTreeWhenTheVelocityLeavesThePrediction) {
+  const auto robot = load("quadruped.ini");
+  for (const double bound : {0.2, 100.0}) {
+    PlannerSettings s = small(3, 6);
+    s.reuse_max_velocity_error = bound;
+    GaitPlanner planner(robot, s);
+    BodyState x = standing_state(robot);
+    x.velocity.x() = 1.0;
+    const VelocityCommand cmd{1.0, 0, 0};
+    const auto first = planner.plan(x, SwingClock::standing(4), cmd);
+    const SwingClock next = SwingClock::standing(4).after(first.schedule.modes.front(), 0.1);
+    x.position.x() += 0.1;
+    x.velocity.y() = 0.8;  // pushed sideways: the MPC predicted ~0
+    const auto second = planner.plan(x, next, cmd);
+    EXPECT_EQ(second.stats.reused_tree, bound > 1.0) << bound;
+    EXPECT_TRUE(std::isfinite(second.cost));
+  }
+  PlannerSettings bad = small(3, 6);
+  bad.reuse_max_velocity_error = std::nan("");
+  EXPECT_THROW(GaitPlanner(robot, bad), std::invalid_argument);
+}
+
 }  // namespace
