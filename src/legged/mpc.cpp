@@ -204,8 +204,8 @@ struct Mpc::Impl {
     block_is_force.assign(static_cast<std::size_t>(N * L), 0);
     active_column.reserve(static_cast<std::size_t>(sqrt_rows));
     step_active_end.assign(static_cast<std::size_t>(N), 0);
-    dense.setZero(12 + 2 * L, sqrt_rows);
-    dense_m.setZero(12 + 2 * L);
+    dense.setZero(12, sqrt_rows);
+    dense_m.setZero(12);
     foot_nz.reserve(static_cast<std::size_t>(sqrt_rows));
     H.setZero(sqrt_rows, sqrt_rows);
     Lt.setZero(sqrt_rows, sqrt_rows);
@@ -306,7 +306,10 @@ struct Mpc::Impl {
   void condense(const BodyState& x0, const Reference& ref) {
     const double mg = robot.weight();
     const MpcWeights& w = settings.weights;
-    Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 12 + 2 * max_legs, 1> sq_dense(12 + 2 * L), ref_dense(12 + 2 * L);
+    // Square roots of the body rows' weights (p, v, xi, omega) and the feet's.
+    Eigen::Matrix<double, 12, 1> sq_body, ref_body;
+    sq_body << w.position.cwiseSqrt(), w.velocity.cwiseSqrt(), w.orientation.cwiseSqrt(), w.angular_velocity.cwiseSqrt();
+    const Eigen::Vector2d sq_foot = w.foot.head<2>().cwiseSqrt();
     const Eigen::Vector2d sq_fv = w.foot_velocity.cwiseSqrt();
     const Vec3 sq_f = w.force.cwiseSqrt();
 
@@ -365,29 +368,22 @@ struct Mpc::Impl {
 
       // Dense rows: p, v, xi, omega of x_{k+1} against the reference at
       // t_{k+1}, and the feet (x, y) against their foothold references.
-      sq_dense.head<3>() = w.position.cwiseSqrt();
-      sq_dense.segment<3>(3) = w.velocity.cwiseSqrt();
-      sq_dense.segment<3>(6) = w.orientation.cwiseSqrt();
-      sq_dense.segment<3>(9) = w.angular_velocity.cwiseSqrt();
-      ref_dense.head<3>() = rn.position;
-      ref_dense.segment<3>(3) = rn.velocity;
-      ref_dense.segment<3>(6).setZero();
-      ref_dense.segment<3>(9) = rn.angular_velocity;
+      ref_body << rn.position, rn.velocity, Vec3::Zero(), rn.angular_velocity;
       // The body rows are dense; a foot row of G has entries only in that
       // foot's own velocity columns (its x, y integrate its swing velocity),
       // so its outer product is added entry by entry: 12 instead of 20
       // rows in the dense update for a quadruped.
       auto Md = dense.topLeftCorner(12, now);
       auto md = dense_m.head(12);
-      Md = sq_dense.head<12>().asDiagonal() * G_next.topRows(12).leftCols(now);
-      md = sq_dense.head<12>().cwiseProduct(h_next.head<12>() - ref_dense.head<12>());
+      Md = sq_body.asDiagonal() * G_next.topRows(12).leftCols(now);
+      md = sq_body.cwiseProduct(h_next.head<12>() - ref_body);
       H.topLeftCorner(now, now).selfadjointView<Eigen::Lower>().rankUpdate(Md.transpose());
       g.head(now).noalias() += Md.transpose() * md;
       mm += md.squaredNorm();
       for (int i = 0; i < L; ++i)
         for (int a = 0; a < 2; ++a) {
           const int xr = layout.foot(i) + a;
-          const double sw = std::sqrt(w.foot[a]);
+          const double sw = sq_foot[a];
           const double m_row = sw * (h_next[xr] - rn.feet(a, i));
           mm += m_row * m_row;
           foot_nz.clear();
