@@ -11,6 +11,21 @@ namespace {
 
 using namespace legged;
 
+// A tilted, turning operating point near standing: the feet spread a little,
+// each stance leg carrying (4 i, -3, fz) N, the swing legs nothing.
+OperatingPoint tilted_turning_op(const RobotModel& robot, const ContactMode& stance, double fz) {
+  OperatingPoint op;
+  op.position = Vec3(0.2, -0.1, 0.31);
+  op.rotation = so3::exp(Vec3(0.05, -0.1, 0.6));
+  op.angular_velocity = Vec3(0.3, -0.2, 0.8);
+  const BodyState stand = standing_state(robot);
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    op.feet.col(i) = stand.feet.col(i) + Vec3(0.03 * i, -0.02, 0.0);
+    op.forces.col(i) = stance.stance(i) ? Vec3(4.0 * i, -3.0, fz) : Vec3::Zero();
+  }
+  return op;
+}
+
 RobotModel quadruped() { return RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini"); }
 
 TEST(Dynamics, FreeFallWithZeroForces) {
@@ -87,15 +102,7 @@ TEST(Dynamics, LinearisedAIsIdentityOutsideThePositionOrientationAndSpinRows) {
         }
       }
     };
-    OperatingPoint op;
-    op.position = Vec3(0.2, -0.1, 0.31);
-    op.rotation = so3::exp(Vec3(0.05, -0.1, 0.6));
-    op.angular_velocity = Vec3(0.3, -0.2, 0.8);
-    const BodyState stand = standing_state(robot);
-    for (int i = 0; i < n; ++i) {
-      op.feet.col(i) = stand.feet.col(i) + Vec3(0.03 * i, -0.02, 0.0);
-      op.forces.col(i) = Vec3(4.0 * i, -3.0, robot.weight() / n);
-    }
+    const OperatingPoint op = tilted_turning_op(robot, ContactMode::all_stance(n), robot.weight() / n);
     LinearStep lin;
     for (unsigned bits = 0; bits < (1u << n); ++bits) {
       const ContactMode mode(static_cast<std::uint8_t>(bits), n);
@@ -112,15 +119,7 @@ TEST(Dynamics, LinearisationIsAccurateToSecondOrder) {
     const int n = robot.leg_count();
     const auto& lay = dyn.layout();
     const ContactMode mode = ContactMode::all_stance(n).with(0, false);  // one leg swinging
-    OperatingPoint op;
-    op.position = Vec3(0.2, -0.1, 0.31);
-    op.rotation = so3::exp(Vec3(0.05, -0.1, 0.6));
-    op.angular_velocity = Vec3(0.3, -0.2, 0.8);
-    const BodyState stand = standing_state(robot);
-    for (int i = 0; i < n; ++i) {
-      op.feet.col(i) = stand.feet.col(i) + Vec3(0.03 * i, -0.02, 0.0);
-      op.forces.col(i) = mode.stance(i) ? Vec3(4.0 * i, -3.0, robot.weight() / (n - 1)) : Vec3::Zero();
-    }
+    const OperatingPoint op = tilted_turning_op(robot, mode, robot.weight() / (n - 1));
     LinearStep lin;
     const double dt = 0.05;
     dyn.linearize(op, mode, dt, lin);
