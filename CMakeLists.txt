@@ -71,16 +71,16 @@ set_target_properties(mcts PROPERTIES EXPORT_NAME mcts)
 
 # ---- mcts_gait::legged: the legged-contact domain --------------------------------
 add_library(legged
-  src/legged/robot_model.cpp
-  src/legged/gait.cpp
-  src/legged/dynamics.cpp
-  src/legged/reference.cpp
-  src/legged/mpc.cpp
-  src/legged/gait_planner.cpp
-  src/legged/leg_kinematics.cpp
-  src/legged/leg_controller.cpp
-  src/legged/controller.cpp
-  src/legged/active_set_qp.cpp)
+  src/legged/model/robot_model.cpp
+  src/legged/model/dynamics.cpp
+  src/legged/model/leg_kinematics.cpp
+  src/legged/mpc/reference.cpp
+  src/legged/mpc/active_set_qp.cpp
+  src/legged/mpc/mpc.cpp
+  src/legged/gait/fixed_gait.cpp
+  src/legged/gait/gait_planner.cpp
+  src/legged/control/leg_controller.cpp
+  src/legged/control/controller.cpp)
 add_library(mcts_gait::legged ALIAS legged)
 target_include_directories(legged PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>

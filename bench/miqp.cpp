@@ -9,9 +9,9 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "legged/dynamics.hpp"
-#include "legged/mpc.hpp"
-#include "legged/so3.hpp"
+#include "legged/model/dynamics.hpp"
+#include "legged/mpc/mpc.hpp"
+#include "legged/model/so3.hpp"
 
 namespace bench {
 namespace {

@@ -15,11 +15,11 @@
 #include <string>
 #include <vector>
 
-#include "legged/contact.hpp"
-#include "legged/gait_planner.hpp"
-#include "legged/reference.hpp"
-#include "legged/robot_model.hpp"
-#include "legged/state.hpp"
+#include "legged/model/contact.hpp"
+#include "legged/gait/gait_planner.hpp"
+#include "legged/mpc/reference.hpp"
+#include "legged/model/robot_model.hpp"
+#include "legged/model/state.hpp"
 
 namespace bench {
 

@@ -11,8 +11,8 @@
 
 #include <mcts/rng.hpp>
 
-#include "legged/gait.hpp"
-#include "legged/mpc.hpp"
+#include "legged/gait/fixed_gait.hpp"
+#include "legged/mpc/mpc.hpp"
 
 #ifndef MCTS_GAIT_CONFIG_DIR
 #error "MCTS_GAIT_CONFIG_DIR must name examples/config"

@@ -14,7 +14,7 @@
 #include <mcts/rng.hpp>
 
 #include "cli.hpp"
-#include "legged/gait_planner.hpp"
+#include "legged/gait/gait_planner.hpp"
 #ifdef MCTS_GAIT_HAVE_BONMIN
 #include "miqp.hpp"
 #endif

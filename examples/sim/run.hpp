@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "legged/controller.hpp"
+#include "legged/control/controller.hpp"
 #include "sim/simulation.hpp"
 
 namespace sim {

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "legged/controller.hpp"
-#include "legged/robot_model.hpp"
+#include "legged/control/controller.hpp"
+#include "legged/model/robot_model.hpp"
 
 namespace sim {
 

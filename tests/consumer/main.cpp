@@ -4,8 +4,8 @@
 #include <cstdio>
 #include <vector>
 
-#include <legged/contact.hpp>
-#include <legged/robot_model.hpp>
+#include <legged/model/contact.hpp>
+#include <legged/model/robot_model.hpp>
 #include <mcts/mcts.hpp>
 
 struct Countdown {

@@ -6,7 +6,7 @@
 #include <Eigen/Cholesky>
 #include <random>
 
-#include "legged/active_set_qp.hpp"
+#include "legged/mpc/active_set_qp.hpp"
 
 using legged::ActiveSetQp;
 using legged::QpConstraint;

@@ -3,8 +3,8 @@
 
 #include <set>
 
-#include "legged/contact.hpp"
-#include "legged/gait.hpp"
+#include "legged/model/contact.hpp"
+#include "legged/gait/fixed_gait.hpp"
 
 namespace {
 

@@ -9,7 +9,7 @@
 #include <new>
 #include <string>
 
-#include "legged/controller.hpp"
+#include "legged/control/controller.hpp"
 
 namespace {
 std::atomic<bool> counting{false};

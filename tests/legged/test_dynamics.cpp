@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "legged/dynamics.hpp"
-#include "legged/so3.hpp"
+#include "legged/model/dynamics.hpp"
+#include "legged/model/so3.hpp"
 
 namespace {
 

@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "legged/gait.hpp"
-#include "legged/gait_planner.hpp"
+#include "legged/gait/fixed_gait.hpp"
+#include "legged/gait/gait_planner.hpp"
 
 namespace {
 

@@ -2,11 +2,11 @@
 // and the swing trajectory's boundary conditions.
 #include <gtest/gtest.h>
 
-#include "legged/leg_controller.hpp"
+#include "legged/control/leg_controller.hpp"
 #include <cmath>
 #include <numbers>
 
-#include "legged/so3.hpp"
+#include "legged/model/so3.hpp"
 
 namespace {
 

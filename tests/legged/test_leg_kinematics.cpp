@@ -4,7 +4,7 @@
 
 #include <numbers>
 
-#include "legged/leg_kinematics.hpp"
+#include "legged/model/leg_kinematics.hpp"
 
 namespace {
 

@@ -3,8 +3,8 @@
 // and failures as statuses.
 #include <gtest/gtest.h>
 
-#include "legged/gait.hpp"
-#include "legged/mpc.hpp"
+#include "legged/gait/fixed_gait.hpp"
+#include "legged/mpc/mpc.hpp"
 #include "mcts/rng.hpp"
 
 namespace {

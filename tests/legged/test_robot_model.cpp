@@ -4,7 +4,7 @@
 
 #include <cctype>
 
-#include "legged/robot_model.hpp"
+#include "legged/model/robot_model.hpp"
 
 namespace {
 

@@ -3,7 +3,7 @@
 
 #include <numbers>
 
-#include "legged/so3.hpp"
+#include "legged/model/so3.hpp"
 
 namespace {
 

@@ -4,7 +4,7 @@
 // lets a pushed robot slide, a push moves it).
 #include <gtest/gtest.h>
 
-#include "legged/leg_kinematics.hpp"
+#include "legged/model/leg_kinematics.hpp"
 #include "sim/run.hpp"
 #include "sim/simulation.hpp"
 

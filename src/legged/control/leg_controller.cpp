@@ -1,4 +1,4 @@
-#include "legged/leg_controller.hpp"
+#include "legged/control/leg_controller.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -11,7 +11,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
-#include "legged/robot_model.hpp"
+#include "legged/model/robot_model.hpp"
 
 namespace legged {
 

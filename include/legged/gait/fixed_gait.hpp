@@ -5,8 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "legged/contact.hpp"
-#include "legged/robot_model.hpp"
+#include "legged/model/contact.hpp"
+#include "legged/model/robot_model.hpp"
 
 namespace legged {
 

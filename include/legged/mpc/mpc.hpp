@@ -3,7 +3,7 @@
 // (6 x 0.1 s) and the controller's grid (20 x 0.02 s).
 //
 // Formulation (docs/design-notes.md, "The MPC"):
-//  - dynamics: the variation-based linearisation of legged/dynamics.hpp about
+//  - dynamics: the variation-based linearisation of legged/model/dynamics.hpp about
 //    the reference, condensed (single shooting): states are an affine function
 //    of the inputs, built once per solve;
 //  - decision variables per step and leg: a stance force as f = f_z (mu a, mu b, 1)
@@ -19,11 +19,11 @@
 #include <string>
 #include <vector>
 
-#include "legged/contact.hpp"
-#include "legged/dynamics.hpp"
-#include "legged/reference.hpp"
-#include "legged/robot_model.hpp"
-#include "legged/state.hpp"
+#include "legged/model/contact.hpp"
+#include "legged/model/dynamics.hpp"
+#include "legged/mpc/reference.hpp"
+#include "legged/model/robot_model.hpp"
+#include "legged/model/state.hpp"
 
 namespace legged {
 
@@ -50,7 +50,7 @@ enum class FrictionParameterization { box, smooth };
 // How the condensed problem is solved:
 //  active_set: it is a convex QP in the direct forces (the pyramid is
 //              linear): the exact optimum by a dual active-set method
-//              (legged/active_set_qp.hpp); no warm start needed, none used;
+//              (legged/mpc/active_set_qp.hpp); no warm start needed, none used;
 //  ceres:      bounded nonlinear least squares over the friction
 //              parameterisation above, warm-startable (the original solver).
 enum class MpcSolver { active_set, ceres };

@@ -1,4 +1,4 @@
-#include "legged/controller.hpp"
+#include "legged/control/controller.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "legged/gait.hpp"
+#include "legged/gait/fixed_gait.hpp"
 
 #include <algorithm>
 #include <cmath>

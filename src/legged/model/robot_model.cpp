@@ -1,4 +1,4 @@
-#include "legged/robot_model.hpp"
+#include "legged/model/robot_model.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <boost/program_options.hpp>

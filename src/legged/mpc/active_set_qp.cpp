@@ -1,4 +1,4 @@
-#include "legged/active_set_qp.hpp"
+#include "legged/mpc/active_set_qp.hpp"
 
 #include <cmath>
 #include <limits>

@@ -1,4 +1,4 @@
-#include "legged/leg_kinematics.hpp"
+#include "legged/model/leg_kinematics.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -9,9 +9,9 @@
 
 #include <Eigen/Core>
 
-#include "legged/contact.hpp"
-#include "legged/robot_model.hpp"
-#include "legged/state.hpp"
+#include "legged/model/contact.hpp"
+#include "legged/model/robot_model.hpp"
+#include "legged/model/state.hpp"
 
 namespace legged {
 

@@ -14,11 +14,11 @@
 
 #include <mcts/mcts.hpp>
 
-#include "legged/contact.hpp"
-#include "legged/mpc.hpp"
-#include "legged/reference.hpp"
-#include "legged/robot_model.hpp"
-#include "legged/state.hpp"
+#include "legged/model/contact.hpp"
+#include "legged/mpc/mpc.hpp"
+#include "legged/mpc/reference.hpp"
+#include "legged/model/robot_model.hpp"
+#include "legged/model/state.hpp"
 
 namespace legged {
 

@@ -4,8 +4,8 @@
 
 #include <vector>
 
-#include "legged/robot_model.hpp"
-#include "legged/state.hpp"
+#include "legged/model/robot_model.hpp"
+#include "legged/model/state.hpp"
 
 namespace legged {
 

@@ -1,6 +1,6 @@
-#include "legged/dynamics.hpp"
+#include "legged/model/dynamics.hpp"
 
-#include "legged/so3.hpp"
+#include "legged/model/so3.hpp"
 
 namespace legged {
 

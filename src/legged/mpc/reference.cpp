@@ -1,4 +1,4 @@
-#include "legged/reference.hpp"
+#include "legged/mpc/reference.hpp"
 
 #include <cmath>
 

@@ -14,15 +14,15 @@
 #include <string>
 #include <vector>
 
-#include "legged/contact.hpp"
-#include "legged/gait.hpp"
-#include "legged/gait_planner.hpp"
-#include "legged/leg_controller.hpp"
-#include "legged/leg_kinematics.hpp"
-#include "legged/mpc.hpp"
-#include "legged/reference.hpp"
-#include "legged/robot_model.hpp"
-#include "legged/state.hpp"
+#include "legged/model/contact.hpp"
+#include "legged/gait/fixed_gait.hpp"
+#include "legged/gait/gait_planner.hpp"
+#include "legged/control/leg_controller.hpp"
+#include "legged/model/leg_kinematics.hpp"
+#include "legged/mpc/mpc.hpp"
+#include "legged/mpc/reference.hpp"
+#include "legged/model/robot_model.hpp"
+#include "legged/model/state.hpp"
 
 namespace legged {
 
@@ -32,10 +32,19 @@ using JointTorques = std::array<Vec3, max_legs>;  // per leg: hip ab/ad, hip fle
 // true state here, a state estimator on a robot) is the only thing that
 // knows where it comes from.
 struct Measurement {
+  static std::array<Vec3, max_legs> zero_vectors() {
+    std::array<Vec3, max_legs> a;
+    a.fill(Vec3::Zero());
+    return a;
+  }
+
   double time = 0;                         // s
   BodyState body;                          // trunk; body.feet = foot contact points (world)
-  std::array<Vec3, max_legs> q{};          // joint angles
-  std::array<Vec3, max_legs> qdot{};       // joint rates
+  // Zero, not left to Eigen's default constructor (which leaves a Vec3
+  // uninitialised: a measurement filled for fewer legs than max_legs, or
+  // without rates, was read as NaN).
+  std::array<Vec3, max_legs> q = zero_vectors();     // joint angles
+  std::array<Vec3, max_legs> qdot = zero_vectors();  // joint rates
   // Foot touches the ground, when has_contact. Used for one thing only: a
   // leg whose stance has begun but whose foot has not touched down yet keeps
   // reaching down (ControllerSettings::touchdown_depth) rather than pushing

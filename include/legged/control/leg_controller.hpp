@@ -5,8 +5,8 @@
 
 #include <Eigen/Core>
 
-#include "legged/leg_kinematics.hpp"
-#include "legged/state.hpp"
+#include "legged/model/leg_kinematics.hpp"
+#include "legged/model/state.hpp"
 
 namespace legged {
 

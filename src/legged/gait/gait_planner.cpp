@@ -1,4 +1,4 @@
-#include "legged/gait_planner.hpp"
+#include "legged/gait/gait_planner.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "legged/robot_model.hpp"
+#include "legged/model/robot_model.hpp"
 
 namespace legged {
 

@@ -1,5 +1,5 @@
-#include "legged/mpc.hpp"
-#include "legged/active_set_qp.hpp"
+#include "legged/mpc/mpc.hpp"
+#include "legged/mpc/active_set_qp.hpp"
 
 #include <ceres/ceres.h>
 
@@ -8,7 +8,7 @@
 #include <cstdlib>
 #include <cmath>
 
-#include "legged/so3.hpp"
+#include "legged/model/so3.hpp"
 
 namespace legged {
 

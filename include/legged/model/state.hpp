@@ -6,7 +6,7 @@
 #include <Eigen/Geometry>
 #include <array>
 
-#include "legged/robot_model.hpp"
+#include "legged/model/robot_model.hpp"
 
 namespace legged {
 
