@@ -76,6 +76,9 @@ add_library(legged
   src/legged/model/leg_kinematics.cpp
   src/legged/mpc/reference.cpp
   src/legged/mpc/active_set_qp.cpp
+  src/legged/mpc/condensed_problem.cpp
+  src/legged/mpc/active_set_backend.cpp
+  src/legged/mpc/ceres_backend.cpp
   src/legged/mpc/mpc.cpp
   src/legged/gait/fixed_gait.cpp
   src/legged/gait/gait_planner.cpp

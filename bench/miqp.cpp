@@ -9,9 +9,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "legged/model/dynamics.hpp"
-#include "legged/mpc/mpc.hpp"
-#include "legged/model/so3.hpp"
+#include "legged/mpc/condensed_problem.hpp"
 
 namespace bench {
 namespace {
@@ -165,7 +163,7 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
                       const legged::BodyState& state, const legged::SwingClock& clock,
                       const legged::VelocityCommand& command, const MiqpOptions& options) {
   using namespace legged;
-  if (settings.mpc.linearization != Linearization::fixed)
+  if (settings.mpc.problem.linearization != Linearization::fixed)
     throw std::invalid_argument("solve_miqp: PlannerSettings::mpc.linearization must be fixed (the MIQP's dynamics)");
   if (settings.max_reach >= 0 || settings.min_stance_legs >= 0)
     throw std::invalid_argument("solve_miqp: the MIQP models no reach or support rule (set max_reach and "
@@ -173,103 +171,58 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
   const auto t0 = std::chrono::steady_clock::now();
   const int N = settings.horizon, L = robot.leg_count();
   const double dt = settings.dt, mg = robot.weight();
-  const SrbDynamics dynamics(robot);
-  const StateLayout& layout = dynamics.layout();
-  const int nx = layout.nx(), nu = layout.nu(), nU = N * nu;
   Reference ref;
   make_reference(robot, state, command, dt, N, settings.reference, ref);
-  const MpcWeights& w = settings.mpc.weights;
+
+  // The MPC's own problem with every force and foot velocity an input: its
+  // quadratic J(u) = ||U u + q||^2 + constant is the MPC cost of any
+  // contact sequence once the binaries force the unused inputs to zero,
+  // except that it charges a stance foot's zero velocity against the
+  // reference (zero_velocity_cost), which the MPC does not: subtracted per
+  // contact binary below.
+  CondensedProblem problem(robot, N, dt, settings.mpc.problem, ActiveInputs::all);
+  std::string why;
+  if (problem.build(state, std::vector<ContactMode>(static_cast<std::size_t>(N), ContactMode::all_stance(L)), ref,
+                    why) != MpcStatus::ok)
+    throw std::invalid_argument("solve_miqp: the MPC problem: " + why);
+  const int nU = problem.variables();
 
   Problem P;
   P.n = nU + N * L;
   P.binaries_from = nU;
   P.Q = Eigen::MatrixXd::Zero(P.n, P.n);
   P.p = Eigen::VectorXd::Zero(P.n);
-  auto u_index = [&](int k, int j) { return k * nu + j; };
   auto c_index = [&](int k, int i) { return nU + k * L + i; };
-
-  // Condensed dynamics over all inputs: x_k = G U + h.
-  Mat3 rotation = ref.steps[0].rotation;
-  Eigen::VectorXd h(nx);
-  dynamics.to_vector(state, rotation, h);
-  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(nx, nU);
-  LinearStep lin;
-  const int dense_rows = 12 + 2 * L;
-  Eigen::MatrixXd S(dense_rows, nx);
-  Eigen::VectorXd target(dense_rows);
-  for (int k = 0; k < N; ++k) {
-    const StepReference& rk = ref.steps[static_cast<std::size_t>(k)];
-    const StepReference& rn = ref.steps[static_cast<std::size_t>(k + 1)];
-    linearize_fixed(dynamics, rk, rotation, dt, lin);
-    rotation = rotation * so3::exp(dt * rk.angular_velocity);
-    Eigen::MatrixXd Gn = lin.A * G;
-    Gn.middleCols(k * nu, nu) += lin.B;
-    h = lin.A * h + lin.d;
-    G = Gn;
-    // Weighted errors of x_{k+1}: body against the reference, feet (x, y)
-    // against their footholds. sum (S (G U + h) - target)^2 with S the
-    // square roots of the weights.
-    S.setZero();
-    target.setZero();
-    for (int a = 0; a < 3; ++a) {
-      S(a, StateLayout::p + a) = std::sqrt(w.position[a]);
-      S(3 + a, StateLayout::v + a) = std::sqrt(w.velocity[a]);
-      S(6 + a, StateLayout::xi + a) = std::sqrt(w.orientation[a]);
-      S(9 + a, StateLayout::omega + a) = std::sqrt(w.angular_velocity[a]);
-      target[a] = std::sqrt(w.position[a]) * rn.position[a];
-      target[3 + a] = std::sqrt(w.velocity[a]) * rn.velocity[a];
-      target[9 + a] = std::sqrt(w.angular_velocity[a]) * rn.angular_velocity[a];
-    }
-    for (int i = 0; i < L; ++i)
-      for (int a = 0; a < 2; ++a) {
-        S(12 + 2 * i + a, layout.foot(i) + a) = std::sqrt(w.foot[a]);
-        target[12 + 2 * i + a] = std::sqrt(w.foot[a]) * rn.feet(a, i);
-      }
-    const Eigen::MatrixXd M = S * G;
-    const Eigen::VectorXd m = S * h - target;
-    P.Q.topLeftCorner(nU, nU) += 2.0 * M.transpose() * M;
-    P.p.head(nU) += 2.0 * M.transpose() * m;
-    P.r += m.squaredNorm();
+  const auto U = problem.factor();
+  P.Q.topLeftCorner(nU, nU).triangularView<Eigen::Lower>() = 2.0 * (U.transpose() * U);
+  P.Q.topLeftCorner(nU, nU).triangularView<Eigen::StrictlyUpper>() =
+      P.Q.topLeftCorner(nU, nU).triangularView<Eigen::StrictlyLower>().transpose();
+  P.p.head(nU) = 2.0 * problem.gradient();
+  P.r = problem.residual_offset().squaredNorm() + problem.constant();
+  for (int k = 0; k < N; ++k)
     for (int i = 0; i < L; ++i) {
-      // Forces against mg / N_leg (a swing leg's zero force pays the constant).
-      for (int a = 0; a < 3; ++a) {
-        const double f_ref = a == 2 ? mg / L : 0.0;
-        const int j = u_index(k, layout.force(i) + a);
-        P.Q(j, j) += 2.0 * w.force[a];
-        P.p[j] += -2.0 * w.force[a] * f_ref;
-        P.r += w.force[a] * f_ref * f_ref;
-      }
-      // Swing foot velocity against the reference CoM velocity at t_k:
-      // w (v - (1 - c) v_ref)^2, zero in stance (v = 0, c = 1).
-      const int c = c_index(k, i);
-      for (int a = 0; a < 2; ++a) {
-        const int j = u_index(k, layout.foot_velocity(i) + a);
-        const double wv = w.foot_velocity[a], vr = rk.velocity[a];
-        P.Q(j, j) += 2.0 * wv;
-        P.Q(c, c) += 2.0 * wv * vr * vr;
-        P.Q(j, c) += 2.0 * wv * vr;
-        P.Q(c, j) += 2.0 * wv * vr;
-        P.p[j] += -2.0 * wv * vr;
-        P.p[c] += -2.0 * wv * vr * vr;
-        P.r += wv * vr * vr;
-      }
-      // The contact reward: R_c per leg in the air per step.
-      P.p[c] += -settings.contact_cost;
+      // The contact reward, R_c per leg in the air per step: R_c (1 - c).
+      P.p[c_index(k, i)] += -settings.contact_cost - problem.zero_velocity_cost(k);
       P.r += settings.contact_cost;
     }
-  }
 
-  // Bounds and constraints.
+  // Bounds and constraints: the problem's rows (the friction pyramid,
+  // f_z <= f_max, the foot speed box) and the big-M coupling to the binaries.
   constexpr double inf = 1e19;
   P.x_l.assign(static_cast<std::size_t>(P.n), -inf);
   P.x_u.assign(static_cast<std::size_t>(P.n), inf);
   P.start.assign(static_cast<std::size_t>(P.n), 0.0);
-  const double mu = robot.friction, f_max = robot.max_normal_force, v_max = settings.mpc.max_foot_speed;
+  for (const QpConstraint& row : problem.constraints()) {
+    const int r = P.add_row(row.bound, inf);  // c' u >= b
+    P.A.push_back({r, row.index[0], row.coefficient[0]});
+    if (row.index[1] >= 0) P.A.push_back({r, row.index[1], row.coefficient[1]});
+  }
+  const double f_max = robot.max_normal_force, v_max = settings.mpc.problem.max_foot_speed;
   const int min_steps = std::max(1, static_cast<int>(std::ceil(settings.min_swing_time / dt - 1e-9)));
   for (int k = 0; k < N; ++k)
     for (int i = 0; i < L; ++i) {
-      const int fx = u_index(k, layout.force(i)), fy = fx + 1, fz = fx + 2;
-      const int vx = u_index(k, layout.foot_velocity(i)), vy = vx + 1;
+      const InputBlock b = problem.block(k, i);
+      const int fz = b.force + 2, vx = b.velocity, vy = vx + 1;
       const int c = c_index(k, i);
       P.x_l[static_cast<std::size_t>(c)] = 0;
       P.x_u[static_cast<std::size_t>(c)] = 1;
@@ -279,12 +232,6 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
       int r = P.add_row(-inf, 0);  // fz <= f_max c
       P.A.push_back({r, fz, 1.0});
       P.A.push_back({r, c, -f_max});
-      for (int t : {fx, fy})
-        for (double sgn : {1.0, -1.0}) {  // +-f_t <= mu fz
-          r = P.add_row(-inf, 0);
-          P.A.push_back({r, t, sgn});
-          P.A.push_back({r, fz, -mu});
-        }
       for (int v : {vx, vy})
         for (double sgn : {1.0, -1.0}) {  // +-v <= v_max (1 - c)
           r = P.add_row(-inf, v_max);

@@ -22,6 +22,8 @@ namespace {
 
 using namespace legged;
 
+enum class Solver { active_set, ceres };
+
 const RobotModel& quadruped() {
   static const RobotModel r = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
   return r;
@@ -93,21 +95,20 @@ std::vector<Case> rollout_cases(bool trot) {
 
 void run_rollouts(benchmark::State& state, bool trot, bool warm,
                   FrictionParameterization friction = FrictionParameterization::smooth,
-                  MpcSolver solver = MpcSolver::ceres) {
+                  Solver solver = Solver::ceres) {
   const auto& robot = quadruped();
   const auto cases = rollout_cases(trot);
   MpcSettings settings = MpcSettings::rollout();
-  settings.friction = friction;
-  settings.solver = solver;
+  if (solver == Solver::ceres) settings.solver = CeresSettings{.friction = friction};
   Mpc mpc(robot, settings);
   std::vector<MpcSolution> parents(cases.size());
-  for (std::size_t c = 0; c < cases.size(); ++c) mpc.solve(cases[c].x0, cases[c].parent, cases[c].ref, nullptr, parents[c]);
+  for (std::size_t c = 0; c < cases.size(); ++c) mpc.solve(cases[c].x0, cases[c].parent, cases[c].ref, {}, parents[c]);
   MpcSolution out;
   std::size_t c = 0;
   double iterations = 0, cost = 0, worst = -1e300, solves = 0, failed = 0;
   for (auto _ : state) {
     const Case& k = cases[c];
-    mpc.solve(k.x0, k.child, k.ref, warm ? &parents[c] : nullptr, out);
+    mpc.solve(k.x0, k.child, k.ref, {warm ? &parents[c] : nullptr, 0}, out);
     iterations += out.iterations;
     cost += out.cost;
     solves += 1;
@@ -130,10 +131,10 @@ void BM_RolloutSolveRandomWarmBoxBounds(benchmark::State& s) {
 }
 // The exact QP (the default solver): no warm start.
 void BM_RolloutSolveTrotActiveSet(benchmark::State& s) {
-  run_rollouts(s, true, false, FrictionParameterization::smooth, MpcSolver::active_set);
+  run_rollouts(s, true, false, FrictionParameterization::smooth, Solver::active_set);
 }
 void BM_RolloutSolveRandomActiveSet(benchmark::State& s) {
-  run_rollouts(s, false, false, FrictionParameterization::smooth, MpcSolver::active_set);
+  run_rollouts(s, false, false, FrictionParameterization::smooth, Solver::active_set);
 }
 BENCHMARK(BM_RolloutSolveTrotActiveSet)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutSolveRandomActiveSet)->Unit(benchmark::kMicrosecond);
@@ -144,31 +145,30 @@ BENCHMARK(BM_RolloutSolveRandomCold)->Unit(benchmark::kMicrosecond);
 
 // Closed-loop-like: trot at 1 m/s; each cycle starts from the previous plan's
 // next state plus noise, the schedule advanced by one 0.02 s step.
-void control_solves(benchmark::State& state, MpcSolver solver) {
+void control_solves(benchmark::State& state, Solver solver) {
   const auto& robot = quadruped();
   MpcSettings settings = MpcSettings::control();
-  settings.solver = solver;
+  if (solver == Solver::ceres) settings.solver = CeresSettings{};
   Mpc mpc(robot, settings);
   const auto gait = FixedGait::named("trot", robot, 0.4);
   mcts::Rng rng(7);
   BodyState x = standing_state(robot);
   x.velocity.x() = 1.0;
   const VelocityCommand cmd{1.0, 0.0, 0.0};
-  MpcSolution sol, warm;
+  MpcSolution sol;
   Reference ref;
   double t = 0, iterations = 0, cost = 0, worst = -1e300, solves = 0, failed = 0;
   bool have = false;
   for (auto _ : state) {
     make_reference(robot, x, cmd, 0.02, 20, {}, ref);
     const auto modes = gait.schedule(t, 0.02, 20).modes;
-    mpc.solve(x, modes, ref, have ? &warm : nullptr, sol);
+    mpc.solve(x, modes, ref, {have ? &sol : nullptr, 1}, sol);
     iterations += sol.iterations;
     cost += sol.cost;
     solves += 1;
     failed += sol.usable() ? 0 : 1;
     worst = std::max(worst, cone_violation(robot, sol));
     if (sol.usable()) {
-      shift_warm_start(sol, 1, warm);
       have = true;
       x = sol.states[1];
       x.velocity += Vec3(0.02 * (rng.uniform01() - 0.5), 0.02 * (rng.uniform01() - 0.5), 0.02 * (rng.uniform01() - 0.5));
@@ -182,8 +182,8 @@ void control_solves(benchmark::State& state, MpcSolver solver) {
   state.counters["cone_violation_N"] = worst;
   state.counters["failed"] = failed;
 }
-void BM_ControlSolveTrotWarm(benchmark::State& s) { control_solves(s, MpcSolver::ceres); }
-void BM_ControlSolveTrotActiveSet(benchmark::State& s) { control_solves(s, MpcSolver::active_set); }
+void BM_ControlSolveTrotWarm(benchmark::State& s) { control_solves(s, Solver::ceres); }
+void BM_ControlSolveTrotActiveSet(benchmark::State& s) { control_solves(s, Solver::active_set); }
 BENCHMARK(BM_ControlSolveTrotWarm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ControlSolveTrotActiveSet)->Unit(benchmark::kMicrosecond);
 

@@ -92,11 +92,12 @@ int main(int argc, char** argv) {
     if (miqp) {
       settings.max_reach = -1;
       settings.min_stance_legs = -1;
-      settings.mpc.linearization = Linearization::fixed;
+      settings.mpc.problem.linearization = Linearization::fixed;
     }
     settings.reuse_tree = false;  // every case is its own situation
     GaitPlanner planner(robot, settings);
     std::ofstream csv(vm["csv"].as<std::string>());
+    csv.precision(17);  // costs to the last digit (behaviour checks compare them)
     if (!csv) throw std::runtime_error("cannot write --csv '" + vm["csv"].as<std::string>() + "'");
     std::vector<std::uint64_t> limits;
     {

@@ -66,6 +66,7 @@ legged_test(test_legged_gait_planner legged/test_gait_planner.cpp)
 legged_test(test_legged_leg_kinematics legged/test_leg_kinematics.cpp)
 legged_test(test_legged_leg_controller legged/test_leg_controller.cpp)
 legged_test(test_legged_active_set_qp legged/test_active_set_qp.cpp)
+legged_test(test_legged_condensed_problem legged/test_condensed_problem.cpp)
 # Own binary: it replaces operator new and malloc to count allocations.
 legged_test(test_legged_controller_allocation legged/test_controller_allocation.cpp)
 

@@ -87,7 +87,7 @@ TEST(Mpc, FixedLinearizationPlansATrot) {
   const auto ref = make_reference(robot, x0, cmd, 0.02, 20);
   const auto modes = modes_of(FixedGait::named("trot", robot, 0.4).schedule(0.0, 0.02, 20));
   MpcSettings fixed = MpcSettings::control();
-  fixed.linearization = Linearization::fixed;
+  fixed.problem.linearization = Linearization::fixed;
   Mpc per_mode_mpc(robot, MpcSettings::control()), fixed_mpc(robot, fixed);
   const auto a = per_mode_mpc.solve(x0, modes, ref);
   const auto b = fixed_mpc.solve(x0, modes, ref);
@@ -126,7 +126,7 @@ TEST(Mpc, WarmAndFreshSolvesAgree) {
   ASSERT_TRUE(other.usable());
   const auto b = reused.solve(x0, modes, ref);
   // ... and warm-started from its own answer.
-  const auto c = reused.solve(x0, modes, ref, &a);
+  const auto c = reused.solve(x0, modes, ref, {&a, 0});
   ASSERT_TRUE(a.usable() && b.usable() && c.usable());
   EXPECT_NEAR(a.cost, b.cost, 1e-6 * a.cost);
   EXPECT_NEAR(a.cost, c.cost, 1e-4 * a.cost);
@@ -175,9 +175,7 @@ TEST(Mpc, BadInputIsAStatusNotACrash) {
 TEST(Mpc, ActiveSetOptimumIsFeasibleAndNoWorseThanCeres) {
   const auto robot = load("quadruped.ini");
   MpcSettings qp_settings = MpcSettings::rollout(), ceres_settings = MpcSettings::rollout();
-  qp_settings.solver = MpcSolver::active_set;
-  ceres_settings.solver = MpcSolver::ceres;
-  ceres_settings.max_iterations = 200;
+  ceres_settings.solver = CeresSettings{.max_iterations = 200};
   Mpc qp(robot, qp_settings), ceres(robot, ceres_settings);
   mcts::Rng rng(99);
   const MinSwingRule rule{0.2};

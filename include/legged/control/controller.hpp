@@ -150,7 +150,7 @@ class Controller {
   Plan plan_;                            // the last plan (storage reused)
   Mpc mpc_;
   Reference reference_;
-  MpcSolution solution_, warm_, good_;  // last solve, its shifted warm start, last usable solve
+  MpcSolution solution_, good_;  // last solve, last usable solve
   int good_age_ = 0;                     // MPC steps since good_
   std::vector<ContactMode> modes_;  // the MPC's contact sequence
   bool have_solution_ = false;

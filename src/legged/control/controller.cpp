@@ -97,13 +97,9 @@ void Controller::solve_mpc(const Measurement& m) {
   for (std::size_t k = 0; k < steps; ++k) modes_[k] = scheduled_mode(t + static_cast<double>(k) * settings_.mpc.dt);
   const VelocityCommand cmd = status_.safe_stance ? VelocityCommand{} : tracked_;
   make_reference(robot_, m.body, cmd, settings_.mpc.dt, settings_.mpc.steps, settings_.reference, reference_);
-  // Only Ceres starts from a guess; the active-set QP ignores one, so the
-  // shift is not paid for it.
-  const MpcSolution* warm = nullptr;
-  if (have_solution_ && settings_.mpc.solver == MpcSolver::ceres) {
-    shift_warm_start(solution_, 1, warm_);
-    warm = &warm_;
-  }
+  // The last solution one step on seeds a solver that takes a start (the
+  // QP ignores it).
+  const WarmStart warm{have_solution_ ? &solution_ : nullptr, 1};
   mpc_.solve(m.body, modes_, reference_, warm, solution_);
   status_.solved = true;
   status_.mpc_solves += 1;

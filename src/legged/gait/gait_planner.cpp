@@ -176,7 +176,7 @@ double GaitDomain::evaluate(const std::vector<ContactMode>& sequence, std::size_
   // Cold start (the MPC also tries the pyramid-free optimum): the value of a
   // sequence then does not depend on which worker or what solved before,
   // so caching and threads leave the search deterministic.
-  mpc.solve(ctx.state, sequence, ctx.reference, nullptr, sol);
+  mpc.solve(ctx.state, sequence, ctx.reference, {}, sol);
   ctx.solves.fetch_add(1, std::memory_order_relaxed);
   double j;
   if (sol.usable()) {
@@ -205,7 +205,7 @@ double GaitDomain::evaluate(const std::vector<ContactMode>& sequence, std::size_
 bool GaitDomain::predict_next(const std::vector<ContactMode>& sequence, BodyState& next) const {
   Mpc& mpc = *workers_->mpc[0];
   MpcSolution& sol = workers_->solution[0];
-  mpc.solve(context_->state, sequence, context_->reference, nullptr, sol);
+  mpc.solve(context_->state, sequence, context_->reference, {}, sol);
   if (!sol.usable() || sol.states.size() < 2) return false;
   next = sol.states[1];
   return true;

@@ -1,0 +1,44 @@
+// What an MPC solve answers: a status (never a crash), the cost, the
+// predicted states and the inputs, whichever solver produced them.
+#pragma once
+
+#include <chrono>
+#include <string>
+#include <vector>
+
+#include "legged/model/contact.hpp"
+#include "legged/model/state.hpp"
+
+namespace legged {
+
+enum class MpcStatus {
+  ok,              // converged (the QP: the exact optimum)
+  not_converged,   // iteration limit: the plan is feasible but not optimal
+  solver_failed,   // the solver reported a failure, or the problem is not positive definite
+  invalid_input,   // NaN/inf in the state or reference, or a wrong size
+};
+const char* to_string(MpcStatus s);
+
+struct MpcSolution {
+  MpcStatus status = MpcStatus::invalid_input;
+  std::string message;                // why, when not ok
+  double cost = 0;                    // J~ = sum_k of the weighted squared errors
+  int iterations = 0;                 // solver iterations (active-set steps, Ceres iterations)
+  std::chrono::nanoseconds solve_time{0};
+  std::vector<BodyState> states;      // x_0 .. x_N (linear model prediction)
+  std::vector<BodyInput> inputs;      // u_0 .. u_{N-1}
+  std::vector<ContactMode> modes;     // the contact sequence solved for
+
+  [[nodiscard]] bool usable() const noexcept { return status == MpcStatus::ok || status == MpcStatus::not_converged; }
+};
+
+// A starting guess for a solver that takes one (Ceres; the exact QP needs
+// none and ignores it): `previous` read `shift` steps on (its step k + shift
+// for step k, the last step repeated past its end), used where a leg's
+// contact is the same. `previous` may be the solution being written.
+struct WarmStart {
+  const MpcSolution* previous = nullptr;
+  int shift = 0;
+};
+
+}  // namespace legged

@@ -1,0 +1,249 @@
+// The condensed MPC problem against a direct evaluation of the paper's
+// cost, its all-inputs form (the MIQP's) against the by-contact one, the
+// Cholesky factor against Eigen::LLT, and both solvers on one problem.
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+#include "../../src/legged/mpc/cholesky.hpp"
+#include "legged/gait/fixed_gait.hpp"
+#include "legged/model/settings_error.hpp"
+#include "legged/model/so3.hpp"
+#include "legged/mpc/condensed_problem.hpp"
+#include "legged/mpc/mpc.hpp"
+#include "mcts/rng.hpp"
+
+namespace {
+
+using namespace legged;
+
+RobotModel load(const char* name) { return RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR "/") + name); }
+
+// The paper's J~ summed over the horizon, from a solution's states and
+// inputs: every weighted squared error written out, none of the condensing.
+double direct_cost(const RobotModel& robot, const MpcWeights& w, const Reference& ref, const MpcSolution& s) {
+  const int L = robot.leg_count();
+  double j = 0;
+  auto sq = [](const auto& weight, const auto& e) { return weight.dot(e.cwiseAbs2()); };
+  for (std::size_t k = 0; k + 1 < s.states.size(); ++k) {
+    const BodyState& x = s.states[k + 1];
+    const StepReference& rn = ref.steps[k + 1];
+    const StepReference& rk = ref.steps[k];
+    j += sq(w.position, Vec3(x.position - rn.position));
+    j += sq(w.velocity, Vec3(x.velocity - rn.velocity));
+    j += sq(w.orientation, so3::log(rn.rotation.transpose() * x.rotation));
+    j += sq(w.angular_velocity, Vec3(x.angular_velocity - rn.angular_velocity));
+    for (int i = 0; i < L; ++i) {
+      j += sq(w.foot, Vec3(x.feet.col(i) - rn.feet.col(i)));
+      j += sq(w.force, Vec3(s.inputs[k].forces.col(i) - Vec3(0, 0, robot.weight() / L)));
+      if (!s.modes[k].stance(i))
+        j += sq(w.foot_velocity, Eigen::Vector2d(s.inputs[k].foot_velocities.col(i) - rk.velocity.head<2>()));
+    }
+  }
+  return j;
+}
+
+struct Case {
+  BodyState x0;
+  Reference ref;
+  std::vector<ContactMode> modes;
+};
+
+Case turning_trot(const RobotModel& robot, int steps, double dt) {
+  Case s;
+  s.x0 = standing_state(robot, Vec3(0.1, -0.2, 0.0), 0.3);
+  s.x0.velocity = Vec3(0.7, 0.1, -0.05);
+  s.x0.angular_velocity = Vec3(0.1, -0.2, 0.4);
+  s.x0.rotation = s.x0.rotation * so3::exp(Vec3(0.02, -0.03, 0.0));
+  s.ref = make_reference(robot, s.x0, {0.8, 0.1, 0.5}, dt, steps);
+  s.modes = FixedGait::named("trot", robot, 0.4).schedule(0.0, dt, static_cast<std::size_t>(steps)).modes;
+  return s;
+}
+
+TEST(CondensedProblem, CostOfAnyInputEqualsTheDirectCostOfItsPrediction) {
+  for (const char* name : {"quadruped.ini", "tripod.ini"}) {
+    const auto robot = load(name);
+    for (auto lin : {Linearization::per_mode, Linearization::fixed}) {
+      MpcProblemSettings ps;
+      ps.linearization = lin;
+      CondensedProblem problem(robot, 6, 0.1, ps);
+      const Case s = turning_trot(robot, 6, 0.1);
+      std::string why;
+      ASSERT_EQ(problem.build(s.x0, s.modes, s.ref, why), MpcStatus::ok) << why;
+      // Inputs near the optimum, disturbed: forces off by up to 10 N, foot
+      // velocities by 0.5 m/s.
+      mcts::Rng rng(3);
+      Eigen::VectorXd u(problem.variables());
+      problem.unconstrained_minimum(u);
+      for (int k = 0; k < 6; ++k)
+        for (int i = 0; i < robot.leg_count(); ++i) {
+          const InputBlock b = problem.block(k, i);
+          for (int a = 0; a < 3 && b.force >= 0; ++a) u[b.force + a] += 20.0 * (rng.uniform01() - 0.5);
+          for (int a = 0; a < 2 && b.velocity >= 0; ++a) u[b.velocity + a] += rng.uniform01() - 0.5;
+        }
+      MpcSolution sol;
+      problem.extract(u, sol);
+      const double direct = direct_cost(robot, ps.weights, s.ref, sol);
+      EXPECT_NEAR(sol.cost, direct, 1e-9 * direct) << name;
+      EXPECT_NEAR(problem.cost(u), direct, 1e-9 * direct) << name;
+      // The square-root form: J = u'Hu + 2 g'u + ||q||^2 + constant.
+      const Eigen::MatrixXd H = problem.factor().transpose() * problem.factor();
+      const double quadratic = u.dot(H * u) + 2 * problem.gradient().dot(u) +
+                               problem.residual_offset().squaredNorm() + problem.constant();
+      EXPECT_NEAR(quadratic, direct, 1e-8 * direct) << name;
+      // Inactive inputs are zero in the solution: swing legs carry nothing,
+      // stance feet do not move.
+      for (int k = 0; k < 6; ++k)
+        for (int i = 0; i < robot.leg_count(); ++i) {
+          const InputBlock b = problem.block(k, i);
+          EXPECT_EQ(b.force >= 0, s.modes[static_cast<std::size_t>(k)].stance(i));
+          EXPECT_EQ(b.velocity >= 0, !s.modes[static_cast<std::size_t>(k)].stance(i));
+          if (b.force < 0) {
+            EXPECT_EQ(sol.inputs[static_cast<std::size_t>(k)].forces.col(i).norm(), 0.0);
+          }
+          if (b.velocity < 0) {
+            EXPECT_EQ(sol.inputs[static_cast<std::size_t>(k)].foot_velocities.col(i).norm(), 0.0);
+          }
+        }
+    }
+  }
+}
+
+// The MIQP's objective: with every input active and the unused ones at
+// zero, J_all less the zero-velocity cost of each stance foot is the
+// by-contact problem's J, for any inputs.
+TEST(CondensedProblem, AllInputsLessStanceFootVelocityCostIsTheByContactCost) {
+  const auto robot = load("quadruped.ini");
+  MpcProblemSettings ps;
+  ps.linearization = Linearization::fixed;
+  CondensedProblem by_contact(robot, 5, 0.1, ps), all(robot, 5, 0.1, ps, ActiveInputs::all);
+  const Case s = turning_trot(robot, 5, 0.1);
+  std::string why;
+  ASSERT_EQ(by_contact.build(s.x0, s.modes, s.ref, why), MpcStatus::ok) << why;
+  ASSERT_EQ(all.build(s.x0, s.modes, s.ref, why), MpcStatus::ok) << why;
+  EXPECT_EQ(all.variables(), 5 * 4 * 5);
+  mcts::Rng rng(11);
+  Eigen::VectorXd u(by_contact.variables()), ua = Eigen::VectorXd::Zero(all.variables());
+  for (int c = 0; c < u.size(); ++c) u[c] = 30.0 * (rng.uniform01() - 0.2);
+  double stance_velocity_cost = 0;
+  for (int k = 0; k < 5; ++k)
+    for (int i = 0; i < 4; ++i) {
+      const InputBlock b = by_contact.block(k, i), a = all.block(k, i);
+      ASSERT_GE(a.force, 0);
+      ASSERT_GE(a.velocity, 0);
+      if (b.force >= 0) ua.segment<3>(a.force) = u.segment<3>(b.force);
+      if (b.velocity >= 0) ua.segment<2>(a.velocity) = u.segment<2>(b.velocity);
+      if (s.modes[static_cast<std::size_t>(k)].stance(i)) stance_velocity_cost += all.zero_velocity_cost(k);
+    }
+  const double j = by_contact.cost(u);
+  EXPECT_NEAR(all.cost(ua) - stance_velocity_cost, j, 1e-9 * j);
+  // ActiveInputs::all needs the mode-independent linearisation.
+  EXPECT_THROW(CondensedProblem(robot, 5, 0.1, MpcProblemSettings{}, ActiveInputs::all), SettingsError);
+}
+
+TEST(CondensedProblem, BadInputIsAStatusWithItsReason) {
+  const auto robot = load("quadruped.ini");
+  CondensedProblem problem(robot, 6, 0.1, MpcProblemSettings{});
+  Case s = turning_trot(robot, 6, 0.1);
+  std::string why;
+  s.x0.position.x() = std::nan("");
+  EXPECT_EQ(problem.build(s.x0, s.modes, s.ref, why), MpcStatus::invalid_input);
+  EXPECT_NE(why.find("not finite"), std::string::npos) << why;
+  s = turning_trot(robot, 6, 0.1);
+  s.ref.steps.resize(3);
+  EXPECT_EQ(problem.build(s.x0, s.modes, s.ref, why), MpcStatus::invalid_input);
+  EXPECT_NE(why.find("reference"), std::string::npos) << why;
+  // A velocity that overflows the cost: not positive definite / not finite.
+  s = turning_trot(robot, 6, 0.1);
+  s.x0.velocity.x() = 1e200;
+  EXPECT_EQ(problem.build(s.x0, s.modes, s.ref, why), MpcStatus::solver_failed);
+  EXPECT_THROW(CondensedProblem(robot, 0, 0.1, MpcProblemSettings{}), SettingsError);
+  MpcProblemSettings negative;
+  negative.weights.force.x() = -1;
+  EXPECT_THROW(CondensedProblem(robot, 6, 0.1, negative), SettingsError);
+}
+
+// The blocked factor is Eigen::LLT's, to the last bit, on the sizes the MPC
+// has (rollout grid up to 72 variables, control grid up to 240), and says
+// where a matrix is not positive definite.
+TEST(Cholesky, EqualsEigensFactorBitForBitAndFindsTheFailingPivot) {
+  mcts::Rng rng(5);
+  for (int n : {7, 31, 32, 72, 150, 240}) {
+    Eigen::MatrixXd a(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) a(i, j) = rng.uniform01() - 0.5;
+    const Eigen::MatrixXd h = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+    Eigen::MatrixXd ours = h;
+    auto block = ours.topLeftCorner(n, n);
+    ASSERT_EQ(detail::cholesky_lower_in_place(block), -1) << n;
+    const Eigen::LLT<Eigen::MatrixXd> llt(h);
+    const Eigen::MatrixXd theirs = llt.matrixL();
+    const Eigen::MatrixXd mine = ours.triangularView<Eigen::Lower>();
+    EXPECT_EQ((mine - theirs).cwiseAbs().maxCoeff(), 0.0) << n;
+    Eigen::MatrixXd bad = h;
+    bad(n / 2, n / 2) = -1.0;
+    auto bb = bad.topLeftCorner(n, n);
+    EXPECT_EQ(detail::cholesky_lower_in_place(bb), n / 2) << n;
+    Eigen::MatrixXd nan = h;
+    nan(n - 1, n - 1) = std::nan("");
+    auto nb = nan.topLeftCorner(n, n);
+    EXPECT_EQ(detail::cholesky_lower_in_place(nb), n - 1) << n;
+  }
+}
+
+// Ceres, selected through the settings, solves the same problem: its plan
+// obeys the constraints and costs within 1 % of the exact QP's, and a warm
+// start from its own answer one step on converges in fewer iterations.
+TEST(CeresBackend, SolvesTheProblemAndWarmStartsHelp) {
+  const auto robot = load("quadruped.ini");
+  MpcSettings qs = MpcSettings::control(), cs = MpcSettings::control();
+  cs.solver = CeresSettings{};
+  EXPECT_STREQ(solver_name(cs.solver), "ceres");
+  EXPECT_STREQ(solver_name(qs.solver), "active_set");
+  Mpc qp(robot, qs), ceres(robot, cs);
+  BodyState x0 = standing_state(robot);
+  x0.velocity.x() = 1.0;
+  const auto gait = FixedGait::named("trot", robot, 0.4);
+  const auto ref = make_reference(robot, x0, {1.0, 0, 0}, 0.02, 20);
+  const auto modes = gait.schedule(0.0, 0.02, 20).modes;
+  const auto a = qp.solve(x0, modes, ref);
+  const auto b = ceres.solve(x0, modes, ref);
+  ASSERT_EQ(a.status, MpcStatus::ok) << a.message;
+  ASSERT_TRUE(b.usable()) << b.message;
+  EXPECT_LE(a.cost, b.cost * (1 + 1e-9));
+  EXPECT_LT(b.cost, 1.01 * a.cost);
+  for (std::size_t k = 0; k < b.inputs.size(); ++k)
+    for (int i = 0; i < 4; ++i) {
+      const Vec3 f = b.inputs[k].forces.col(i);
+      if (!modes[k].stance(i)) {
+        EXPECT_EQ(f.norm(), 0.0);
+      } else {
+        EXPECT_LE(std::max(std::abs(f.x()), std::abs(f.y())), robot.friction * f.z() + 1e-9);
+      }
+    }
+  // On a rollout problem that Ceres needs many iterations for (a random
+  // feasible sequence from a disturbed state), a warm start from its own
+  // answer converges at once to the same cost.
+  MpcSettings rs = MpcSettings::rollout();
+  rs.solver = CeresSettings{};
+  Mpc rollout(robot, rs);
+  mcts::Rng rng(4);
+  BodyState x = standing_state(robot);
+  x.velocity = Vec3(1.2, 0.25, 0.0);
+  x.angular_velocity = Vec3(0.3, -0.2, 0.1);
+  const auto rref = make_reference(robot, x, {1.0, 0, 0}, 0.1, 6);
+  const std::vector<ContactMode> seq{ContactMode::parse("0111"), ContactMode::parse("0110"), ContactMode::parse("1110"),
+                                     ContactMode::parse("1001"), ContactMode::parse("1001"), ContactMode::parse("1111")};
+  MpcSolution cold, warm;
+  rollout.solve(x, seq, rref, {}, cold);
+  ASSERT_TRUE(cold.usable()) << cold.message;
+  ASSERT_GT(cold.iterations, 3);
+  warm = cold;
+  rollout.solve(x, seq, rref, {&warm, 0}, warm);  // in place: the start is read first
+  ASSERT_TRUE(warm.usable()) << warm.message;
+  EXPECT_LT(warm.iterations, cold.iterations / 2);
+  EXPECT_NEAR(warm.cost, cold.cost, 1e-3 * cold.cost);
+}
+
+}  // namespace
