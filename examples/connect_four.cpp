@@ -5,6 +5,7 @@
 #include <iostream>
 #include <string>
 
+#include <mcts/graphviz.hpp>
 #include <mcts/mcts.hpp>
 
 #include "cli.hpp"

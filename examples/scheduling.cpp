@@ -21,7 +21,9 @@ int main(int argc, char** argv) {
       ("instance", po::value<std::uint64_t>()->default_value(1), "seed of the random instance")
       ("seed", po::value<std::uint64_t>()->default_value(7), "search seed")
       ("iterations", po::value<std::uint64_t>()->default_value(3000), "MCTS iteration budget")
-      ("exploration", po::value<double>()->default_value(20.0), "LCB exploration constant c (cost units)")
+      ("exploration", po::value<double>()->default_value(mcts::Options{}.exploration),
+       "LCB exploration constant c, in units of the spread of the costs seen (with --raw: in cost units)")
+      ("raw", po::bool_switch(), "the paper's raw LCB: c in cost units, no scaling")
       ("rollouts", po::value<std::size_t>()->default_value(9), "random completions per new node")
       ("threads", po::value<std::size_t>()->default_value(1), "rollout threads");
   po::variables_map vm;
@@ -36,12 +38,15 @@ int main(int argc, char** argv) {
     mcts::Search<sch::Domain> search(domain, mcts::Options{.exploration = vm["exploration"].as<double>(),
                                                            .rollouts_per_node = vm["rollouts"].as<std::size_t>(),
                                                            .seed = vm["seed"].as<std::uint64_t>(),
-                                                           .threads = vm["threads"].as<std::size_t>()});
-    const auto r = search.run(sch::State{}, mcts::Budget{.max_iterations = vm["iterations"].as<std::uint64_t>(),
-                                                         .stop_at_full_depth = false});
+                                                           .threads = vm["threads"].as<std::size_t>(),
+                                                           .normalize_exploration = !vm["raw"].as<bool>()});
+    const auto r = search.run(sch::State{}, mcts::Budget{.max_iterations = vm["iterations"].as<std::uint64_t>()});
     std::cout << "order:";
     for (int j : r.actions) std::cout << ' ' << j;
-    std::cout << "\nmcts cost " << domain.cost_of(r.actions) << "  optimum " << domain.brute_force_optimum()
+    std::cout << "\nbest evaluated order:";
+    for (int j : r.best_evaluated) std::cout << ' ' << j;
+    std::cout << "\nmcts cost " << domain.cost_of(r.actions) << "  best evaluated " << r.best_evaluated_value
+              << "  optimum " << domain.brute_force_optimum()
               << "  iterations " << r.iterations << "  rollouts " << r.evaluations << "  stop "
               << mcts::to_string(r.stop) << "  time " << r.elapsed.count() / 1e6 << " ms\n";
   } catch (const std::exception& e) {

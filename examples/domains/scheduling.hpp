@@ -46,8 +46,10 @@ class Domain {
     s.cost += job.weight * std::max(0.0, s.time - job.due);
     return s;
   }
-  // Total cost of a uniformly random completion.
-  double rollout(const State& s, mcts::Rng& rng) const {
+  // Total cost of a uniformly random completion; the jobs it appended go
+  // to `completion` (mcts::DomainRecordsRollouts: the search then keeps the
+  // cheapest order it evaluated, Result::best_evaluated).
+  double rollout(const State& s, mcts::Rng& rng, std::size_t /*worker*/, std::vector<Action>& completion) const {
     int rest[20];
     int n = 0;
     for (int j = 0; j < static_cast<int>(jobs_.size()); ++j)
@@ -56,6 +58,7 @@ class Domain {
     while (n > 0) {
       const auto k = static_cast<int>(rng.uniform_index(static_cast<std::uint64_t>(n)));
       t = apply(t, rest[k]);
+      completion.push_back(rest[k]);
       rest[k] = rest[--n];
     }
     return t.cost;

@@ -8,7 +8,12 @@
 //   double rollout(const State&, mcts::Rng&) const;                 // value of one random completion from State
 // Optionally `double rollout(const State&, mcts::Rng&, std::size_t worker) const`
 // is used instead when present: `worker` (0 .. threads-1) lets a domain keep one
-// scratch workspace per search thread without locking.
+// scratch workspace per search thread without locking. And optionally
+//   double rollout(const State&, mcts::Rng&, std::size_t worker, std::vector<Action>& completion) const;
+// which also appends to `completion` the actions it took from State to the
+// end: the search then knows every full sequence it evaluated and keeps the
+// best one (Result::best_evaluated), which for a deterministic domain is a
+// real, exactly valued answer (see mcts/search.hpp).
 //
 // All three members are called concurrently from several threads when
 // Options::threads > 1 (rollout only), so rollout must not mutate shared state.
@@ -42,24 +47,45 @@ concept DomainHasApply = requires(const D& d, const typename D::State& s, const 
   { d.apply(s, a) } -> std::convertible_to<typename D::State>;
 };
 
+// The rollout that reports the actions it took (optional).
+template <class D>
+concept DomainRecordsRollouts = requires(const D& d, const typename D::State& s, Rng& rng, std::size_t worker,
+                                         std::vector<typename D::Action>& completion) {
+  { d.rollout(s, rng, worker, completion) } -> std::convertible_to<double>;
+};
+
 template <class D>
 concept DomainHasRollout = requires(const D& d, const typename D::State& s, Rng& rng) {
   { d.rollout(s, rng) } -> std::convertible_to<double>;
 } || requires(const D& d, const typename D::State& s, Rng& rng, std::size_t worker) {
   { d.rollout(s, rng, worker) } -> std::convertible_to<double>;
-};
+} || DomainRecordsRollouts<D>;
 
 template <class D>
 concept Domain = DomainHasStateAndAction<D> && DomainHasActions<D> && DomainHasApply<D> && DomainHasRollout<D>;
 
-// Calls the worker-aware rollout when the domain has one.
+// Calls the worker-aware rollout when the domain has one (a recording-only
+// domain records into a per-thread scratch that is thrown away).
 template <Domain D>
 double call_rollout(const D& domain, const typename D::State& state, Rng& rng, std::size_t worker) {
   if constexpr (requires { domain.rollout(state, rng, worker); }) {
     return static_cast<double>(domain.rollout(state, rng, worker));
-  } else {
+  } else if constexpr (requires { domain.rollout(state, rng); }) {
     return static_cast<double>(domain.rollout(state, rng));
+  } else {
+    thread_local std::vector<typename D::Action> completion;
+    completion.clear();
+    return static_cast<double>(domain.rollout(state, rng, worker, completion));
   }
+}
+
+// Calls the recording rollout: `completion` is cleared, then filled.
+template <Domain D>
+  requires DomainRecordsRollouts<D>
+double call_recording_rollout(const D& domain, const typename D::State& state, Rng& rng, std::size_t worker,
+                              std::vector<typename D::Action>& completion) {
+  completion.clear();
+  return static_cast<double>(domain.rollout(state, rng, worker, completion));
 }
 
 }  // namespace mcts

@@ -11,16 +11,27 @@
 
 namespace mcts {
 
+// The defaults are for any domain: exploration scaled to the values the
+// search sees, the budget spent. The paper's gait planner sets its own
+// (legged::PlannerSettings: Table I's c = 1.5 and n_sim = 9, its stop at
+// full depth).
 struct Options {
-  double exploration = 1.5;               // c in the confidence bound (paper, Table I)
-  std::size_t rollouts_per_node = 9;      // n_sim: random completions averaged per new node (paper, Table I)
+  // c in the confidence bound; with normalize_exploration (the default) in
+  // units of the spread of the values seen, whatever the units of the
+  // domain's. 1: on 30 random five-step, six-action domains (costs 0-300,
+  // default budget) both Lcb and Ucb1 recommended paths 0.4 % of the cost
+  // spread above the optimum on average, against 0.7 % for sqrt(2) and
+  // 1.6 % for 2 (tests/mcts/test_scheduling.cpp, GenericDefaults).
+  double exploration = 1.0;
+  std::size_t rollouts_per_node = 1;      // random completions averaged per new node (the paper's n_sim: 9)
   std::uint64_t seed = 0;                 // same seed => same search
   std::size_t threads = 1;                // rollouts of one expansion run on this many threads
   std::uint32_t max_nodes = 1u << 22;     // arena cap; reaching it stops the search (StopReason::node_limit)
   // Scale the exploration term by the spread (max - min) of the values
   // sampled since the root was set, so that `exploration` means the same
-  // whatever the units of the cost (off: the paper's raw formula).
-  bool normalize_exploration = false;
+  // whatever the units of the cost (off: the paper's raw formula, where c
+  // is in the domain's units: c = 1.5 against costs of hundreds is greedy).
+  bool normalize_exploration = true;
 
   // Throws std::invalid_argument naming the field when a value is unusable.
   void validate() const {
@@ -37,7 +48,10 @@ struct Options {
 struct Budget {
   std::uint64_t max_iterations = 10000;   // expansions (selection + expansion + evaluation + backup)
   std::uint64_t max_evaluations = 0;      // rollouts; checked after each iteration
-  bool stop_at_full_depth = true;         // the paper's rule: stop when selection reaches a terminal node
+  // The paper's rule: stop when selection reaches a terminal node (off by
+  // default: a search spends the budget it is given; a selected terminal is
+  // then sampled again).
+  bool stop_at_full_depth = false;
   std::uint64_t stable_iterations = 0;    // stop when the recommended path is unchanged this many iterations
   std::chrono::nanoseconds time_limit{0}; // wall-clock deadline, anytime: overshoots by at most one iteration
 };
@@ -76,6 +90,16 @@ struct Result {
   StopReason stop = StopReason::not_run;
   std::chrono::nanoseconds elapsed{0};
   std::uint32_t tree_nodes = 0;             // nodes in the tree after the run (created, not just allocated)
+  // For a domain that records its rollouts (mcts::DomainRecordsRollouts):
+  // the best full sequence any rollout of this run evaluated, from the root
+  // (the tree path to the evaluated node, then the rollout's completion),
+  // and its value; ties go to the first evaluated (in node and rollout
+  // order, so the thread count does not change it). Empty, NaN otherwise.
+  // For a deterministic domain this is a real, exactly valued answer, and
+  // often a better one than `actions`, whose mean is diluted by the
+  // exploration below it.
+  std::vector<typename D::Action> best_evaluated;
+  double best_evaluated_value = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace mcts

@@ -10,6 +10,7 @@
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "mcts/domain.hpp"
 #include "mcts/options.hpp"
@@ -29,6 +30,9 @@ struct Stats {
 // priority(): the child with the largest priority is descended into.
 // preference(): the child with the largest preference is recommended in the
 // final path (exploitation only).
+// Optionally `static constexpr bool minimizes`: whether lower values are
+// better (costs, Lcb) or higher (rewards, Ucb1); the search needs it to keep
+// the best evaluated sequence of a domain that records its rollouts.
 template <class P>
 concept SelectPolicy = requires(const P& p, const Stats& child, std::uint32_t parent_visits, double exploration) {
   { p.priority(child, parent_visits, exploration) } -> std::convertible_to<double>;
@@ -38,6 +42,7 @@ concept SelectPolicy = requires(const P& p, const Stats& child, std::uint32_t pa
 // The paper's tree policy: minimise the lower confidence bound of the cost,
 //   LCB = J_mean - c * sqrt(log N_parent / n_child).
 struct Lcb {
+  static constexpr bool minimizes = true;
   [[nodiscard]] static double bound(const Stats& child, std::uint32_t parent_visits, double exploration) noexcept {
     return child.mean() - exploration * std::sqrt(std::log(static_cast<double>(parent_visits)) / child.visits);
   }
@@ -51,6 +56,7 @@ struct Lcb {
 // UCB1 on rewards: maximise mean + c * sqrt(log N_parent / n_child);
 // recommends the most visited child (robust for noisy game values).
 struct Ucb1 {
+  static constexpr bool minimizes = false;
   [[nodiscard]] static double bound(const Stats& child, std::uint32_t parent_visits, double exploration) noexcept {
     return child.mean() + exploration * std::sqrt(std::log(static_cast<double>(parent_visits)) / child.visits);
   }
@@ -92,12 +98,28 @@ concept EvaluatePolicy = Domain<D> && requires(const E& e, const D& d, const typ
   { e.sample(d, s, rng, worker) } -> std::convertible_to<double>;
 };
 
+// Optionally an evaluation policy also has
+//   double sample(d, s, rng, worker, std::vector<Action>& completion) const
+// that reports the actions its sample took (for Result::best_evaluated).
+template <class E, class D>
+concept RecordingEvaluatePolicy =
+    EvaluatePolicy<E, D> && requires(const E& e, const D& d, const typename D::State& s, Rng& rng, std::size_t worker,
+                                     std::vector<typename D::Action>& completion) {
+      { e.sample(d, s, rng, worker, completion) } -> std::convertible_to<double>;
+    };
+
 // The paper's simulation policy: Options::rollouts_per_node random completions.
 struct RandomRollouts {
   [[nodiscard]] std::size_t samples(const Options& o) const noexcept { return o.rollouts_per_node; }
   template <Domain D>
   double sample(const D& d, const typename D::State& s, Rng& rng, std::size_t worker) const {
     return call_rollout(d, s, rng, worker);
+  }
+  template <Domain D>
+    requires DomainRecordsRollouts<D>
+  double sample(const D& d, const typename D::State& s, Rng& rng, std::size_t worker,
+                std::vector<typename D::Action>& completion) const {
+    return call_recording_rollout(d, s, rng, worker, completion);
   }
 };
 

@@ -32,6 +32,8 @@ class Search {
   using State = typename D::State;
   using Action = typename D::Action;
   using TreeType = Tree<State, Action>;
+  // Whether rollouts report their actions, so that Result::best_evaluated is kept.
+  static constexpr bool records_rollouts = RecordingEvaluatePolicy<Evaluate, D>;
 
   explicit Search(D domain, Options options = {}, Select select = {}, Expand expand = {}, Evaluate evaluate = {},
                   Backup backup = {})
@@ -69,6 +71,9 @@ class Search {
     result.stop = StopReason::not_run;
     std::uint64_t stable = 0;
     bool have_path = false;
+    have_best_ = false;
+    best_value_ = std::numeric_limits<double>::quiet_NaN();
+    best_actions_.clear();
 
     try {
       for (;;) {
@@ -159,6 +164,9 @@ class Search {
 
   [[nodiscard]] const TreeType& tree() const noexcept { return tree_; }
   [[nodiscard]] const D& domain() const noexcept { return domain_; }
+  // The one instance the search uses, for its owner to update between runs
+  // (e.g. the situation a receding-horizon domain plans from); not during one.
+  [[nodiscard]] D& domain() noexcept { return domain_; }
   [[nodiscard]] const Options& options() const noexcept { return options_; }
   [[nodiscard]] const Select& select_policy() const noexcept { return select_; }
 
@@ -279,10 +287,17 @@ class Search {
   void evaluate_nodes(NodeId first, std::uint32_t count, std::size_t per_node) {
     const std::size_t total = count * per_node;
     if (samples_.size() < total) samples_.resize(total);
+    if constexpr (records_rollouts)
+      if (completions_.size() < total) completions_.resize(total);
     auto one = [&](std::size_t index, std::size_t worker) {
       const NodeId id = first + static_cast<NodeId>(index / per_node);
       Rng rng = Rng::stream(options_.seed, tree_.node(id).serial, index % per_node);
-      const double v = static_cast<double>(evaluate_.sample(domain_, tree_.state(id), rng, worker));
+      double v;
+      if constexpr (records_rollouts) {
+        v = static_cast<double>(evaluate_.sample(domain_, tree_.state(id), rng, worker, completions_[index]));
+      } else {
+        v = static_cast<double>(evaluate_.sample(domain_, tree_.state(id), rng, worker));
+      }
       samples_[index] = v;
     };
     if (pool_) {
@@ -294,6 +309,35 @@ class Search {
       if (std::isnan(samples_[i])) throw std::runtime_error("mcts::Search: a rollout returned NaN");
       lowest_sample_ = std::min(lowest_sample_, samples_[i]);
       highest_sample_ = std::max(highest_sample_, samples_[i]);
+      if constexpr (records_rollouts) {
+        const double v = samples_[i];
+        if (!have_best_ || (minimizes() ? v < best_value_ : v > best_value_)) {
+          have_best_ = true;
+          best_value_ = v;
+          path_to(first + static_cast<NodeId>(i / per_node), best_actions_);
+          const auto& c = completions_[i];
+          best_actions_.insert(best_actions_.end(), c.begin(), c.end());
+        }
+      }
+    }
+  }
+
+  // The actions from the root to `id`.
+  void path_to(NodeId id, std::vector<Action>& out) {
+    scratch_ids_.clear();
+    for (; tree_.node(id).parent != no_node; id = tree_.node(id).parent) scratch_ids_.push_back(id);
+    out.clear();
+    for (auto it = scratch_ids_.rbegin(); it != scratch_ids_.rend(); ++it) out.push_back(tree_.action(*it));
+  }
+
+  static constexpr bool minimizes() {
+    static_assert(!records_rollouts || requires { Select::minimizes; },
+                  "mcts::Search: a domain that records its rollouts needs a Select policy that says whether it "
+                  "minimizes (static constexpr bool minimizes), to keep the best evaluated sequence");
+    if constexpr (requires { Select::minimizes; }) {
+      return Select::minimizes;
+    } else {
+      return true;
     }
   }
 
@@ -316,6 +360,8 @@ class Search {
     for (NodeId id : path_now_) result.actions.push_back(tree_.action(id));
     result.cost = path_now_.empty() ? std::numeric_limits<double>::quiet_NaN() : tree_.stats(path_now_.back()).mean();
     result.tree_nodes = tree_.created();
+    result.best_evaluated = best_actions_;  // reuses the result's storage
+    result.best_evaluated_value = have_best_ ? best_value_ : std::numeric_limits<double>::quiet_NaN();
   }
 
   // 1, or the spread of the sampled values (Options::normalize_exploration).
@@ -338,6 +384,10 @@ class Search {
   std::vector<Action> actions_scratch_;
   std::vector<double> samples_;
   std::vector<NodeId> path_now_, path_before_, scratch_ids_;
+  std::vector<std::vector<Action>> completions_;  // per sample of an expansion (recording rollouts)
+  std::vector<Action> best_actions_;
+  double best_value_ = std::numeric_limits<double>::quiet_NaN();
+  bool have_best_ = false;
   std::uint64_t next_serial_ = 0;
   double lowest_sample_ = std::numeric_limits<double>::infinity();
   double highest_sample_ = -std::numeric_limits<double>::infinity();

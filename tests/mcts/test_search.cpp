@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <boost/graph/graphviz.hpp>
+#include <mcts/graphviz.hpp>
 #include <sstream>
 #include <stdexcept>
 
@@ -30,7 +31,7 @@ void for_each_node(const Tree& t, Fn fn) {
 TEST(Search, InfeasibleActionsNeverEnterTheTree) {
   NoRepeat domain{.width = 4, .depth = 5};
   // Exploration large against costs of 0..15, so the tree grows wide.
-  mcts::Search<NoRepeat> search(domain, mcts::Options{.exploration = 30.0, .rollouts_per_node = 3, .seed = 11});
+  mcts::Search<NoRepeat> search(domain, mcts::Options{.exploration = 30.0, .rollouts_per_node = 3, .seed = 11, .normalize_exploration = false});
   search.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 300, .stop_at_full_depth = false});
   const auto& t = search.tree();
   std::size_t checked = 0;
@@ -85,7 +86,7 @@ TEST(Search, RootWithoutActions) {
 
 TEST(Search, NodeLimitStopsCleanly) {
   mcts::Search<NoRepeat> search(NoRepeat{.width = 4, .depth = 8},
-                                mcts::Options{.exploration = 50.0, .rollouts_per_node = 1, .max_nodes = 64});
+                                mcts::Options{.exploration = 50.0, .rollouts_per_node = 1, .max_nodes = 64, .normalize_exploration = false});
   const auto r = search.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 1000, .stop_at_full_depth = false});
   EXPECT_EQ(r.stop, mcts::StopReason::node_limit);
   EXPECT_LE(search.tree().slots(), 64u);
@@ -96,7 +97,7 @@ TEST(Search, SameSeedSameResultDifferentSeedDifferentTree) {
   sch::Domain d(sch::random_instance(7, 3));
   const mcts::Budget b{.max_iterations = 200, .stop_at_full_depth = false};
   auto run = [&](std::uint64_t seed) {
-    mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 5, .seed = seed});
+    mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 5, .seed = seed, .normalize_exploration = false});
     auto r = s.run(sch::State{}, b);
     return std::pair{r, s.tree().stats(s.tree().root()).value_sum};
   };
@@ -115,7 +116,7 @@ TEST(Search, ThreadCountDoesNotChangeTheResult) {
   double root_sum_one = 0;
   std::vector<int> path_one;
   for (std::size_t threads : {1u, 2u, 3u, 4u}) {
-    mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 9, .seed = 42, .threads = threads});
+    mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 9, .seed = 42, .threads = threads, .normalize_exploration = false});
     const auto r = s.run(sch::State{}, b);
     std::ostringstream dot;
     mcts::write_graphviz(dot, s);
@@ -133,7 +134,7 @@ TEST(Search, ThreadCountDoesNotChangeTheResult) {
 
 TEST(Search, AdvanceKeepsTheSubtreeAndItsStatistics) {
   sch::Domain d(sch::random_instance(7, 9));
-  mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 4, .seed = 1});
+  mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 4, .seed = 1, .normalize_exploration = false});
   const auto r = s.run(sch::State{}, mcts::Budget{.max_iterations = 400, .stop_at_full_depth = false});
   const auto& t = s.tree();
   // Snapshot the chosen child's subtree: size and per-depth visit sums.
@@ -239,7 +240,7 @@ TEST(Search, NanRolloutIsAnError) {
 
 TEST(Graphviz, DotParsesBackWithBoost) {
   sch::Domain d(sch::random_instance(5, 2));
-  mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 3, .seed = 1});
+  mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 3, .seed = 1, .normalize_exploration = false});
   s.run(sch::State{}, mcts::Budget{.max_iterations = 20, .stop_at_full_depth = false});
   std::ostringstream dot;
   mcts::write_graphviz(dot, s);
