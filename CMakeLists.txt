@@ -81,6 +81,7 @@ add_library(legged
   src/legged/mpc/ceres_backend.cpp
   src/legged/mpc/mpc.cpp
   src/legged/gait/fixed_gait.cpp
+  src/legged/gait/gait_domain.cpp
   src/legged/gait/gait_planner.cpp
   src/legged/control/leg_controller.cpp
   src/legged/control/controller.cpp)

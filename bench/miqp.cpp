@@ -161,9 +161,10 @@ const char* to_string(Bonmin::TMINLP::SolverReturn s) {
 
 MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSettings& settings,
                       const legged::BodyState& state, const legged::SwingClock& clock,
-                      const legged::VelocityCommand& command, const MiqpOptions& options) {
+                      const legged::VelocityCommand& command, const MiqpOptions& options,
+                      const legged::ReferenceSettings& reference) {
   using namespace legged;
-  if (settings.mpc.problem.linearization != Linearization::fixed)
+  if (settings.mpc.linearization != Linearization::fixed)
     throw std::invalid_argument("solve_miqp: PlannerSettings::mpc.linearization must be fixed (the MIQP's dynamics)");
   if (settings.max_reach >= 0 || settings.min_stance_legs >= 0)
     throw std::invalid_argument("solve_miqp: the MIQP models no reach or support rule (set max_reach and "
@@ -172,7 +173,7 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
   const int N = settings.horizon, L = robot.leg_count();
   const double dt = settings.dt, mg = robot.weight();
   Reference ref;
-  make_reference(robot, state, command, dt, N, settings.reference, ref);
+  make_reference(robot, state, command, dt, N, reference, ref);
 
   // The MPC's own problem with every force and foot velocity an input: its
   // quadratic J(u) = ||U u + q||^2 + constant is the MPC cost of any
@@ -180,7 +181,7 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
   // except that it charges a stance foot's zero velocity against the
   // reference (zero_velocity_cost), which the MPC does not: subtracted per
   // contact binary below.
-  CondensedProblem problem(robot, N, dt, settings.mpc.problem, ActiveInputs::all);
+  CondensedProblem problem(robot, N, dt, settings.mpc, ActiveInputs::all);
   std::string why;
   if (problem.build(state, std::vector<ContactMode>(static_cast<std::size_t>(N), ContactMode::all_stance(L)), ref,
                     why) != MpcStatus::ok)
@@ -217,7 +218,7 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
     P.A.push_back({r, row.index[0], row.coefficient[0]});
     if (row.index[1] >= 0) P.A.push_back({r, row.index[1], row.coefficient[1]});
   }
-  const double f_max = robot.max_normal_force, v_max = settings.mpc.problem.max_foot_speed;
+  const double f_max = robot.max_normal_force, v_max = settings.mpc.max_foot_speed;
   const int min_steps = std::max(1, static_cast<int>(std::ceil(settings.min_swing_time / dt - 1e-9)));
   for (int k = 0; k < N; ++k)
     for (int i = 0; i < L; ++i) {

@@ -45,6 +45,7 @@ struct MiqpResult {
 // not model or for the per-mode linearisation.
 MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSettings& settings,
                       const legged::BodyState& state, const legged::SwingClock& clock,
-                      const legged::VelocityCommand& command, const MiqpOptions& options = {});
+                      const legged::VelocityCommand& command, const MiqpOptions& options = {},
+                      const legged::ReferenceSettings& reference = {});
 
 }  // namespace bench

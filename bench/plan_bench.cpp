@@ -71,10 +71,7 @@ int main(int argc, char** argv) {
     settings.budget = {.max_iterations = vm["iterations"].as<std::uint64_t>(),
                        .stop_at_full_depth = true,
                        .stable_iterations = vm["stable"].as<std::uint64_t>()};
-    if (vm["paper"].as<bool>()) {
-      settings.search.normalize_exploration = false;
-      settings.answer_best_evaluated = false;
-    }
+    if (vm["paper"].as<bool>()) settings.use_paper_search();
     const bool exact = settings.horizon <= vm["exact-max-horizon"].as<int>();
     const bool miqp = vm["miqp"].as<bool>();
 #ifndef MCTS_GAIT_HAVE_BONMIN
@@ -92,7 +89,7 @@ int main(int argc, char** argv) {
     if (miqp) {
       settings.max_reach = -1;
       settings.min_stance_legs = -1;
-      settings.mpc.problem.linearization = Linearization::fixed;
+      settings.mpc.linearization = Linearization::fixed;
     }
     settings.reuse_tree = false;  // every case is its own situation
     GaitPlanner planner(robot, settings);

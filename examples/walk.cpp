@@ -134,10 +134,7 @@ int main(int argc, char** argv) {
     c.reference.raibert_gain = vm["raibert-gain"].as<double>();
     if (!(c.reference.raibert_gain >= 0) || c.reference.raibert_gain > 1)
       throw std::invalid_argument("--raibert-gain: must be in [0, 1] s");
-    if (vm["paper"].as<bool>()) {
-      c.planner.search.normalize_exploration = false;
-      c.planner.answer_best_evaluated = false;
-    }
+    if (vm["paper"].as<bool>()) c.planner.use_paper_search();
     run.command = {vm["vx"].as<double>(), vm["vy"].as<double>(), vm["yaw-rate"].as<double>()};
     if (!std::isfinite(run.command.vx) || !std::isfinite(run.command.vy) || !std::isfinite(run.command.yaw_rate) ||
         std::abs(run.command.vx) > 5 || std::abs(run.command.vy) > 5 || std::abs(run.command.yaw_rate) > 5)

@@ -5,6 +5,7 @@
 
 #include "legged/gait/fixed_gait.hpp"
 #include "legged/gait/gait_planner.hpp"
+#include "../../src/legged/gait/gait_domain.hpp"
 
 namespace {
 
@@ -24,7 +25,7 @@ PlannerSettings small(int horizon, std::uint64_t iterations, std::size_t rollout
 // The per-plan cache: what was stored is found, a key keeps its first value,
 // clear() forgets everything, and growing (past half full) loses nothing.
 TEST(SequenceCache, StoresFindsForgetsAndGrows) {
-  SequenceCache c;
+  detail::SequenceCache c;
   EXPECT_EQ(c.find(42), nullptr);
   std::vector<std::uint64_t> keys;
   for (std::uint64_t k = 0; k < 5000; ++k) keys.push_back((k * 2654435761ULL) ^ (k << 40));  // spread and clustered bits
@@ -125,7 +126,7 @@ TEST(GaitPlanner, StanceFeetStayWithinReach) {
     GaitPlanner planner(robot, settings);
     const auto plan = planner.plan(x, SwingClock::standing(4), cmd);
     // Replay the plan: feet stand where they landed (the reference foothold).
-    const auto ref = make_reference(robot, x, cmd, settings.dt, settings.horizon, settings.reference);
+    const auto ref = make_reference(robot, x, cmd, settings.dt, settings.horizon);
     const double reach = 0.8 * std::sqrt(std::pow(robot.upper_length + robot.lower_length, 2) -
                                          std::pow(robot.nominal_height - robot.foot_radius, 2));
     Feet feet = x.feet;

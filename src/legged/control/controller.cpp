@@ -35,7 +35,6 @@ Controller::Controller(const RobotModel& robot, ControllerSettings settings)
         settings_.planner.dt + settings_.mpc.steps * settings_.mpc.dt)
       throw std::invalid_argument(
           "ControllerSettings.planner.horizon: a plan must cover one replanning period plus the MPC horizon");
-    settings_.planner.reference = settings_.reference;
     planner_ = std::make_unique<GaitPlanner>(robot_, settings_.planner);
   } else {
     if (!(settings_.gait_period > 0)) throw std::invalid_argument("ControllerSettings.gait_period: must be > 0");
@@ -73,7 +72,7 @@ void Controller::enter_safe_stance(const Measurement& m, const std::string& why)
 void Controller::replan(const Measurement& m) {
   const double t = m.time - start_time_;
   try {
-    planner_->plan_into(m.body, clock_, tracked_, plan_);
+    planner_->plan_into(m.body, clock_, tracked_, settings_.reference, plan_);
     const Plan& plan = plan_;
     status_.plans += 1;
     status_.plan_time = std::chrono::duration<double>(plan.stats.time).count();
