@@ -83,6 +83,7 @@ add_library(legged
   src/legged/gait/fixed_gait.cpp
   src/legged/gait/gait_domain.cpp
   src/legged/gait/gait_planner.cpp
+  src/legged/gait/gait_source.cpp
   src/legged/control/leg_controller.cpp
   src/legged/control/controller.cpp)
 add_library(mcts_gait::legged ALIAS legged)

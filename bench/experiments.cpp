@@ -49,8 +49,8 @@ Case make_case(const std::string& experiment, const std::string& gait, double sp
   Case c;
   c.experiment = experiment;
   c.seed = seed;
-  c.run.controller.gait = gait;
-  c.run.controller.planner.search.seed = seed;
+  c.run.gait.name = gait;
+  c.run.gait.planner.search.seed = seed;
   c.run.command.vx = speed;
   c.run.duration = duration;
   return c;
@@ -225,7 +225,7 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
     for (int i = 0; i < robot.leg_count(); ++i)
       lifts += (i ? ";" : "") + robot.legs[static_cast<std::size_t>(i)].name + ":" +
                std::to_string(r.lift_offs[static_cast<std::size_t>(i)]);
-    csv << c.id << ',' << c.experiment << ',' << robot.name << ',' << c.run.controller.gait << ',' << c.run.command.vx
+    csv << c.id << ',' << c.experiment << ',' << robot.name << ',' << c.run.gait.name << ',' << c.run.command.vx
         << ',' << c.param << ',' << c.seed << ',' << (r.fell ? 1 : 0) << ',' << r.mean_mpc_cost << ',' << r.speed_error
         << ',' << r.mean_forward_speed << ',' << r.distance << ',' << r.mean_yaw_rate << ',' << period * 0.02 << ','
         << lifts << ','
@@ -233,7 +233,7 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
     csv.flush();
     ++done;
     std::cerr << "experiments: case " << c.id << " (" << done << "/" << mine << " of shard " << k << "/" << n
-              << "): " << c.experiment << " " << c.run.controller.gait << " " << c.run.command.vx << " m/s " << c.param
+              << "): " << c.experiment << " " << c.run.gait.name << " " << c.run.command.vx << " m/s " << c.param
               << " seed " << c.seed << "  cost " << r.mean_mpc_cost << "  drift " << r.distance
               << (r.fell ? "  FELL" : "") << "\n";
   }

@@ -26,10 +26,14 @@ if(MCTS_GAIT_BUILD_TESTS)
   # walk: --help lists the options; each bad value is an error naming the option (exit 2).
   add_test(NAME examples.walk.help COMMAND walk --help)
   set_tests_properties(examples.walk.help PROPERTIES PASS_REGULAR_EXPRESSION "--treadmill-left")
-  foreach(bad "gait;gallop;--gait: unknown gait" "vx;nan;--vx" "duration;-1;--duration" "push;1:0.1:x:0;--push"
-              "push;1:0:10:0;--push" "slippery;1:0:0:1;--slippery" "plan-horizon;3;--plan-horizon"
-              "threads;0;--threads" "plan-deadline;-1;--plan-deadline" "raibert-gain;-1;--raibert-gain"
+  foreach(bad "gait;gallop;--gait: .*unknown gait 'gallop'" "vx;nan;--vx" "duration;-1;--duration"
+              "push;1:0.1:x:0;--push" "push;1:0:10:0;--push" "slippery;1:0:0:1;--slippery"
+              "plan-horizon;3;--plan-horizon: .*MPC horizon" "plan-horizon;11;--plan-horizon: .*1..10"
+              "threads;0;--threads" "threads;300;--threads" "plan-rollouts;0;--plan-rollouts"
+              "plan-deadline;-1;--plan-deadline" "raibert-gain;-1;--raibert-gain"
               "touchdown-depth;nan;--touchdown-depth" "reuse-max-error;nan;--reuse-max-error"
+              "contact-cost;-1;--contact-cost" "gait-period;0;--gait-period" "yaw-rate;9;--yaw-rate"
+              "mpc-solver;osqp;--mpc-solver: unknown MPC solver" "plan-mpc-solver;x;--plan-mpc-solver"
               "robot;/nonexistent.ini;nonexistent")
     list(GET bad 0 option)
     list(GET bad 1 value)

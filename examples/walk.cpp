@@ -6,6 +6,7 @@
 #include <boost/program_options.hpp>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -41,6 +42,37 @@ std::vector<double> numbers(const std::string& option, const std::string& text, 
   return v;
 }
 
+// The option a library setting comes from.
+std::string option_of(const std::string& field) {
+  static const std::map<std::string, std::string> options{
+      {"GaitChoice::name", "--gait"},
+      {"GaitChoice::period", "--gait-period"},
+      {"FixedGait::period", "--gait-period"},
+      {"PlannerSettings::horizon", "--plan-horizon"},
+      {"GaitSource::horizon", "--plan-horizon"},
+      {"GaitSource::period", "--plan-horizon"},
+      {"PlannerSettings::search.threads", "--threads"},
+      {"PlannerSettings::search.rollouts_per_node", "--plan-rollouts"},
+      {"PlannerSettings::contact_cost", "--contact-cost"},
+      {"PlannerSettings::max_reach", "--max-reach"},
+      {"PlannerSettings::reuse_max_velocity_error", "--reuse-max-error"},
+      {"ControllerSettings::touchdown_depth", "--touchdown-depth"},
+      {"ReferenceSettings::raibert_gain", "--raibert-gain"},
+      {"RunSettings::duration", "--duration"},
+      {"RunSettings::command.vx/vy", "--vx/--vy"},
+      {"RunSettings::command.yaw_rate", "--yaw-rate"},
+  };
+  const auto it = options.find(field);
+  return it == options.end() ? field : it->second;
+}
+
+// "active_set" or "ceres" -> the solver's (default) settings.
+legged::MpcSolverSettings solver_named(const std::string& option, const std::string& name) {
+  if (name == "active_set") return legged::ActiveSetSettings{};
+  if (name == "ceres") return legged::CeresSettings{};
+  throw std::invalid_argument(option + ": unknown MPC solver '" + name + "' (known: active_set, ceres)");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -70,6 +102,10 @@ int main(int argc, char** argv) {
       ("plan-stable", po::value<std::uint64_t>()->default_value(legged::PlannerSettings{}.budget.stable_iterations),
        "stop a plan once its recommended path has not changed for this many iterations (0: never)")
       ("plan-horizon", po::value<int>()->default_value(6), "tree steps of 0.1 s")
+      ("mpc-solver", po::value<std::string>()->default_value("active_set"),
+       "the control MPC's solver: active_set (the exact QP) or ceres")
+      ("plan-mpc-solver", po::value<std::string>()->default_value("active_set"),
+       "the planner's rollout MPC solver: active_set or ceres (~20x slower a solve)")
       ("plan-deadline", po::value<double>()->default_value(0.0),
        "ms of wall clock per plan, the search stops there (0: none; runs then depend on the machine's speed)")
       ("threads", po::value<std::size_t>()->default_value(1), "planner rollout threads")
@@ -93,58 +129,41 @@ int main(int argc, char** argv) {
   sim::RunSettings run;
   legged::RobotModel robot;
   try {
+    // Parse into the settings; the library checks the values (one place for
+    // each rule) and its SettingsError names the field, which is mapped back
+    // to the option here.
     robot = legged::RobotModel::from_file(vm["robot"].as<std::string>());
     auto& c = run.controller;
-    c.gait = vm["gait"].as<std::string>();
-    const auto& known = legged::FixedGait::names();
-    if (c.gait != "mcts" && std::find(known.begin(), known.end(), c.gait) == known.end()) {
-      std::string list = "mcts";
-      for (const auto& g : known) list += ", " + g;
-      throw std::invalid_argument("--gait: unknown gait '" + c.gait + "' (known: " + list + ")");
-    }
-    c.gait_period = vm["gait-period"].as<double>();
-    c.planner.search.seed = vm["seed"].as<std::uint64_t>();
-    c.planner.search.threads = vm["threads"].as<std::size_t>();
-    c.planner.search.rollouts_per_node = vm["plan-rollouts"].as<std::size_t>();
-    c.planner.budget.max_iterations = vm["plan-iterations"].as<std::uint64_t>();
-    c.planner.budget.stable_iterations = vm["plan-stable"].as<std::uint64_t>();
-    c.planner.horizon = vm["plan-horizon"].as<int>();
+    auto& g = run.gait;
+    auto& p = g.planner;
+    g.name = vm["gait"].as<std::string>();
+    g.period = vm["gait-period"].as<double>();
+    p.search.seed = vm["seed"].as<std::uint64_t>();
+    p.search.threads = vm["threads"].as<std::size_t>();
+    p.search.rollouts_per_node = vm["plan-rollouts"].as<std::size_t>();
+    p.budget.max_iterations = vm["plan-iterations"].as<std::uint64_t>();
+    p.budget.stable_iterations = vm["plan-stable"].as<std::uint64_t>();
+    p.horizon = vm["plan-horizon"].as<int>();
     const double deadline = vm["plan-deadline"].as<double>();
     if (!(deadline >= 0) || deadline > 1e6) throw std::invalid_argument("--plan-deadline: must be in [0, 1e6] ms");
     if (deadline > 0)
-      c.planner.budget.time_limit = std::chrono::duration_cast<std::chrono::nanoseconds>(
+      p.budget.time_limit = std::chrono::duration_cast<std::chrono::nanoseconds>(
           std::chrono::duration<double, std::milli>(deadline));
-    if (c.planner.search.threads < 1 || c.planner.search.threads > 64) throw std::invalid_argument("--threads: must be in 1..64");
-    if (c.planner.search.rollouts_per_node < 1) throw std::invalid_argument("--plan-rollouts: must be >= 1");
-    if (c.planner.budget.max_iterations < 1) throw std::invalid_argument("--plan-iterations: must be >= 1");
-    if (c.planner.horizon < 5 || c.planner.horizon > legged::max_horizon)
-      throw std::invalid_argument("--plan-horizon: must be in 5.." + std::to_string(legged::max_horizon) +
-                                  " (a plan covers the 0.1 s until the next plan plus the MPC's 0.4 s)");
-    c.planner.contact_cost = vm["contact-cost"].as<double>();
-    if (!(c.planner.contact_cost >= 0)) throw std::invalid_argument("--contact-cost: must be >= 0");
-    c.planner.max_reach = vm["max-reach"].as<double>();
-    if (!std::isfinite(c.planner.max_reach)) throw std::invalid_argument("--max-reach: must be finite");
-    c.planner.reuse_tree = !vm["no-tree-reuse"].as<bool>();
-    c.planner.reuse_max_velocity_error = vm["reuse-max-error"].as<double>();
-    if (!std::isfinite(c.planner.reuse_max_velocity_error))
-      throw std::invalid_argument("--reuse-max-error: must be a finite number of m/s");
+    p.contact_cost = vm["contact-cost"].as<double>();
+    p.max_reach = vm["max-reach"].as<double>();
+    p.reuse_tree = !vm["no-tree-reuse"].as<bool>();
+    p.reuse_max_velocity_error = vm["reuse-max-error"].as<double>();
+    if (vm["paper"].as<bool>()) p.use_paper_search();
+    c.mpc.solver = solver_named("--mpc-solver", vm["mpc-solver"].as<std::string>());
+    p.mpc_solver = solver_named("--plan-mpc-solver", vm["plan-mpc-solver"].as<std::string>());
     c.touchdown_depth = vm["touchdown-depth"].as<double>();
-    if (!std::isfinite(c.touchdown_depth) || c.touchdown_depth > 0.2)
-      throw std::invalid_argument("--touchdown-depth: must be a finite number of metres, at most 0.2");
     c.reference.raibert_gain = vm["raibert-gain"].as<double>();
-    if (!(c.reference.raibert_gain >= 0) || c.reference.raibert_gain > 1)
-      throw std::invalid_argument("--raibert-gain: must be in [0, 1] s");
-    if (vm["paper"].as<bool>()) c.planner.use_paper_search();
     run.command = {vm["vx"].as<double>(), vm["vy"].as<double>(), vm["yaw-rate"].as<double>()};
-    if (!std::isfinite(run.command.vx) || !std::isfinite(run.command.vy) || !std::isfinite(run.command.yaw_rate) ||
-        std::abs(run.command.vx) > 5 || std::abs(run.command.vy) > 5 || std::abs(run.command.yaw_rate) > 5)
-      throw std::invalid_argument("--vx/--vy/--yaw-rate: must be finite and within +-5");
     run.duration = vm["duration"].as<double>();
-    if (!(run.duration > 0) || run.duration > 3600) throw std::invalid_argument("--duration: must be in (0, 3600] s");
     if (vm.count("push"))
-      for (const auto& p : vm["push"].as<std::vector<std::string>>()) {
-        const auto v = numbers("push", p, 4);
-        if (!(v[1] > 0)) throw std::invalid_argument("--push: the duration must be > 0 (got '" + p + "')");
+      for (const auto& push : vm["push"].as<std::vector<std::string>>()) {
+        const auto v = numbers("push", push, 4);
+        if (!(v[1] > 0)) throw std::invalid_argument("--push: the duration must be > 0 (got '" + push + "')");
         run.sim.pushes.push_back({v[0], v[1], {v[2], v[3], 0.0}});
       }
     if (vm.count("treadmill-left") || vm.count("treadmill-right")) {
@@ -158,6 +177,14 @@ int main(int argc, char** argv) {
       if (!(mu >= 0)) throw std::invalid_argument("--slippery-friction: must be >= 0");
       run.sim.slippery = sim::Patch{v[0], v[1], v[2], v[3], mu};
     }
+    // Every check the run will make, before it starts.
+    run.validate();
+    c.validate();
+    g.validate();  // the planner's too with a fixed gait: an option given is an option checked
+    legged::Controller(robot, c, sim::make_gait_source(robot, g, c));
+  } catch (const legged::SettingsError& e) {
+    std::cerr << "walk: " << option_of(e.field()) << ": " << e.what() << "\n";
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "walk: " << e.what() << "\n";
     return 2;
@@ -170,8 +197,9 @@ int main(int argc, char** argv) {
       run.log_path = out + "/log.csv";
     }
     if (!vm["quiet"].as<bool>()) run.progress = &std::cout;
-    std::cout << "walk: " << robot.name << " (" << robot.leg_count() << " legs), gait " << run.controller.gait
-              << ", command vx " << run.command.vx << " vy " << run.command.vy << " yaw rate " << run.command.yaw_rate
+    std::cout << "walk: " << robot.name << " (" << robot.leg_count() << " legs), gait " << run.gait.name
+              << " (MPC " << legged::solver_name(run.controller.mpc.solver) << ", rollouts "
+              << legged::solver_name(run.gait.planner.mpc_solver) << "), command vx " << run.command.vx << " vy " << run.command.vy << " yaw rate " << run.command.yaw_rate
               << ", " << run.duration << " s\n"
               << std::flush;
     const sim::RunResult r = sim::run(robot, run);

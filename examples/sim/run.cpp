@@ -1,5 +1,7 @@
 #include "sim/run.hpp"
 
+#include "legged/model/settings_error.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -27,11 +29,45 @@ double median(std::vector<double> v) {
   return *mid;
 }
 
+void GaitChoice::validate() const {
+  const auto& known = legged::FixedGait::names();
+  if (name != "mcts" && std::find(known.begin(), known.end(), name) == known.end()) {
+    std::string list = "mcts";
+    for (const auto& g : known) list += ", " + g;
+    throw legged::SettingsError("GaitChoice::name", "unknown gait '" + name + "' (known: " + list + ")");
+  }
+  legged::require(std::isfinite(period) && period > 0 && period <= 60, "GaitChoice::period",
+                  "must be a number of seconds in (0, 60]");
+  planner.validate();
+}
+
+std::unique_ptr<legged::GaitSource> make_gait_source(const legged::RobotModel& robot, const GaitChoice& choice,
+                                                     const legged::ControllerSettings& controller) {
+  if (choice.custom) return choice.custom(robot, controller);
+  choice.validate();
+  if (choice.name == "mcts") return std::make_unique<legged::MctsGaitSource>(robot, choice.planner);
+  return legged::fixed_gait_source(legged::FixedGait::named(choice.name, robot, choice.period), controller);
+}
+
+void RunSettings::validate() const {
+  using legged::require;
+  require(std::isfinite(duration) && duration > 0 && duration <= 3600, "RunSettings::duration",
+          "must be a number of seconds in (0, 3600]");
+  const auto& c = command;
+  require(std::isfinite(c.vx) && std::isfinite(c.vy) && std::abs(c.vx) <= 5 && std::abs(c.vy) <= 5,
+          "RunSettings::command.vx/vy", "must be finite and within +-5 m/s");
+  require(std::isfinite(c.yaw_rate) && std::abs(c.yaw_rate) <= 5, "RunSettings::command.yaw_rate",
+          "must be finite and within +-5 rad/s");
+  require(std::isfinite(x) && std::isfinite(y) && std::isfinite(yaw) && std::abs(x) <= 1e4 && std::abs(y) <= 1e4,
+          "RunSettings::x/y/yaw", "the start pose must be finite, within 10 km of the origin");
+  require(std::isfinite(progress_every) && progress_every > 0, "RunSettings::progress_every", "must be > 0 s");
+  require(std::isfinite(measure_from), "RunSettings::measure_from", "must be a finite number of seconds");
+}
+
 RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
-  if (!(settings.duration > 0) || !std::isfinite(settings.duration))
-    throw std::invalid_argument("duration: must be a positive number of seconds");
+  settings.validate();
   Simulation sim(robot, settings.sim, settings.x, settings.y, settings.yaw);
-  legged::Controller controller(robot, settings.controller);
+  legged::Controller controller(robot, settings.controller, make_gait_source(robot, settings.gait, settings.controller));
   controller.set_command(settings.command);
   const int n = robot.leg_count();
 

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <array>
+#include <functional>
+#include <memory>
 #include <iosfwd>
 #include <string>
 #include <vector>
@@ -13,8 +15,27 @@
 
 namespace sim {
 
+// Which gait source drives the controller: a fixed gait by name, the MCTS
+// planner, or a source of the caller's own (`custom`, which wins).
+struct GaitChoice {
+  std::string name = "mcts";         // "mcts" or one of legged::FixedGait::names()
+  double period = 0.5;               // s, a fixed gait's period
+  legged::PlannerSettings planner;   // "mcts"
+  std::function<std::unique_ptr<legged::GaitSource>(const legged::RobotModel&, const legged::ControllerSettings&)> custom;
+
+  // Throws legged::SettingsError naming the field: an unknown name, a bad
+  // period, bad planner settings (all checked whichever gait is chosen).
+  void validate() const;
+};
+
+// The source `choice` names; throws std::invalid_argument (naming the
+// known gaits) for an unknown name.
+std::unique_ptr<legged::GaitSource> make_gait_source(const legged::RobotModel& robot, const GaitChoice& choice,
+                                                     const legged::ControllerSettings& controller);
+
 struct RunSettings {
   legged::ControllerSettings controller;
+  GaitChoice gait;
   SimSettings sim;
   legged::VelocityCommand command;
   double duration = 5.0;           // s of simulated time
@@ -25,6 +46,10 @@ struct RunSettings {
   bool stop_on_fall = true;        // end the run at the first fall
   // Start of the window the means are taken over (s); negative: min(1 s, T/2).
   double measure_from = -1;
+
+  // Throws legged::SettingsError naming the field (RunSettings::duration,
+  // ::command, ...); the controller, planner and simulator check their own.
+  void validate() const;
 };
 
 struct RunResult {

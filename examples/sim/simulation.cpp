@@ -1,5 +1,7 @@
 #include "sim/simulation.hpp"
 
+#include "legged/model/leg_kinematics.hpp"
+
 #include <ode/ode.h>
 
 #include <Eigen/Geometry>

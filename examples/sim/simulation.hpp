@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "legged/control/controller.hpp"
+#include "legged/control/io.hpp"
 #include "legged/model/robot_model.hpp"
 
 namespace sim {

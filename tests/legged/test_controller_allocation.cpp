@@ -47,12 +47,15 @@ TEST(ControllerAllocation, WarmTicksAllocateNothing) {
   const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini");
   for (const char* gait : {"trot", "stand", "mcts"}) {
     ControllerSettings s;
-    s.gait = gait;
     // MCTS: the planner at a cut budget (the suite must stay fast); the
     // search, its cache and the MPC rollouts are the same code at any budget.
-    s.planner.budget.max_iterations = 10;
-    s.planner.search.rollouts_per_node = 3;
-    Controller c(robot, s);
+    PlannerSettings p;
+    p.budget.max_iterations = 10;
+    p.search.rollouts_per_node = 3;
+    const bool mcts = std::string(gait) == "mcts";
+    Controller c(robot, s,
+                 mcts ? std::unique_ptr<GaitSource>(std::make_unique<MctsGaitSource>(robot, p))
+                      : fixed_gait_source(FixedGait::named(gait, robot), s));
     c.set_command({0.5, 0.0, 0.0});
     Measurement m;
     m.body = standing_state(robot);
@@ -74,7 +77,7 @@ TEST(ControllerAllocation, WarmTicksAllocateNothing) {
     counting = false;
     EXPECT_EQ(allocations.load(), 0u) << gait << " plans " << c.status().plans;
     EXPECT_GT(c.status().mpc_solves, 100u);
-    if (std::string(gait) == "mcts") {
+    if (mcts) {
       EXPECT_EQ(c.status().plans, 22u);  // 10 of them while counting
       EXPECT_EQ(c.status().plan_failures, 0u);
     }

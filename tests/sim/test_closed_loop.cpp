@@ -15,7 +15,7 @@ RobotModel load(const char* name) { return RobotModel::from_file(std::string(MCT
 
 sim::RunSettings walk_run(const char* gait, double vx, double duration) {
   sim::RunSettings run;
-  run.controller.gait = gait;
+  run.gait.name = gait;
   run.command.vx = vx;
   run.duration = duration;
   return run;
@@ -25,8 +25,8 @@ sim::RunSettings walk_run(const char* gait, double vx, double duration) {
 // budget cut to keep the suite fast (see docs/results.md for the figures).
 sim::RunSettings mcts_run(double vx, double duration) {
   sim::RunSettings run = walk_run("mcts", vx, duration);
-  run.controller.planner.budget.max_iterations = 50;
-  run.controller.planner.search.rollouts_per_node = 1;
+  run.gait.planner.budget.max_iterations = 50;
+  run.gait.planner.search.rollouts_per_node = 1;
   return run;
 }
 
@@ -84,35 +84,134 @@ TEST(ClosedLoop, TrotRecoversFromASidewaysPush) {
   EXPECT_NEAR(r.mean_forward_speed, 0.5, 0.15);
 }
 
+// A gait source of the user's own, written here and not in the library: a
+// crawl that lifts one leg at a time, chosen from the state it is asked
+// about (the stance foot furthest behind its hip), each swing 0.2 s, then
+// 0.04 s on all feet. The controller asks it every 0.1 s; a swing in
+// progress goes on (the request's contact clock says which).
+class Crawl final : public legged::GaitSource {
+ public:
+  Crawl(const RobotModel& robot, int& questions) : robot_(robot), questions_(questions) {}
+  double period() const override { return 0.1; }
+  double horizon() const override { return 0.6; }
+  legged::GaitOutcome plan(const legged::GaitRequest& rq, legged::ContactSchedule& out) override {
+    ++questions_;
+    const int n = robot_.leg_count();
+    out.dt = 0.02;
+    out.modes.assign(30, legged::ContactMode::all_stance(n));
+    int leg = -1;
+    double left = 0;  // s of swing still to go
+    for (int i = 0; i < n; ++i)
+      if (!rq.clock.mode.stance(i)) {
+        leg = i;
+        left = 0.2 - rq.clock.air_time[static_cast<std::size_t>(i)];
+      }
+    std::size_t k = 0;
+    if (leg >= 0) {  // finish the swing in progress, then the double support
+      for (; k < out.modes.size() && (static_cast<double>(k) + 0.5) * out.dt < left; ++k)
+        out.modes[k] = out.modes[k].with(leg, false);
+      k += 2;
+    }
+    // Then the stance foot furthest behind its hip, along the heading.
+    const Vec3 heading = rq.state.rotation.col(0);
+    double worst = 1e300;
+    int next = 0;
+    for (int i = 0; i < n; ++i) {
+      if (i == leg) continue;
+      const Vec3 hip = rq.state.position + rq.state.rotation * robot_.legs[static_cast<std::size_t>(i)].hip;
+      const double ahead = (rq.state.feet.col(i) - hip).dot(heading);
+      if (ahead < worst) {
+        worst = ahead;
+        next = i;
+      }
+    }
+    for (std::size_t j = 0; j < 10 && k + j < out.modes.size(); ++j) out.modes[k + j] = out.modes[k + j].with(next, false);
+    legged::GaitOutcome o;
+    o.ok = true;
+    return o;
+  }
+
+ private:
+  RobotModel robot_;
+  int& questions_;  // the test reads it after the controller (which owns the source) is gone
+};
+
+TEST(ClosedLoop, AUserDefinedGaitSourceWalks) {
+  const auto robot = load("quadruped.ini");
+  sim::RunSettings run = walk_run("unused", 0.3, 3.0);
+  int questions = 0;
+  run.gait.custom = [&](const RobotModel& r, const legged::ControllerSettings&) {
+    return std::make_unique<Crawl>(r, questions);
+  };
+  const auto r = sim::run(robot, run);
+  ASSERT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(questions, 30);  // every 0.1 s for 3 s
+  EXPECT_GT(r.distance, 0.4);
+  for (int i = 0; i < 4; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 2) << "leg " << i;
+  // What it executed is what the source said: never two legs in the air.
+  for (const auto& m : r.modes) EXPECT_GE(m.stance_count(), 3) << m;
+}
+
+// The design card's solver end to end: the control MPC and the planner's
+// rollouts both on Ceres (a cut planner budget: a Ceres rollout is ~20x
+// the QP's), 3 s at 1 m/s; and a trot with the Ceres control MPC.
+TEST(ClosedLoop, WalksOnTheCeresBackend) {
+  const auto robot = load("quadruped.ini");
+  sim::RunSettings run = mcts_run(1.0, 3.0);
+  run.controller.mpc.solver = legged::CeresSettings{};
+  run.gait.planner.mpc_solver = legged::CeresSettings{};
+  run.gait.planner.budget.max_iterations = 20;
+  const auto r = sim::run(robot, run);
+  ASSERT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.mpc_failures, 0u);
+  EXPECT_EQ(r.plan_times.size(), 30u);
+  EXPECT_NEAR(r.mean_forward_speed, 1.0, 0.15);
+  sim::RunSettings trot = walk_run("trot", 0.5, 3.0);
+  trot.controller.mpc.solver = legged::CeresSettings{};
+  const auto t = sim::run(robot, trot);
+  ASSERT_FALSE(t.fell) << t.fall_reason;
+  EXPECT_NEAR(t.mean_forward_speed, 0.5, 0.1);
+}
+
 TEST(ClosedLoop, BadControllerSettingsNameTheSetting) {
   const auto robot = load("quadruped.ini");
-  auto message = [&](legged::ControllerSettings s) {
+  // The field a SettingsError names.
+  auto field = [&](const legged::ControllerSettings& s, const legged::PlannerSettings& p) {
     try {
-      legged::Controller c(robot, s);
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
+      legged::Controller c(robot, s, std::make_unique<legged::MctsGaitSource>(robot, p));
+    } catch (const legged::SettingsError& e) {
+      return e.field();
     }
     return std::string("no exception");
   };
+  legged::PlannerSettings p;
+  p.dt = 0.03;  // not a multiple of the MPC's 0.02 s
+  EXPECT_EQ(field({}, p), "GaitSource::period");
+  p = {};
+  p.horizon = 3;  // 0.3 s: not one period (0.1 s) beyond the MPC's 0.4 s
+  EXPECT_EQ(field({}, p), "GaitSource::horizon");
   legged::ControllerSettings s;
-  s.gait = "gallop";
-  EXPECT_NE(message(s).find("gallop"), std::string::npos);
-  s = {};
-  s.planner.dt = 0.03;
-  EXPECT_NE(message(s).find("planner.dt"), std::string::npos);
-  s = {};
-  s.planner.horizon = 3;
-  EXPECT_NE(message(s).find("planner.horizon"), std::string::npos);
-  s = {};
   s.max_acceleration = 0;
-  EXPECT_NE(message(s).find("max_acceleration"), std::string::npos);
+  EXPECT_EQ(field(s, {}), "ControllerSettings::max_acceleration");
+  s = {};
+  s.reference.raibert_gain = std::nan("");
+  EXPECT_EQ(field(s, {}), "ReferenceSettings::raibert_gain");
+  EXPECT_THROW(legged::Controller(robot, {}, nullptr), legged::SettingsError);
+  sim::GaitChoice gallop;
+  gallop.name = "gallop";
+  try {
+    sim::make_gait_source(robot, gallop, {});
+    ADD_FAILURE() << "an unknown gait was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("gallop"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("trot"), std::string::npos);  // the known ones are listed
+  }
 }
 
 TEST(ClosedLoop, ANanMeasurementGivesZeroTorquesAndSaysSo) {
   const auto robot = load("quadruped.ini");
   legged::ControllerSettings s;
-  s.gait = "stand";
-  legged::Controller c(robot, s);
+  legged::Controller c(robot, s, legged::fixed_gait_source(legged::FixedGait::named("stand", robot), s));
   legged::Measurement m;
   m.body = legged::standing_state(robot);
   m.body.velocity.x() = std::nan("");
@@ -129,9 +228,8 @@ TEST(ClosedLoop, ANanMeasurementGivesZeroTorquesAndSaysSo) {
 TEST(ClosedLoop, FailedMpcSolvesFallBackToTheLastGoodSolutionThenSafeStance) {
   const auto robot = load("quadruped.ini");
   legged::ControllerSettings s;
-  s.gait = "trot";
   s.max_mpc_failures = 3;
-  legged::Controller c(robot, s);
+  legged::Controller c(robot, s, legged::fixed_gait_source(legged::FixedGait::named("trot", robot), s));
   legged::Measurement m;
   m.body = legged::standing_state(robot);
   legged::JointTorques tau;
@@ -163,8 +261,8 @@ TEST(ClosedLoop, FailedMpcSolvesFallBackToTheLastGoodSolutionThenSafeStance) {
 TEST(ClosedLoop, ALateTouchdownReachesDownInsteadOfPushing) {
   const auto robot = load("quadruped.ini");
   legged::ControllerSettings s;
-  s.gait = "trot";
-  legged::Controller on_time(robot, s), late(robot, s);
+  const auto trot = legged::FixedGait::named("trot", robot);
+  legged::Controller on_time(robot, s, legged::fixed_gait_source(trot, s)), late(robot, s, legged::fixed_gait_source(trot, s));
   legged::Measurement m;
   m.body = legged::standing_state(robot);
   m.has_contact = true;
@@ -213,8 +311,7 @@ TEST(ClosedLoop, ALateTouchdownReachesDownInsteadOfPushing) {
 TEST(ClosedLoop, ANonFiniteCommandIsRejected) {
   const auto robot = load("quadruped.ini");
   legged::ControllerSettings s;
-  s.gait = "stand";
-  legged::Controller c(robot, s);
+  legged::Controller c(robot, s, legged::fixed_gait_source(legged::FixedGait::named("stand", robot), s));
   EXPECT_THROW(c.set_command({std::nan(""), 0, 0}), std::invalid_argument);
   EXPECT_THROW(c.set_command({0, 0, INFINITY}), std::invalid_argument);
 }

@@ -115,8 +115,7 @@ TEST(Simulation, TreadmillBeltsCarryTheFeetOnThem) {
   settings.treadmills = sim::Treadmills{0.2, -0.1};
   sim::Simulation s(robot, settings);
   legged::ControllerSettings cs;
-  cs.gait = "stand";
-  legged::Controller c(robot, cs);
+  legged::Controller c(robot, cs, legged::fixed_gait_source(legged::FixedGait::named("stand", robot), cs));
   legged::JointTorques tau{};
   const auto start = s.measure();
   for (int k = 0; k < 400; ++k) {
@@ -138,7 +137,7 @@ TEST(Simulation, SlipperyPatchLetsAPushedRobotSlide) {
   const auto robot = load("quadruped.ini");
   auto drift = [&](bool slippery) {
     sim::RunSettings run;
-    run.controller.gait = "stand";
+    run.gait.name = "stand";
     run.duration = 1.5;
     run.sim.pushes.push_back({0.5, 0.2, Vec3(0, 60, 0)});
     if (slippery) run.sim.slippery = sim::Patch{-1, 1, -1, 1, 0.0};

@@ -22,6 +22,7 @@
 #include "legged/model/contact.hpp"
 #include "legged/model/dynamics.hpp"
 #include "legged/model/robot_model.hpp"
+#include "legged/model/settings_error.hpp"
 #include "legged/model/state.hpp"
 #include "legged/mpc/active_set_qp.hpp"
 #include "legged/mpc/mpc_solution.hpp"

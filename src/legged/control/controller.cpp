@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+
+#include "legged/model/settings_error.hpp"
 
 namespace legged {
 namespace {
@@ -12,34 +15,58 @@ bool is_multiple(double a, double b) {
   const double r = a / b;
   return r >= 1 - 1e-9 && std::abs(r - std::round(r)) < 1e-6;
 }
+bool finite_non_negative(const Vec3& v) { return v.allFinite() && (v.array() >= 0).all(); }
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", s);
+  return buf;
+}
 }  // namespace
 
-Controller::Controller(const RobotModel& robot, ControllerSettings settings)
+void ControllerSettings::validate() const {
+  mpc.validate();
+  const ReferenceSettings& r = reference;
+  require(std::isfinite(r.stance_duration) && r.stance_duration >= 0 && r.stance_duration <= 10,
+          "ReferenceSettings::stance_duration", "must be a number of seconds in [0, 10]");
+  require(std::isfinite(r.raibert_gain) && r.raibert_gain >= 0 && r.raibert_gain <= 1, "ReferenceSettings::raibert_gain",
+          "must be a number of seconds in [0, 1]");
+  require(std::isfinite(r.max_foot_offset) && r.max_foot_offset >= 0 && r.max_foot_offset <= 10,
+          "ReferenceSettings::max_foot_offset", "must be a number of metres in [0, 10]");
+  require(std::isfinite(r.ground_height) && std::abs(r.ground_height) <= 1e3, "ReferenceSettings::ground_height",
+          "must be a finite number of metres within +-1000");
+  require(std::isfinite(swing_height) && swing_height >= 0 && swing_height <= 1, "ControllerSettings::swing_height",
+          "must be a number of metres in [0, 1]");
+  require(std::isfinite(touchdown_depth) && touchdown_depth <= 0.2, "ControllerSettings::touchdown_depth",
+          "must be a finite number of metres, at most 0.2 (negative: off)");
+  require(finite_non_negative(gains.kp) && finite_non_negative(gains.kd), "ControllerSettings::gains",
+          "kp and kd must be finite and >= 0");
+  require(max_mpc_failures >= 0, "ControllerSettings::max_mpc_failures", "must be >= 0");
+  require(std::isfinite(safe_stance_time) && safe_stance_time > 0 && safe_stance_time <= 3600,
+          "ControllerSettings::safe_stance_time", "must be a number of seconds in (0, 3600]");
+  require(std::isfinite(max_acceleration) && max_acceleration > 0, "ControllerSettings::max_acceleration",
+          "must be a finite number of m/s^2 > 0");
+  require(std::isfinite(max_yaw_acceleration) && max_yaw_acceleration > 0, "ControllerSettings::max_yaw_acceleration",
+          "must be a finite number of rad/s^2 > 0");
+}
+
+std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const ControllerSettings& settings) {
+  return std::make_unique<FixedGaitSource>(gait, settings.mpc.dt,
+                                           static_cast<double>(settings.mpc.steps) * settings.mpc.dt + gait.period);
+}
+
+Controller::Controller(const RobotModel& robot, ControllerSettings settings, std::unique_ptr<GaitSource> gait)
     : robot_(robot),
-      settings_(std::move(settings)),
+      settings_((settings.validate(), std::move(settings))),
+      gait_(std::move(gait)),
       leg_(LegKinematics::of(robot)),
       mpc_(robot, settings_.mpc) {
-  if (!(settings_.mpc.dt > 0) || settings_.mpc.steps < 1)
-    throw std::invalid_argument("ControllerSettings.mpc: dt must be > 0 and steps >= 1");
-  if (!(settings_.swing_height >= 0)) throw std::invalid_argument("ControllerSettings.swing_height: must be >= 0");
-  if (!std::isfinite(settings_.touchdown_depth))
-    throw std::invalid_argument("ControllerSettings.touchdown_depth: must be a finite number of metres");
-  if (!(settings_.max_acceleration > 0) || !(settings_.max_yaw_acceleration > 0))
-    throw std::invalid_argument("ControllerSettings.max_acceleration/max_yaw_acceleration: must be > 0");
-  if (settings_.max_mpc_failures < 0) throw std::invalid_argument("ControllerSettings.max_mpc_failures: must be >= 0");
-  if (settings_.gait == "mcts") {
-    if (!is_multiple(settings_.planner.dt, settings_.mpc.dt))
-      throw std::invalid_argument("ControllerSettings.planner.dt: must be a multiple of mpc.dt (" +
-                                  std::to_string(settings_.mpc.dt) + " s)");
-    if (settings_.planner.horizon * settings_.planner.dt + eps <
-        settings_.planner.dt + settings_.mpc.steps * settings_.mpc.dt)
-      throw std::invalid_argument(
-          "ControllerSettings.planner.horizon: a plan must cover one replanning period plus the MPC horizon");
-    planner_ = std::make_unique<GaitPlanner>(robot_, settings_.planner);
-  } else {
-    if (!(settings_.gait_period > 0)) throw std::invalid_argument("ControllerSettings.gait_period: must be > 0");
-    fixed_ = FixedGait::named(settings_.gait, robot_, settings_.gait_period);  // throws for an unknown name
-  }
+  require(gait_ != nullptr, "Controller::gait", "a gait source is needed");
+  const double dt = settings_.mpc.dt, mpc_horizon = static_cast<double>(settings_.mpc.steps) * dt;
+  require(std::isfinite(gait_->period()) && is_multiple(gait_->period(), dt), "GaitSource::period",
+          "must be a multiple of the MPC's dt (" + seconds(dt) + "), got " + seconds(gait_->period()));
+  require(gait_->horizon() + eps >= gait_->period() + mpc_horizon, "GaitSource::horizon",
+          "a schedule must cover one period of the source (" + seconds(gait_->period()) + ") plus the MPC horizon (" +
+              seconds(mpc_horizon) + "), got " + seconds(gait_->horizon()));
   modes_.resize(static_cast<std::size_t>(settings_.mpc.steps));
   clock_ = SwingClock::standing(robot_.leg_count());
   executing_ = ContactMode::all_stance(robot_.leg_count());
@@ -57,41 +84,131 @@ void Controller::set_command(const VelocityCommand& command) {
 ContactMode Controller::scheduled_mode(double t) const {
   const int n = robot_.leg_count();
   if (status_.safe_stance) return ContactMode::all_stance(n);
-  if (fixed_) return fixed_->mode_at(t + eps);
-  const double k = std::floor((t - plan_start_) / settings_.planner.dt + eps);
-  if (k >= 0 && k < static_cast<double>(plan_modes_.size())) return plan_modes_[static_cast<std::size_t>(k)];
-  return ContactMode::all_stance(n);  // past the end of the plan (or none yet): stand
+  const double k = std::floor((t - schedule_start_) / schedule_.dt + eps);
+  if (k >= 0 && k < static_cast<double>(schedule_.modes.size())) return schedule_.modes[static_cast<std::size_t>(k)];
+  return ContactMode::all_stance(n);  // past the end of the schedule (or none yet): stand
 }
 
-void Controller::enter_safe_stance(const Measurement& m, const std::string& why) {
+double Controller::schedule_end() const { return schedule_start_ + schedule_.duration(); }
+
+void Controller::enter_safe_stance(double t, const std::string& why) {
   status_.safe_stance = true;
-  safe_until_ = m.time - start_time_ + 1.0;
-  status_.event = why + "; safe stance for 1 s";
+  safe_until_ = t + settings_.safe_stance_time;
+  status_.event = why + "; safe stance for " + seconds(settings_.safe_stance_time);
 }
 
-void Controller::replan(const Measurement& m) {
+void Controller::update(const Measurement& m, JointTorques& torques) {
+  status_.solved = status_.planned = false;
+  status_.event.clear();
+  if (!started_) {
+    started_ = true;
+    start_time_ = m.time;
+  }
+  if (!measurement_usable(m, torques)) return;
   const double t = m.time - start_time_;
+  if (t + eps >= static_cast<double>(ticks_mpc_) * settings_.mpc.dt) mpc_cycle(m, t);
+  status_.mode = executing_;
+  status_.forces = forces_;
+  torques_for(m, torques);
+}
+
+bool Controller::measurement_usable(const Measurement& m, JointTorques& torques) {
+  bool finite = m.body.finite() && std::isfinite(m.time);
+  for (int i = 0; i < robot_.leg_count(); ++i)
+    finite = finite && m.q[static_cast<std::size_t>(i)].allFinite() && m.qdot[static_cast<std::size_t>(i)].allFinite();
+  if (finite) return true;
+  // Nothing sensible can be computed from a NaN state: no torque at all.
+  for (auto& tau : torques) tau.setZero();
+  status_.event = "measurement not finite: zero torques";
+  return false;
+}
+
+// Every mpc.dt: the clock and the command move on, the gait source is asked
+// when its period has come, swings start and end, the MPC solves, the swing
+// feet are aimed at the MPC's footholds.
+void Controller::mpc_cycle(const Measurement& m, double t) {
+  advance_contact_clock();
+  ramp_command();
+  update_safe_stance(t);
+  replan_if_due(m, t);
+  const ContactMode next = scheduled_mode(t);
+  start_and_end_swings(m, t, next);
+  solve_mpc(m, t);
+  aim_swings(t);
+  executing_ = next;
+  ++ticks_mpc_;
+}
+
+// The contact clock at t: the mode executed over the last MPC step.
+void Controller::advance_contact_clock() {
+  if (ticks_mpc_ > 0) clock_ = clock_.after(executing_, settings_.mpc.dt);
+}
+
+void Controller::ramp_command() {
+  if (ticks_mpc_ == 0) return;
+  const double dt = settings_.mpc.dt;
+  auto approach = [dt](double& x, double target, double rate) { x += std::clamp(target - x, -rate * dt, rate * dt); };
+  approach(tracked_.vx, command_.vx, settings_.max_acceleration);
+  approach(tracked_.vy, command_.vy, settings_.max_acceleration);
+  approach(tracked_.yaw_rate, command_.yaw_rate, settings_.max_yaw_acceleration);
+}
+
+void Controller::update_safe_stance(double t) {
+  if (!status_.safe_stance || t + eps < safe_until_) return;
+  status_.safe_stance = false;
+  status_.event = "leaving safe stance";
+  schedule_.modes.clear();
+}
+
+void Controller::replan_if_due(const Measurement& m, double t) {
+  if (status_.safe_stance) return;
+  const long k = std::lround(std::floor(t / gait_->period() + eps));
+  if (k <= plan_index_) return;
+  plan_index_ = k;
+  request_.time = t;
+  request_.state = m.body;
+  request_.clock = clock_;
+  request_.command = tracked_;
+  request_.reference = settings_.reference;
+  GaitOutcome outcome;
   try {
-    planner_->plan_into(m.body, clock_, tracked_, settings_.reference, plan_);
-    const Plan& plan = plan_;
-    status_.plans += 1;
-    status_.plan_time = std::chrono::duration<double>(plan.stats.time).count();
-    status_.plan_cost = plan.cost;
-    status_.plan_stats = plan.stats;
-    if (!std::isfinite(plan.cost) || plan.cost >= settings_.planner.failed_solve_cost ||
-        plan.schedule.modes.empty())
-      throw std::runtime_error("no sequence with a successful MPC solve");
-    plan_modes_ = plan.schedule.modes;
-    plan_start_ = t;
+    outcome = gait_->plan(request_, answer_);
   } catch (const std::exception& e) {
-    status_.plan_failures += 1;
-    status_.event = std::string("plan failed (") + e.what() + "): following the rest of the last plan";
+    outcome.ok = false;
+    outcome.error = e.what();
   }
   status_.planned = true;
+  status_.plans += 1;
+  status_.plan_time = std::chrono::duration<double>(outcome.stats.time).count();
+  status_.plan_cost = outcome.cost;
+  status_.plan_stats = outcome.stats;
+  if (outcome.ok && !answer_.modes.empty() && answer_.dt > 0) {
+    std::swap(schedule_, answer_);
+    schedule_start_ = t;
+    return;
+  }
+  status_.plan_failures += 1;
+  status_.event = "plan failed (" + (outcome.ok ? std::string("an empty schedule") : outcome.error) +
+                  "): following the rest of the last plan";
 }
 
-void Controller::solve_mpc(const Measurement& m) {
-  const double t = m.time - start_time_;
+void Controller::start_and_end_swings(const Measurement& m, double t, const ContactMode& next) {
+  for (int i = 0; i < robot_.leg_count(); ++i) {
+    auto& s = swing_[static_cast<std::size_t>(i)];
+    if (!next.stance(i) && !s.active) {
+      s.active = true;
+      s.lift_off = t;
+      s.trajectory.start = m.body.feet.col(i);
+      s.trajectory.target = m.body.feet.col(i);
+      s.trajectory.height = settings_.swing_height;
+      s.landed = false;
+    } else if (next.stance(i)) {
+      s.active = false;
+    }
+  }
+}
+
+void Controller::solve_mpc(const Measurement& m, double t) {
   const auto steps = static_cast<std::size_t>(settings_.mpc.steps);
   for (std::size_t k = 0; k < steps; ++k) modes_[k] = scheduled_mode(t + static_cast<double>(k) * settings_.mpc.dt);
   const VelocityCommand cmd = status_.safe_stance ? VelocityCommand{} : tracked_;
@@ -127,7 +244,7 @@ void Controller::solve_mpc(const Measurement& m) {
     status_.event = why + ": using the last good solution";
   } else {
     forces_.setZero();
-    if (!status_.safe_stance) enter_safe_stance(m, why);
+    if (!status_.safe_stance) enter_safe_stance(t, why);
     else status_.event = why + ": static stance forces";
   }
   // A leg the schedule has in the air carries nothing; the stance legs share
@@ -140,83 +257,23 @@ void Controller::solve_mpc(const Measurement& m) {
   }
 }
 
-void Controller::update(const Measurement& m, JointTorques& torques) {
-  status_.solved = status_.planned = false;
-  status_.event.clear();
-  const int n = robot_.leg_count();
-  if (!started_) {
-    started_ = true;
-    start_time_ = m.time;
-  }
-  bool finite = m.body.finite() && std::isfinite(m.time);
-  for (int i = 0; i < n; ++i)
-    finite = finite && m.q[static_cast<std::size_t>(i)].allFinite() && m.qdot[static_cast<std::size_t>(i)].allFinite();
-  if (!finite) {
-    // Nothing sensible can be computed from a NaN state: no torque at all.
-    for (auto& tau : torques) tau.setZero();
-    status_.event = "measurement not finite: zero torques";
-    return;
-  }
-  const double t = m.time - start_time_;
+// Swing targets: the MPC's foot at the planned touchdown (or at its
+// horizon's end), on the ground; the swing lasts until that touchdown (at
+// the latest the end of the schedule, past which the robot stands).
+void Controller::aim_swings(double t) {
   const double dt = settings_.mpc.dt;
-  if (t + eps >= static_cast<double>(ticks_mpc_) * dt) {
-    // The contact clock at t: the mode executed over the last MPC step.
-    if (ticks_mpc_ > 0) clock_ = clock_.after(executing_, dt);
-    auto approach = [dt](double& x, double target, double rate) {
-      x += std::clamp(target - x, -rate * dt, rate * dt);
-    };
-    if (ticks_mpc_ > 0) {
-      approach(tracked_.vx, command_.vx, settings_.max_acceleration);
-      approach(tracked_.vy, command_.vy, settings_.max_acceleration);
-      approach(tracked_.yaw_rate, command_.yaw_rate, settings_.max_yaw_acceleration);
-    }
-    if (status_.safe_stance && t + eps >= safe_until_) {
-      status_.safe_stance = false;
-      status_.event = "leaving safe stance";
-      plan_modes_.clear();
-    }
-    if (planner_ && !status_.safe_stance) {
-      const long k = std::lround(std::floor(t / settings_.planner.dt + eps));
-      if (k > plan_index_) {
-        plan_index_ = k;
-        replan(m);
-      }
-    }
-    const ContactMode next = scheduled_mode(t);
-    for (int i = 0; i < n; ++i) {
-      auto& s = swing_[static_cast<std::size_t>(i)];
-      if (!next.stance(i) && !s.active) {
-        s.active = true;
-        s.lift_off = t;
-        s.trajectory.start = m.body.feet.col(i);
-        s.trajectory.target = m.body.feet.col(i);
-        s.trajectory.height = settings_.swing_height;
-        s.landed = false;
-      } else if (next.stance(i)) {
-        s.active = false;
-      }
-    }
-    solve_mpc(m);
-    // Swing targets: the MPC's foot at the planned touchdown (or at its
-    // horizon's end), on the ground; the swing lasts until that touchdown.
-    for (int i = 0; i < n; ++i) {
-      auto& s = swing_[static_cast<std::size_t>(i)];
-      if (!s.active) continue;
-      int k = 1;
-      const int look = std::max(settings_.mpc.steps, 50);
-      while (k < look && !scheduled_mode(t + k * dt).stance(i)) ++k;
-      s.trajectory.duration = std::max(t + k * dt - s.lift_off, 2 * dt);
-      const auto kk = static_cast<std::size_t>(std::min(k, settings_.mpc.steps));
-      Vec3 target = (solution_.usable() ? solution_.states[kk].feet.col(i) : reference_.steps[kk].feet.col(i));
-      target.z() = settings_.reference.ground_height;
-      s.trajectory.target = target;
-    }
-    executing_ = next;
-    ++ticks_mpc_;
+  const int last = std::max(1, static_cast<int>(std::ceil((schedule_end() - t) / dt - eps)));
+  for (int i = 0; i < robot_.leg_count(); ++i) {
+    auto& s = swing_[static_cast<std::size_t>(i)];
+    if (!s.active) continue;
+    int k = 1;
+    while (k <= last && !scheduled_mode(t + k * dt).stance(i)) ++k;  // at `last` the schedule has ended: stance
+    s.trajectory.duration = std::max(t + k * dt - s.lift_off, 2 * dt);
+    const auto kk = static_cast<std::size_t>(std::min(k, settings_.mpc.steps));
+    Vec3 target = (solution_.usable() ? solution_.states[kk].feet.col(i) : reference_.steps[kk].feet.col(i));
+    target.z() = settings_.reference.ground_height;
+    s.trajectory.target = target;
   }
-  status_.mode = executing_;
-  status_.forces = forces_;
-  torques_for(m, torques);
 }
 
 void Controller::torques_for(const Measurement& m, JointTorques& torques) {

@@ -32,7 +32,11 @@ void PlannerSettings::validate() const {
   try {
     search.validate();
   } catch (const std::invalid_argument& e) {
-    throw SettingsError("PlannerSettings::search", e.what());
+    // "mcts::Options::<field> must ...": named as this struct's field.
+    const std::string what = e.what(), prefix = "mcts::Options::";
+    std::string field = "PlannerSettings::search";
+    if (what.rfind(prefix, 0) == 0) field += "." + what.substr(prefix.size(), what.find(' ') - prefix.size());
+    throw SettingsError(field, what);
   }
   mpc_settings().validate();
 }
