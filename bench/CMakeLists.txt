@@ -11,6 +11,13 @@ add_executable(plan_bench plan_bench.cpp)
 target_link_libraries(plan_bench PRIVATE mcts_gait::legged Boost::program_options mcts_gait_warnings)
 target_include_directories(plan_bench PRIVATE ${PROJECT_SOURCE_DIR}/examples)  # cli.hpp
 target_compile_definitions(plan_bench PRIVATE MCTS_GAIT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
+if(MCTS_GAIT_BUILD_TESTS)
+  # The planner on the Ceres backend, against the same cases on the QP.
+  add_test(NAME bench.plan_bench.ceres_against_the_qp
+    COMMAND plan_bench --mpc-solver ceres --cases 5 --horizon 3 --csv ${CMAKE_CURRENT_BINARY_DIR}/ceres_smoke.csv)
+  set_tests_properties(bench.plan_bench.ceres_against_the_qp PROPERTIES
+    PASS_REGULAR_EXPRESSION "ceres/qp: plan cost .* mean [0-9.]+  plan time median [0-9.]+x" TIMEOUT 300)
+endif()
 # The MIQP baseline needs Bonmin (coinor-libbonmin-dev); without it plan_bench
 # says so and runs the rest.
 find_package(PkgConfig REQUIRED)

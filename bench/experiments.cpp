@@ -242,16 +242,31 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
   return 0;
 }
 
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> f;
+  std::stringstream ss(line);
+  std::string x;
+  while (std::getline(ss, x, ',')) f.push_back(x);
+  if (!line.empty() && line.back() == ',') f.emplace_back();
+  return f;
+}
+
 // Merge shard CSVs: one header, rows by id, each id once; then the table.
+// Columns are read by name (the shards must share one header).
 int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
   if (inputs.empty()) throw std::invalid_argument("merge: no input CSVs");
   std::map<int, std::string> rows;
+  std::string first_header;
   for (const auto& path : inputs) {
     std::ifstream in(path);
     if (!in) throw std::runtime_error("merge: cannot read '" + path + "'");
     std::string line;
-    if (!std::getline(in, line) || line != header)
-      throw std::runtime_error("merge: '" + path + "' does not start with the experiments header");
+    if (!std::getline(in, line) || line.rfind("id,", 0) != 0)
+      throw std::runtime_error("merge: '" + path + "' does not start with an experiments header (id,...)");
+    if (first_header.empty()) first_header = line;
+    else if (line != first_header)
+      throw std::runtime_error("merge: '" + path + "' has other columns than '" + inputs.front() +
+                               "' (shards of different versions?)");
     while (std::getline(in, line)) {
       if (line.empty()) continue;
       const int id = std::stoi(line.substr(0, line.find(',')));
@@ -259,9 +274,20 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
         throw std::runtime_error("merge: case " + std::to_string(id) + " appears twice (overlapping shards?)");
     }
   }
+  const std::vector<std::string> names = split(first_header);
+  auto column = [&](const std::string& name) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end()) throw std::runtime_error("merge: no column '" + name + "' in the header");
+    return static_cast<std::size_t>(it - names.begin());
+  };
+  const std::size_t c_experiment = column("experiment"), c_robot = column("robot"), c_gait = column("gait"),
+                    c_speed = column("speed"), c_param = column("param"), c_fell = column("fell"),
+                    c_cost = column("mean_mpc_cost"), c_distance = column("distance"),
+                    c_yaw_rate = column("mean_yaw_rate"), c_period = column("period_s"),
+                    c_lifts = column("lift_offs");
   std::ofstream out(out_path);
   if (!out) throw std::runtime_error("merge: cannot write '" + out_path + "'");
-  out << header << "\n";
+  out << first_header << "\n";
   for (const auto& [id, line] : rows) out << line << "\n";
   const int expected = rows.rbegin()->first + 1;
   if (static_cast<int>(rows.size()) != expected)
@@ -277,22 +303,21 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
   };
   std::map<std::string, Group> groups;
   for (const auto& [id, line] : rows) {
-    std::vector<std::string> f;
-    std::stringstream ss(line);
-    std::string x;
-    while (std::getline(ss, x, ',')) f.push_back(x);
-    if (f.size() < 18) throw std::runtime_error("merge: case " + std::to_string(id) + " has too few columns");
-    auto& g = groups[f[1] + " " + f[2] + " " + f[3] + " " + f[4] + " m/s " + f[5]];
+    const std::vector<std::string> f = split(line);
+    if (f.size() != names.size())
+      throw std::runtime_error("merge: case " + std::to_string(id) + " has " + std::to_string(f.size()) +
+                               " columns, the header " + std::to_string(names.size()));
+    auto& g = groups[f[c_experiment] + " " + f[c_robot] + " " + f[c_gait] + " " + f[c_speed] + " m/s " + f[c_param]];
     g.runs += 1;
-    const bool fell = f[7] == "1";
+    const bool fell = f[c_fell] == "1";
     g.falls += fell ? 1 : 0;
     if (!fell) {
-      g.cost += std::stod(f[8]);
-      g.drift += std::stod(f[11]);
-      g.yaw_rate += std::stod(f[12]);
+      g.cost += std::stod(f[c_cost]);
+      g.drift += std::stod(f[c_distance]);
+      g.yaw_rate += std::stod(f[c_yaw_rate]);
     }
-    if (g.periods.size() < 60) g.periods += (g.periods.empty() ? "" : " ") + f[13];
-    if (g.lifts.size() < 60) g.lifts += (g.lifts.empty() ? "" : " ") + f[14];
+    if (g.periods.size() < 60) g.periods += (g.periods.empty() ? "" : " ") + f[c_period];
+    if (g.lifts.size() < 60) g.lifts += (g.lifts.empty() ? "" : " ") + f[c_lifts];
   }
   std::cout << "group | runs | falls (95 % CI of the fraction) | mean cost | mean drift m | mean yaw rate | period s | lift-offs\n";
   for (const auto& [name, g] : groups) {

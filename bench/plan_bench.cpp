@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include <mcts/rng.hpp>
@@ -49,6 +50,9 @@ int main(int argc, char** argv) {
       ("expansion-limits", po::value<std::string>()->default_value(""),
        "also plan each case with the search cut at these iteration counts, e.g. 3,4,5,6 (the paper's last figure)")
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5 (no cost scaling), answer = tree path")
+      ("mpc-solver", po::value<std::string>()->default_value("active_set"),
+       "the rollouts' MPC solver: active_set (the exact QP) or ceres; with ceres each case is also planned on the "
+       "QP and the last line gives the cost and time ratios")
       ("miqp", po::bool_switch(),
        "also solve each case as the paper's MIQP with Bonmin; every method then solves the paper's problem (no reach "
        "or support rule, the mode-independent linearisation)")
@@ -72,6 +76,11 @@ int main(int argc, char** argv) {
                        .stop_at_full_depth = true,
                        .stable_iterations = vm["stable"].as<std::uint64_t>()};
     if (vm["paper"].as<bool>()) settings.use_paper_search();
+    const std::string solver = vm["mpc-solver"].as<std::string>();
+    if (solver == "ceres") settings.mpc_solver = CeresSettings{};
+    else if (solver != "active_set")
+      throw std::invalid_argument("--mpc-solver: unknown MPC solver '" + solver + "' (known: active_set, ceres)");
+    const bool compare_qp = solver == "ceres";
     const bool exact = settings.horizon <= vm["exact-max-horizon"].as<int>();
     const bool miqp = vm["miqp"].as<bool>();
 #ifndef MCTS_GAIT_HAVE_BONMIN
@@ -93,6 +102,11 @@ int main(int argc, char** argv) {
     }
     settings.reuse_tree = false;  // every case is its own situation
     GaitPlanner planner(robot, settings);
+    PlannerSettings qp_settings = settings;
+    qp_settings.mpc_solver = ActiveSetSettings{};
+    std::optional<GaitPlanner> qp_planner;
+    if (compare_qp) qp_planner.emplace(robot, qp_settings);
+    std::vector<double> qp_cost_ratio, qp_time_ratio;
     std::ofstream csv(vm["csv"].as<std::string>());
     csv.precision(17);  // costs to the last digit (behaviour checks compare them)
     if (!csv) throw std::runtime_error("cannot write --csv '" + vm["csv"].as<std::string>() + "'");
@@ -123,6 +137,7 @@ int main(int argc, char** argv) {
     }
     std::vector<std::vector<double>> limited_ratio(limits.size()), limited_ms(limits.size());
     csv << "case,speed,push_x,push_y,mcts_cost,exact_cost,ratio,plan_ms,mpc_solves,cache_hits,iterations,exact_ms,sequences";
+    if (compare_qp) csv << ",qp_cost,qp_ms";
     if (miqp) csv << ",miqp_status,miqp_objective,miqp_cost,miqp_ms,miqp_sequence,exact_sequence";
     for (auto l : limits) csv << ",cost_cut" << l << ",ms_cut" << l;
     csv << "\n";
@@ -164,6 +179,17 @@ int main(int argc, char** argv) {
           << best << ',' << (exact ? plan.cost / best : std::nan("")) << ',' << plan_ms.back() << ','
           << plan.stats.mpc_solves << ',' << plan.stats.cache_hits << ',' << plan.stats.iterations << ',' << ems << ','
           << sequences;
+      if (compare_qp) {
+        // The same case planned on the QP; both plans costed by the QP's MPC
+        // (the exact optimum of each sequence), so that the ratio compares
+        // the sequences, not the solvers' tolerances.
+        const auto q = qp_planner->plan(x, SwingClock::standing(robot.leg_count()), cmd);
+        const double ceres_plan_on_qp = qp_planner->evaluate(plan.schedule.modes);
+        const double q_ms = q.stats.time.count() * 1e-6;
+        qp_cost_ratio.push_back(ceres_plan_on_qp / q.cost);
+        qp_time_ratio.push_back(plan_ms.back() / q_ms);
+        csv << ',' << q.cost << ',' << q_ms;
+      }
 #ifdef MCTS_GAIT_HAVE_BONMIN
       if (miqp) {
         const auto m = bench::solve_miqp(robot, settings, x, SwingClock::standing(robot.leg_count()), cmd,
@@ -213,6 +239,12 @@ int main(int argc, char** argv) {
                                 std::to_string(miqp_compared)
                           : std::string())
                 << "\n";
+    if (compare_qp) {
+      double mean_cost = 0;
+      for (double r : qp_cost_ratio) mean_cost += r / static_cast<double>(qp_cost_ratio.size());
+      std::cout << "ceres/qp: plan cost (both plans costed by the QP's MPC) mean " << mean_cost
+                << "  plan time median " << median(qp_time_ratio) << "x\n";
+    }
     std::ostringstream bonmin_ratio;
     if (miqp) bonmin_ratio << median(miqp_ms) / median(plan_ms);
     else bonmin_ratio << "n/a";

@@ -1,0 +1,113 @@
+#include "sim/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <numbers>
+#include <sstream>
+
+namespace sim {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+MetricsRecorder::MetricsRecorder(const legged::RobotModel& robot, const legged::VelocityCommand& command, double settle,
+                                 const legged::Measurement& first)
+    : nominal_height_(robot.nominal_height),
+      command_(command),
+      settle_(settle),
+      legs_(robot.leg_count()),
+      start_(first.body.position),
+      settle_position_(first.body.position),
+      previous_(legged::ContactMode::all_stance(robot.leg_count())) {
+  settle_yaw_ = yaw_unwrapped_ = last_yaw_ = legged::yaw_of(first.body.rotation);
+}
+
+void MetricsRecorder::observe(const legged::Measurement& m, const legged::ControllerStatus& st) {
+  RunResult& r = r_;
+  if (st.planned) {
+    r.plan_times.push_back(st.plan_time);
+    r.plan_solves.push_back(static_cast<double>(st.plan_stats.mpc_solves));
+  }
+  if (st.solved) {
+    r.mpc_times.push_back(st.mpc_time);
+    r.modes.push_back(st.mode);
+  }
+  if (!st.event.empty()) {
+    ++r.events;
+    if (r.event_log.size() < 100) {
+      std::ostringstream e;
+      e << std::fixed << std::setprecision(3) << m.time << ": " << st.event;
+      r.event_log.push_back(e.str());
+    }
+  }
+  for (int i = 0; i < legs_; ++i)
+    if (previous_.stance(i) && !st.mode.stance(i)) ++r.lift_offs[static_cast<std::size_t>(i)];
+  previous_ = st.mode;
+  const double yaw = legged::yaw_of(m.body.rotation);
+  yaw_unwrapped_ += std::remainder(yaw - last_yaw_, 2 * std::numbers::pi);
+  last_yaw_ = yaw;
+  if (!settled_ && m.time >= settle_) {
+    settled_ = true;
+    settle_position_ = m.body.position;
+    settle_yaw_ = yaw_unwrapped_;
+    settle_time_ = m.time;
+  }
+  if (settled_) {
+    r.height_error_max = std::max(r.height_error_max, std::abs(m.body.position.z() - nominal_height_));
+    if (st.solved && st.mpc_status != legged::MpcStatus::invalid_input) {
+      cost_sum_ += st.mpc_cost;
+      ++cost_count_;
+    }
+  }
+}
+
+void MetricsRecorder::finish(const legged::Measurement& last, double sim_time, const legged::ControllerStatus& st,
+                             RunResult& out) {
+  RunResult& r = r_;
+  r.sim_time = sim_time;
+  r.distance = (last.body.position - start_).head<2>().norm();
+  if (settled_ && r.sim_time > settle_time_ + 1e-6) {
+    const double span = r.sim_time - settle_time_;
+    const legged::Vec3 v = (last.body.position - settle_position_) / span;
+    // Heading frame: the average heading over the window (the command's frame).
+    const double heading = 0.5 * (settle_yaw_ + yaw_unwrapped_);
+    const double c = std::cos(heading), s = std::sin(heading);
+    const double v_fwd = c * v.x() + s * v.y(), v_lat = -s * v.x() + c * v.y();
+    r.mean_forward_speed = v_fwd;
+    r.mean_yaw_rate = (yaw_unwrapped_ - settle_yaw_) / span;
+    r.speed_error = std::hypot(v_fwd - command_.vx, v_lat - command_.vy);
+  }
+  r.mean_mpc_cost = cost_count_ > 0 ? cost_sum_ / static_cast<double>(cost_count_) : 0.0;
+  r.mpc_failures = st.mpc_failures;
+  r.plan_failures = st.plan_failures;
+  out = std::move(r);
+}
+
+int limit_cycle_period(const std::vector<legged::ContactMode>& modes, double dt, double window, double max_period) {
+  const auto w = static_cast<std::size_t>(std::llround(window / dt));
+  const auto pmax = static_cast<std::size_t>(std::llround(max_period / dt));
+  if (modes.size() < w + pmax || w == 0) return 0;
+  const std::size_t first = modes.size() - w;
+  for (std::size_t p = 1; p <= pmax; ++p) {
+    bool same = true;
+    for (std::size_t t = first; t < modes.size() && same; ++t) same = modes[t] == modes[t - p];
+    if (same) return static_cast<int>(p);
+  }
+  return 0;
+}
+
+std::string summary_line(const RunResult& r) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "distance %.2f m  speed error %.3f m/s  falls %d  plan median %.1f ms  mpc median %.2f ms  realtime %.2f",
+                r.distance, r.speed_error, r.fell ? 1 : 0, median(r.plan_times) * 1e3, median(r.mpc_times) * 1e3,
+                r.realtime);
+  return buf;
+}
+
+}  // namespace sim

@@ -1,0 +1,75 @@
+// What a closed-loop run measured (RunResult) and the recorder that takes
+// it tick by tick, apart from the loop that drives the robot and from the
+// CSV log.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "legged/control/controller.hpp"
+#include "legged/control/io.hpp"
+
+namespace sim {
+
+struct RunResult {
+  bool fell = false;
+  std::string fall_reason;
+  double sim_time = 0;             // s simulated
+  double wall_time = 0;            // s
+  double realtime = 0;             // sim_time / wall_time
+  double distance = 0;             // m, horizontal, start to end
+  // Mean velocity (displacement / time) over the settled part of the run,
+  // [measure_from, T] (default min(1 s, T/2)), in the heading frame of the command, against the
+  // command: |v_mean - v_cmd| (m/s); the mean forward speed alone.
+  double speed_error = 0;
+  double mean_forward_speed = 0;
+  double mean_yaw_rate = 0;        // rad/s over the settled part
+  double height_error_max = 0;     // m, max |trunk z - nominal| over the settled part
+  double mean_mpc_cost = 0;        // mean J~ of the MPC solves over the settled part
+  std::vector<double> plan_times;  // s, per plan
+  std::vector<double> plan_solves; // MPC solves per plan
+  std::vector<double> mpc_times;   // s, per MPC solve
+  std::array<int, legged::max_legs> lift_offs{};  // per leg, over the whole run
+  std::uint64_t mpc_failures = 0, plan_failures = 0, events = 0;
+  std::vector<std::string> event_log;  // "t: what", the first 100
+  std::vector<legged::ContactMode> modes;  // the mode executed at each MPC solve (every 0.02 s)
+};
+
+// Takes a run's figures: observe() once per tick (the measurement the
+// controller was given and its status after the tick), finish() at the end.
+class MetricsRecorder {
+ public:
+  // `settle`: the start of the window the means are taken over (s).
+  MetricsRecorder(const legged::RobotModel& robot, const legged::VelocityCommand& command, double settle,
+                  const legged::Measurement& first);
+  void observe(const legged::Measurement& m, const legged::ControllerStatus& st);
+  // The figures from the last measurement, at simulated time `sim_time`.
+  void finish(const legged::Measurement& last, double sim_time, const legged::ControllerStatus& st, RunResult& r);
+  [[nodiscard]] const RunResult& result() const noexcept { return r_; }
+
+ private:
+  double nominal_height_;
+  legged::VelocityCommand command_;
+  double settle_;
+  int legs_;
+  RunResult r_;
+  legged::Vec3 start_, settle_position_;
+  double settle_yaw_ = 0, yaw_unwrapped_ = 0, last_yaw_ = 0, settle_time_ = 0;
+  bool settled_ = false;
+  double cost_sum_ = 0;
+  long cost_count_ = 0;
+  legged::ContactMode previous_;
+};
+
+// The period of the executed contact pattern over the last `window` seconds
+// of `modes` (sampled every `dt`): the smallest P (in samples, up to
+// max_period) with modes[t] == modes[t - P] over the window, or 0 if none.
+int limit_cycle_period(const std::vector<legged::ContactMode>& modes, double dt, double window, double max_period);
+
+double median(std::vector<double> v);
+// The last line `walk` prints.
+std::string summary_line(const RunResult& r);
+
+}  // namespace sim

@@ -1,0 +1,31 @@
+// The CSV log of a closed-loop run: one row per tick, columns by name
+// (run_log_columns() lists them; tools/ reads them by name).
+#pragma once
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "legged/control/controller.hpp"
+#include "legged/control/io.hpp"
+
+namespace sim {
+
+// The columns of a log for a robot of `legs` legs, in order.
+std::vector<std::string> run_log_columns(int legs);
+
+class RunLog {
+ public:
+  // Opens `path` and writes the header; throws std::runtime_error if it cannot.
+  RunLog(const std::string& path, int legs);
+  // One row: the measurement given to the controller, its status after the
+  // tick, the command it tracks, the push on the trunk (world, N).
+  void write(const legged::Measurement& m, const legged::ControllerStatus& st, const legged::VelocityCommand& tracked,
+             const legged::Vec3& push);
+
+ private:
+  std::ofstream out_;
+  int legs_;
+};
+
+}  // namespace sim
