@@ -85,6 +85,7 @@ add_library(legged
   src/legged/gait/gait_planner.cpp
   src/legged/gait/gait_source.cpp
   src/legged/control/leg_controller.cpp
+  src/legged/control/jobs.cpp
   src/legged/control/controller.cpp)
 add_library(mcts_gait::legged ALIAS legged)
 target_include_directories(legged PUBLIC

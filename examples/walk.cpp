@@ -10,6 +10,7 @@
 #include <iostream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli.hpp"
@@ -58,6 +59,8 @@ std::string option_of(const std::string& field) {
       {"PlannerSettings::reuse_max_velocity_error", "--reuse-max-error"},
       {"ControllerSettings::touchdown_depth", "--touchdown-depth"},
       {"ReferenceSettings::raibert_gain", "--raibert-gain"},
+      {"TimingSettings::mpc_latency", "--mpc-latency"},
+      {"TimingSettings::plan_latency", "--plan-latency"},
       {"RunSettings::duration", "--duration"},
       {"RunSettings::command.vx/vy", "--vx/--vy"},
       {"RunSettings::command.yaw_rate", "--yaw-rate"},
@@ -102,6 +105,14 @@ int main(int argc, char** argv) {
       ("plan-stable", po::value<std::uint64_t>()->default_value(legged::PlannerSettings{}.budget.stable_iterations),
        "stop a plan once its recommended path has not changed for this many iterations (0: never)")
       ("plan-horizon", po::value<int>()->default_value(6), "tree steps of 0.1 s")
+      ("timing", po::value<std::string>()->default_value("lockstep"),
+       "lockstep: each computation takes effect one latency after its input, in simulated time (deterministic); "
+       "wall: the simulation on the wall clock, the MPC and the planner on their own threads; instant: computation "
+       "is free (the paper's idealisation)")
+      ("mpc-latency", po::value<double>()->default_value(-1), "ms from an MPC input to its effect (< 0: one MPC period, 20 ms)")
+      ("plan-latency", po::value<double>()->default_value(-1), "ms from a plan's input to its effect (< 0: one plan period, 100 ms)")
+      ("measured-latency", po::bool_switch(),
+       "lockstep: a result takes effect after its latency or its measured computation, whichever is longer")
       ("mpc-solver", po::value<std::string>()->default_value("active_set"),
        "the control MPC's solver: active_set (the exact QP) or ceres")
       ("plan-mpc-solver", po::value<std::string>()->default_value("active_set"),
@@ -156,6 +167,19 @@ int main(int argc, char** argv) {
     if (vm["paper"].as<bool>()) p.use_paper_search();
     c.mpc.solver = solver_named("--mpc-solver", vm["mpc-solver"].as<std::string>());
     p.mpc_solver = solver_named("--plan-mpc-solver", vm["plan-mpc-solver"].as<std::string>());
+    const std::string timing = vm["timing"].as<std::string>();
+    if (timing == "lockstep") c.timing.mode = legged::Timing::lockstep;
+    else if (timing == "instant") c.timing.mode = legged::Timing::instant;
+    else if (timing == "wall") c.timing.mode = legged::Timing::threaded;
+    else throw std::invalid_argument("--timing: '" + timing + "' is not lockstep, wall or instant");
+    if (c.timing.mode == legged::Timing::threaded && std::thread::hardware_concurrency() >= 2) {
+      run.loop_cpu = 0;  // the simulator and the torque tick on one core, the MPC and the planner on the other
+      c.timing.worker_cpu = 1;
+    }
+    const double mpc_latency = vm["mpc-latency"].as<double>(), plan_latency = vm["plan-latency"].as<double>();
+    c.timing.mpc_latency = mpc_latency < 0 ? -1 : mpc_latency * 1e-3;
+    c.timing.plan_latency = plan_latency < 0 ? -1 : plan_latency * 1e-3;
+    c.timing.measured = vm["measured-latency"].as<bool>();
     c.touchdown_depth = vm["touchdown-depth"].as<double>();
     c.reference.raibert_gain = vm["raibert-gain"].as<double>();
     run.command = {vm["vx"].as<double>(), vm["vy"].as<double>(), vm["yaw-rate"].as<double>()};
@@ -198,7 +222,8 @@ int main(int argc, char** argv) {
     }
     if (!vm["quiet"].as<bool>()) run.progress = &std::cout;
     std::cout << "walk: " << robot.name << " (" << robot.leg_count() << " legs), gait " << run.gait.name
-              << " (MPC " << legged::solver_name(run.controller.mpc.solver) << ", rollouts "
+              << " (timing " << vm["timing"].as<std::string>() << ", MPC " << legged::solver_name(run.controller.mpc.solver)
+              << ", rollouts "
               << legged::solver_name(run.gait.planner.mpc_solver) << "), command vx " << run.command.vx << " vy " << run.command.vy << " yaw rate " << run.command.yaw_rate
               << ", " << run.duration << " s\n"
               << std::flush;

@@ -28,8 +28,9 @@ MetricsRecorder::MetricsRecorder(const legged::RobotModel& robot, const legged::
   settle_yaw_ = yaw_unwrapped_ = last_yaw_ = legged::yaw_of(first.body.rotation);
 }
 
-void MetricsRecorder::observe(const legged::Measurement& m, const legged::ControllerStatus& st) {
+void MetricsRecorder::observe(const legged::Measurement& m, const legged::ControllerStatus& st, double tick) {
   RunResult& r = r_;
+  r.tick_times.push_back(tick);
   if (st.planned) {
     r.plan_times.push_back(st.plan_time);
     r.plan_solves.push_back(static_cast<double>(st.plan_stats.mpc_solves));
@@ -86,7 +87,19 @@ void MetricsRecorder::finish(const legged::Measurement& last, double sim_time, c
   r.mean_mpc_cost = cost_count_ > 0 ? cost_sum_ / static_cast<double>(cost_count_) : 0.0;
   r.mpc_failures = st.mpc_failures;
   r.plan_failures = st.plan_failures;
+  r.late_plans = st.late_plans;
+  r.late_mpc = st.late_mpc;
+  r.skipped_plans = st.skipped_plans;
+  r.skipped_mpc = st.skipped_mpc;
   out = std::move(r);
+}
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const auto k = static_cast<std::size_t>(std::clamp(std::ceil(q * static_cast<double>(v.size())) - 1, 0.0,
+                                                     static_cast<double>(v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
 }
 
 int limit_cycle_period(const std::vector<legged::ContactMode>& modes, double dt, double window, double max_period) {
@@ -103,10 +116,18 @@ int limit_cycle_period(const std::vector<legged::ContactMode>& modes, double dt,
 }
 
 std::string summary_line(const RunResult& r) {
-  char buf[256];
-  std::snprintf(buf, sizeof buf, "distance %.2f m  speed error %.3f m/s  falls %d  plan median %.1f ms  mpc median %.2f ms  realtime %.2f",
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "distance %.2f m  speed error %.3f m/s  falls %d  plan median %.1f ms  mpc median %.2f ms  realtime %.2f"
+                "  |  tick p50/p99/max %.0f/%.0f/%.0f us  plan p50/p99/max %.1f/%.1f/%.1f ms"
+                "  mpc p50/p99/max %.2f/%.2f/%.2f ms  late plans %llu/%zu  late mpc %llu/%zu",
                 r.distance, r.speed_error, r.fell ? 1 : 0, median(r.plan_times) * 1e3, median(r.mpc_times) * 1e3,
-                r.realtime);
+                r.realtime, quantile(r.tick_times, 0.5) * 1e6, quantile(r.tick_times, 0.99) * 1e6,
+                quantile(r.tick_times, 1.0) * 1e6, quantile(r.plan_times, 0.5) * 1e3,
+                quantile(r.plan_times, 0.99) * 1e3, quantile(r.plan_times, 1.0) * 1e3, quantile(r.mpc_times, 0.5) * 1e3,
+                quantile(r.mpc_times, 0.99) * 1e3, quantile(r.mpc_times, 1.0) * 1e3,
+                static_cast<unsigned long long>(r.late_plans), r.plan_times.size(),
+                static_cast<unsigned long long>(r.late_mpc), r.mpc_times.size());
   return buf;
 }
 

@@ -28,9 +28,14 @@ struct RunResult {
   double mean_yaw_rate = 0;        // rad/s over the settled part
   double height_error_max = 0;     // m, max |trunk z - nominal| over the settled part
   double mean_mpc_cost = 0;        // mean J~ of the MPC solves over the settled part
-  std::vector<double> plan_times;  // s, per plan
+  std::vector<double> plan_times;  // s, per plan: its computation (wall)
   std::vector<double> plan_solves; // MPC solves per plan
-  std::vector<double> mpc_times;   // s, per MPC solve
+  std::vector<double> mpc_times;   // s, per MPC solve: its computation (wall)
+  std::vector<double> tick_times;  // s, per tick: the wall time of Controller::update (what the robot waits for)
+  // Results taken up after the instant they were computed for, of all
+  // taken up; job starts skipped (the job still busy); wall-clock ticks
+  // that began more than one tick late (Timing::threaded only).
+  std::uint64_t late_plans = 0, late_mpc = 0, skipped_plans = 0, skipped_mpc = 0, overruns = 0;
   std::array<int, legged::max_legs> lift_offs{};  // per leg, over the whole run
   std::uint64_t mpc_failures = 0, plan_failures = 0, events = 0;
   std::vector<std::string> event_log;  // "t: what", the first 100
@@ -44,7 +49,8 @@ class MetricsRecorder {
   // `settle`: the start of the window the means are taken over (s).
   MetricsRecorder(const legged::RobotModel& robot, const legged::VelocityCommand& command, double settle,
                   const legged::Measurement& first);
-  void observe(const legged::Measurement& m, const legged::ControllerStatus& st);
+  // `tick`: the wall time update() took (s).
+  void observe(const legged::Measurement& m, const legged::ControllerStatus& st, double tick);
   // The figures from the last measurement, at simulated time `sim_time`.
   void finish(const legged::Measurement& last, double sim_time, const legged::ControllerStatus& st, RunResult& r);
   [[nodiscard]] const RunResult& result() const noexcept { return r_; }
@@ -69,6 +75,8 @@ class MetricsRecorder {
 int limit_cycle_period(const std::vector<legged::ContactMode>& modes, double dt, double window, double max_period);
 
 double median(std::vector<double> v);
+// The q-quantile (0..1) of v, nearest rank; 0 for none.
+double quantile(std::vector<double> v, double q);
 // The last line `walk` prints.
 std::string summary_line(const RunResult& r);
 

@@ -10,6 +10,12 @@
 #include <optional>
 #include <ostream>
 #include <sstream>
+#include <thread>
+
+#ifdef __linux__
+#include <pthread.h>
+#include <sched.h>
+#endif
 
 namespace sim {
 
@@ -50,6 +56,18 @@ void RunSettings::validate() const {
 }
 
 namespace {
+void pin_this_thread(int cpu) {
+#ifdef __linux__
+  if (cpu < 0 || cpu >= CPU_SETSIZE) return;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+#else
+  (void)cpu;
+#endif
+}
+
 void print_progress(std::ostream& out, double t, const legged::Measurement& m, const legged::ControllerStatus& st,
                     std::uint64_t fallbacks, double wall) {
   // Formatted apart: the caller's stream keeps its own precision.
@@ -81,12 +99,29 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   bool fell = false;
   std::string fall_reason;
   double next_progress = settings.progress_every;
+  // Threaded: the simulation keeps to the wall clock, tick k at wall0 + k dt.
+  const bool wall = settings.controller.timing.mode == legged::Timing::threaded;
+  if (wall) pin_this_thread(settings.loop_cpu);
+  const auto tick_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(settings.sim.dt));
+  std::uint64_t overruns = 0;
   for (long k = 0; k < steps; ++k) {
+    if (wall) {
+      const auto due = wall0 + k * tick_period;
+      auto now = std::chrono::steady_clock::now();
+      if (now > due + tick_period) ++overruns;
+      // Sleep most of the way, spin the last 200 us (the scheduler's wake-up is coarser than that).
+      if (due - now > std::chrono::microseconds(300)) std::this_thread::sleep_until(due - std::chrono::microseconds(200));
+      while (std::chrono::steady_clock::now() < due) {
+      }
+    }
     m = sim.measure();
+    const auto tick0 = std::chrono::steady_clock::now();
     controller.update(m, tau);
+    const double tick = std::chrono::duration<double>(std::chrono::steady_clock::now() - tick0).count();
     const auto& st = controller.status();
-    metrics.observe(m, st);
-    if (log) log->write(m, st, controller.tracked_command(), sim.push_force());
+    metrics.observe(m, st, tick);
+    if (log) log->write(m, st, controller.tracked_command(), sim.push_force(), tick);
     sim.set_torques(tau);
     sim.step();
     if (sim.fallen() && !fell) {
@@ -104,6 +139,7 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   metrics.finish(sim.measure(), sim.time(), controller.status(), r);
   r.fell = fell;
   r.fall_reason = fall_reason;
+  r.overruns = overruns;
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.realtime = r.sim_time / std::max(r.wall_time, 1e-9);
   return r;

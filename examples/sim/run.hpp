@@ -37,7 +37,15 @@ std::unique_ptr<legged::GaitSource> make_gait_source(const legged::RobotModel& r
                                                      const legged::ControllerSettings& controller);
 
 struct RunSettings {
-  legged::ControllerSettings controller;
+  // Lockstep by default: each computation takes effect one period after its
+  // input, in simulated time, whatever this machine's speed (deterministic).
+  // Timing::threaded runs the simulation on the wall clock with the jobs on
+  // their own threads (walk --timing wall); instant, computation for free.
+  legged::ControllerSettings controller = [] {
+    legged::ControllerSettings c;
+    c.timing.mode = legged::Timing::lockstep;
+    return c;
+  }();
   GaitChoice gait;
   SimSettings sim;
   legged::VelocityCommand command;
@@ -47,6 +55,9 @@ struct RunSettings {
   std::ostream* progress = nullptr;  // a line per `progress_every` s of simulated time, if set
   double progress_every = 1.0;
   bool stop_on_fall = true;        // end the run at the first fall
+  // Timing::threaded: the CPU the loop (simulator and torque tick) is pinned
+  // to (-1: none); controller.timing.worker_cpu pins the jobs.
+  int loop_cpu = -1;
   // Start of the window the means are taken over (s); negative: min(1 s, T/2).
   double measure_from = -1;
 

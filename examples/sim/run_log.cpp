@@ -23,7 +23,9 @@ std::vector<std::string> run_log_columns(int legs) {
   per_leg("touch", {""});
   per_leg("f", {"x", "y", "z"});
   per_leg("p", {"x", "y", "z"});
-  for (const char* s : {"mpc_cost", "mpc_ms", "plan_ms", "plan_solves", "push_x", "push_y", "event"}) c.emplace_back(s);
+  for (const char* s : {"mpc_cost", "mpc_ms", "plan_ms", "plan_solves", "push_x", "push_y", "event", "tick_us",
+                        "mpc_from", "mpc_effect", "plan_from", "plan_effect"})
+    c.emplace_back(s);
   return c;
 }
 
@@ -35,7 +37,7 @@ RunLog::RunLog(const std::string& path, int legs) : out_(path), legs_(legs) {
 }
 
 void RunLog::write(const legged::Measurement& m, const legged::ControllerStatus& st,
-                   const legged::VelocityCommand& c, const legged::Vec3& push) {
+                   const legged::VelocityCommand& c, const legged::Vec3& push, double tick) {
   const int n = legs_;
   const legged::Vec3 rpy = roll_pitch_yaw(m.body.rotation);
   out_ << m.time << ',' << m.body.position.x() << ',' << m.body.position.y() << ',' << m.body.position.z() << ','
@@ -55,6 +57,13 @@ void RunLog::write(const legged::Measurement& m, const legged::ControllerStatus&
     std::replace(e.begin(), e.end(), '\n', ' ');
     out_ << '"' << e << '"';
   }
+  // When the results taken up this tick were computed from and for.
+  out_ << ',' << tick * 1e6 << ',';
+  if (st.solved) out_ << st.mpc_timing.input << ',' << st.mpc_timing.effect;
+  else out_ << ',';
+  out_ << ',';
+  if (st.planned) out_ << st.plan_timing.input << ',' << st.plan_timing.effect;
+  else out_ << ',';
   out_ << '\n';
 }
 

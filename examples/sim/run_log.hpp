@@ -19,9 +19,10 @@ class RunLog {
   // Opens `path` and writes the header; throws std::runtime_error if it cannot.
   RunLog(const std::string& path, int legs);
   // One row: the measurement given to the controller, its status after the
-  // tick, the command it tracks, the push on the trunk (world, N).
+  // tick, the command it tracks, the push on the trunk (world, N), the wall
+  // time the tick took (s).
   void write(const legged::Measurement& m, const legged::ControllerStatus& st, const legged::VelocityCommand& tracked,
-             const legged::Vec3& push);
+             const legged::Vec3& push, double tick);
 
  private:
   std::ofstream out_;

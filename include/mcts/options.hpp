@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,9 @@ struct Budget {
   bool stop_at_full_depth = false;
   std::uint64_t stable_iterations = 0;    // stop when the recommended path is unchanged this many iterations
   std::chrono::nanoseconds time_limit{0}; // wall-clock deadline, anytime: overshoots by at most one iteration
+  // Asked before every iteration: a stop requested (another thread shutting
+  // the search's owner down) ends the run at once (StopReason::cancelled).
+  std::stop_token cancel{};
 };
 
 enum class StopReason {
@@ -65,6 +69,7 @@ enum class StopReason {
   converged,       // recommended path unchanged for Budget::stable_iterations
   node_limit,      // Options::max_nodes reached
   root_terminal,   // the root state has no feasible action
+  cancelled,       // Budget::cancel asked for a stop
 };
 
 inline const char* to_string(StopReason r) {
@@ -77,6 +82,7 @@ inline const char* to_string(StopReason r) {
     case StopReason::converged: return "converged";
     case StopReason::node_limit: return "node_limit";
     case StopReason::root_terminal: return "root_terminal";
+    case StopReason::cancelled: return "cancelled";
   }
   return "unknown";
 }

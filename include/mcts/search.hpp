@@ -78,7 +78,8 @@ class Search {
     try {
       for (;;) {
         StopReason why = StopReason::not_run;
-        if (budget.max_iterations && result.iterations >= budget.max_iterations) why = StopReason::iterations;
+        if (budget.cancel.stop_requested()) why = StopReason::cancelled;
+        else if (budget.max_iterations && result.iterations >= budget.max_iterations) why = StopReason::iterations;
         else if (budget.max_evaluations && result.evaluations >= budget.max_evaluations) why = StopReason::evaluations;
         else if (has_deadline && result.iterations > 0 && clock::now() >= deadline) why = StopReason::time_limit;
         if (why != StopReason::not_run) {

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <new>
 #include <string>
+#include <thread>
 
 #include "legged/control/controller.hpp"
 
@@ -43,46 +44,67 @@ namespace {
 
 using namespace legged;
 
-TEST(ControllerAllocation, WarmTicksAllocateNothing) {
+// Each timing mode's jobs: inline (instant, lockstep: the same jobs, in
+// the tick) and on their own threads (threaded: the counter is global, so
+// the workers' allocations count too; ticks paced at 1 kHz of wall time so
+// that the workers keep up).
+void warm_ticks_allocate_nothing(Timing timing, const char* gait) {
   const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini");
-  for (const char* gait : {"trot", "stand", "mcts"}) {
-    ControllerSettings s;
-    // MCTS: the planner at a cut budget (the suite must stay fast); the
-    // search, its cache and the MPC rollouts are the same code at any budget.
-    PlannerSettings p;
-    p.budget.max_iterations = 10;
-    p.search.rollouts_per_node = 3;
-    const bool mcts = std::string(gait) == "mcts";
-    Controller c(robot, s,
-                 mcts ? std::unique_ptr<GaitSource>(std::make_unique<MctsGaitSource>(robot, p))
-                      : fixed_gait_source(FixedGait::named(gait, robot), s));
-    c.set_command({0.5, 0.0, 0.0});
-    Measurement m;
-    m.body = standing_state(robot);
-    JointTorques tau{};
-    // Warm: a full gait period and more (every leg has lifted and landed),
-    // with the state drifting a little as in a real loop.
-    auto tick = [&](int k) {
-      m.time = 0.001 * k;
-      m.body.position.x() = 0.5 * m.time;
-      m.body.velocity.x() = 0.5;
-      for (int i = 0; i < 4; ++i) m.q[static_cast<std::size_t>(i)] = Vec3(0.0, 0.7, -1.4 + 0.001 * (k % 7));
-      c.update(m, tau);
-    };
-    int k = 0;
-    for (; k < 1200; ++k) tick(k);
-    allocations = 0;
-    counting = true;
-    for (; k < 2200; ++k) tick(k);  // 1 s: 1000 torque ticks, 50 MPC solves
-    counting = false;
-    EXPECT_EQ(allocations.load(), 0u) << gait << " plans " << c.status().plans;
-    EXPECT_GT(c.status().mpc_solves, 100u);
-    if (mcts) {
-      EXPECT_EQ(c.status().plans, 22u);  // 10 of them while counting
-      EXPECT_EQ(c.status().plan_failures, 0u);
-    }
-    EXPECT_EQ(c.status().mpc_failures, 0u);
+  ControllerSettings s;
+  s.timing.mode = timing;
+  // MCTS: the planner at a cut budget (the suite must stay fast); the
+  // search, its cache and the MPC rollouts are the same code at any budget.
+  PlannerSettings p;
+  p.budget.max_iterations = 10;
+  p.search.rollouts_per_node = 3;
+  const bool mcts = std::string(gait) == "mcts";
+  Controller c(robot, s,
+               mcts ? std::unique_ptr<GaitSource>(std::make_unique<MctsGaitSource>(robot, p))
+                    : fixed_gait_source(FixedGait::named(gait, robot), s));
+  c.set_command({0.5, 0.0, 0.0});
+  Measurement m;
+  m.body = standing_state(robot);
+  const Feet feet = m.body.feet;
+  JointTorques tau{};
+  const auto start = std::chrono::steady_clock::now();
+  // Warm: a full gait period and more (every leg has lifted and landed),
+  // with the state drifting a little as in a real loop (the feet move with
+  // the body: the geometry stays one the planner can plan for).
+  auto tick = [&](int k) {
+    if (timing == Timing::threaded) std::this_thread::sleep_until(start + std::chrono::milliseconds(k));
+    m.time = 0.001 * k;
+    m.body.position.x() = 0.5 * m.time;
+    m.body.feet = feet;
+    m.body.feet.row(0).array() += 0.5 * m.time;
+    m.body.velocity.x() = 0.5;
+    for (int i = 0; i < 4; ++i) m.q[static_cast<std::size_t>(i)] = Vec3(0.0, 0.7, -1.4 + 0.001 * (k % 7));
+    c.update(m, tau);
+  };
+  int k = 0;
+  for (; k < 1200; ++k) tick(k);
+  allocations = 0;
+  counting = true;
+  for (; k < 2200; ++k) tick(k);  // 1 s: 1000 torque ticks, 50 MPC solves
+  counting = false;
+  EXPECT_EQ(allocations.load(), 0u) << to_string(timing) << " " << gait << " plans " << c.status().plans;
+  EXPECT_GT(c.status().mpc_solves, 80u) << to_string(timing) << " " << gait;
+  EXPECT_EQ(c.status().mpc_failures, 0u) << to_string(timing) << " " << gait;
+  if (mcts && timing != Timing::threaded) {
+    EXPECT_EQ(c.status().plans, timing == Timing::instant ? 22u : 21u);  // 10 of them while counting
+    EXPECT_EQ(c.status().plan_failures, 0u);
   }
+}
+
+TEST(ControllerAllocation, WarmTicksAllocateNothing) {
+  for (Timing timing : {Timing::instant, Timing::lockstep})
+    for (const char* gait : {"trot", "stand", "mcts"}) warm_ticks_allocate_nothing(timing, gait);
+#ifndef COUNTS_MALLOC
+  GTEST_SKIP() << "malloc is the sanitizer's here: only operator new was counted";
+#endif
+}
+
+TEST(ControllerAllocation, WarmThreadedJobsAllocateNothing) {
+  for (const char* gait : {"trot", "mcts"}) warm_ticks_allocate_nothing(Timing::threaded, gait);
 #ifndef COUNTS_MALLOC
   GTEST_SKIP() << "malloc is the sanitizer's here: only operator new was counted";
 #endif

@@ -47,8 +47,10 @@ TEST(ClosedLoop, TrotsAtHalfAMeterPerSecond) {
   // A trot lifts every leg about once per period (0.5 s): 6 in 3 s.
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(r.lift_offs[static_cast<std::size_t>(i)], 6, 1) << "leg " << i;
   // ... and the limit-cycle detector finds that period in what it executed.
-  ASSERT_EQ(r.modes.size(), 150u);  // a mode per MPC solve, 50 Hz
-  EXPECT_EQ(sim::limit_cycle_period(r.modes, 0.02, 1.0, 2.0), 25);  // 25 x 0.02 s
+  // A mode per MPC solution taken up, 50 Hz; lockstep: the first takes
+  // effect 20 ms in, the last (from 2.98 s) after the run.
+  ASSERT_EQ(r.modes.size(), 149u);
+  EXPECT_EQ(sim::limit_cycle_period(r.modes, 0.02, 1.0, 1.5), 25);  // 25 x 0.02 s
   // A pattern that never repeats within the lag has no period.
   std::vector<legged::ContactMode> noise;
   mcts::Rng rng(5);
@@ -60,7 +62,7 @@ TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecond) {
   const auto robot = load("quadruped.ini");
   const auto r = sim::run(robot, mcts_run(1.0, 2.0));
   ASSERT_FALSE(r.fell) << r.fall_reason;
-  EXPECT_EQ(r.plan_times.size(), 20u);  // 10 Hz
+  EXPECT_EQ(r.plan_times.size(), 19u);  // 10 Hz; lockstep: the plan from 1.9 s takes effect after the run
   EXPECT_GT(r.distance, 0.8);
   // It steps: every leg lifts at least twice.
   for (int i = 0; i < 4; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 2) << "leg " << i;
@@ -164,7 +166,7 @@ TEST(ClosedLoop, WalksOnTheCeresBackend) {
   const auto r = sim::run(robot, run);
   ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_EQ(r.mpc_failures, 0u);
-  EXPECT_EQ(r.plan_times.size(), 30u);
+  EXPECT_EQ(r.plan_times.size(), 29u);  // lockstep: the last plan takes effect after the run
   EXPECT_NEAR(r.mean_forward_speed, 1.0, 0.15);
   sim::RunSettings trot = walk_run("trot", 0.5, 3.0);
   trot.controller.mpc.solver = legged::CeresSettings{};
@@ -211,6 +213,7 @@ TEST(ClosedLoop, BadControllerSettingsNameTheSetting) {
 TEST(ClosedLoop, ANanMeasurementGivesZeroTorquesAndSaysSo) {
   const auto robot = load("quadruped.ini");
   legged::ControllerSettings s;
+  s.timing.mode = legged::Timing::instant;
   legged::Controller c(robot, s, legged::fixed_gait_source(legged::FixedGait::named("stand", robot), s));
   legged::Measurement m;
   m.body = legged::standing_state(robot);
@@ -228,6 +231,7 @@ TEST(ClosedLoop, ANanMeasurementGivesZeroTorquesAndSaysSo) {
 TEST(ClosedLoop, FailedMpcSolvesFallBackToTheLastGoodSolutionThenSafeStance) {
   const auto robot = load("quadruped.ini");
   legged::ControllerSettings s;
+  s.timing.mode = legged::Timing::instant;  // each tick's solve taken up at once: the fallback's logic, tick by tick
   s.max_mpc_failures = 3;
   legged::Controller c(robot, s, legged::fixed_gait_source(legged::FixedGait::named("trot", robot), s));
   legged::Measurement m;
@@ -261,6 +265,7 @@ TEST(ClosedLoop, FailedMpcSolvesFallBackToTheLastGoodSolutionThenSafeStance) {
 TEST(ClosedLoop, ALateTouchdownReachesDownInsteadOfPushing) {
   const auto robot = load("quadruped.ini");
   legged::ControllerSettings s;
+  s.timing.mode = legged::Timing::instant;
   const auto trot = legged::FixedGait::named("trot", robot);
   legged::Controller on_time(robot, s, legged::fixed_gait_source(trot, s)), late(robot, s, legged::fixed_gait_source(trot, s));
   legged::Measurement m;
@@ -311,6 +316,7 @@ TEST(ClosedLoop, ALateTouchdownReachesDownInsteadOfPushing) {
 TEST(ClosedLoop, ANonFiniteCommandIsRejected) {
   const auto robot = load("quadruped.ini");
   legged::ControllerSettings s;
+  s.timing.mode = legged::Timing::instant;
   legged::Controller c(robot, s, legged::fixed_gait_source(legged::FixedGait::named("stand", robot), s));
   EXPECT_THROW(c.set_command({std::nan(""), 0, 0}), std::invalid_argument);
   EXPECT_THROW(c.set_command({0, 0, INFINITY}), std::invalid_argument);

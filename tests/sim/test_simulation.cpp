@@ -115,6 +115,7 @@ TEST(Simulation, TreadmillBeltsCarryTheFeetOnThem) {
   settings.treadmills = sim::Treadmills{0.2, -0.1};
   sim::Simulation s(robot, settings);
   legged::ControllerSettings cs;
+  cs.timing.mode = legged::Timing::instant;  // the belts' physics, not the controller's latency
   legged::Controller c(robot, cs, legged::fixed_gait_source(legged::FixedGait::named("stand", robot), cs));
   legged::JointTorques tau{};
   const auto start = s.measure();
@@ -137,6 +138,7 @@ TEST(Simulation, SlipperyPatchLetsAPushedRobotSlide) {
   const auto robot = load("quadruped.ini");
   auto drift = [&](bool slippery) {
     sim::RunSettings run;
+    run.controller.timing.mode = legged::Timing::instant;  // the patch's physics, not the controller's latency
     run.gait.name = "stand";
     run.duration = 1.5;
     run.sim.pushes.push_back({0.5, 0.2, Vec3(0, 60, 0)});

@@ -2,14 +2,26 @@
 // planner at 10 Hz, a fixed gait, or the user's own: legged::GaitSource),
 // the MPC at 50 Hz on the 20 x 0.02 s grid following its contact schedule,
 // and the joint-torque law at 1 kHz (stance legs make the MPC's forces,
-// swing legs follow a quintic swing to the MPC's foothold). Failures fall
-// back: a failed MPC solve to the last good solution, then to a safe
-// stance; a failed plan to the rest of the last schedule, then to standing.
-// status().event says what happened.
+// swing legs follow a quintic swing to the MPC's foothold).
+//
+// Three jobs at three rates. update() is the torque job: bounded work, it
+// never waits. The MPC job and the plan job each read a snapshot (the
+// measurement, the time, the command, the inputs being applied), predict the
+// body to the instant their result takes effect, and compute; where they run
+// is TimingSettings::mode: inside update() with their results taking effect
+// at once (instant, the paper's idealisation) or a latency later in the
+// controller's time (lockstep: deterministic, for simulation), or on their
+// own threads (threaded: a robot). A result that comes late is used for its
+// remaining horizon, never as if on time.
+//
+// Failures fall back: a failed MPC solve to the last good solution, then to
+// a safe stance; a failed or missing plan to the rest of the last schedule,
+// then to standing. status().event says what happened.
 #pragma once
 
 #include <array>
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -26,8 +38,42 @@
 
 namespace legged {
 
+// Where the MPC and plan jobs run and when their results take effect.
+enum class Timing {
+  instant,   // inside update(), taking effect at once: computation is free (the paper's figures)
+  lockstep,  // inside update(), taking effect a latency later (controller time): deterministic
+  threaded,  // on their own threads; update() never waits for them
+};
+const char* to_string(Timing t);
+
+struct TimingSettings {
+  Timing mode = Timing::threaded;
+  // When a result takes effect after its input was taken, s; the job
+  // predicts the body to that instant (the rigid-body model, the inputs
+  // being applied) before it computes. Negative: one period of the job
+  // (the MPC's dt, the gait source's period). Not used by instant.
+  double mpc_latency = -1;
+  double plan_latency = -1;
+  // lockstep: a result takes effect at input + max(latency, the measured
+  // wall time of its computation) instead of input + latency (honest, not
+  // repeatable).
+  bool measured = false;
+  // threaded: the gait source is asked to answer this long before its
+  // result takes effect (wall clock), s.
+  double plan_margin = 0.01;
+  // threaded: the CPU the MPC and plan threads are pinned to (-1: none).
+  int worker_cpu = -1;
+  // Called at the start of every MPC and plan job, on the thread that runs
+  // it: instrumentation, and the tests' fault injection (a throw or a
+  // delay there is a throwing or slow job).
+  std::function<void()> before_mpc, before_plan;
+
+  void validate() const;  // throws SettingsError naming the field
+};
+
 struct ControllerSettings {
   MpcSettings mpc = MpcSettings::control();  // solved every mpc.dt seconds
+  TimingSettings timing;
   // The references the MPC tracks, and that the gait source is asked to
   // plan against (GaitRequest::reference): one setting for both.
   ReferenceSettings reference;
@@ -59,105 +105,67 @@ struct ControllerSettings {
 // horizon (so that every swing's touchdown is in sight).
 std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const ControllerSettings& settings);
 
+// When a job's result was computed from and when it took effect
+// (controller time, s), and how long it computed (wall clock, s).
+struct ResultTiming {
+  double input = 0;     // the snapshot's time
+  double effect = 0;    // the instant it was computed for
+  double adopted = 0;   // the tick that took it up (> effect: it came late)
+  double compute = 0;   // wall time of the computation
+};
+
 struct ControllerStatus {
   ContactMode mode;                 // the contact mode being executed
   Feet forces = Feet::Zero();       // the stance forces commanded (world, N)
   double mpc_cost = 0;              // J~ of the last MPC solve
   MpcStatus mpc_status = MpcStatus::invalid_input;
   int mpc_iterations = 0;
-  double mpc_time = 0;              // s, the last MPC solve
-  double plan_time = 0;             // s, the last plan (the gait source's answer)
+  double mpc_time = 0;              // s, the last MPC solve's computation (= mpc_timing.compute)
+  double plan_time = 0;             // s, the last plan's computation (the gait source's answer)
   double plan_cost = 0;             // what the source scored its last schedule at
   PlanStats plan_stats;             // the last plan's statistics (MPC solves, iterations, stop reason)
-  bool solved = false;              // an MPC solve happened this tick
-  bool planned = false;             // a plan happened this tick
+  ResultTiming mpc_timing, plan_timing;  // of the last MPC solution and plan taken up
+  bool solved = false;              // an MPC solution was taken up this tick
+  bool planned = false;             // a plan was taken up this tick
   bool safe_stance = false;         // in the safe-stance fallback
   std::uint64_t mpc_solves = 0, mpc_failures = 0, plans = 0, plan_failures = 0;
+  // Results taken up after the instant they were computed for, and job
+  // starts skipped because the job was still busy with the last one.
+  std::uint64_t late_mpc = 0, late_plans = 0, skipped_mpc = 0, skipped_plans = 0;
   std::string event;                // a fallback taken this tick, else empty
 };
 
 class Controller {
  public:
   // Throws SettingsError naming the setting for values it cannot use, or a
-  // gait source whose period or horizon the MPC cannot follow.
+  // gait source whose period or horizon the MPC cannot follow. With
+  // Timing::threaded the MPC and plan threads start here.
   Controller(const RobotModel& robot, ControllerSettings settings, std::unique_ptr<GaitSource> gait);
+  // Stops the threads (a plan in progress is asked to stop and is not
+  // waited for longer than its source takes to honour GaitRequest::stop).
   ~Controller();
   Controller(const Controller&) = delete;
   Controller& operator=(const Controller&) = delete;
 
   // Throws std::invalid_argument for a non-finite command.
   void set_command(const VelocityCommand& command);
-  [[nodiscard]] const VelocityCommand& command() const noexcept { return command_; }
+  [[nodiscard]] const VelocityCommand& command() const noexcept;
   // The command being tracked now (the user's, rate limited).
-  [[nodiscard]] const VelocityCommand& tracked_command() const noexcept { return tracked_; }
+  [[nodiscard]] const VelocityCommand& tracked_command() const noexcept;
 
   // One tick (call it at the torque rate, 1 kHz): the measurement in, the
-  // joint torques out. Replans and re-solves the MPC when their time has come.
+  // joint torques out. Bounded work whatever the jobs are doing.
   void update(const Measurement& m, JointTorques& torques);
 
-  [[nodiscard]] const ControllerStatus& status() const noexcept { return status_; }
-  [[nodiscard]] const RobotModel& robot() const noexcept { return robot_; }
-  [[nodiscard]] const ControllerSettings& settings() const noexcept { return settings_; }
-  [[nodiscard]] GaitSource& gait_source() noexcept { return *gait_; }
-  // The last MPC solution (its prediction), for logs and tests.
-  [[nodiscard]] const MpcSolution& mpc_solution() const noexcept { return solution_; }
+  [[nodiscard]] const ControllerStatus& status() const noexcept;
+  [[nodiscard]] const RobotModel& robot() const noexcept;
+  [[nodiscard]] const ControllerSettings& settings() const noexcept;
+  // The MPC solution being executed (its prediction), for logs and tests.
+  [[nodiscard]] const MpcSolution& mpc_solution() const noexcept;
 
  private:
-  struct Swing {
-    bool active = false;
-    double lift_off = 0;        // s
-    SwingTrajectory trajectory; // world frame, foot contact point
-    // After a swing: the foot has touched the ground since its stance began.
-    // Until it has (a late touchdown), the leg keeps reaching for the ground
-    // instead of pushing a force into the air.
-    bool landed = true;
-  };
-
-  // The steps of a tick.
-  [[nodiscard]] bool measurement_usable(const Measurement& m, JointTorques& torques);
-  void mpc_cycle(const Measurement& m, double t);
-  void advance_contact_clock();
-  void ramp_command();
-  void update_safe_stance(double t);
-  void replan_if_due(const Measurement& m, double t);
-  void start_and_end_swings(const Measurement& m, double t, const ContactMode& next);
-  void solve_mpc(const Measurement& m, double t);
-  void aim_swings(double t);
-  void torques_for(const Measurement& m, JointTorques& torques);
-
-  [[nodiscard]] ContactMode scheduled_mode(double t) const;
-  [[nodiscard]] double schedule_end() const;
-  void enter_safe_stance(double t, const std::string& why);
-
-  RobotModel robot_;
-  ControllerSettings settings_;
-  std::unique_ptr<GaitSource> gait_;
-  LegKinematics leg_;
-  VelocityCommand command_, tracked_;
-  GaitRequest request_;                  // storage reused
-  ContactSchedule answer_;               // the source's last answer (storage reused)
-  Mpc mpc_;
-  Reference reference_;
-  MpcSolution solution_, good_;          // last solve, last usable solve
-  int good_age_ = 0;                     // MPC steps since good_
-  std::vector<ContactMode> modes_;       // the MPC's contact sequence
-  bool have_solution_ = false;
-  int failures_in_a_row_ = 0;
-
-  // Timing on the controller's own clock (the measurement's time).
-  bool started_ = false;
-  double start_time_ = 0;
-  long ticks_mpc_ = 0;              // MPC solves so far (its grid index)
-  long plan_index_ = -1;            // index of the last question on the source's period
-  // The schedule being followed, from schedule_start_ on.
-  ContactSchedule schedule_;
-  double schedule_start_ = 0;
-  SwingClock clock_;                // executed contact and air times, at the last MPC cycle
-  ContactMode executing_;
-  std::array<Swing, max_legs> swing_{};
-  Feet forces_ = Feet::Zero();      // stance forces held until the next solve
-  double safe_until_ = 0;           // safe stance lasts until then (controller time)
-  ControllerStatus status_;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
 };
 
 }  // namespace legged

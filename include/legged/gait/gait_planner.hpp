@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <stop_token>
 #include <vector>
 
 #include <mcts/options.hpp>
@@ -107,6 +108,14 @@ struct Plan {
   PlanStats stats;
 };
 
+// Limits on one plan beyond PlannerSettings::budget: a wall-clock deadline
+// (the search stops there, anytime: at most one expansion late) and a stop
+// request (the plan ends at once, with the best sequence found so far).
+struct PlanLimits {
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+  std::stop_token stop;
+};
+
 class GaitPlanner {
  public:
   // Throws SettingsError for settings it cannot use.
@@ -123,7 +132,7 @@ class GaitPlanner {
   // The same into `out`, reusing its storage: once the planner's tables and
   // `out` have grown to a plan's size, a plan allocates nothing.
   void plan_into(const BodyState& state, const SwingClock& clock, const VelocityCommand& command,
-                 const ReferenceSettings& reference, Plan& out);
+                 const ReferenceSettings& reference, Plan& out, const PlanLimits& limits = {});
 
   [[nodiscard]] const PlannerSettings& settings() const noexcept;
   // The cost J of any full sequence from the last plan's state (same MPC).

@@ -3,7 +3,9 @@
 // user's own source implement it; the controller knows none of them by name.
 #pragma once
 
+#include <chrono>
 #include <memory>
+#include <stop_token>
 #include <string>
 
 #include "legged/gait/fixed_gait.hpp"
@@ -21,6 +23,11 @@ struct GaitRequest {
   SwingClock clock;            // the contact clock at `time`
   VelocityCommand command;     // the command being tracked
   ReferenceSettings reference; // the references the executing MPC tracks
+  // When the answer is needed (wall clock; max: no deadline) and a stop
+  // request (the controller shutting down): a source that computes for long
+  // must answer by the one and return promptly on the other.
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+  std::stop_token stop;
 };
 
 // What a source says of its answer (a fixed gait: only ok).

@@ -3,9 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 
+#include "jobs.hpp"
 #include "legged/model/settings_error.hpp"
+#include "worker.hpp"
 
 namespace legged {
 namespace {
@@ -23,8 +26,28 @@ std::string seconds(double s) {
 }
 }  // namespace
 
+const char* to_string(Timing t) {
+  switch (t) {
+    case Timing::instant: return "instant";
+    case Timing::lockstep: return "lockstep";
+    case Timing::threaded: return "threaded";
+  }
+  return "unknown";
+}
+
+void TimingSettings::validate() const {
+  require(std::isfinite(mpc_latency) && mpc_latency <= 10, "TimingSettings::mpc_latency",
+          "must be a finite number of seconds, at most 10 (negative: one MPC period)");
+  require(std::isfinite(plan_latency) && plan_latency <= 10, "TimingSettings::plan_latency",
+          "must be a finite number of seconds, at most 10 (negative: one period of the gait source)");
+  require(std::isfinite(plan_margin) && plan_margin >= 0 && plan_margin <= 10, "TimingSettings::plan_margin",
+          "must be a number of seconds in [0, 10]");
+  require(worker_cpu >= -1 && worker_cpu < 1024, "TimingSettings::worker_cpu", "must be -1 (none) or a CPU number");
+}
+
 void ControllerSettings::validate() const {
   mpc.validate();
+  timing.validate();
   const ReferenceSettings& r = reference;
   require(std::isfinite(r.stance_duration) && r.stance_duration >= 0 && r.stance_duration <= 10,
           "ReferenceSettings::stance_duration", "must be a number of seconds in [0, 10]");
@@ -54,256 +77,490 @@ std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const Contr
                                            static_cast<double>(settings.mpc.steps) * settings.mpc.dt + gait.period);
 }
 
-Controller::Controller(const RobotModel& robot, ControllerSettings settings, std::unique_ptr<GaitSource> gait)
-    : robot_(robot),
-      settings_((settings.validate(), std::move(settings))),
-      gait_(std::move(gait)),
-      leg_(LegKinematics::of(robot)),
-      mpc_(robot, settings_.mpc) {
-  require(gait_ != nullptr, "Controller::gait", "a gait source is needed");
-  const double dt = settings_.mpc.dt, mpc_horizon = static_cast<double>(settings_.mpc.steps) * dt;
-  require(std::isfinite(gait_->period()) && is_multiple(gait_->period(), dt), "GaitSource::period",
-          "must be a multiple of the MPC's dt (" + seconds(dt) + "), got " + seconds(gait_->period()));
-  require(gait_->horizon() + eps >= gait_->period() + mpc_horizon, "GaitSource::horizon",
-          "a schedule must cover one period of the source (" + seconds(gait_->period()) + ") plus the MPC horizon (" +
-              seconds(mpc_horizon) + "), got " + seconds(gait_->horizon()));
-  modes_.resize(static_cast<std::size_t>(settings_.mpc.steps));
-  clock_ = SwingClock::standing(robot_.leg_count());
-  executing_ = ContactMode::all_stance(robot_.leg_count());
-  status_.mode = executing_;
-}
+struct Controller::Impl {
+  struct Swing {
+    bool active = false;
+    double lift_off = 0;        // s
+    SwingTrajectory trajectory; // world frame, foot contact point
+    // After a swing: the foot has touched the ground since its stance began.
+    // Until it has (a late touchdown), the leg keeps reaching for the ground
+    // instead of pushing a force into the air.
+    bool landed = true;
+  };
+  // A job's result waiting for the instant it takes effect.
+  template <class Out>
+  struct Pending {
+    Out out;
+    bool waiting = false;  // holds a result not taken up yet
+    double take_at = 0;    // controller time it is taken up at
+  };
 
+  RobotModel robot;
+  ControllerSettings settings;
+  std::unique_ptr<GaitSource> gait;
+  LegKinematics leg;
+  double dt, mpc_latency, plan_latency;
+  VelocityCommand command, tracked;
+
+  detail::MpcJob mpc_job;
+  detail::PlanJob plan_job;
+  std::optional<detail::Worker<detail::MpcInput, detail::MpcOutput>> mpc_worker;
+  std::optional<detail::Worker<detail::PlanInput, detail::PlanOutput>> plan_worker;
+  detail::MpcInput mpc_in;
+  detail::PlanInput plan_in;
+  Pending<detail::MpcOutput> mpc_pending;
+  Pending<detail::PlanOutput> plan_pending;
+  bool mpc_running = false, plan_running = false;  // threaded: posted, output not taken yet
+
+  detail::MpcOutput active;     // the MPC solution taken up last (possibly failed)
+  MpcSolution good;             // the last usable one
+  double good_effect = 0;
+  bool have_good = false;
+  int failures_in_a_row = 0;
+
+  // Timing on the controller's own clock (the measurement's time).
+  bool started = false;
+  double start_time = 0;
+  long mpc_cycles = 0;          // MPC periods begun (its grid index)
+  long plan_index = -1;         // index of the last question on the source's period
+  // The schedule being followed, from schedule_start on.
+  ContactSchedule schedule;
+  double schedule_start = 0;
+  SwingClock clock;             // executed contact and air times, up to clock_time
+  double clock_time = 0;
+  ContactMode executing;
+  std::array<Swing, max_legs> swing{};
+  Feet forces = Feet::Zero();   // stance forces held until the next MPC step
+  double safe_until = 0;        // safe stance lasts until then (controller time)
+  ControllerStatus status;
+
+  Impl(const RobotModel& r, ControllerSettings s, std::unique_ptr<GaitSource> g)
+      : robot(r),
+        settings((s.validate(), std::move(s))),
+        gait(std::move(g)),
+        leg(LegKinematics::of(r)),
+        dt(settings.mpc.dt),
+        mpc_latency(0),
+        plan_latency(0),
+        mpc_job(robot, settings),
+        plan_job(robot, checked_source(gait.get()), settings.timing.before_plan) {
+    const double mpc_horizon = static_cast<double>(settings.mpc.steps) * dt;
+    require(std::isfinite(gait->period()) && is_multiple(gait->period(), dt), "GaitSource::period",
+            "must be a multiple of the MPC's dt (" + seconds(dt) + "), got " + seconds(gait->period()));
+    require(gait->horizon() + eps >= gait->period() + mpc_horizon, "GaitSource::horizon",
+            "a schedule must cover one period of the source (" + seconds(gait->period()) + ") plus the MPC horizon (" +
+                seconds(mpc_horizon) + "), got " + seconds(gait->horizon()));
+    const TimingSettings& tm = settings.timing;
+    if (tm.mode != Timing::instant) {
+      mpc_latency = tm.mpc_latency < 0 ? dt : tm.mpc_latency;
+      plan_latency = tm.plan_latency < 0 ? gait->period() : tm.plan_latency;
+    }
+    mpc_in.modes.resize(static_cast<std::size_t>(settings.mpc.steps));
+    clock = SwingClock::standing(robot.leg_count());
+    executing = ContactMode::all_stance(robot.leg_count());
+    status.mode = executing;
+    if (tm.mode == Timing::threaded) {
+      mpc_worker.emplace([this](const detail::MpcInput& in, detail::MpcOutput& out, std::stop_token) { mpc_job(in, out); },
+                         tm.worker_cpu);
+      plan_worker.emplace(
+          [this](const detail::PlanInput& in, detail::PlanOutput& out, std::stop_token stop) { plan_job(in, out, stop); },
+          tm.worker_cpu);
+    }
+  }
+  ~Impl() {
+    // The threads go before the jobs and the source they call.
+    plan_worker.reset();
+    mpc_worker.reset();
+  }
+
+  static GaitSource& checked_source(GaitSource* g) {
+    require(g != nullptr, "Controller::gait", "a gait source is needed");
+    return *g;
+  }
+
+  // ---- the tick -------------------------------------------------------------
+
+  void update(const Measurement& m, JointTorques& torques) {
+    status.solved = status.planned = false;
+    status.event.clear();
+    if (!started) {
+      started = true;
+      start_time = m.time;
+    }
+    if (!measurement_usable(m, torques)) return;
+    const double t = m.time - start_time;
+    collect_from_threads(t);
+    const bool cycle = t + eps >= static_cast<double>(mpc_cycles) * dt;
+    if (cycle) {
+      account_clock(t);
+      ramp_command();
+      update_safe_stance(t);
+    }
+    if (plan_pending.waiting && t + eps >= plan_pending.take_at) take_plan(t);
+    bool stepped = false;
+    if (mpc_pending.waiting && t + eps >= mpc_pending.take_at) {
+      take_mpc(m, t);
+      stepped = true;
+    }
+    if (cycle) {
+      start_plan_if_due(m, t);
+      stepped = start_mpc(m, t) || stepped;
+      // No new solution at this step (late, skipped): the last good one's next step.
+      if (!stepped) step_last_good(m, t);
+      ++mpc_cycles;
+    }
+    status.mode = executing;
+    status.forces = forces;
+    torques_for(m, torques);
+  }
+
+  bool measurement_usable(const Measurement& m, JointTorques& torques) {
+    bool finite = m.body.finite() && std::isfinite(m.time);
+    for (int i = 0; i < robot.leg_count(); ++i)
+      finite = finite && m.q[static_cast<std::size_t>(i)].allFinite() && m.qdot[static_cast<std::size_t>(i)].allFinite();
+    if (finite) return true;
+    // Nothing sensible can be computed from a NaN state: no torque at all.
+    for (auto& tau : torques) tau.setZero();
+    status.event = "measurement not finite: zero torques";
+    return false;
+  }
+
+  // Threaded: finished results into the pending slots (never waits).
+  void collect_from_threads(double t) {
+    if (mpc_worker && mpc_running && mpc_worker->try_take(mpc_pending.out)) {
+      mpc_running = false;
+      mpc_pending.waiting = true;
+      mpc_pending.take_at = std::max(mpc_pending.out.t_effect, t);
+    }
+    if (plan_worker && plan_running && plan_worker->try_take(plan_pending.out)) {
+      plan_running = false;
+      plan_pending.waiting = true;
+      plan_pending.take_at = std::max(plan_pending.out.t_effect, t);
+    }
+  }
+
+  // The contact clock up to t: the mode executed since it was last moved on.
+  void account_clock(double t) {
+    if (t > clock_time || mpc_cycles == 0) clock = clock.after(executing, std::max(t - clock_time, 0.0));
+    clock_time = std::max(clock_time, t);
+  }
+
+  void ramp_command() {
+    if (mpc_cycles == 0) return;
+    auto approach = [this](double& x, double target, double rate) { x += std::clamp(target - x, -rate * dt, rate * dt); };
+    approach(tracked.vx, command.vx, settings.max_acceleration);
+    approach(tracked.vy, command.vy, settings.max_acceleration);
+    approach(tracked.yaw_rate, command.yaw_rate, settings.max_yaw_acceleration);
+  }
+
+  void update_safe_stance(double t) {
+    if (!status.safe_stance || t + eps < safe_until) return;
+    status.safe_stance = false;
+    status.event = "leaving safe stance";
+    schedule.modes.clear();
+  }
+
+  void enter_safe_stance(double t, const std::string& why) {
+    status.safe_stance = true;
+    safe_until = t + settings.safe_stance_time;
+    status.event = why + "; safe stance for " + seconds(settings.safe_stance_time);
+  }
+
+  // The mode scheduled for t: by the plan that will be in effect then (a
+  // plan computed and waiting for its instant counts from that instant on:
+  // the MPC solves that will execute it must follow it, or the robot would
+  // execute one plan's steps on another plan's contact clock).
+  [[nodiscard]] ContactMode scheduled_mode(double t) const {
+    const int n = robot.leg_count();
+    if (status.safe_stance) return ContactMode::all_stance(n);
+    const detail::PlanOutput& p = plan_pending.out;
+    const bool next_plan = plan_pending.waiting && p.outcome.ok && !p.schedule.modes.empty() && p.schedule.dt > 0 &&
+                           t + eps >= p.t_effect;
+    const ContactSchedule& s = next_plan ? p.schedule : schedule;
+    const double start = next_plan ? p.t_effect : schedule_start;
+    const double k = std::floor((t - start) / s.dt + eps);
+    if (k >= 0 && k < static_cast<double>(s.modes.size())) return s.modes[static_cast<std::size_t>(k)];
+    return ContactMode::all_stance(n);  // past the end of the schedule (or none yet): stand
+  }
+
+  // Each foot at `at`: on its swing trajectory, or where it stands.
+  void forecast_feet(const Measurement& m, double at, detail::FootForecast& f) const {
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      const auto& s = swing[static_cast<std::size_t>(i)];
+      f.known[static_cast<std::size_t>(i)] = true;
+      f.at.col(i) = s.active ? s.trajectory.position(at - s.lift_off) : Vec3(m.body.feet.col(i));
+    }
+  }
+
+  // What the jobs' predictions apply: the last usable solution.
+  void fill_applied(detail::AppliedInputs& a) const {
+    a.valid = have_good;
+    a.dt = dt;
+    if (!have_good) return;
+    a.t_from = good_effect;
+    a.modes = good.modes;
+    a.inputs = good.inputs;
+  }
+
+  // ---- the plan job -----------------------------------------------------------
+
+  void start_plan_if_due(const Measurement& m, double t) {
+    if (status.safe_stance) return;
+    const long k = std::lround(std::floor(t / gait->period() + eps));
+    if (k <= plan_index) return;
+    if (plan_running || plan_pending.waiting) {  // the last plan is still computing or waiting to take effect
+      ++status.skipped_plans;
+      return;
+    }
+    plan_index = k;
+    plan_in.t_input = t;
+    plan_in.t_effect = t + plan_latency;
+    plan_in.state = m.body;
+    plan_in.clock = clock;
+    plan_in.command = tracked;
+    plan_in.reference = settings.reference;
+    fill_applied(plan_in.applied);
+    forecast_feet(m, plan_in.t_effect, plan_in.feet);
+    const Timing mode = settings.timing.mode;
+    plan_in.deadline = std::chrono::steady_clock::time_point::max();
+    if (mode == Timing::threaded) {
+      plan_in.deadline = std::chrono::steady_clock::now() +
+                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                             std::chrono::duration<double>(std::max(plan_latency - settings.timing.plan_margin, 0.0)));
+      if (plan_worker->try_post(plan_in)) plan_running = true;
+      else ++status.skipped_plans;
+      return;
+    }
+    plan_job(plan_in, plan_pending.out, std::stop_token{});
+    plan_pending.waiting = true;
+    plan_pending.take_at = take_at(plan_in.t_effect, t, plan_pending.out.compute);
+    if (t + eps >= plan_pending.take_at) take_plan(t);
+  }
+
+  // Inline jobs: when a result takes effect.
+  [[nodiscard]] double take_at(double effect, double t, double compute) const {
+    if (settings.timing.mode == Timing::instant) return t;
+    return settings.timing.measured ? std::max(effect, t + compute) : effect;
+  }
+
+  void take_plan(double t) {
+    detail::PlanOutput& p = plan_pending.out;
+    plan_pending.waiting = false;
+    status.planned = true;
+    status.plans += 1;
+    status.plan_time = p.compute;
+    status.plan_cost = p.outcome.cost;
+    status.plan_stats = p.outcome.stats;
+    status.plan_timing = {p.t_input, p.t_effect, t, p.compute};
+    if (t > p.t_effect + eps) ++status.late_plans;
+    if (p.outcome.ok && !p.schedule.modes.empty() && p.schedule.dt > 0) {
+      std::swap(schedule, p.schedule);
+      schedule_start = p.t_effect;
+      return;
+    }
+    status.plan_failures += 1;
+    status.event = "plan failed (" + (p.outcome.ok ? std::string("an empty schedule") : p.outcome.error) +
+                   "): following the rest of the last plan";
+  }
+
+  // ---- the MPC job ------------------------------------------------------------
+
+  // True when a solution was taken up (instant).
+  bool start_mpc(const Measurement& m, double t) {
+    if (mpc_running || mpc_pending.waiting) {
+      ++status.skipped_mpc;
+      return false;
+    }
+    mpc_in.t_input = t;
+    mpc_in.t_effect = t + mpc_latency;
+    mpc_in.state = m.body;
+    for (std::size_t k = 0; k < mpc_in.modes.size(); ++k)
+      mpc_in.modes[k] = scheduled_mode(mpc_in.t_effect + static_cast<double>(k) * dt);
+    mpc_in.command = status.safe_stance ? VelocityCommand{} : tracked;
+    fill_applied(mpc_in.applied);
+    forecast_feet(m, mpc_in.t_effect, mpc_in.feet);
+    if (settings.timing.mode == Timing::threaded) {
+      if (mpc_worker->try_post(mpc_in)) mpc_running = true;
+      else ++status.skipped_mpc;
+      return false;
+    }
+    mpc_job(mpc_in, mpc_pending.out);
+    mpc_pending.waiting = true;
+    mpc_pending.take_at = take_at(mpc_in.t_effect, t, mpc_pending.out.compute);
+    if (t + eps < mpc_pending.take_at) return false;
+    take_mpc(m, t);
+    return true;
+  }
+
+  void take_mpc(const Measurement& m, double t) {
+    std::swap(active, mpc_pending.out);
+    mpc_pending.waiting = false;
+    const MpcSolution& sol = active.solution;
+    const int n = robot.leg_count();
+    status.solved = true;
+    status.mpc_solves += 1;
+    status.mpc_status = sol.status;
+    status.mpc_iterations = sol.iterations;
+    status.mpc_time = active.compute;
+    status.mpc_timing = {active.t_input, active.t_effect, t, active.compute};
+    if (t > active.t_effect + eps) ++status.late_mpc;
+    // Steps of it already past (a late solution is used for the rest of its horizon).
+    const auto k0 = static_cast<std::size_t>(std::max(0.0, std::floor((t - active.t_effect) / dt + eps)));
+    const ContactMode now = status.safe_stance || k0 >= active.modes.size() ? ContactMode::all_stance(n) : active.modes[k0];
+    if (active.error.empty() && sol.usable() && k0 < sol.inputs.size()) {
+      status.mpc_cost = sol.cost;
+      forces = sol.inputs[k0].forces;
+      good = sol;
+      good_effect = active.t_effect;
+      have_good = true;
+      failures_in_a_row = 0;
+    } else {
+      // Failed: bridge with the last good solution, then stand.
+      status.mpc_failures += 1;
+      ++failures_in_a_row;
+      const std::string why = active.error.empty()
+                                  ? std::string("MPC ") + to_string(sol.status) + " (" + sol.message + ")"
+                                  : "MPC job threw (" + active.error + ")";
+      if (have_good && !good.inputs.empty() && failures_in_a_row <= settings.max_mpc_failures) {
+        const double age = std::round((t - good_effect) / dt);
+        const auto k = static_cast<std::size_t>(std::clamp(age, 0.0, static_cast<double>(good.inputs.size() - 1)));
+        forces = good.inputs[k].forces;
+        status.event = why + ": using the last good solution";
+      } else {
+        forces.setZero();
+        if (!status.safe_stance) enter_safe_stance(t, why);
+        else status.event = why + ": static stance forces";
+      }
+      share_weight(now);
+    }
+    execute(m, t, now);
+    aim_swings(t, active.error.empty() && sol.usable() ? &sol : nullptr, active.t_effect, active.reference);
+  }
+
+  // No solution taken up at this step: the last good one's step for now.
+  void step_last_good(const Measurement& m, double t) {
+    const int n = robot.leg_count();
+    const double k = have_good ? std::floor((t - good_effect) / dt + eps) : -1;
+    if (k < 0) return;  // none yet: hold
+    if (k >= static_cast<double>(good.inputs.size())) {
+      forces.setZero();
+      if (!status.safe_stance) enter_safe_stance(t, "no MPC solution covers now");
+      const ContactMode all = ContactMode::all_stance(n);
+      share_weight(all);
+      execute(m, t, all);
+      return;
+    }
+    const auto i = static_cast<std::size_t>(k);
+    const ContactMode now = status.safe_stance ? ContactMode::all_stance(n) : good.modes[i];
+    forces = good.inputs[i].forces;
+    if (status.safe_stance) share_weight(now);
+    execute(m, t, now);
+    aim_swings(t, &good, good_effect, active.reference);
+  }
+
+  // A leg in the air carries nothing; the stance legs share the weight
+  // where nothing else covers them.
+  void share_weight(const ContactMode& now) {
+    int down = 0;
+    for (int i = 0; i < robot.leg_count(); ++i) down += now.stance(i) ? 1 : 0;
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      if (!now.stance(i)) forces.col(i).setZero();
+      else if (forces.col(i).isZero() && down > 0) forces.col(i) = Vec3(0, 0, robot.weight() / down);
+    }
+  }
+
+  // From t on the robot executes `next`: swings start and end.
+  void execute(const Measurement& m, double t, const ContactMode& next) {
+    account_clock(t);
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      auto& s = swing[static_cast<std::size_t>(i)];
+      if (!next.stance(i) && !s.active) {
+        s.active = true;
+        s.lift_off = t;
+        s.trajectory.start = m.body.feet.col(i);
+        s.trajectory.target = m.body.feet.col(i);
+        s.trajectory.height = settings.swing_height;
+        s.landed = false;
+      } else if (next.stance(i)) {
+        s.active = false;
+      }
+    }
+    executing = next;
+  }
+
+  // Swing targets: the solution's foot at the planned touchdown (or at its
+  // horizon's end), on the ground; the swing lasts until that touchdown (at
+  // the latest the end of the schedule, past which the robot stands).
+  void aim_swings(double t, const MpcSolution* sol, double effect, const Reference& ref) {
+    const detail::PlanOutput& p = plan_pending.out;
+    const double end = plan_pending.waiting && p.outcome.ok ? p.t_effect + p.schedule.duration()
+                                                            : schedule_start + schedule.duration();
+    const int last = std::max(1, static_cast<int>(std::ceil((end - t) / dt - eps)));
+    const double base = std::max(0.0, std::round((t - effect) / dt));
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      auto& s = swing[static_cast<std::size_t>(i)];
+      if (!s.active) continue;
+      int k = 1;
+      while (k <= last && !scheduled_mode(t + k * dt).stance(i)) ++k;  // at `last` the schedule has ended: stance
+      s.trajectory.duration = std::max(t + k * dt - s.lift_off, 2 * dt);
+      const auto kk = static_cast<std::size_t>(std::min(base + k, static_cast<double>(settings.mpc.steps)));
+      Vec3 target;
+      if (sol) target = sol->states[std::min(kk, sol->states.size() - 1)].feet.col(i);
+      else if (!ref.steps.empty()) target = ref.steps[std::min(kk, ref.steps.size() - 1)].feet.col(i);
+      else target = s.trajectory.target;
+      target.z() = settings.reference.ground_height;
+      s.trajectory.target = target;
+    }
+  }
+
+  // ---- the torque law ---------------------------------------------------------
+
+  void torques_for(const Measurement& m, JointTorques& torques) {
+    const double t = m.time - start_time;
+    const Mat3& rot = m.body.rotation;
+    const Vec3 omega_world = rot * m.body.angular_velocity;
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      auto& s = swing[k];
+      Vec3 center, v;
+      if (executing.stance(i)) {
+        if (!m.has_contact || m.contact[k] || settings.touchdown_depth < 0) s.landed = true;
+        if (s.landed) {
+          torques[k] = stance_torques(leg, m.q[k], rot, forces.col(i), robot.max_joint_torque);
+          continue;
+        }
+        // Late touchdown: reach down below the touchdown point, at rest.
+        center = s.trajectory.target + Vec3(0, 0, robot.foot_radius - settings.touchdown_depth);
+        v.setZero();
+      } else {
+        const double ts = t - s.lift_off;
+        center = s.trajectory.position(ts) + Vec3(0, 0, robot.foot_radius);
+        v = s.trajectory.velocity(ts);
+      }
+      const Vec3 rel = center - m.body.position;
+      const Vec3 target_hip = rot.transpose() * rel - robot.legs[k].hip;
+      const Vec3 v_body = rot.transpose() * (v - m.body.velocity - omega_world.cross(rel));
+      torques[k] = swing_torques(leg, m.q[k], m.qdot[k], target_hip, v_body, settings.gains, robot.max_joint_torque);
+    }
+    for (int i = robot.leg_count(); i < max_legs; ++i) torques[static_cast<std::size_t>(i)].setZero();
+  }
+};
+
+Controller::Controller(const RobotModel& robot, ControllerSettings settings, std::unique_ptr<GaitSource> gait)
+    : impl_(std::make_unique<Impl>(robot, std::move(settings), std::move(gait))) {}
 Controller::~Controller() = default;
 
 void Controller::set_command(const VelocityCommand& command) {
   if (!std::isfinite(command.vx) || !std::isfinite(command.vy) || !std::isfinite(command.yaw_rate))
     throw std::invalid_argument("Controller::set_command: vx, vy and yaw_rate must be finite");
-  command_ = command;
+  impl_->command = command;
 }
-
-ContactMode Controller::scheduled_mode(double t) const {
-  const int n = robot_.leg_count();
-  if (status_.safe_stance) return ContactMode::all_stance(n);
-  const double k = std::floor((t - schedule_start_) / schedule_.dt + eps);
-  if (k >= 0 && k < static_cast<double>(schedule_.modes.size())) return schedule_.modes[static_cast<std::size_t>(k)];
-  return ContactMode::all_stance(n);  // past the end of the schedule (or none yet): stand
-}
-
-double Controller::schedule_end() const { return schedule_start_ + schedule_.duration(); }
-
-void Controller::enter_safe_stance(double t, const std::string& why) {
-  status_.safe_stance = true;
-  safe_until_ = t + settings_.safe_stance_time;
-  status_.event = why + "; safe stance for " + seconds(settings_.safe_stance_time);
-}
-
-void Controller::update(const Measurement& m, JointTorques& torques) {
-  status_.solved = status_.planned = false;
-  status_.event.clear();
-  if (!started_) {
-    started_ = true;
-    start_time_ = m.time;
-  }
-  if (!measurement_usable(m, torques)) return;
-  const double t = m.time - start_time_;
-  if (t + eps >= static_cast<double>(ticks_mpc_) * settings_.mpc.dt) mpc_cycle(m, t);
-  status_.mode = executing_;
-  status_.forces = forces_;
-  torques_for(m, torques);
-}
-
-bool Controller::measurement_usable(const Measurement& m, JointTorques& torques) {
-  bool finite = m.body.finite() && std::isfinite(m.time);
-  for (int i = 0; i < robot_.leg_count(); ++i)
-    finite = finite && m.q[static_cast<std::size_t>(i)].allFinite() && m.qdot[static_cast<std::size_t>(i)].allFinite();
-  if (finite) return true;
-  // Nothing sensible can be computed from a NaN state: no torque at all.
-  for (auto& tau : torques) tau.setZero();
-  status_.event = "measurement not finite: zero torques";
-  return false;
-}
-
-// Every mpc.dt: the clock and the command move on, the gait source is asked
-// when its period has come, swings start and end, the MPC solves, the swing
-// feet are aimed at the MPC's footholds.
-void Controller::mpc_cycle(const Measurement& m, double t) {
-  advance_contact_clock();
-  ramp_command();
-  update_safe_stance(t);
-  replan_if_due(m, t);
-  const ContactMode next = scheduled_mode(t);
-  start_and_end_swings(m, t, next);
-  solve_mpc(m, t);
-  aim_swings(t);
-  executing_ = next;
-  ++ticks_mpc_;
-}
-
-// The contact clock at t: the mode executed over the last MPC step.
-void Controller::advance_contact_clock() {
-  if (ticks_mpc_ > 0) clock_ = clock_.after(executing_, settings_.mpc.dt);
-}
-
-void Controller::ramp_command() {
-  if (ticks_mpc_ == 0) return;
-  const double dt = settings_.mpc.dt;
-  auto approach = [dt](double& x, double target, double rate) { x += std::clamp(target - x, -rate * dt, rate * dt); };
-  approach(tracked_.vx, command_.vx, settings_.max_acceleration);
-  approach(tracked_.vy, command_.vy, settings_.max_acceleration);
-  approach(tracked_.yaw_rate, command_.yaw_rate, settings_.max_yaw_acceleration);
-}
-
-void Controller::update_safe_stance(double t) {
-  if (!status_.safe_stance || t + eps < safe_until_) return;
-  status_.safe_stance = false;
-  status_.event = "leaving safe stance";
-  schedule_.modes.clear();
-}
-
-void Controller::replan_if_due(const Measurement& m, double t) {
-  if (status_.safe_stance) return;
-  const long k = std::lround(std::floor(t / gait_->period() + eps));
-  if (k <= plan_index_) return;
-  plan_index_ = k;
-  request_.time = t;
-  request_.state = m.body;
-  request_.clock = clock_;
-  request_.command = tracked_;
-  request_.reference = settings_.reference;
-  GaitOutcome outcome;
-  try {
-    outcome = gait_->plan(request_, answer_);
-  } catch (const std::exception& e) {
-    outcome.ok = false;
-    outcome.error = e.what();
-  }
-  status_.planned = true;
-  status_.plans += 1;
-  status_.plan_time = std::chrono::duration<double>(outcome.stats.time).count();
-  status_.plan_cost = outcome.cost;
-  status_.plan_stats = outcome.stats;
-  if (outcome.ok && !answer_.modes.empty() && answer_.dt > 0) {
-    std::swap(schedule_, answer_);
-    schedule_start_ = t;
-    return;
-  }
-  status_.plan_failures += 1;
-  status_.event = "plan failed (" + (outcome.ok ? std::string("an empty schedule") : outcome.error) +
-                  "): following the rest of the last plan";
-}
-
-void Controller::start_and_end_swings(const Measurement& m, double t, const ContactMode& next) {
-  for (int i = 0; i < robot_.leg_count(); ++i) {
-    auto& s = swing_[static_cast<std::size_t>(i)];
-    if (!next.stance(i) && !s.active) {
-      s.active = true;
-      s.lift_off = t;
-      s.trajectory.start = m.body.feet.col(i);
-      s.trajectory.target = m.body.feet.col(i);
-      s.trajectory.height = settings_.swing_height;
-      s.landed = false;
-    } else if (next.stance(i)) {
-      s.active = false;
-    }
-  }
-}
-
-void Controller::solve_mpc(const Measurement& m, double t) {
-  const auto steps = static_cast<std::size_t>(settings_.mpc.steps);
-  for (std::size_t k = 0; k < steps; ++k) modes_[k] = scheduled_mode(t + static_cast<double>(k) * settings_.mpc.dt);
-  const VelocityCommand cmd = status_.safe_stance ? VelocityCommand{} : tracked_;
-  make_reference(robot_, m.body, cmd, settings_.mpc.dt, settings_.mpc.steps, settings_.reference, reference_);
-  // The last solution one step on seeds a solver that takes a start (the
-  // QP ignores it).
-  const WarmStart warm{have_solution_ ? &solution_ : nullptr, 1};
-  mpc_.solve(m.body, modes_, reference_, warm, solution_);
-  status_.solved = true;
-  status_.mpc_solves += 1;
-  status_.mpc_status = solution_.status;
-  status_.mpc_iterations = solution_.iterations;
-  status_.mpc_time = std::chrono::duration<double>(solution_.solve_time).count();
-  const ContactMode now = modes_[0];
-  if (solution_.usable()) {
-    status_.mpc_cost = solution_.cost;
-    forces_ = solution_.inputs[0].forces;
-    good_ = solution_;
-    good_age_ = 0;
-    have_solution_ = true;
-    failures_in_a_row_ = 0;
-    return;
-  }
-  // Failed: bridge with the last good solution, then stand.
-  status_.mpc_failures += 1;
-  ++failures_in_a_row_;
-  ++good_age_;
-  const std::string why = std::string("MPC ") + to_string(solution_.status) + " (" + solution_.message + ")";
-  have_solution_ = false;  // do not warm start from a failed solve
-  if (!good_.inputs.empty() && failures_in_a_row_ <= settings_.max_mpc_failures) {
-    const auto k = std::min(static_cast<std::size_t>(good_age_), good_.inputs.size() - 1);
-    forces_ = good_.inputs[k].forces;
-    status_.event = why + ": using the last good solution";
-  } else {
-    forces_.setZero();
-    if (!status_.safe_stance) enter_safe_stance(t, why);
-    else status_.event = why + ": static stance forces";
-  }
-  // A leg the schedule has in the air carries nothing; the stance legs share
-  // the weight when no good solution covers them.
-  int down = 0;
-  for (int i = 0; i < robot_.leg_count(); ++i) down += now.stance(i) ? 1 : 0;
-  for (int i = 0; i < robot_.leg_count(); ++i) {
-    if (!now.stance(i)) forces_.col(i).setZero();
-    else if (forces_.col(i).isZero() && down > 0) forces_.col(i) = Vec3(0, 0, robot_.weight() / down);
-  }
-}
-
-// Swing targets: the MPC's foot at the planned touchdown (or at its
-// horizon's end), on the ground; the swing lasts until that touchdown (at
-// the latest the end of the schedule, past which the robot stands).
-void Controller::aim_swings(double t) {
-  const double dt = settings_.mpc.dt;
-  const int last = std::max(1, static_cast<int>(std::ceil((schedule_end() - t) / dt - eps)));
-  for (int i = 0; i < robot_.leg_count(); ++i) {
-    auto& s = swing_[static_cast<std::size_t>(i)];
-    if (!s.active) continue;
-    int k = 1;
-    while (k <= last && !scheduled_mode(t + k * dt).stance(i)) ++k;  // at `last` the schedule has ended: stance
-    s.trajectory.duration = std::max(t + k * dt - s.lift_off, 2 * dt);
-    const auto kk = static_cast<std::size_t>(std::min(k, settings_.mpc.steps));
-    Vec3 target = (solution_.usable() ? solution_.states[kk].feet.col(i) : reference_.steps[kk].feet.col(i));
-    target.z() = settings_.reference.ground_height;
-    s.trajectory.target = target;
-  }
-}
-
-void Controller::torques_for(const Measurement& m, JointTorques& torques) {
-  const double t = m.time - start_time_;
-  const Mat3& rot = m.body.rotation;
-  const Vec3 omega_world = rot * m.body.angular_velocity;
-  for (int i = 0; i < robot_.leg_count(); ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    auto& s = swing_[k];
-    Vec3 center, v;
-    if (executing_.stance(i)) {
-      if (!m.has_contact || m.contact[k] || settings_.touchdown_depth < 0) s.landed = true;
-      if (s.landed) {
-        torques[k] = stance_torques(leg_, m.q[k], rot, forces_.col(i), robot_.max_joint_torque);
-        continue;
-      }
-      // Late touchdown: reach down below the touchdown point, at rest.
-      center = s.trajectory.target + Vec3(0, 0, robot_.foot_radius - settings_.touchdown_depth);
-      v.setZero();
-    } else {
-      const double ts = t - s.lift_off;
-      center = s.trajectory.position(ts) + Vec3(0, 0, robot_.foot_radius);
-      v = s.trajectory.velocity(ts);
-    }
-    const Vec3 rel = center - m.body.position;
-    const Vec3 target_hip = rot.transpose() * rel - robot_.legs[k].hip;
-    const Vec3 v_body = rot.transpose() * (v - m.body.velocity - omega_world.cross(rel));
-    torques[k] = swing_torques(leg_, m.q[k], m.qdot[k], target_hip, v_body, settings_.gains, robot_.max_joint_torque);
-  }
-  for (int i = robot_.leg_count(); i < max_legs; ++i) torques[static_cast<std::size_t>(i)].setZero();
-}
+const VelocityCommand& Controller::command() const noexcept { return impl_->command; }
+const VelocityCommand& Controller::tracked_command() const noexcept { return impl_->tracked; }
+void Controller::update(const Measurement& m, JointTorques& torques) { impl_->update(m, torques); }
+const ControllerStatus& Controller::status() const noexcept { return impl_->status; }
+const RobotModel& Controller::robot() const noexcept { return impl_->robot; }
+const ControllerSettings& Controller::settings() const noexcept { return impl_->settings; }
+const MpcSolution& Controller::mpc_solution() const noexcept { return impl_->active.solution; }
 
 }  // namespace legged

@@ -51,6 +51,7 @@ struct GaitPlanner::Impl {
   bool have_prediction = false;
   // Scratch of plan_into, kept so that warm plans do not allocate.
   mcts::Result<GaitDomain> result;
+  mcts::Budget budget;  // the settings' with this plan's limits
   std::vector<ContactMode> landing, options;
 
   Impl(const RobotModel& r, const PlannerSettings& s)
@@ -81,7 +82,7 @@ Plan GaitPlanner::plan(const BodyState& state, const SwingClock& clock, const Ve
 }
 
 void GaitPlanner::plan_into(const BodyState& state, const SwingClock& clock, const VelocityCommand& command,
-                            const ReferenceSettings& reference, Plan& plan) {
+                            const ReferenceSettings& reference, Plan& plan, const PlanLimits& limits) {
   Impl& s = *impl_;
   const PlannerSettings& settings = s.settings;
   const auto start = std::chrono::steady_clock::now();
@@ -112,7 +113,14 @@ void GaitPlanner::plan_into(const BodyState& state, const SwingClock& clock, con
   const double landing_cost = domain.evaluate(s.landing, 0);
 
   if (!reuse) s.search.reset(root);
-  s.search.run_into(settings.budget, s.result);
+  s.budget = settings.budget;
+  s.budget.cancel = limits.stop;
+  if (limits.deadline != std::chrono::steady_clock::time_point::max()) {
+    const auto left = std::max(limits.deadline - std::chrono::steady_clock::now(), std::chrono::steady_clock::duration(1));
+    const auto left_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left);
+    if (s.budget.time_limit.count() <= 0 || left_ns < s.budget.time_limit) s.budget.time_limit = left_ns;
+  }
+  s.search.run_into(s.budget, s.result);
   const mcts::Result<GaitDomain>& r = s.result;
 
   // The tree's path (cut short by a deadline: completed by landing).

@@ -30,7 +30,8 @@ MctsGaitSource::MctsGaitSource(const RobotModel& robot, const PlannerSettings& s
 
 GaitOutcome MctsGaitSource::plan(const GaitRequest& request, ContactSchedule& out) {
   GaitOutcome o;
-  planner_.plan_into(request.state, request.clock, request.command, request.reference, plan_);
+  planner_.plan_into(request.state, request.clock, request.command, request.reference, plan_,
+                     PlanLimits{request.deadline, request.stop});
   o.cost = plan_.cost;
   o.stats = plan_.stats;
   if (!std::isfinite(plan_.cost) || plan_.cost >= planner_.settings().failed_solve_cost || plan_.schedule.modes.empty()) {

@@ -1,0 +1,113 @@
+// The controller's MPC and plan jobs (private): each a function of a
+// snapshot, run inline or on a worker thread (legged/control/controller.hpp).
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <functional>
+#include <stop_token>
+#include <string>
+#include <vector>
+
+#include "legged/control/controller.hpp"
+#include "legged/model/dynamics.hpp"
+
+namespace legged::detail {
+
+// What the torque job applies from t_from on, on the MPC's grid, as far as
+// the snapshot knows: the last usable MPC solution's modes and inputs.
+struct AppliedInputs {
+  bool valid = false;
+  double t_from = 0;
+  double dt = 0.02;
+  std::vector<ContactMode> modes;
+  std::vector<BodyInput> inputs;
+};
+
+// The body (and, if given, the contact clock) from `from` to `to` under
+// `applied` (the mode and input of the step each instant falls in; before
+// or past the solution, its first or last step; none: standing on every
+// leg with the weight shared), by the rigid-body model in steps of at most
+// 5 ms that do not straddle the grid.
+void predict(const SrbDynamics& dynamics, const AppliedInputs& applied, double from, double to, BodyState& body,
+             SwingClock* clock);
+
+// Where the torque job will have put each foot at the instant a result
+// takes effect: a swinging foot on its swing trajectory, a standing foot
+// where it stands. (The rigid-body model would move a swing foot by the
+// MPC's planned foot velocity instead, which is not what the swing law does.)
+struct FootForecast {
+  std::array<bool, max_legs> known{};
+  Feet at = Feet::Zero();
+  void apply(BodyState& body, int legs) const {
+    for (int i = 0; i < legs; ++i)
+      if (known[static_cast<std::size_t>(i)]) body.feet.col(i) = at.col(i);
+  }
+};
+
+struct MpcInput {
+  double t_input = 0, t_effect = 0;
+  BodyState state;                 // measured at t_input
+  std::vector<ContactMode> modes;  // from t_effect on
+  VelocityCommand command;         // the command the reference follows
+  AppliedInputs applied;
+  FootForecast feet;
+};
+
+struct MpcOutput {
+  double t_input = 0, t_effect = 0;
+  MpcSolution solution;            // for the state predicted to t_effect
+  std::vector<ContactMode> modes;  // the modes it was asked to solve for
+  Reference reference;             // the references it tracked
+  std::string error;               // what the job threw, if it threw
+  double compute = 0;              // s, wall
+};
+
+class MpcJob {
+ public:
+  MpcJob(const RobotModel& robot, const ControllerSettings& settings);
+  void operator()(const MpcInput& in, MpcOutput& out);
+
+ private:
+  RobotModel robot_;
+  SrbDynamics dynamics_;
+  MpcSettings mpc_settings_;
+  ReferenceSettings reference_;
+  std::function<void()> hook_;
+  Mpc mpc_;
+  MpcSolution last_;  // the last usable solution: the next solve's warm start
+  double last_effect_ = 0;
+  bool have_last_ = false;
+};
+
+struct PlanInput {
+  double t_input = 0, t_effect = 0;
+  BodyState state;        // measured at t_input
+  SwingClock clock;       // executed until t_input
+  VelocityCommand command;
+  ReferenceSettings reference;
+  AppliedInputs applied;
+  FootForecast feet;
+  std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
+};
+
+struct PlanOutput {
+  double t_input = 0, t_effect = 0;
+  ContactSchedule schedule;  // from t_effect on
+  GaitOutcome outcome;
+  double compute = 0;        // s, wall
+};
+
+class PlanJob {
+ public:
+  PlanJob(const RobotModel& robot, GaitSource& source, std::function<void()> hook);
+  void operator()(const PlanInput& in, PlanOutput& out, std::stop_token stop);
+
+ private:
+  SrbDynamics dynamics_;
+  GaitSource& source_;
+  std::function<void()> hook_;
+  GaitRequest request_;
+};
+
+}  // namespace legged::detail
