@@ -176,6 +176,12 @@ int main(int argc, char** argv) {
       run.loop_cpu = 0;  // the simulator and the torque tick on one core, the MPC and the planner on the other
       c.timing.worker_cpu = 1;
     }
+    if (c.timing.mode == legged::Timing::threaded) {
+      // Real-time priorities where allowed (root, or CAP_SYS_NICE): the loop
+      // above everything, the MPC above the planner on their shared core.
+      run.loop_priority = 80;
+      c.timing.mpc_priority = 60;
+    }
     const double mpc_latency = vm["mpc-latency"].as<double>(), plan_latency = vm["plan-latency"].as<double>();
     c.timing.mpc_latency = mpc_latency < 0 ? -1 : mpc_latency * 1e-3;
     c.timing.plan_latency = plan_latency < 0 ? -1 : plan_latency * 1e-3;

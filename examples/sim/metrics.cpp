@@ -119,15 +119,16 @@ std::string summary_line(const RunResult& r) {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "distance %.2f m  speed error %.3f m/s  falls %d  plan median %.1f ms  mpc median %.2f ms  realtime %.2f"
-                "  |  tick p50/p99/max %.0f/%.0f/%.0f us  plan p50/p99/max %.1f/%.1f/%.1f ms"
-                "  mpc p50/p99/max %.2f/%.2f/%.2f ms  late plans %llu/%zu  late mpc %llu/%zu",
+                "  |  tick p50/p99/p99.9/max %.0f/%.0f/%.0f/%.0f us  plan p50/p99/max %.1f/%.1f/%.1f ms"
+                "  mpc p50/p99/max %.2f/%.2f/%.2f ms  late plans %llu/%zu  late mpc %llu/%zu  overruns %llu",
                 r.distance, r.speed_error, r.fell ? 1 : 0, median(r.plan_times) * 1e3, median(r.mpc_times) * 1e3,
                 r.realtime, quantile(r.tick_times, 0.5) * 1e6, quantile(r.tick_times, 0.99) * 1e6,
-                quantile(r.tick_times, 1.0) * 1e6, quantile(r.plan_times, 0.5) * 1e3,
+                quantile(r.tick_times, 0.999) * 1e6, quantile(r.tick_times, 1.0) * 1e6, quantile(r.plan_times, 0.5) * 1e3,
                 quantile(r.plan_times, 0.99) * 1e3, quantile(r.plan_times, 1.0) * 1e3, quantile(r.mpc_times, 0.5) * 1e3,
                 quantile(r.mpc_times, 0.99) * 1e3, quantile(r.mpc_times, 1.0) * 1e3,
                 static_cast<unsigned long long>(r.late_plans), r.plan_times.size(),
-                static_cast<unsigned long long>(r.late_mpc), r.mpc_times.size());
+                static_cast<unsigned long long>(r.late_mpc), r.mpc_times.size(),
+                static_cast<unsigned long long>(r.overruns));
   return buf;
 }
 

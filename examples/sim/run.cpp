@@ -15,6 +15,7 @@
 #ifdef __linux__
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
 #endif
 
 namespace sim {
@@ -68,6 +69,18 @@ void pin_this_thread(int cpu) {
 #endif
 }
 
+void make_this_thread_realtime(int priority) {
+#ifdef __linux__
+  if (priority <= 0) return;
+  mlockall(MCL_CURRENT | MCL_FUTURE);
+  sched_param param{};
+  param.sched_priority = priority;
+  pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
+#else
+  (void)priority;
+#endif
+}
+
 void print_progress(std::ostream& out, double t, const legged::Measurement& m, const legged::ControllerStatus& st,
                     std::uint64_t fallbacks, double wall) {
   // Formatted apart: the caller's stream keeps its own precision.
@@ -101,7 +114,10 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   double next_progress = settings.progress_every;
   // Threaded: the simulation keeps to the wall clock, tick k at wall0 + k dt.
   const bool wall = settings.controller.timing.mode == legged::Timing::threaded;
-  if (wall) pin_this_thread(settings.loop_cpu);
+  if (wall) {
+    pin_this_thread(settings.loop_cpu);
+    make_this_thread_realtime(settings.loop_priority);
+  }
   const auto tick_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(settings.sim.dt));
   std::uint64_t overruns = 0;

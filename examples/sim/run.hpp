@@ -58,6 +58,10 @@ struct RunSettings {
   // Timing::threaded: the CPU the loop (simulator and torque tick) is pinned
   // to (-1: none); controller.timing.worker_cpu pins the jobs.
   int loop_cpu = -1;
+  // Timing::threaded: the loop's SCHED_FIFO priority (0: the default
+  // scheduler), and its memory locked (mlockall), so that neither other
+  // processes nor page faults delay a tick. Best effort (needs privilege).
+  int loop_priority = 0;
   // Start of the window the means are taken over (s); negative: min(1 s, T/2).
   double measure_from = -1;
 

@@ -254,8 +254,52 @@ TEST(ClosedLoop, FailedMpcSolvesFallBackToTheLastGoodSolutionThenSafeStance) {
   EXPECT_TRUE(c.status().safe_stance);
   EXPECT_EQ(c.status().mode, legged::ContactMode::all_stance(4));
   EXPECT_EQ(c.status().mpc_failures, 5u);
-  // In the safe stance with no good solution, the legs share the weight.
-  EXPECT_NEAR(c.status().forces.row(2).sum(), robot.weight(), 1e-9);
+  // In the safe stance with no good solution the balance law holds the
+  // body: every foot pushes within its pyramid and limit, and however absurd
+  // the state, the forces stay bounded.
+  const auto& f = c.status().forces;
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GE(f(2, i), 0.0);
+    EXPECT_LE(f(2, i), robot.max_normal_force);
+    EXPECT_LE(f.col(i).head<2>().norm(), robot.friction * f(2, i) + 1e-9);
+  }
+  EXPECT_GT(f.row(2).sum(), 0.5 * robot.weight());
+}
+
+// The balance law (no MPC solution at all: every MPC job throws): the feet
+// carry the weight of a body at its height, push harder for one that sags,
+// and turn a pitched body back (the front legs push more under a nose
+// that dips), while the robot stands in the safe stance.
+TEST(ClosedLoop, WithoutAnyMpcSolutionTheBalanceLawHoldsTheBody) {
+  const auto robot = load("quadruped.ini");
+  legged::ControllerSettings s;
+  s.timing.mode = legged::Timing::instant;
+  s.max_mpc_failures = 0;
+  s.timing.before_mpc = [] { throw std::runtime_error("no MPC today"); };
+  auto forces_for = [&](const legged::BodyState& body) {
+    legged::Controller c(robot, s, legged::fixed_gait_source(legged::FixedGait::named("stand", robot), s));
+    legged::Measurement m;
+    m.body = body;
+    legged::JointTorques tau{};
+    c.update(m, tau);  // the first MPC job throws: safe stance, balancing from here
+    EXPECT_TRUE(c.status().safe_stance);
+    m.time = 0.001;
+    c.update(m, tau);
+    return legged::Feet(c.status().forces);
+  };
+  const legged::BodyState stand = legged::standing_state(robot);
+  const legged::Feet level = forces_for(stand);
+  EXPECT_NEAR(level.row(2).sum(), robot.weight(), 1e-6 * robot.weight());
+  EXPECT_LT(level.topRows(2).norm(), 1e-6);
+  legged::BodyState low = stand;
+  low.position.z() -= 0.02;
+  EXPECT_GT(forces_for(low).row(2).sum(), robot.weight() + 1.0);
+  // Nose down: a positive pitch about the body y axis (x forward, z up).
+  legged::BodyState pitched = stand;
+  pitched.rotation = Eigen::AngleAxisd(0.1, Vec3::UnitY()).toRotationMatrix();
+  const legged::Feet p = forces_for(pitched);
+  const double front = p(2, 0) + p(2, 1), rear = p(2, 2) + p(2, 3);  // FL FR RL RR
+  EXPECT_GT(front, rear + 1.0);
 }
 
 // A foot still in the air when its stance begins (a late touchdown) keeps

@@ -60,9 +60,13 @@ struct TimingSettings {
   bool measured = false;
   // threaded: the gait source is asked to answer this long before its
   // result takes effect (wall clock), s.
-  double plan_margin = 0.01;
+  double plan_margin = 0.02;
   // threaded: the CPU the MPC and plan threads are pinned to (-1: none).
   int worker_cpu = -1;
+  // threaded: the MPC thread's SCHED_FIFO priority (1-99; 0: the default
+  // scheduler), so that it preempts the planner on a shared core. Best
+  // effort: without the privilege the thread keeps the default.
+  int mpc_priority = 0;
   // Called at the start of every MPC and plan job, on the thread that runs
   // it: instrumentation, and the tests' fault injection (a throw or a
   // delay there is a throwing or slow job).

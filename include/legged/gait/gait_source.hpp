@@ -52,6 +52,11 @@ class GaitSource {
   // so in the outcome (or throws): the controller then follows the rest of
   // its last schedule and reports it.
   virtual GaitOutcome plan(const GaitRequest& request, ContactSchedule& out) = 0;
+  // True for a source that answers in bounded microseconds (a function of
+  // time, like a fixed gait): the controller then asks it inside the tick,
+  // its answer taking effect at once in every timing mode, instead of
+  // running it as a job with a latency.
+  [[nodiscard]] virtual bool answers_at_once() const { return false; }
 };
 
 // A fixed gait, sampled on a grid of `dt` seconds (the MPC's, so that each
@@ -63,6 +68,7 @@ class FixedGaitSource final : public GaitSource {
   [[nodiscard]] double period() const override { return dt_; }
   [[nodiscard]] double horizon() const override { return static_cast<double>(steps_) * dt_; }
   GaitOutcome plan(const GaitRequest& request, ContactSchedule& out) override;
+  [[nodiscard]] bool answers_at_once() const override { return true; }
   [[nodiscard]] const FixedGait& gait() const noexcept { return gait_; }
 
  private:

@@ -8,6 +8,7 @@
 
 #include "jobs.hpp"
 #include "legged/model/settings_error.hpp"
+#include "legged/model/so3.hpp"
 #include "worker.hpp"
 
 namespace legged {
@@ -43,6 +44,7 @@ void TimingSettings::validate() const {
   require(std::isfinite(plan_margin) && plan_margin >= 0 && plan_margin <= 10, "TimingSettings::plan_margin",
           "must be a number of seconds in [0, 10]");
   require(worker_cpu >= -1 && worker_cpu < 1024, "TimingSettings::worker_cpu", "must be -1 (none) or a CPU number");
+  require(mpc_priority >= 0 && mpc_priority <= 99, "TimingSettings::mpc_priority", "must be 0 (none) to 99");
 }
 
 void ControllerSettings::validate() const {
@@ -111,6 +113,7 @@ struct Controller::Impl {
   Pending<detail::MpcOutput> mpc_pending;
   Pending<detail::PlanOutput> plan_pending;
   bool mpc_running = false, plan_running = false;  // threaded: posted, output not taken yet
+  bool plan_inline = false;  // the source answers inside the tick, at once
 
   detail::MpcOutput active;     // the MPC solution taken up last (possibly failed)
   MpcSolution good;             // the last usable one
@@ -151,20 +154,22 @@ struct Controller::Impl {
             "a schedule must cover one period of the source (" + seconds(gait->period()) + ") plus the MPC horizon (" +
                 seconds(mpc_horizon) + "), got " + seconds(gait->horizon()));
     const TimingSettings& tm = settings.timing;
+    plan_inline = tm.mode == Timing::instant || gait->answers_at_once();
     if (tm.mode != Timing::instant) {
       mpc_latency = tm.mpc_latency < 0 ? dt : tm.mpc_latency;
-      plan_latency = tm.plan_latency < 0 ? gait->period() : tm.plan_latency;
+      plan_latency = gait->answers_at_once() ? 0.0 : tm.plan_latency < 0 ? gait->period() : tm.plan_latency;
     }
     mpc_in.modes.resize(static_cast<std::size_t>(settings.mpc.steps));
     clock = SwingClock::standing(robot.leg_count());
     executing = ContactMode::all_stance(robot.leg_count());
     status.mode = executing;
-    if (tm.mode == Timing::threaded) {
-      mpc_worker.emplace([this](const detail::MpcInput& in, detail::MpcOutput& out, std::stop_token) { mpc_job(in, out); },
-                         tm.worker_cpu);
+    if (tm.mode == Timing::threaded && !plan_inline)
       plan_worker.emplace(
           [this](const detail::PlanInput& in, detail::PlanOutput& out, std::stop_token stop) { plan_job(in, out, stop); },
-          tm.worker_cpu);
+          tm.worker_cpu, std::chrono::microseconds(1000));
+    if (tm.mode == Timing::threaded) {
+      mpc_worker.emplace([this](const detail::MpcInput& in, detail::MpcOutput& out, std::stop_token) { mpc_job(in, out); },
+                         tm.worker_cpu, std::chrono::microseconds(200), tm.mpc_priority);
     }
   }
   ~Impl() {
@@ -292,14 +297,23 @@ struct Controller::Impl {
     }
   }
 
-  // What the jobs' predictions apply: the last usable solution.
-  void fill_applied(detail::AppliedInputs& a) const {
-    a.valid = have_good;
+  // What the jobs' predictions apply over [from, to): the last usable
+  // solution's steps there (only those: the snapshot crosses to another
+  // core, and every cache line of it costs the tick).
+  void fill_applied(detail::AppliedInputs& a, double from, double to) const {
+    a.valid = have_good && !good.inputs.empty();
     a.dt = dt;
-    if (!have_good) return;
-    a.t_from = good_effect;
-    a.modes = good.modes;
-    a.inputs = good.inputs;
+    a.modes.clear();
+    a.inputs.clear();
+    if (!a.valid) return;
+    const double last = static_cast<double>(good.inputs.size() - 1);
+    const auto first = static_cast<std::size_t>(std::clamp(std::floor((from - good_effect) / dt + eps), 0.0, last));
+    const auto end = static_cast<std::size_t>(std::clamp(std::ceil((to - good_effect) / dt - eps), 0.0, last)) + 1;
+    a.t_from = good_effect + static_cast<double>(first) * dt;
+    for (std::size_t k = first; k < std::max(end, first + 1); ++k) {
+      a.modes.push_back(good.modes[k]);
+      a.inputs.push_back(good.inputs[k]);
+    }
   }
 
   // ---- the plan job -----------------------------------------------------------
@@ -319,11 +333,10 @@ struct Controller::Impl {
     plan_in.clock = clock;
     plan_in.command = tracked;
     plan_in.reference = settings.reference;
-    fill_applied(plan_in.applied);
+    fill_applied(plan_in.applied, plan_in.t_input, plan_in.t_effect);
     forecast_feet(m, plan_in.t_effect, plan_in.feet);
-    const Timing mode = settings.timing.mode;
     plan_in.deadline = std::chrono::steady_clock::time_point::max();
-    if (mode == Timing::threaded) {
+    if (plan_worker) {
       plan_in.deadline = std::chrono::steady_clock::now() +
                          std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                              std::chrono::duration<double>(std::max(plan_latency - settings.timing.plan_margin, 0.0)));
@@ -333,7 +346,7 @@ struct Controller::Impl {
     }
     plan_job(plan_in, plan_pending.out, std::stop_token{});
     plan_pending.waiting = true;
-    plan_pending.take_at = take_at(plan_in.t_effect, t, plan_pending.out.compute);
+    plan_pending.take_at = plan_inline ? t : take_at(plan_in.t_effect, t, plan_pending.out.compute);
     if (t + eps >= plan_pending.take_at) take_plan(t);
   }
 
@@ -377,7 +390,7 @@ struct Controller::Impl {
     for (std::size_t k = 0; k < mpc_in.modes.size(); ++k)
       mpc_in.modes[k] = scheduled_mode(mpc_in.t_effect + static_cast<double>(k) * dt);
     mpc_in.command = status.safe_stance ? VelocityCommand{} : tracked;
-    fill_applied(mpc_in.applied);
+    fill_applied(mpc_in.applied, mpc_in.t_input, mpc_in.t_effect);
     forecast_feet(m, mpc_in.t_effect, mpc_in.feet);
     if (settings.timing.mode == Timing::threaded) {
       if (mpc_worker->try_post(mpc_in)) mpc_running = true;
@@ -408,6 +421,7 @@ struct Controller::Impl {
     const auto k0 = static_cast<std::size_t>(std::max(0.0, std::floor((t - active.t_effect) / dt + eps)));
     const ContactMode now = status.safe_stance || k0 >= active.modes.size() ? ContactMode::all_stance(n) : active.modes[k0];
     if (active.error.empty() && sol.usable() && k0 < sol.inputs.size()) {
+      balancing = false;
       status.mpc_cost = sol.cost;
       forces = sol.inputs[k0].forces;
       good = sol;
@@ -426,12 +440,12 @@ struct Controller::Impl {
         const auto k = static_cast<std::size_t>(std::clamp(age, 0.0, static_cast<double>(good.inputs.size() - 1)));
         forces = good.inputs[k].forces;
         status.event = why + ": using the last good solution";
+        share_weight(now);
       } else {
-        forces.setZero();
         if (!status.safe_stance) enter_safe_stance(t, why);
-        else status.event = why + ": static stance forces";
+        else status.event = why + ": balancing without the MPC";
+        start_balancing(m);
       }
-      share_weight(now);
     }
     execute(m, t, now);
     aim_swings(t, active.error.empty() && sol.usable() ? &sol : nullptr, active.t_effect, active.reference);
@@ -441,13 +455,14 @@ struct Controller::Impl {
   void step_last_good(const Measurement& m, double t) {
     const int n = robot.leg_count();
     const double k = have_good ? std::floor((t - good_effect) / dt + eps) : -1;
-    if (k < 0) return;  // none yet: hold
+    if (k < 0) {  // none yet: balance on every leg until the first solution
+      if (!balancing) start_balancing(m);
+      return;
+    }
     if (k >= static_cast<double>(good.inputs.size())) {
-      forces.setZero();
       if (!status.safe_stance) enter_safe_stance(t, "no MPC solution covers now");
-      const ContactMode all = ContactMode::all_stance(n);
-      share_weight(all);
-      execute(m, t, all);
+      execute(m, t, ContactMode::all_stance(n));
+      if (!balancing) start_balancing(m);
       return;
     }
     const auto i = static_cast<std::size_t>(k);
@@ -456,6 +471,63 @@ struct Controller::Impl {
     if (status.safe_stance) share_weight(now);
     execute(m, t, now);
     aim_swings(t, &good, good_effect, active.reference);
+  }
+
+  // ---- the balance law: no MPC solution to follow ---------------------------
+  // The stance feet's forces for the body wrench of a PD on the pose held
+  // (where balancing began, at the nominal height, level) and on zero
+  // velocity: the least-norm forces for that wrench, each clipped into its
+  // friction pyramid and force limit. Every tick, bounded work, no heap.
+  bool balancing = false;
+  Vec3 hold_position = Vec3::Zero();
+  Mat3 hold_rotation = Mat3::Identity();
+
+  void start_balancing(const Measurement& m) {
+    balancing = true;
+    hold_position = Vec3(m.body.position.x(), m.body.position.y(), settings.reference.ground_height + robot.nominal_height);
+    hold_rotation = Eigen::AngleAxisd(yaw_of(m.body.rotation), Vec3::UnitZ()).toRotationMatrix();
+  }
+
+  void balance_forces(const Measurement& m) {
+    constexpr double kp = 100, kd = 20;  // 1/s^2, 1/s: critically damped, ~0.2 s
+    const BodyState& b = m.body;
+    const double mg = robot.weight();
+    Vec3 f = robot.mass * (Vec3(0, 0, robot.gravity) + kp * (hold_position - b.position) - kd * b.velocity);
+    const Vec3 omega_world = b.rotation * b.angular_velocity;
+    const Vec3 rot_error = b.rotation * so3::log(b.rotation.transpose() * hold_rotation);
+    const Mat3 inertia_world = b.rotation * robot.inertia * b.rotation.transpose();
+    Vec3 tau = inertia_world * (kp * rot_error - kd * omega_world);
+    // An absurd state must not ask for absurd forces.
+    if (!f.allFinite() || !tau.allFinite()) {
+      f = Vec3(0, 0, mg);
+      tau.setZero();
+    }
+    f = f.cwiseMax(Vec3(-mg, -mg, 0)).cwiseMin(Vec3(mg, mg, 2 * mg));
+    tau = tau.cwiseMax(Vec3::Constant(-mg)).cwiseMin(Vec3::Constant(mg));
+    Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 3 * max_legs> A(6, 3 * robot.leg_count());
+    A.setZero();
+    int n = 0;
+    std::array<int, max_legs> legs{};
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      if (!executing.stance(i)) continue;
+      A.block<3, 3>(0, 3 * n).setIdentity();
+      A.block<3, 3>(3, 3 * n) = so3::hat(Vec3(b.feet.col(i) - b.position));
+      legs[static_cast<std::size_t>(n++)] = i;
+    }
+    forces.setZero();
+    if (n == 0) return;
+    Eigen::Matrix<double, 6, 1> w;
+    w << f, tau;
+    const auto An = A.leftCols(3 * n);
+    const Eigen::Matrix<double, 6, 6> AAt = An * An.transpose() + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity();
+    const Eigen::Matrix<double, 6, 1> y = AAt.ldlt().solve(w);
+    for (int j = 0; j < n; ++j) {
+      Vec3 fi = An.block<6, 3>(0, 3 * j).transpose() * y;
+      fi.z() = std::clamp(fi.z(), 0.0, robot.max_normal_force);
+      const double tangential = fi.head<2>().norm(), limit = robot.friction * fi.z();
+      if (tangential > limit) fi.head<2>() *= limit / tangential;
+      forces.col(legs[static_cast<std::size_t>(j)]) = fi;
+    }
   }
 
   // A leg in the air carries nothing; the stance legs share the weight
@@ -516,6 +588,10 @@ struct Controller::Impl {
   // ---- the torque law ---------------------------------------------------------
 
   void torques_for(const Measurement& m, JointTorques& torques) {
+    if (balancing) {
+      balance_forces(m);
+      status.forces = forces;
+    }
     const double t = m.time - start_time;
     const Mat3& rot = m.body.rotation;
     const Vec3 omega_world = rot * m.body.angular_velocity;

@@ -6,8 +6,16 @@
 // the worker holds that mutex only to change state, never while computing.
 // Inputs and outputs are copy-assigned into kept objects: no allocation
 // once their vectors have grown.
+//
+// The tick does not wake the worker: the worker looks for a new input every
+// `poll` (a timed wait on its own core). Waking a sleeping thread from the
+// tick is a futex syscall and an interrupt to the other core: measured on
+// the development VM, 20-40 us of the tick (tick_bench), against a few us
+// for everything else a tick does; the poll costs the job at most `poll`
+// of its latency budget.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <functional>
 #include <mutex>
@@ -27,7 +35,9 @@ class Worker {
   using Compute = std::function<void(const In&, Out&, std::stop_token)>;
 
   // `cpu` >= 0: pin the thread to that CPU (Linux; ignored elsewhere or if refused).
-  Worker(Compute compute, int cpu) : compute_(std::move(compute)) {
+  // `priority` > 0: SCHED_FIFO at that priority (Linux, best effort).
+  Worker(Compute compute, int cpu, std::chrono::microseconds poll, int priority = 0)
+      : compute_(std::move(compute)), poll_(poll) {
     thread_ = std::jthread([this](std::stop_token stop) { loop(stop); });
 #ifdef __linux__
     if (cpu >= 0 && cpu < CPU_SETSIZE) {
@@ -36,8 +46,14 @@ class Worker {
       CPU_SET(cpu, &set);
       pthread_setaffinity_np(thread_.native_handle(), sizeof set, &set);
     }
+    if (priority > 0) {
+      sched_param param{};
+      param.sched_priority = priority;
+      pthread_setschedparam(thread_.native_handle(), SCHED_FIFO, &param);
+    }
 #else
     (void)cpu;
+    (void)priority;
 #endif
   }
   ~Worker() { stop(); }
@@ -50,8 +66,6 @@ class Worker {
     if (!lock.owns_lock() || state_ != State::idle) return false;
     in_ = in;
     state_ = State::posted;
-    lock.unlock();
-    wake_.notify_one();
     return true;
   }
   // Tick side, never waits. True: an output was ready and is now in `out`.
@@ -77,7 +91,10 @@ class Worker {
     for (;;) {
       {
         std::unique_lock lock(mutex_);
-        if (!wake_.wait(lock, stop, [&] { return state_ == State::posted; })) return;  // stop requested
+        while (state_ != State::posted) {
+          if (stop.stop_requested()) return;
+          wake_.wait_for(lock, stop, poll_, [] { return false; });  // woken by the timeout, or a stop
+        }
         state_ = State::computing;
       }
       // in_ and out_ are the worker's alone while computing.
@@ -88,6 +105,7 @@ class Worker {
   }
 
   Compute compute_;
+  std::chrono::microseconds poll_;
   std::mutex mutex_;
   std::condition_variable_any wake_;
   State state_ = State::idle;
