@@ -40,7 +40,7 @@ struct Case {
 
 const char* header =
     "id,experiment,robot,gait,speed,param,seed,fell,mean_mpc_cost,speed_error,mean_forward_speed,distance,"
-    "mean_yaw_rate,period_s,lift_offs,plan_ms,mpc_ms,realtime";
+    "mean_yaw_rate,period_s,lift_offs,plan_ms,mpc_ms,realtime,timing,late_plans,late_mpc,plan_p99_ms,fall_time";
 
 double ramp_time(double v) { return std::abs(v) / legged::ControllerSettings{}.max_acceleration; }
 
@@ -82,6 +82,7 @@ void cost_vs_speed(bool quick, std::vector<Case>& out) {
 // degrees, random side), at 0.5 m/s (50-200 N) and 1.5 m/s (10-50 N); a
 // failure is a fall.
 int push_trials = 250;  // --trials
+legged::Timing timing = legged::Timing::lockstep;  // --timing
 
 void push_robustness(bool quick, std::vector<Case>& out) {
   const std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.5};
@@ -162,7 +163,17 @@ void tripod(bool quick, std::vector<Case>& out) {
   }
 }
 
-const std::vector<std::string> experiment_names{"cost-vs-speed", "push-robustness", "limit-cycle", "terrain", "tripod"};
+// 6. The closed loop over speeds (docs/results.md's closed-loop table): MCTS
+// at 0.5-3.0 m/s, 20 seeds each, 5 s (quick: 0.5 and 1.5 m/s, one seed, 2 s).
+void closed_loop(bool quick, std::vector<Case>& out) {
+  const std::vector<double> speeds = quick ? std::vector<double>{0.5, 1.5} : std::vector<double>{0.5, 1.0, 1.5, 2.0, 2.5, 3.0};
+  const int seeds = quick ? 1 : 20;
+  for (double v : speeds)
+    for (int s = 1; s <= seeds; ++s) out.push_back(make_case("closed-loop", "mcts", v, static_cast<std::uint64_t>(s), quick ? 2.0 : 5.0));
+}
+
+const std::vector<std::string> experiment_names{"cost-vs-speed", "push-robustness", "limit-cycle", "terrain", "tripod",
+                                                "closed-loop"};
 
 std::vector<Case> cases_of(const std::string& experiment, bool quick) {
   std::vector<Case> cases;
@@ -171,6 +182,7 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
   else if (experiment == "limit-cycle") limit_cycle(quick, cases);
   else if (experiment == "terrain") terrain(quick, cases);
   else if (experiment == "tripod") tripod(quick, cases);
+  else if (experiment == "closed-loop") closed_loop(quick, cases);
   else {
     std::string known;
     for (const auto& n : experiment_names) known += (known.empty() ? "" : ", ") + n;
@@ -179,6 +191,7 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
   for (std::size_t i = 0; i < cases.size(); ++i) {
     cases[i].id = static_cast<int>(i);
     cases[i].run.stop_on_fall = true;
+    cases[i].run.controller.timing.mode = timing;
   }
   return cases;
 }
@@ -229,7 +242,9 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
         << ',' << c.param << ',' << c.seed << ',' << (r.fell ? 1 : 0) << ',' << r.mean_mpc_cost << ',' << r.speed_error
         << ',' << r.mean_forward_speed << ',' << r.distance << ',' << r.mean_yaw_rate << ',' << period * 0.02 << ','
         << lifts << ','
-        << sim::median(r.plan_times) * 1e3 << ',' << sim::median(r.mpc_times) * 1e3 << ',' << r.realtime << "\n";
+        << sim::median(r.plan_times) * 1e3 << ',' << sim::median(r.mpc_times) * 1e3 << ',' << r.realtime << ','
+        << legged::to_string(c.run.controller.timing.mode) << ',' << r.late_plans << ',' << r.late_mpc << ','
+        << sim::quantile(r.plan_times, 0.99) * 1e3 << ',' << (r.fell ? r.sim_time : -1.0) << "\n";
     csv.flush();
     ++done;
     std::cerr << "experiments: case " << c.id << " (" << done << "/" << mine << " of shard " << k << "/" << n
@@ -284,7 +299,7 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
                     c_speed = column("speed"), c_param = column("param"), c_fell = column("fell"),
                     c_cost = column("mean_mpc_cost"), c_distance = column("distance"),
                     c_yaw_rate = column("mean_yaw_rate"), c_period = column("period_s"),
-                    c_lifts = column("lift_offs");
+                    c_lifts = column("lift_offs"), c_speed_error = column("speed_error");
   std::ofstream out(out_path);
   if (!out) throw std::runtime_error("merge: cannot write '" + out_path + "'");
   out << first_header << "\n";
@@ -298,7 +313,7 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
   // that did not fall, the periods found, the lift-offs.
   struct Group {
     int runs = 0, falls = 0;
-    double cost = 0, drift = 0, yaw_rate = 0;
+    double cost = 0, drift = 0, yaw_rate = 0, speed_error = 0;
     std::string periods, lifts;
   };
   std::map<std::string, Group> groups;
@@ -315,11 +330,12 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
       g.cost += std::stod(f[c_cost]);
       g.drift += std::stod(f[c_distance]);
       g.yaw_rate += std::stod(f[c_yaw_rate]);
+      g.speed_error += std::stod(f[c_speed_error]);
     }
     if (g.periods.size() < 60) g.periods += (g.periods.empty() ? "" : " ") + f[c_period];
     if (g.lifts.size() < 60) g.lifts += (g.lifts.empty() ? "" : " ") + f[c_lifts];
   }
-  std::cout << "group | runs | falls (95 % CI of the fraction) | mean cost | mean drift m | mean yaw rate | period s | lift-offs\n";
+  std::cout << "group | runs | falls (95 % CI of the fraction) | mean cost | mean speed error m/s | mean drift m | mean yaw rate | period s | lift-offs\n";
   for (const auto& [name, g] : groups) {
     const double n = g.runs, p = g.falls / n, z = 1.96;
     const double centre = (p + z * z / (2 * n)) / (1 + z * z / n);
@@ -327,7 +343,8 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
     const int ok = g.runs - g.falls;
     std::cout << name << " | " << g.runs << " | " << g.falls << " (" << std::fixed << std::setprecision(2)
               << std::max(0.0, centre - half) << "-" << std::min(1.0, centre + half) << ") | " << std::setprecision(0)
-              << (ok ? g.cost / ok : 0.0) << " | " << std::setprecision(3) << (ok ? g.drift / ok : 0.0) << " | "
+              << (ok ? g.cost / ok : 0.0) << " | " << std::setprecision(3) << (ok ? g.speed_error / ok : 0.0) << " | "
+              << (ok ? g.drift / ok : 0.0) << " | "
               << (ok ? g.yaw_rate / ok : 0.0) << " | "
               << g.periods << " | " << g.lifts << std::defaultfloat << "\n";
   }
@@ -341,7 +358,7 @@ int main(int argc, char** argv) {
   po::options_description desc(
       "experiments: the paper's closed-loop experiments, sharded\n"
       "  experiments run EXPERIMENT [--quick] [--shard k/N] --csv F\n"
-      "    EXPERIMENT: cost-vs-speed, push-robustness, limit-cycle, terrain, tripod\n"
+      "    EXPERIMENT: cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop\n"
       "  experiments merge --out F a.csv b.csv ...\n"
       "Options");
   desc.add_options()("help,h", "show this help")
@@ -349,6 +366,9 @@ int main(int argc, char** argv) {
       ("args", po::value<std::vector<std::string>>()->multitoken(), "the experiment (run) or the CSVs (merge)")
       ("quick", po::bool_switch(), "a small sample (CI's smoke test, a minute on 2 cores)")
       ("trials", po::value<int>()->default_value(250), "push-robustness: runs per gait, speed and force level")
+      ("timing", po::value<std::string>()->default_value("lockstep"),
+       "lockstep (each computation takes effect one period after its input, simulated time) or instant (free "
+       "computation, the paper's idealisation)")
       ("shard", po::value<std::string>()->default_value("1/1"), "k/N: run cases with id % N == k - 1")
       ("config-dir", po::value<std::string>()->default_value(MCTS_GAIT_CONFIG_DIR), "where the robot configs are")
       ("csv", po::value<std::string>()->default_value("experiments.csv"), "output CSV (run)")
@@ -371,10 +391,14 @@ int main(int argc, char** argv) {
     const auto cmd = vm["command"].as<std::string>();
     const auto args = vm.count("args") ? vm["args"].as<std::vector<std::string>>() : std::vector<std::string>{};
     push_trials = vm["trials"].as<int>();
+    const std::string t = vm["timing"].as<std::string>();
+    if (t == "lockstep") timing = legged::Timing::lockstep;
+    else if (t == "instant") timing = legged::Timing::instant;
+    else throw std::invalid_argument("--timing: '" + t + "' is not lockstep or instant");
     if (push_trials < 1) throw std::invalid_argument("--trials: must be >= 1");
     if (cmd == "run") {
       if (args.size() != 1)
-        throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod)");
+        throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop)");
       return run(args[0], vm["quick"].as<bool>(), vm["shard"].as<std::string>(), vm["config-dir"].as<std::string>(),
                  vm["csv"].as<std::string>());
     }

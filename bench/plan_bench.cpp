@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <chrono>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -49,6 +50,9 @@ int main(int argc, char** argv) {
       ("push", po::value<double>()->default_value(30.0), "mean push magnitude, N (applied for 0.1 s to the initial state)")
       ("expansion-limits", po::value<std::string>()->default_value(""),
        "also plan each case with the search cut at these iteration counts, e.g. 3,4,5,6 (the paper's last figure)")
+      ("deadlines", po::value<std::string>()->default_value(""),
+       "also plan each case with these wall-clock deadlines (ms, e.g. 5,10,20,40,80: the real-time loop's budget is "
+       "the plan period less a margin), against the unbounded plan")
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5 (no cost scaling), answer = tree path")
       ("mpc-solver", po::value<std::string>()->default_value("active_set"),
        "the rollouts' MPC solver: active_set (the exact QP) or ceres; with ceres each case is also planned on the "
@@ -136,10 +140,31 @@ int main(int argc, char** argv) {
       limited.emplace_back(robot, s);
     }
     std::vector<std::vector<double>> limited_ratio(limits.size()), limited_ms(limits.size());
+    std::vector<double> deadlines;
+    {
+      std::stringstream in(vm["deadlines"].as<std::string>());
+      std::string item;
+      while (std::getline(in, item, ',')) {
+        if (item.empty()) continue;
+        std::size_t used = 0;
+        double v = 0;
+        try {
+          v = std::stod(item, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        if (used != item.size() || !(v > 0) || v > 1e6)
+          throw std::invalid_argument("--deadlines: '" + item + "' is not a number of ms in (0, 1e6]");
+        deadlines.push_back(v);
+      }
+    }
+    std::vector<std::vector<double>> deadline_ratio(deadlines.size()), deadline_ms(deadlines.size());
+    std::vector<int> deadline_cut(deadlines.size(), 0);
     csv << "case,speed,push_x,push_y,mcts_cost,exact_cost,ratio,plan_ms,mpc_solves,cache_hits,iterations,exact_ms,sequences";
     if (compare_qp) csv << ",qp_cost,qp_ms";
     if (miqp) csv << ",miqp_status,miqp_objective,miqp_cost,miqp_ms,miqp_sequence,exact_sequence";
     for (auto l : limits) csv << ",cost_cut" << l << ",ms_cut" << l;
+    for (double d : deadlines) csv << ",cost_deadline" << d << ",ms_deadline" << d;
     csv << "\n";
 
     mcts::Rng rng(vm["seed"].as<std::uint64_t>());
@@ -218,6 +243,18 @@ int main(int argc, char** argv) {
         limited_ratio[l].push_back(p.cost / plan.cost);
         limited_ms[l].push_back(p.stats.time.count() * 1e-6);
       }
+      for (std::size_t d = 0; d < deadlines.size(); ++d) {
+        // The same planner, the same budget, a deadline on top.
+        const auto until = std::chrono::steady_clock::now() +
+                           std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                               std::chrono::duration<double, std::milli>(deadlines[d]));
+        Plan p;
+        planner.plan_into(x, SwingClock::standing(robot.leg_count()), cmd, {}, p, {.deadline = until});
+        csv << ',' << p.cost << ',' << p.stats.time.count() * 1e-6;
+        deadline_ratio[d].push_back(p.cost / plan.cost);
+        deadline_ms[d].push_back(p.stats.time.count() * 1e-6);
+        if (p.stats.stop == mcts::StopReason::time_limit) ++deadline_cut[d];
+      }
       csv << '\n';
       std::cerr << "case " << c + 1 << "/" << cases << "  v " << speed << "  mcts " << plan.cost << "  exact " << best
                 << "  plan " << plan_ms.back() << " ms\n";
@@ -231,6 +268,17 @@ int main(int argc, char** argv) {
       for (double r : limited_ratio[l]) mean += r / cases;
       std::cout << "cut at " << limits[l] << " expansions: cost / unbounded mean " << mean << "  plan median "
                 << median(limited_ms[l]) << " ms\n";
+    }
+    for (std::size_t d = 0; d < deadlines.size(); ++d) {
+      double mean = 0, worst = 0;
+      for (double r : deadline_ratio[d]) {
+        mean += r / cases;
+        worst = std::max(worst, r);
+      }
+      std::cout << "deadline " << deadlines[d] << " ms: cost / unbounded mean " << mean << "  worst " << worst
+                << "  cut by the deadline " << deadline_cut[d] << " of " << cases << "  plan median "
+                << median(deadline_ms[d]) << " ms  max "
+                << *std::max_element(deadline_ms[d].begin(), deadline_ms[d].end()) << " ms\n";
     }
     if (miqp)
       std::cout << "miqp: " << miqp_ms.size() - static_cast<std::size_t>(miqp_unsolved) << " of " << miqp_ms.size()

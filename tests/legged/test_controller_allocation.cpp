@@ -104,6 +104,13 @@ TEST(ControllerAllocation, WarmTicksAllocateNothing) {
 }
 
 TEST(ControllerAllocation, WarmThreadedJobsAllocateNothing) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  // Ten times slower jobs meet other plans (cut by other deadlines) inside
+  // the counting window than they did while warming: what this counts is
+  // then the tables still growing, not a leak. The inline variant above
+  // runs here, and the release build runs this one.
+  GTEST_SKIP() << "timing-dependent under a sanitizer";
+#endif
   for (const char* gait : {"trot", "mcts"}) warm_ticks_allocate_nothing(Timing::threaded, gait);
 #ifndef COUNTS_MALLOC
   GTEST_SKIP() << "malloc is the sanitizer's here: only operator new was counted";

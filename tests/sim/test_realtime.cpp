@@ -133,16 +133,24 @@ TEST(Realtime, AThrowingMpcBridgesThenStandsSafe) {
   EXPECT_GE(r.mpc_failures, 40u);
 }
 
-// Threads: a controller on the wall clock walks (TSan runs this one).
+// Threads: a controller on the wall clock walks (TSan runs this one, for
+// the threads' hand-offs; there the jobs are ~10x slower than the clock
+// they must keep, so only the mechanics are asserted).
 TEST(Realtime, ThreadedControllerWalksOnTheWallClock) {
   const auto robot = quadruped();
   sim::RunSettings run = mcts_run(0.5, 2.0);
   run.controller.timing.mode = legged::Timing::threaded;
+  run.stop_on_fall = false;
   const auto r = sim::run(robot, run);
-  ASSERT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_GT(r.mpc_times.size(), 0u);
+  EXPECT_GT(r.plan_times.size(), 0u);
+  EXPECT_LE(r.late_mpc, r.mpc_times.size());
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+  EXPECT_FALSE(r.fell) << r.fall_reason;
   EXPECT_GE(r.mpc_times.size(), 80u);   // of 100 MPC periods
   EXPECT_GE(r.plan_times.size(), 15u);  // of 20 plan periods
   EXPECT_GT(r.distance, 0.5);
+#endif
 }
 
 // A plan that would run for 10 s unless asked to stop: the controller's

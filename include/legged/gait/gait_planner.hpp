@@ -113,7 +113,7 @@ struct Plan {
 // request (the plan ends at once, with the best sequence found so far).
 struct PlanLimits {
   std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
-  std::stop_token stop;
+  std::stop_token stop{};
 };
 
 class GaitPlanner {

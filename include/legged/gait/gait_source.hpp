@@ -27,7 +27,7 @@ struct GaitRequest {
   // request (the controller shutting down): a source that computes for long
   // must answer by the one and return promptly on the other.
   std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
-  std::stop_token stop;
+  std::stop_token stop{};
 };
 
 // What a source says of its answer (a fixed gait: only ok).
