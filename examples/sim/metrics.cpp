@@ -23,7 +23,6 @@ MetricsRecorder::MetricsRecorder(const legged::RobotModel& robot, const legged::
       settle_(settle),
       legs_(robot.leg_count()),
       start_(first.body.position),
-      settle_position_(first.body.position),
       previous_(legged::ContactMode::all_stance(robot.leg_count())) {
   settle_yaw_ = yaw_unwrapped_ = last_yaw_ = legged::yaw_of(first.body.rotation);
 }
@@ -55,11 +54,16 @@ void MetricsRecorder::observe(const legged::Measurement& m, const legged::Contro
   last_yaw_ = yaw;
   if (!settled_ && m.time >= settle_) {
     settled_ = true;
-    settle_position_ = m.body.position;
     settle_yaw_ = yaw_unwrapped_;
     settle_time_ = m.time;
   }
   if (settled_) {
+    // The velocity in the heading frame of this instant (the command's
+    // frame), summed: its time average is what the robot tracked.
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    heading_velocity_sum_ += Eigen::Vector2d(c * m.body.velocity.x() + s * m.body.velocity.y(),
+                                             -s * m.body.velocity.x() + c * m.body.velocity.y());
+    ++heading_samples_;
     r.height_error_max = std::max(r.height_error_max, std::abs(m.body.position.z() - nominal_height_));
     if (st.solved && st.mpc_status != legged::MpcStatus::invalid_input) {
       cost_sum_ += st.mpc_cost;
@@ -73,16 +77,16 @@ void MetricsRecorder::finish(const legged::Measurement& last, double sim_time, c
   RunResult& r = r_;
   r.sim_time = sim_time;
   r.distance = (last.body.position - start_).head<2>().norm();
-  if (settled_ && r.sim_time > settle_time_ + 1e-6) {
+  if (settled_ && r.sim_time > settle_time_ + 1e-6 && heading_samples_ > 0) {
     const double span = r.sim_time - settle_time_;
-    const legged::Vec3 v = (last.body.position - settle_position_) / span;
-    // Heading frame: the average heading over the window (the command's frame).
-    const double heading = 0.5 * (settle_yaw_ + yaw_unwrapped_);
-    const double c = std::cos(heading), s = std::sin(heading);
-    const double v_fwd = c * v.x() + s * v.y(), v_lat = -s * v.x() + c * v.y();
-    r.mean_forward_speed = v_fwd;
+    // The time average of the heading-frame velocity against the command
+    // (not the displacement over the time: on a turn that is a chord).
+    const Eigen::Vector2d v = heading_velocity_sum_ / static_cast<double>(heading_samples_);
+    r.mean_forward_speed = v.x();
+    r.mean_lateral_speed = v.y();
     r.mean_yaw_rate = (yaw_unwrapped_ - settle_yaw_) / span;
-    r.speed_error = std::hypot(v_fwd - command_.vx, v_lat - command_.vy);
+    r.speed_error = std::hypot(v.x() - command_.vx, v.y() - command_.vy);
+    r.yaw_rate_error = std::abs(r.mean_yaw_rate - command_.yaw_rate);
   }
   r.mean_mpc_cost = cost_count_ > 0 ? cost_sum_ / static_cast<double>(cost_count_) : 0.0;
   r.mpc_failures = st.mpc_failures;

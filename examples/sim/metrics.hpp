@@ -20,12 +20,15 @@ struct RunResult {
   double wall_time = 0;            // s
   double realtime = 0;             // sim_time / wall_time
   double distance = 0;             // m, horizontal, start to end
-  // Mean velocity (displacement / time) over the settled part of the run,
-  // [measure_from, T] (default min(1 s, T/2)), in the heading frame of the command, against the
-  // command: |v_mean - v_cmd| (m/s); the mean forward speed alone.
+  // The trunk's velocity in its heading frame (the command's frame),
+  // averaged over time over the settled part of the run, [measure_from, T]
+  // (default min(1 s, T/2)), against the command: |v_mean - v_cmd| (m/s);
+  // its forward and lateral parts alone.
   double speed_error = 0;
   double mean_forward_speed = 0;
+  double mean_lateral_speed = 0;
   double mean_yaw_rate = 0;        // rad/s over the settled part
+  double yaw_rate_error = 0;       // |mean yaw rate - commanded|, rad/s
   double height_error_max = 0;     // m, max |trunk z - nominal| over the settled part
   double mean_mpc_cost = 0;        // mean J~ of the MPC solves over the settled part
   std::vector<double> plan_times;  // s, per plan: its computation (wall)
@@ -61,9 +64,11 @@ class MetricsRecorder {
   double settle_;
   int legs_;
   RunResult r_;
-  legged::Vec3 start_, settle_position_;
+  legged::Vec3 start_;
   double settle_yaw_ = 0, yaw_unwrapped_ = 0, last_yaw_ = 0, settle_time_ = 0;
   bool settled_ = false;
+  Eigen::Vector2d heading_velocity_sum_ = Eigen::Vector2d::Zero();
+  long heading_samples_ = 0;
   double cost_sum_ = 0;
   long cost_count_ = 0;
   legged::ContactMode previous_;

@@ -61,14 +61,19 @@ TEST(Realtime, ASlowPlanLeavesTheRobotWalkingOnThePreviousPlansTail) {
     const int n = ++*plans;
     if (n >= 6 && n <= 9) std::this_thread::sleep_for(std::chrono::milliseconds(150));
   };
+  run.stop_on_fall = false;
   const auto r = sim::run(robot, run);
-  ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_GE(r.late_plans, 4u);
   EXPECT_GE(r.skipped_plans, 4u);
   EXPECT_EQ(r.plan_failures, 0u);
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+  // (Under a sanitizer every measured latency is ~10x: the late path runs
+  // there for its memory checks, the walk is asserted here.)
+  ASSERT_FALSE(r.fell) << r.fall_reason;
   // It kept stepping: every leg lifted off several times.
   for (int i = 0; i < 4; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 4) << "leg " << i;
   EXPECT_GT(r.mean_forward_speed, 0.5);
+#endif
 }
 
 // A gait source that throws from its fifth answer on: each failure is
