@@ -193,9 +193,23 @@ class Search {
     }
   }
 
-  void reserve(std::size_t nodes) {
+  // Room for `nodes` tree nodes, and for expansions of up to `samples`
+  // rollouts whose recorded completions have up to `completion_length`
+  // actions: a search within these sizes allocates nothing, even on its
+  // first run (a real-time owner sizes it up front instead of waiting for
+  // its tables to grow).
+  void reserve(std::size_t nodes, std::size_t samples = 0, std::size_t completion_length = 0) {
     tree_.reserve(nodes);
     spare_.reserve(nodes);
+    samples_.reserve(samples);
+    path_now_.reserve(completion_length + 64);
+    path_before_.reserve(completion_length + 64);
+    scratch_ids_.reserve(std::max<std::size_t>(nodes, 64));
+    best_actions_.reserve(completion_length + 64);
+    if constexpr (records_rollouts) {
+      if (completions_.size() < samples) completions_.resize(samples);
+      for (auto& c : completions_) c.reserve(completion_length);
+    }
   }
 
  private:

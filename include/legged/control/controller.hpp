@@ -90,6 +90,7 @@ struct ControllerSettings {
   // 20 seeds). Negative: off (the stance force from the scheduled instant).
   double touchdown_depth = 0.03;
   LegGains gains;
+
   // Consecutive failed MPC solves that are bridged with the last good
   // solution before the controller switches to a safe stance.
   int max_mpc_failures = 5;

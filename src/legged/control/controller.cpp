@@ -250,6 +250,20 @@ struct Controller::Impl {
     clock_time = std::max(clock_time, t);
   }
 
+  // The tracked command at `ahead` seconds from now, ramped on towards the
+  // user's as the controller will (what a job's result will be tracking).
+  [[nodiscard]] VelocityCommand command_ahead(double ahead) const {
+    VelocityCommand c = tracked;
+    if (!(ahead > 0)) return c;
+    auto approach = [ahead](double& x, double target, double rate) {
+      x += std::clamp(target - x, -rate * ahead, rate * ahead);
+    };
+    approach(c.vx, command.vx, settings.max_acceleration);
+    approach(c.vy, command.vy, settings.max_acceleration);
+    approach(c.yaw_rate, command.yaw_rate, settings.max_yaw_acceleration);
+    return c;
+  }
+
   void ramp_command() {
     if (mpc_cycles == 0) return;
     auto approach = [this](double& x, double target, double rate) { x += std::clamp(target - x, -rate * dt, rate * dt); };
@@ -331,7 +345,7 @@ struct Controller::Impl {
     plan_in.t_effect = t + plan_latency;
     plan_in.state = m.body;
     plan_in.clock = clock;
-    plan_in.command = tracked;
+    plan_in.command = command_ahead(plan_latency);
     plan_in.reference = settings.reference;
     fill_applied(plan_in.applied, plan_in.t_input, plan_in.t_effect);
     forecast_feet(m, plan_in.t_effect, plan_in.feet);
@@ -389,7 +403,7 @@ struct Controller::Impl {
     mpc_in.state = m.body;
     for (std::size_t k = 0; k < mpc_in.modes.size(); ++k)
       mpc_in.modes[k] = scheduled_mode(mpc_in.t_effect + static_cast<double>(k) * dt);
-    mpc_in.command = status.safe_stance ? VelocityCommand{} : tracked;
+    mpc_in.command = status.safe_stance ? VelocityCommand{} : command_ahead(mpc_latency);
     fill_applied(mpc_in.applied, mpc_in.t_input, mpc_in.t_effect);
     forecast_feet(m, mpc_in.t_effect, mpc_in.feet);
     if (settings.timing.mode == Timing::threaded) {
@@ -504,30 +518,7 @@ struct Controller::Impl {
     }
     f = f.cwiseMax(Vec3(-mg, -mg, 0)).cwiseMin(Vec3(mg, mg, 2 * mg));
     tau = tau.cwiseMax(Vec3::Constant(-mg)).cwiseMin(Vec3::Constant(mg));
-    Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 3 * max_legs> A(6, 3 * robot.leg_count());
-    A.setZero();
-    int n = 0;
-    std::array<int, max_legs> legs{};
-    for (int i = 0; i < robot.leg_count(); ++i) {
-      if (!executing.stance(i)) continue;
-      A.block<3, 3>(0, 3 * n).setIdentity();
-      A.block<3, 3>(3, 3 * n) = so3::hat(Vec3(b.feet.col(i) - b.position));
-      legs[static_cast<std::size_t>(n++)] = i;
-    }
-    forces.setZero();
-    if (n == 0) return;
-    Eigen::Matrix<double, 6, 1> w;
-    w << f, tau;
-    const auto An = A.leftCols(3 * n);
-    const Eigen::Matrix<double, 6, 6> AAt = An * An.transpose() + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity();
-    const Eigen::Matrix<double, 6, 1> y = AAt.ldlt().solve(w);
-    for (int j = 0; j < n; ++j) {
-      Vec3 fi = An.block<6, 3>(0, 3 * j).transpose() * y;
-      fi.z() = std::clamp(fi.z(), 0.0, robot.max_normal_force);
-      const double tangential = fi.head<2>().norm(), limit = robot.friction * fi.z();
-      if (tangential > limit) fi.head<2>() *= limit / tangential;
-      forces.col(legs[static_cast<std::size_t>(j)]) = fi;
-    }
+    distribute(b, f, tau, forces);
   }
 
   // A leg in the air carries nothing; the stance legs share the weight
@@ -586,6 +577,36 @@ struct Controller::Impl {
   }
 
   // ---- the torque law ---------------------------------------------------------
+
+  // Least-norm stance forces for the wrench (f, tau) about the CoM into
+  // `out`, each clipped into its pyramid and limit.
+  void distribute(const BodyState& b, const Vec3& f, const Vec3& tau, Feet& out) const {
+    Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 3 * max_legs> A(6, 3 * robot.leg_count());
+    A.setZero();
+    int n = 0;
+    std::array<int, max_legs> legs{};
+    for (int i = 0; i < robot.leg_count(); ++i) {
+      if (!executing.stance(i)) continue;
+      A.block<3, 3>(0, 3 * n).setIdentity();
+      A.block<3, 3>(3, 3 * n) = so3::hat(Vec3(b.feet.col(i) - b.position));
+      legs[static_cast<std::size_t>(n++)] = i;
+    }
+    out.setZero();
+    if (n == 0) return;
+    Eigen::Matrix<double, 6, 1> w;
+    w << f, tau;
+    const auto An = A.leftCols(3 * n);
+    const Eigen::Matrix<double, 6, 6> AAt = An * An.transpose() + 1e-6 * Eigen::Matrix<double, 6, 6>::Identity();
+    const Eigen::Matrix<double, 6, 1> y = AAt.ldlt().solve(w);
+    for (int j = 0; j < n; ++j) {
+      const int leg = legs[static_cast<std::size_t>(j)];
+      Vec3 fi = An.block<6, 3>(0, 3 * j).transpose() * y;
+      fi.z() = std::clamp(fi.z(), 0.0, robot.max_normal_force);
+      const double tangential = fi.head<2>().norm(), limit = robot.friction * fi.z();
+      if (tangential > limit) fi.head<2>() *= limit / tangential;
+      out.col(leg) = fi;
+    }
+  }
 
   void torques_for(const Measurement& m, JointTorques& torques) {
     if (balancing) {

@@ -55,7 +55,17 @@ struct GaitPlanner::Impl {
   std::vector<ContactMode> landing, options;
 
   Impl(const RobotModel& r, const PlannerSettings& s)
-      : robot(r), settings(checked(r, s)), search(GaitDomain(robot, settings), settings.search) {}
+      : robot(r), settings(checked(r, s)), search(GaitDomain(robot, settings), settings.search) {
+    // Sized up front for a plan of the budget: every expansion creates at
+    // most 2^legs children of n_sim rollouts each; a reused subtree keeps
+    // fewer nodes than the tree it came from.
+    const std::size_t width = std::size_t{1} << robot.leg_count();
+    const std::size_t expansions = settings.budget.max_iterations > 0 ? settings.budget.max_iterations : 200;
+    const std::size_t nodes = std::min<std::size_t>(2 * expansions * width + 1024, settings.search.max_nodes);
+    search.reserve(nodes, width * settings.search.rollouts_per_node, static_cast<std::size_t>(settings.horizon));
+    result.actions.reserve(static_cast<std::size_t>(max_horizon));
+    result.best_evaluated.reserve(static_cast<std::size_t>(max_horizon));
+  }
 
   static PlannerSettings checked(const RobotModel& robot, const PlannerSettings& s) {
     s.validate();
