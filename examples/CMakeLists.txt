@@ -42,6 +42,12 @@ if(MCTS_GAIT_BUILD_TESTS)
     set_tests_properties(examples.walk.bad_${option}_${value} PROPERTIES
       PASS_REGULAR_EXPRESSION "${expect}" WILL_FAIL FALSE)
   endforeach()
+  # The replay page of a short run in headless Chromium, for three robots:
+  # drawn, moving, no console error (skipped where Chromium is absent).
+  add_test(NAME tools.replay_in_chromium
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/tools/replay_test.py $<TARGET_FILE:walk>
+      ${PROJECT_SOURCE_DIR}/tools/replay.py ${CMAKE_CURRENT_SOURCE_DIR}/config ${CMAKE_CURRENT_BINARY_DIR}/replay_test)
+  set_tests_properties(tools.replay_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
   # A short stand: exits 0 and prints the summary line last.
   add_test(NAME examples.walk.stand COMMAND walk --gait stand --vx 0 --duration 0.5 -q)
   set_tests_properties(examples.walk.stand PROPERTIES PASS_REGULAR_EXPRESSION "distance [0-9.]+ m  speed error .* realtime [0-9.]+")

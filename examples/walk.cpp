@@ -235,6 +235,7 @@ int main(int argc, char** argv) {
               << std::flush;
     const sim::RunResult r = sim::run(robot, run);
     if (!out.empty()) {
+      sim::write_run_description(out + "/run.json", robot, run);
       std::ofstream events(out + "/events.txt");
       for (const auto& e : r.event_log) events << e << "\n";
       if (r.fell) events << "fell: " << r.fall_reason << "\n";

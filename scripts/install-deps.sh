@@ -13,6 +13,8 @@ packages=(
   libbenchmark-dev                             # bench/
   coinor-libbonmin-dev                         # bench/: the MIQP baseline (Bonmin, Ipopt, Cbc)
   python3-matplotlib                           # tools/ (plots of the CSVs)
+  libjs-three                                  # tools/replay.py: three.js, inlined into the replay page
+  chromium                                     # tests/tools/replay_test.py: the replay page in a real browser
 )
 
 missing=()

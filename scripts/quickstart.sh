@@ -24,6 +24,8 @@ case "${1:-}" in
     ./build/release/examples/walk --robot examples/config/quadruped.ini --gait mcts --vx 1.5 --duration 5 \
       --out runs/quadruped
     /usr/bin/python3 tools/plot_gait.py runs/quadruped/log.csv -o runs/quadruped/gait.png
+    /usr/bin/python3 tools/replay.py runs/quadruped/log.csv -o runs/quadruped/replay.html
+    echo "open runs/quadruped/replay.html in a browser (file:// works: the page needs no network)"
     ;;
   test)
     scripts/install-deps.sh

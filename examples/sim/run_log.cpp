@@ -1,5 +1,7 @@
 #include "sim/run_log.hpp"
 
+#include "sim/run.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
@@ -26,6 +28,7 @@ std::vector<std::string> run_log_columns(int legs) {
   for (const char* s : {"mpc_cost", "mpc_ms", "plan_ms", "plan_solves", "push_x", "push_y", "event", "tick_us",
                         "mpc_from", "mpc_effect", "plan_from", "plan_effect"})
     c.emplace_back(s);
+  per_leg("q", {"a", "h", "k"});  // joint angles: hip ab/adduction, hip flexion, knee (rad)
   return c;
 }
 
@@ -64,7 +67,65 @@ void RunLog::write(const legged::Measurement& m, const legged::ControllerStatus&
   out_ << ',';
   if (st.planned) out_ << st.plan_timing.input << ',' << st.plan_timing.effect;
   else out_ << ',';
+  for (int i = 0; i < n; ++i) {
+    const auto& q = m.q[static_cast<std::size_t>(i)];
+    out_ << ',' << q.x() << ',' << q.y() << ',' << q.z();
+  }
   out_ << '\n';
+}
+
+void write_run_description(const std::string& path, const legged::RobotModel& robot, const RunSettings& run) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  out << std::setprecision(9);
+  auto vec = [&](const Eigen::Vector3d& v) { out << '[' << v.x() << ", " << v.y() << ", " << v.z() << ']'; };
+  auto text = [&](const std::string& s) {
+    out << '"';
+    for (char ch : s) {
+      if (ch == '"' || ch == '\\') out << '\\' << ch;
+      else if (static_cast<unsigned char>(ch) < 0x20) out << ' ';
+      else out << ch;
+    }
+    out << '"';
+  };
+  out << "{\n  \"robot\": {\"name\": ";
+  text(robot.name);
+  out << ", \"mass\": " << robot.mass << ", \"body_size\": ";
+  vec(robot.body_size);
+  out << ", \"nominal_height\": " << robot.nominal_height << ", \"upper_length\": " << robot.upper_length
+      << ", \"lower_length\": " << robot.lower_length << ", \"foot_radius\": " << robot.foot_radius
+      << ", \"max_normal_force\": " << robot.max_normal_force << ",\n    \"legs\": [";
+  for (std::size_t i = 0; i < robot.legs.size(); ++i) {
+    out << (i ? ", " : "") << "{\"name\": ";
+    text(robot.legs[i].name);
+    out << ", \"hip\": ";
+    vec(robot.legs[i].hip);
+    out << '}';
+  }
+  out << "]},\n  \"gait\": ";
+  text(run.gait.custom ? std::string("custom") : run.gait.name);
+  out << ", \"timing\": ";
+  text(legged::to_string(run.controller.timing.mode));
+  out << ", \"command\": [" << run.command.vx << ", " << run.command.vy << ", " << run.command.yaw_rate
+      << "], \"duration\": " << run.duration << ",\n  \"pushes\": [";
+  for (std::size_t i = 0; i < run.sim.pushes.size(); ++i) {
+    const auto& p = run.sim.pushes[i];
+    out << (i ? ", " : "") << "{\"start\": " << p.start << ", \"duration\": " << p.duration << ", \"force\": ";
+    vec(p.force);
+    out << '}';
+  }
+  out << "],\n  \"treadmills\": ";
+  if (run.sim.treadmills) out << "{\"left\": " << run.sim.treadmills->left_speed << ", \"right\": " << run.sim.treadmills->right_speed << '}';
+  else out << "null";
+  out << ",\n  \"slippery\": ";
+  if (run.sim.slippery) {
+    const auto& s = *run.sim.slippery;
+    out << "{\"x\": [" << s.x_min << ", " << s.x_max << "], \"y\": [" << s.y_min << ", " << s.y_max
+        << "], \"friction\": " << s.friction << '}';
+  } else {
+    out << "null";
+  }
+  out << "\n}\n";
 }
 
 }  // namespace sim

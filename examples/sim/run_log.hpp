@@ -29,4 +29,9 @@ class RunLog {
   int legs_;
 };
 
+struct RunSettings;
+// run.json beside a log: the robot's geometry and the run's scenario (gait,
+// timing, command, pushes, treadmills, slippery patch), for tools/replay.
+void write_run_description(const std::string& path, const legged::RobotModel& robot, const RunSettings& run);
+
 }  // namespace sim
