@@ -179,8 +179,11 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
   // quadratic J(u) = ||U u + q||^2 + constant is the MPC cost of any
   // contact sequence once the binaries force the unused inputs to zero,
   // except that it charges a stance foot's zero velocity against the
-  // reference (zero_velocity_cost), which the MPC does not: subtracted per
-  // contact binary below.
+  // reference, which the MPC does not. The binaries' own terms below take
+  // that back: w (v - v_ref)^2 becomes w (v - (1 - c) v_ref)^2, which is 0 in
+  // stance (v = 0, c = 1) and the same in swing (the form the baseline had
+  // before it took its cost from the shared problem; a term linear in c,
+  // - c zero_velocity_cost, is the same at integer points).
   CondensedProblem problem(robot, N, dt, settings.mpc, ActiveInputs::all);
   std::string why;
   if (problem.build(state, std::vector<ContactMode>(static_cast<std::size_t>(N), ContactMode::all_stance(L)), ref,
@@ -200,20 +203,36 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
       P.Q.topLeftCorner(nU, nU).triangularView<Eigen::StrictlyLower>().transpose();
   P.p.head(nU) = 2.0 * problem.gradient();
   P.r = problem.residual_offset().squaredNorm() + problem.constant();
-  for (int k = 0; k < N; ++k)
+  const Eigen::Vector2d wv = settings.mpc.weights.foot_velocity;
+  for (int k = 0; k < N; ++k) {
+    const Eigen::Vector2d vr = problem.foot_velocity_reference(k);
     for (int i = 0; i < L; ++i) {
+      const int c = c_index(k, i), v = problem.block(k, i).velocity;
       // The contact reward, R_c per leg in the air per step: R_c (1 - c).
-      P.p[c_index(k, i)] += -settings.contact_cost - problem.zero_velocity_cost(k);
+      P.p[c] += -settings.contact_cost;
       P.r += settings.contact_cost;
+      // w (v - vr + c vr)^2 - w (v - vr)^2 = w (2 c vr (v - vr) + c^2 vr^2).
+      for (int a = 0; a < 2; ++a) {
+        P.Q(c, c) += 2.0 * wv[a] * vr[a] * vr[a];
+        P.Q(c, v + a) += 2.0 * wv[a] * vr[a];
+        P.Q(v + a, c) += 2.0 * wv[a] * vr[a];
+        P.p[c] += -2.0 * wv[a] * vr[a] * vr[a];
+      }
     }
+  }
 
-  // Bounds and constraints: the problem's rows (the friction pyramid,
-  // f_z <= f_max, the foot speed box) and the big-M coupling to the binaries.
+  // Bounds and constraints: the problem's friction pyramid (its two-variable
+  // rows; its one-variable rows, f_z <= f_max and the foot speed box, are the
+  // big-M rows below at c = 1 and c = 0, not repeated) and the big-M
+  // coupling to the binaries. Measured on plan_bench --horizon 3 --cases 10
+  // --miqp, interleaved with the binary from before the shared problem:
+  // Bonmin's median 4.75-4.87 s against 4.74-4.80 s.
   constexpr double inf = 1e19;
   P.x_l.assign(static_cast<std::size_t>(P.n), -inf);
   P.x_u.assign(static_cast<std::size_t>(P.n), inf);
   P.start.assign(static_cast<std::size_t>(P.n), 0.0);
   for (const QpConstraint& row : problem.constraints()) {
+    if (row.index[1] < 0) continue;
     const int r = P.add_row(row.bound, inf);  // c' u >= b
     P.A.push_back({r, row.index[0], row.coefficient[0]});
     if (row.index[1] >= 0) P.A.push_back({r, row.index[1], row.coefficient[1]});
