@@ -48,6 +48,11 @@ if(MCTS_GAIT_BUILD_TESTS)
     COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/tools/replay_test.py $<TARGET_FILE:walk>
       ${PROJECT_SOURCE_DIR}/tools/replay.py ${CMAKE_CURRENT_SOURCE_DIR}/config ${CMAKE_CURRENT_BINARY_DIR}/replay_test)
   set_tests_properties(tools.replay_in_chromium PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+  # No option value ends walk on a signal (each refused naming the option, or run).
+  add_test(NAME examples.walk.options_fuzz
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/tools/walk_options_fuzz.py $<TARGET_FILE:walk>
+      ${CMAKE_CURRENT_BINARY_DIR}/walk_fuzz)
+  set_tests_properties(examples.walk.options_fuzz PROPERTIES TIMEOUT 600)
   # A short stand: exits 0 and prints the summary line last.
   add_test(NAME examples.walk.stand COMMAND walk --gait stand --vx 0 --duration 0.5 -q)
   set_tests_properties(examples.walk.stand PROPERTIES PASS_REGULAR_EXPRESSION "distance [0-9.]+ m  speed error .* realtime [0-9.]+")

@@ -209,6 +209,17 @@ int main(int argc, char** argv) {
     }
     // Every check the run will make, before it starts.
     run.validate();
+    try {
+      run.sim.validate(robot);
+    } catch (const sim::SimError& e) {
+      // "field: reason": the option it came from.
+      const std::string what = e.what(), field = what.substr(0, what.find(':'));
+      const std::string option = field == "treadmill"        ? "--treadmill-left/--treadmill-right"
+                                 : field == "push"           ? "--push"
+                                 : field == "slippery patch" ? "--slippery/--slippery-friction"
+                                                             : field;
+      throw std::invalid_argument(option + ": " + what);
+    }
     c.validate();
     g.validate();  // the planner's too with a fixed gait: an option given is an option checked
     legged::Controller(robot, c, sim::make_gait_source(robot, g, c));

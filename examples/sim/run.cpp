@@ -27,8 +27,8 @@ void GaitChoice::validate() const {
     for (const auto& g : known) list += ", " + g;
     throw legged::SettingsError("GaitChoice::name", "unknown gait '" + name + "' (known: " + list + ")");
   }
-  legged::require(std::isfinite(period) && period > 0 && period <= 60, "GaitChoice::period",
-                  "must be a number of seconds in (0, 60]");
+  legged::require(std::isfinite(period) && period >= 0.04 && period <= 60, "GaitChoice::period",
+                  "must be a number of seconds in [0.04, 60] (two MPC steps at least)");
   planner.validate();
 }
 

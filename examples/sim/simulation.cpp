@@ -239,21 +239,37 @@ void Simulation::Impl::collide(dGeomID part, dGeomID other) {
   }
 }
 
-Simulation::Simulation(const legged::RobotModel& robot, const SimSettings& settings, double x, double y, double yaw)
-    : impl_(std::make_unique<Impl>()) {
+void SimSettings::validate(const legged::RobotModel& robot) const {
+  const SimSettings& settings = *this;
   if (!(settings.dt > 0 && settings.dt <= 0.01)) throw SimError("dt: must be in (0, 0.01] s");
   if (!(settings.link_mass > 0) || !(settings.hip_mass > 0)) throw SimError("link_mass/hip_mass: must be > 0");
   if (!(settings.contact_stiffness > 0) || !(settings.contact_damping >= 0))
     throw SimError("contact_stiffness/contact_damping: must be > 0 / >= 0");
+  if (!(settings.contact_stiffness <= 1e9 && settings.contact_damping <= 1e7))
+    throw SimError("contact_stiffness/contact_damping: must be at most 1e9 N/m / 1e7 N s/m");
+  if (!(settings.link_mass <= robot.mass && settings.hip_mass <= robot.mass))
+    throw SimError("link_mass/hip_mass: must be at most the robot's mass");
+  const double weight = robot.weight();
   for (const auto& p : settings.pushes)
-    if (!(p.duration > 0) || !std::isfinite(p.start) || !p.force.allFinite())
-      throw SimError("push: duration must be > 0, start and force finite");
-  if (settings.slippery &&
-      !(settings.slippery->x_max > settings.slippery->x_min && settings.slippery->y_max > settings.slippery->y_min &&
-        settings.slippery->friction >= 0))
-    throw SimError("slippery patch: needs x_min < x_max, y_min < y_max and friction >= 0");
-  if (settings.treadmills && !(std::isfinite(settings.treadmills->left_speed) && std::isfinite(settings.treadmills->right_speed)))
-    throw SimError("treadmill: belt speeds must be finite");
+    if (!(p.duration > 0 && p.duration <= 3600) || !(std::isfinite(p.start) && p.start >= 0 && p.start <= 3600) ||
+        !p.force.allFinite() || !(p.force.norm() <= 100 * weight))
+      throw SimError("push: start in [0, 3600] s, duration in (0, 3600] s, force finite and at most 100 times the "
+                     "robot's weight (" + std::to_string(100 * weight) + " N)");
+  if (settings.slippery) {
+    const auto& s = *settings.slippery;
+    if (!(s.x_max > s.x_min && s.y_max > s.y_min && s.friction >= 0 && s.friction <= 5 && std::abs(s.x_min) <= 1e4 &&
+          std::abs(s.x_max) <= 1e4 && std::abs(s.y_min) <= 1e4 && std::abs(s.y_max) <= 1e4))
+      throw SimError("slippery patch: needs x_min < x_max, y_min < y_max within 10 km, and friction in [0, 5]");
+  }
+  if (settings.treadmills && !(std::abs(settings.treadmills->left_speed) <= 10 && std::abs(settings.treadmills->right_speed) <= 10))
+    throw SimError("treadmill: belt speeds must be finite and within +-10 m/s");
+}
+
+Simulation::Simulation(const legged::RobotModel& robot, const SimSettings& settings, double x, double y, double yaw)
+    : impl_(std::make_unique<Impl>()) {
+  settings.validate(robot);
+  if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(yaw) && std::abs(x) <= 1e4 && std::abs(y) <= 1e4))
+    throw SimError("start pose: must be finite, within 10 km of the origin");
   std::call_once(ode_init, [] { dInitODE2(0); });
   impl_->robot = robot;
   impl_->settings = settings;

@@ -50,6 +50,11 @@ struct SimSettings {
   std::vector<Push> pushes;
   std::optional<Treadmills> treadmills;
   std::optional<Patch> slippery;
+
+  // Throws SimError naming the field for a value the simulation cannot run
+  // with this robot (ranges: belts within +-10 m/s, pushes up to 100 times
+  // the robot's weight, the patch within 10 km, friction in [0, 5], ...).
+  void validate(const legged::RobotModel& robot) const;
 };
 
 // Thrown for settings the simulation cannot run (names the field).

@@ -38,6 +38,9 @@ struct Options {
   void validate() const {
     if (!(exploration >= 0.0)) throw std::invalid_argument("mcts::Options::exploration must be >= 0 (got " + std::to_string(exploration) + ")");
     if (rollouts_per_node == 0) throw std::invalid_argument("mcts::Options::rollouts_per_node must be >= 1");
+    if (rollouts_per_node > 1'000'000)
+      throw std::invalid_argument("mcts::Options::rollouts_per_node must be <= 1000000 (got " +
+                                  std::to_string(rollouts_per_node) + ")");
     if (threads == 0) throw std::invalid_argument("mcts::Options::threads must be >= 1");
     if (threads > 256) throw std::invalid_argument("mcts::Options::threads must be <= 256 (got " + std::to_string(threads) + ")");
     if (max_nodes < 2) throw std::invalid_argument("mcts::Options::max_nodes must be >= 2");

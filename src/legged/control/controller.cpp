@@ -75,8 +75,9 @@ void ControllerSettings::validate() const {
 }
 
 std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const ControllerSettings& settings) {
-  return std::make_unique<FixedGaitSource>(gait, settings.mpc.dt,
-                                           static_cast<double>(settings.mpc.steps) * settings.mpc.dt + gait.period);
+  return std::make_unique<FixedGaitSource>(
+      gait, settings.mpc.dt,
+      static_cast<double>(settings.mpc.steps) * settings.mpc.dt + std::max(gait.period, settings.mpc.dt));
 }
 
 struct Controller::Impl {

@@ -29,6 +29,9 @@ void PlannerSettings::validate() const {
           "must be a finite number > 0");
   require(std::isfinite(max_reach), "PlannerSettings::max_reach",
           "must be a finite number of metres (0: from the leg, negative: no rule)");
+  // Each rollout is an MPC solve (~50 us): beyond these a plan takes minutes.
+  require(search.rollouts_per_node <= 1000, "PlannerSettings::search.rollouts_per_node",
+          "must be <= 1000 (each is an MPC solve; got " + std::to_string(search.rollouts_per_node) + ")");
   try {
     search.validate();
   } catch (const std::invalid_argument& e) {

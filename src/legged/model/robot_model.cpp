@@ -106,10 +106,24 @@ Keys read_keys(std::istream& in, const std::string& source) {
   return keys;
 }
 
+// A value in [lo, hi] (the physical range of a legged robot's key), else
+// a ConfigError naming the key, the value and the range.
+double in_range(const Keys& k, const std::string& key, double v, double lo, double hi, const char* unit) {
+  if (!(v >= lo && v <= hi)) {
+    std::ostringstream why;
+    why << "must be in [" << lo << ", " << hi << "] " << unit << " (got " << v << ")";
+    throw ConfigError(k.source, key, why.str());
+  }
+  return v;
+}
+
 RobotModel build(const Keys& k) {
   RobotModel m;
   m.name = k.has("name") ? k.text("name") : std::string("robot");
   m.mass = k.positive("body.mass");
+  // The ranges below hold robots from a few hundred grams to a tonne on any
+  // planet a robot may walk on; outside them the physics (and ODE) break.
+  in_range(k, "body.mass", m.mass, 0.1, 1000, "kg");
 
   const auto in = k.numbers("body.inertia");
   if (in.size() == 3) {
@@ -129,8 +143,20 @@ RobotModel build(const Keys& k) {
 
   m.body_size = k.vec3("body.size");
   if (!(m.body_size.minCoeff() > 0)) throw ConfigError(k.source, "body.size", "every dimension must be > 0");
+  for (int a = 0; a < 3; ++a) in_range(k, "body.size", m.body_size[a], 0.01, 5, "m");
   m.upper_length = k.positive("legs.upper_length");
+  in_range(k, "legs.upper_length", m.upper_length, 0.01, 5, "m");
   m.lower_length = k.positive("legs.lower_length");
+  in_range(k, "legs.lower_length", m.lower_length, 0.01, 5, "m");
+  // A principal moment is at most the mass at the farthest a point of the
+  // body can be: half the trunk's diagonal plus a stretched leg.
+  const double reach = 0.5 * m.body_size.norm() + m.upper_length + m.lower_length;
+  if (!(p.maxCoeff() <= m.mass * reach * reach))
+    throw ConfigError(k.source, "body.inertia",
+                      "a principal moment of " + std::to_string(p.maxCoeff()) + " kg m^2 is more than the mass at the "
+                      "body's farthest reach could have (" + std::to_string(m.mass * reach * reach) + ")");
+  if (!(p.minCoeff() >= 1e-6 * m.mass * reach * reach))
+    throw ConfigError(k.source, "body.inertia", "a principal moment is a millionth of what the body's size gives: too small");
   m.nominal_height = k.positive("body.nominal_height");
   if (m.nominal_height >= m.upper_length + m.lower_length)
     throw ConfigError(k.source, "body.nominal_height",
@@ -138,12 +164,21 @@ RobotModel build(const Keys& k) {
                           std::to_string(m.upper_length + m.lower_length) + " m)");
   m.foot_radius = k.number_or("legs.foot_radius", m.foot_radius);
   if (!(m.foot_radius > 0)) throw ConfigError(k.source, "legs.foot_radius", "must be > 0");
+  in_range(k, "legs.foot_radius", m.foot_radius, 1e-3, 0.5 * std::min(m.upper_length, m.lower_length), "m");
+  if (!(m.nominal_height > m.foot_radius + 0.1 * (m.upper_length + m.lower_length)))
+    throw ConfigError(k.source, "body.nominal_height", "must leave the legs room: above the foot radius plus a tenth "
+                                                       "of the leg length");
   m.friction = k.positive("legs.friction");
-  m.max_normal_force = k.positive("legs.max_normal_force");
-  m.max_joint_torque = k.vec3("legs.max_joint_torque");
-  if (!(m.max_joint_torque.minCoeff() > 0)) throw ConfigError(k.source, "legs.max_joint_torque", "every limit must be > 0");
+  in_range(k, "legs.friction", m.friction, 0.01, 5, "(Coulomb mu; rubber on concrete is ~1)");
   m.gravity = k.number_or("world.gravity", m.gravity);
   if (!(m.gravity > 0)) throw ConfigError(k.source, "world.gravity", "must be > 0");
+  in_range(k, "world.gravity", m.gravity, 0.1, 100, "m/s^2");
+  m.max_normal_force = k.positive("legs.max_normal_force");
+  in_range(k, "legs.max_normal_force", m.max_normal_force, 0.1 * m.weight(), 100 * m.weight(),
+           "N (0.1 to 100 times the robot's weight)");
+  m.max_joint_torque = k.vec3("legs.max_joint_torque");
+  if (!(m.max_joint_torque.minCoeff() > 0)) throw ConfigError(k.source, "legs.max_joint_torque", "every limit must be > 0");
+  for (int a = 0; a < 3; ++a) in_range(k, "legs.max_joint_torque", m.max_joint_torque[a], 1e-3, 1e5, "N m");
 
   const double count = k.number("legs.count");
   if (count != std::floor(count) || count < min_legs || count > max_legs)
@@ -161,6 +196,12 @@ RobotModel build(const Keys& k) {
     Leg leg;
     leg.name = k.has(sec + ".name") ? k.text(sec + ".name") : sec;
     leg.hip = k.vec3(sec + ".hip");
+    // Within the trunk's reach: no farther from the CoM than half the
+    // trunk's diagonal plus a stretched leg.
+    if (!(leg.hip.norm() <= reach))
+      throw ConfigError(k.source, sec + ".hip",
+                        "is " + std::to_string(leg.hip.norm()) + " m from the CoM, out of the trunk's reach (half its "
+                        "diagonal plus a leg: " + std::to_string(reach) + " m)");
     for (const Leg& other : m.legs)
       if ((other.hip - leg.hip).norm() < 1e-6) throw ConfigError(k.source, sec + ".hip", "same position as " + other.name);
     m.legs.push_back(leg);

@@ -1,0 +1,67 @@
+#!/usr/bin/env python3
+"""No walk option value ends walk on a signal.
+
+    walk_options_fuzz.py WALK WORK_DIR
+
+Every option of walk (read from its --help) with extreme and junk values
+(nan, inf, 1e308, -1e308, 0, -1, 1e-300, text, empty; for the ':' lists
+each field in turn): walk must exit 0 (ran), 1 (the robot fell) or 2 (the
+value refused, with a message naming the option), within its time, never on
+a signal or an abort.
+"""
+import os
+import re
+import subprocess
+import sys
+
+NUMBERS = ["nan", "inf", "-inf", "1e308", "-1e308", "0", "-1", "1e-300", "abc", "", "99999999999999999999"]
+LISTS = {"--push": 4, "--slippery": 4}
+SKIP = {"--help", "--out", "--robot"}  # (--robot: files, see the config fuzz test; --out: a directory)
+SWITCHES = {"--measured-latency", "--no-tree-reuse", "--paper", "--quiet"}
+
+
+def main():
+    walk, work = sys.argv[1], sys.argv[2]
+    os.makedirs(work, exist_ok=True)
+    help_text = subprocess.run([walk, "--help"], capture_output=True, text=True).stdout
+    options = [o for o in re.findall(r"^\s+(--[a-z-]+)", help_text, re.M) if o not in SKIP and o not in SWITCHES]
+    if len(options) < 25:
+        sys.exit(f"FAIL: walk --help lists {len(options)} options, expected its ~30")
+    runs, bad = 0, []
+    for option in options:
+        values = list(NUMBERS)
+        if option in LISTS:
+            n = LISTS[option]
+            good = ["1", "0.1", "10", "0"] if option == "--push" else ["0", "1", "0", "1"]
+            values = []
+            for field in range(n):
+                for v in ("nan", "inf", "1e308", "-1e308", "x", ""):
+                    parts = list(good)
+                    parts[field] = v
+                    values.append(":".join(parts))
+            values += ["1:2:3", "1:2:3:4:5", ""]
+        if option in ("--gait", "--timing", "--mpc-solver", "--plan-mpc-solver"):
+            values += ["nonsense", "MCTS", "trot "]
+        for v in values:
+            # A stand, short: the values are checked whichever gait runs.
+            cmd = [walk, option, v] + ([] if option == "--duration" else ["--duration", "0.05"]) + \
+                  ([] if option == "--gait" else ["--gait", "stand"]) + ["-q"]
+            try:
+                r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+            except subprocess.TimeoutExpired:
+                bad.append(f"{option} '{v}': still running after 120 s")
+                continue
+            runs += 1
+            if r.returncode not in (0, 1, 2):
+                bad.append(f"{option} '{v}': exit {r.returncode}\n{r.stderr[-500:]}")
+            elif r.returncode == 2 and option.split("/")[0] not in r.stderr and "unrecognised" not in r.stderr \
+                    and "invalid" not in r.stderr and "required" not in r.stderr:
+                bad.append(f"{option} '{v}': refused without naming the option: {r.stderr.strip()[:200]}")
+    print(f"walk: {runs} runs over {len(options)} options")
+    if bad:
+        print("\n".join(bad))
+        sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
