@@ -83,6 +83,7 @@ void cost_vs_speed(bool quick, std::vector<Case>& out) {
 // failure is a fall.
 int push_trials = 250;  // --trials
 legged::Timing timing = legged::Timing::lockstep;  // --timing
+double mpc_latency_ms = -1, plan_latency_ms = -1;  // --mpc-latency, --plan-latency (< 0: one period)
 
 void push_robustness(bool quick, std::vector<Case>& out) {
   const std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.5};
@@ -192,6 +193,8 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
     cases[i].id = static_cast<int>(i);
     cases[i].run.stop_on_fall = true;
     cases[i].run.controller.timing.mode = timing;
+    cases[i].run.controller.timing.mpc_latency = mpc_latency_ms < 0 ? -1 : mpc_latency_ms * 1e-3;
+    cases[i].run.controller.timing.plan_latency = plan_latency_ms < 0 ? -1 : plan_latency_ms * 1e-3;
   }
   return cases;
 }
@@ -369,6 +372,10 @@ int main(int argc, char** argv) {
       ("timing", po::value<std::string>()->default_value("lockstep"),
        "lockstep (each computation takes effect one period after its input, simulated time) or instant (free "
        "computation, the paper's idealisation)")
+      ("mpc-latency", po::value<double>()->default_value(-1),
+       "lockstep: ms from an MPC input to its effect (< 0: one MPC period, 20 ms)")
+      ("plan-latency", po::value<double>()->default_value(-1),
+       "lockstep: ms from a plan's input to its effect (< 0: one plan period, 100 ms)")
       ("shard", po::value<std::string>()->default_value("1/1"), "k/N: run cases with id % N == k - 1")
       ("config-dir", po::value<std::string>()->default_value(MCTS_GAIT_CONFIG_DIR), "where the robot configs are")
       ("csv", po::value<std::string>()->default_value("experiments.csv"), "output CSV (run)")
@@ -396,6 +403,10 @@ int main(int argc, char** argv) {
     else if (t == "instant") timing = legged::Timing::instant;
     else throw std::invalid_argument("--timing: '" + t + "' is not lockstep or instant");
     if (push_trials < 1) throw std::invalid_argument("--trials: must be >= 1");
+    mpc_latency_ms = vm["mpc-latency"].as<double>();
+    plan_latency_ms = vm["plan-latency"].as<double>();
+    if (!std::isfinite(mpc_latency_ms) || !std::isfinite(plan_latency_ms))
+      throw std::invalid_argument("--mpc-latency, --plan-latency: must be finite numbers of ms");
     if (cmd == "run") {
       if (args.size() != 1)
         throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop)");
