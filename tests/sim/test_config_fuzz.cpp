@@ -6,7 +6,6 @@
 
 #include <fstream>
 #include <limits>
-#include <regex>
 #include <sstream>
 
 #include "legged/model/settings_error.hpp"
@@ -25,22 +24,32 @@ std::string read(const std::string& path) {
   return s.str();
 }
 
-// `text` with `key` (section.key) set to `value` (its line replaced, or added).
+std::string trim(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string::npos) return "";
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+// `text` with `key` (section.key) set to `value` (its line replaced, or
+// added). Plain string parsing: std::regex trips a false
+// -Wmaybe-uninitialized in GCC 12's <regex> under the sanitizer preset.
 std::string with(const std::string& text, const std::string& section, const std::string& key, const std::string& value) {
   std::istringstream in(text);
   std::ostringstream out;
   std::string line, current;
   bool done = false;
   while (std::getline(in, line)) {
-    std::smatch m;
-    if (std::regex_match(line, m, std::regex(R"(\s*\[(\w+)\].*)"))) {
+    const std::string t = trim(line);
+    if (!t.empty() && t.front() == '[' && t.find(']') != std::string::npos) {
       if (!done && current == section) {
         out << key << " = " << value << "\n";
         done = true;
       }
-      current = m[1];
+      current = trim(t.substr(1, t.find(']') - 1));
     }
-    if (current == section && std::regex_match(line, std::regex("\\s*" + key + "\\s*=.*"))) {
+    const auto eq = t.find('=');
+    if (current == section && eq != std::string::npos && trim(t.substr(0, eq)) == key) {
       out << key << " = " << value << "\n";
       done = true;
       continue;
