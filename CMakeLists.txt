@@ -55,6 +55,16 @@ find_package(Boost 1.74 REQUIRED COMPONENTS graph program_options)
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
+# URDF import (RobotModel::from_urdf): urdfdom, Debian's liburdfdom-dev, the
+# parser ROS itself uses. Optional: without it a config naming a URDF gets an
+# error saying what to install.
+find_package(urdfdom QUIET)
+set(MCTS_GAIT_HAS_URDF ${urdfdom_FOUND})
+if(MCTS_GAIT_HAS_URDF)
+  message(STATUS "mcts_gait: URDF import on (urdfdom ${urdfdom_VERSION})")
+else()
+  message(STATUS "mcts_gait: URDF import off (urdfdom not found: apt-get install liburdfdom-dev)")
+endif()
 
 # ---- mcts_gait::mcts: the header-only generic search --------------------------
 add_library(mcts INTERFACE)
@@ -86,13 +96,17 @@ add_library(legged
   src/legged/gait/gait_source.cpp
   src/legged/control/leg_controller.cpp
   src/legged/control/jobs.cpp
-  src/legged/control/controller.cpp)
+  src/legged/control/controller.cpp
+  $<IF:$<BOOL:${MCTS_GAIT_HAS_URDF}>,src/legged/model/urdf_import.cpp,src/legged/model/urdf_unavailable.cpp>)
 add_library(mcts_gait::legged ALIAS legged)
 target_include_directories(legged PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(legged PUBLIC cxx_std_20)
 target_link_libraries(legged PUBLIC mcts_gait::mcts Eigen3::Eigen PRIVATE Boost::program_options Ceres::ceres $<BUILD_INTERFACE:mcts_gait_warnings>)
+if(MCTS_GAIT_HAS_URDF)
+  target_link_libraries(legged PRIVATE urdfdom::urdfdom_model)
+endif()
 set_target_properties(legged PROPERTIES EXPORT_NAME legged OUTPUT_NAME mcts_gait_legged POSITION_INDEPENDENT_CODE ON)
 
 # ---- install and package config -----------------------------------------------

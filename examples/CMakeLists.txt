@@ -11,6 +11,10 @@ target_link_libraries(walk PRIVATE mcts_gait_sim Boost::program_options mcts_gai
 target_include_directories(walk PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(walk PRIVATE MCTS_GAIT_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 
+add_executable(robot_info robot_info.cpp)
+target_link_libraries(robot_info PRIVATE mcts_gait::legged Boost::program_options mcts_gait_warnings)
+target_include_directories(robot_info PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
 # The executables answer --help and name a bad option.
 if(MCTS_GAIT_BUILD_TESTS)
   add_test(NAME examples.connect_four.help COMMAND connect_four --help)
@@ -19,6 +23,14 @@ if(MCTS_GAIT_BUILD_TESTS)
   set_tests_properties(examples.connect_four.bad_opponent PROPERTIES WILL_FAIL TRUE)
   add_test(NAME examples.connect_four.plays COMMAND connect_four --iterations 200 --seed 3)
   set_tests_properties(examples.connect_four.plays PROPERTIES PASS_REGULAR_EXPRESSION "wins|draw")
+  add_test(NAME examples.robot_info.help COMMAND robot_info --help)
+  set_tests_properties(examples.robot_info.help PROPERTIES PASS_REGULAR_EXPRESSION "--urdf")
+  # The quadruped from its URDF: the paper's 19 kg and its hips.
+  add_test(NAME examples.robot_info.urdf COMMAND robot_info --robot ${CMAKE_CURRENT_SOURCE_DIR}/config/quadruped_urdf.ini)
+  set_tests_properties(examples.robot_info.urdf PROPERTIES PASS_REGULAR_EXPRESSION "mass: 19 kg.*FL +0.3 0.1 ")
+  add_test(NAME examples.robot_info.bad_urdf COMMAND robot_info --urdf /nonexistent.urdf
+    --robot ${CMAKE_CURRENT_SOURCE_DIR}/config/quadruped_urdf.ini)
+  set_tests_properties(examples.robot_info.bad_urdf PROPERTIES WILL_FAIL TRUE)
   add_test(NAME examples.scheduling.help COMMAND scheduling --help)
   set_tests_properties(examples.scheduling.help PROPERTIES PASS_REGULAR_EXPRESSION "--jobs")
   add_test(NAME examples.scheduling.bad_jobs COMMAND scheduling --jobs 99)

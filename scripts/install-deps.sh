@@ -15,6 +15,7 @@ packages=(
   python3-matplotlib                           # tools/ (plots of the CSVs)
   libjs-three                                  # tools/replay.py: three.js, inlined into the replay page
   chromium                                     # tests/tools/replay_test.py: the replay page in a real browser
+  liburdfdom-dev                               # RobotModel::from_urdf (URDF import)
 )
 
 missing=()

@@ -52,6 +52,16 @@ struct RobotModel {
   // Parse and validate; throws ConfigError naming the key and the reason.
   static RobotModel from_file(const std::string& path);
   static RobotModel from_string(const std::string& text, const std::string& source = "<string>");
+  // A URDF for what it carries (mass, inertia, hips, link lengths, torque
+  // limits, body size, foot radius, leg names) and an INI for the rest
+  // (body.nominal_height, legs.friction, legs.max_normal_force, and whatever
+  // the URDF lacks). A config may also name its URDF (`urdf = a.urdf`,
+  // relative to the config's directory): from_file then does the same.
+  // Which URDF shapes are supported, and what is refused: README, "URDF
+  // import". Throws ConfigError naming the key (or the URDF's joint/link).
+  static RobotModel from_urdf(const std::string& urdf_path, const std::string& ini_path);
+  static RobotModel from_urdf_xml(const std::string& urdf_xml, const std::string& ini_text,
+                                  const std::string& source = "<string>");
 };
 
 }  // namespace legged

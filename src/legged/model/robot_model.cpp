@@ -1,5 +1,7 @@
 #include "legged/model/robot_model.hpp"
 
+#include "config_keys.hpp"
+
 #include <Eigen/Eigenvalues>
 #include <boost/program_options.hpp>
 #include <cmath>
@@ -11,65 +13,12 @@ namespace legged {
 namespace {
 
 namespace po = boost::program_options;
-
-struct Keys {
-  std::string source;
-  std::map<std::string, std::string> values;
-
-  [[nodiscard]] bool has(const std::string& key) const { return values.count(key) != 0; }
-
-  [[nodiscard]] const std::string& text(const std::string& key) const {
-    auto it = values.find(key);
-    if (it == values.end()) throw ConfigError(source, key, "missing (required)");
-    return it->second;
-  }
-
-  [[nodiscard]] std::vector<double> numbers(const std::string& key) const {
-    const std::string& t = text(key);
-    std::istringstream in(t);
-    std::vector<double> out;
-    std::string word;
-    while (in >> word) {
-      std::size_t used = 0;
-      double v = 0;
-      try {
-        v = std::stod(word, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != word.size()) throw ConfigError(source, key, "'" + word + "' is not a number");
-      if (!std::isfinite(v)) throw ConfigError(source, key, "'" + word + "' is not finite");
-      out.push_back(v);
-    }
-    if (out.empty()) throw ConfigError(source, key, "empty (expected a number)");
-    return out;
-  }
-
-  [[nodiscard]] double number(const std::string& key) const {
-    const auto v = numbers(key);
-    if (v.size() != 1) throw ConfigError(source, key, "expected one number, got " + std::to_string(v.size()));
-    return v[0];
-  }
-
-  [[nodiscard]] double positive(const std::string& key) const {
-    const double v = number(key);
-    if (!(v > 0)) throw ConfigError(source, key, "must be > 0 (got " + text(key) + ")");
-    return v;
-  }
-
-  [[nodiscard]] double number_or(const std::string& key, double fallback) const { return has(key) ? number(key) : fallback; }
-
-  [[nodiscard]] Eigen::Vector3d vec3(const std::string& key) const {
-    const auto v = numbers(key);
-    if (v.size() != 3) throw ConfigError(source, key, "expected 3 numbers (x y z), got " + std::to_string(v.size()));
-    return {v[0], v[1], v[2]};
-  }
-};
+using detail::Keys;
 
 po::options_description schema() {
   po::options_description d;
   auto add = [&](const std::string& key) { d.add_options()(key.c_str(), po::value<std::string>()); };
-  for (const char* k : {"name", "body.mass", "body.inertia", "body.size", "body.nominal_height", "legs.count",
+  for (const char* k : {"name", "urdf", "body.mass", "body.inertia", "body.size", "body.nominal_height", "legs.count",
                         "legs.upper_length", "legs.lower_length", "legs.foot_radius", "legs.friction",
                         "legs.max_normal_force", "legs.max_joint_torque", "world.gravity"})
     add(k);
@@ -91,7 +40,8 @@ std::string key_of(const po::error& e) {
 }
 
 Keys read_keys(std::istream& in, const std::string& source) {
-  Keys keys{source, {}};
+  Keys keys;
+  keys.source = source;
   po::variables_map vm;
   try {
     po::store(po::parse_config_file(in, schema(), /*allow_unregistered=*/false), vm);
@@ -209,17 +159,61 @@ RobotModel build(const Keys& k) {
   return m;
 }
 
+// build(), with an error on a key the URDF gave saying so.
+RobotModel build_checked(const Keys& k) {
+  try {
+    return build(k);
+  } catch (const ConfigError& e) {
+    if (!k.from_urdf.count(e.key())) throw;
+    const std::string prefix = k.source + ": " + e.key() + ": ";
+    std::string reason = e.what();
+    if (reason.rfind(prefix, 0) == 0) reason.erase(0, prefix.size());
+    throw ConfigError(k.source, e.key(), reason + " (the value comes from the URDF " + k.urdf_path + ")");
+  }
+}
+
+// The `urdf` key's file, relative to the directory of the config that names it.
+std::string urdf_beside(const Keys& k, const std::string& config_path) {
+  const std::string& u = k.text("urdf");
+  if (u.empty()) throw ConfigError(k.source, "urdf", "empty (expected the path of a URDF file)");
+  if (u.front() == '/' || config_path.empty()) return u;
+  const auto slash = config_path.find_last_of('/');
+  return slash == std::string::npos ? u : config_path.substr(0, slash + 1) + u;
+}
+
 }  // namespace
 
 RobotModel RobotModel::from_string(const std::string& text, const std::string& source) {
   std::istringstream in(text);
-  return build(read_keys(in, source));
+  Keys k = read_keys(in, source);
+  if (k.has("urdf")) detail::add_urdf_keys(k, urdf_beside(k, ""));
+  return build_checked(k);
 }
 
 RobotModel RobotModel::from_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path, "<file>", "cannot be opened");
-  return build(read_keys(in, path));
+  Keys k = read_keys(in, path);
+  if (k.has("urdf")) detail::add_urdf_keys(k, urdf_beside(k, path));
+  return build_checked(k);
+}
+
+RobotModel RobotModel::from_urdf(const std::string& urdf_path, const std::string& ini_path) {
+  std::ifstream in(ini_path);
+  if (!in) throw ConfigError(ini_path, "<file>", "cannot be opened");
+  Keys k = read_keys(in, ini_path);
+  if (k.has("urdf"))
+    throw ConfigError(ini_path, "urdf", "names a URDF, and from_urdf was given one too (" + urdf_path + "): give one");
+  detail::add_urdf_keys(k, urdf_path);
+  return build_checked(k);
+}
+
+RobotModel RobotModel::from_urdf_xml(const std::string& urdf_xml, const std::string& ini_text, const std::string& source) {
+  std::istringstream in(ini_text);
+  Keys k = read_keys(in, source);
+  if (k.has("urdf")) throw ConfigError(source, "urdf", "names a URDF, and from_urdf_xml was given one too: give one");
+  detail::add_urdf_keys_from_xml(k, urdf_xml, source + " (URDF text)");
+  return build_checked(k);
 }
 
 }  // namespace legged

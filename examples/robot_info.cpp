@@ -1,0 +1,49 @@
+// Prints the model a robot config gives (an INI, or an INI naming a URDF):
+// what the planner, the MPC and the simulator will use. For checking an
+// imported URDF before walking it.
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+
+#include "legged/model/robot_model.hpp"
+
+#include "cli.hpp"
+
+namespace po = boost::program_options;
+
+int main(int argc, char** argv) {
+  po::options_description desc(
+      "robot_info: the robot model a config gives (mass, inertia, legs, limits)\n"
+      "Usage: robot_info --robot CONFIG.ini | --urdf ROBOT.urdf --robot REST.ini\nOptions");
+  desc.add_options()
+      ("help,h", "show this help")
+      ("robot", po::value<std::string>()->required(), "robot config (INI; may name a URDF with `urdf = FILE`)")
+      ("urdf", po::value<std::string>(), "a URDF to read with --robot as the INI of what it lacks");
+  po::variables_map vm;
+  if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "robot_info", vm)) return *exit_code;
+  legged::RobotModel m;
+  try {
+    m = vm.count("urdf") ? legged::RobotModel::from_urdf(vm["urdf"].as<std::string>(), vm["robot"].as<std::string>())
+                         : legged::RobotModel::from_file(vm["robot"].as<std::string>());
+  } catch (const legged::ConfigError& e) {
+    std::cerr << "robot_info: " << e.what() << "\n";
+    return 2;
+  }
+  const Eigen::IOFormat row(6, Eigen::DontAlignCols, " ", " ", "", "", "", "");
+  auto clean = [](auto x) { return x.unaryExpr([](double v) { return std::abs(v) < 1e-12 ? 0.0 : v; }).eval(); };
+  std::cout << std::setprecision(6) << "name: " << m.name << "\n"
+            << "mass: " << m.mass << " kg (weight " << m.weight() << " N)\n"
+            << "inertia about the CoM, body frame (kg m^2):\n" << clean(m.inertia) << "\n"
+            << "trunk box: " << m.body_size.transpose().format(row) << " m\n"
+            << "standing CoM height: " << m.nominal_height << " m\n"
+            << "links: upper " << m.upper_length << " m, lower " << m.lower_length << " m, foot radius "
+            << m.foot_radius << " m\n"
+            << "friction: " << m.friction << ", max normal force " << m.max_normal_force << " N per foot ("
+            << m.max_normal_force / m.weight() << " weights)\n"
+            << "joint torque limits (ab/ad, hip, knee): " << m.max_joint_torque.transpose().format(row) << " N m\n"
+            << "gravity: " << m.gravity << " m/s^2\n"
+            << m.leg_count() << " legs (hips relative to the CoM, body frame, m):\n";
+  for (const auto& leg : m.legs) std::cout << "  " << std::setw(8) << std::left << leg.name << clean(leg.hip.transpose()).format(row) << "\n";
+  return 0;
+}

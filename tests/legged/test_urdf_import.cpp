@@ -1,0 +1,289 @@
+// URDF import: the paper's quadruped from its URDF is quadruped.ini's model;
+// masses, centres and inertias compose as rigid bodies do; the supported
+// shapes are read in any joint frame; everything else is refused naming the
+// joint, link or key.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "legged/model/robot_model.hpp"
+
+namespace {
+
+using legged::ConfigError;
+using legged::RobotModel;
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A URDF written from parts: a body and legs of three revolute joints.
+struct LegSpec {
+  std::string name;
+  std::string hip = "0.2 0.1 0";          // ab/ad joint origin in the body
+  std::string thigh_origin = "0 0 0";     // hip flexion joint in the ab/ad link
+  std::string knee_origin = "0 0 -0.2";   // in the thigh
+  std::string foot_origin = "0 0 -0.2";   // fixed foot link in the shank
+  std::string axes[3] = {"1 0 0", "0 1 0", "0 1 0"};
+  std::string knee_rpy = "0 0 0";
+  std::string types[3] = {"revolute", "revolute", "revolute"};
+  double thigh_mass = 1.0;  // a point mass 0.1 m below the hip flexion joint
+  bool foot = true;
+  bool effort = true;
+  bool fourth_joint = false;
+  int joints = 3;
+};
+
+std::string urdf(const std::vector<LegSpec>& legs, const std::string& body_inertial =
+                                                      "<inertial><mass value=\"10\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" "
+                                                      "iyy=\"2\" iyz=\"0\" izz=\"3\"/></inertial>") {
+  std::ostringstream u;
+  u << "<?xml version=\"1.0\"?>\n<robot name=\"parts\">\n<link name=\"body\">" << body_inertial
+    << "<collision><geometry><box size=\"0.5 0.25 0.1\"/></geometry></collision></link>\n";
+  for (const auto& l : legs) {
+    const std::string n = l.name;
+    // Without an effort limit the joints are continuous (URDF requires limits of a revolute joint).
+    const std::string limit = l.effort ? "<limit effort=\"30\" lower=\"-1\" upper=\"1\" velocity=\"10\"/>" : "";
+    const std::string links[4] = {n + "_hip", n + "_thigh", n + "_shank", n + "_extra"};
+    const std::string joints[3] = {n + "_hip_joint", n + "_thigh_joint", n + "_knee_joint"};
+    const std::string origins[3] = {"<origin xyz=\"" + l.hip + "\"/>", "<origin xyz=\"" + l.thigh_origin + "\"/>",
+                                    "<origin xyz=\"" + l.knee_origin + "\" rpy=\"" + l.knee_rpy + "\"/>"};
+    const std::string parents[3] = {"body", links[0], links[1]};
+    for (int i = 0; i < l.joints; ++i) {
+      u << "<joint name=\"" << joints[i] << "\" type=\"" << (l.effort ? l.types[i] : std::string("continuous")) << "\">" << origins[i] << "<parent link=\""
+        << parents[i] << "\"/><child link=\"" << links[i] << "\"/><axis xyz=\"" << l.axes[i] << "\"/>" << limit
+        << "</joint>\n";
+      u << "<link name=\"" << links[i] << "\">";
+      if (i == 1 && l.thigh_mass > 0)
+        u << "<inertial><origin xyz=\"0 0 -0.1\"/><mass value=\"" << l.thigh_mass
+          << "\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial>";
+      u << "</link>\n";
+    }
+    const std::string last = links[l.joints - 1];
+    if (l.fourth_joint)
+      u << "<joint name=\"" << n << "_ankle\" type=\"revolute\"><parent link=\"" << last << "\"/><child link=\"" << links[3]
+        << "\"/><axis xyz=\"0 1 0\"/>" << limit << "</joint><link name=\"" << links[3] << "\"/>\n";
+    if (l.foot)
+      u << "<joint name=\"" << n << "_foot_fixed\" type=\"fixed\"><origin xyz=\"" << l.foot_origin << "\"/><parent link=\""
+        << last << "\"/><child link=\"" << n << "_foot\"/></joint><link name=\"" << n
+        << "_foot\"><collision><geometry><sphere radius=\"0.015\"/></geometry></collision></link>\n";
+  }
+  u << "</robot>\n";
+  return u.str();
+}
+
+const char* ini = "[body]\nnominal_height = 0.3\n[legs]\nfriction = 0.8\nmax_normal_force = 300\n";
+
+std::vector<LegSpec> two_legs() {
+  LegSpec left{.name = "L"}, right{.name = "R"};
+  right.hip = "0.2 -0.1 0";
+  return {left, right};
+}
+
+// The ConfigError `f` throws, with its message in the failure output.
+template <class F>
+ConfigError refusal(F f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "no ConfigError";
+  return ConfigError("", "", "");
+}
+
+#ifdef MCTS_GAIT_HAS_URDF
+
+TEST(UrdfImport, ThePapersQuadrupedFromItsUrdfIsQuadrupedIni) {
+  const auto ref = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
+  const auto m = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped_urdf.ini");
+  EXPECT_EQ(m.name, "quadruped");  // the URDF's robot name
+  EXPECT_NEAR(m.mass, ref.mass, 1e-9);
+  EXPECT_LT((m.inertia - ref.inertia).cwiseAbs().maxCoeff(), 1e-9) << m.inertia;
+  EXPECT_LT((m.body_size - ref.body_size).norm(), 1e-12);
+  EXPECT_EQ(m.nominal_height, ref.nominal_height);
+  EXPECT_NEAR(m.upper_length, ref.upper_length, 1e-12);
+  EXPECT_NEAR(m.lower_length, ref.lower_length, 1e-12);
+  EXPECT_NEAR(m.foot_radius, ref.foot_radius, 1e-12);
+  EXPECT_EQ(m.friction, ref.friction);
+  EXPECT_EQ(m.max_normal_force, ref.max_normal_force);
+  EXPECT_LT((m.max_joint_torque - ref.max_joint_torque).norm(), 1e-12);
+  ASSERT_EQ(m.leg_count(), ref.leg_count());
+  for (int i = 0; i < m.leg_count(); ++i) {
+    const auto& a = m.legs[static_cast<std::size_t>(i)];
+    const auto& b = ref.legs[static_cast<std::size_t>(i)];
+    EXPECT_EQ(a.name, b.name);
+    EXPECT_LT((a.hip - b.hip).norm(), 1e-9) << a.name << ": " << a.hip.transpose();
+  }
+  // The same through from_urdf and from_urdf_xml (an INI without `urdf`).
+  const std::string rest = "[body]\nnominal_height = 0.32\n[legs]\nfriction = 0.7\nmax_normal_force = 250\n";
+  const auto x = RobotModel::from_urdf_xml(read(MCTS_GAIT_CONFIG_DIR "/quadruped.urdf"), rest);
+  EXPECT_NEAR(x.mass, ref.mass, 1e-9);
+  EXPECT_LT((x.legs[3].hip - ref.legs[3].hip).norm(), 1e-9);
+}
+
+TEST(UrdfImport, MassesCentresAndInertiasComposeAsRigidBodies) {
+  // Body 10 kg at the origin, diag(1, 2, 3); two thighs of 1 kg, points
+  // 0.1 m below hips at (0.2, +-0.1, 0): total 12 kg, CoM (1/30, 0, -1/60).
+  const auto m = RobotModel::from_urdf_xml(urdf(two_legs()), ini);
+  EXPECT_NEAR(m.mass, 12.0, 1e-12);
+  const Eigen::Vector3d com(0.4 / 12, 0, -0.2 / 12);
+  EXPECT_LT((m.legs[0].hip - (Eigen::Vector3d(0.2, 0.1, 0) - com)).norm(), 1e-12) << m.legs[0].hip.transpose();
+  EXPECT_LT((m.legs[1].hip - (Eigen::Vector3d(0.2, -0.1, 0) - com)).norm(), 1e-12);
+  // Parallel axes: the body at -com, the thighs at (0.2, +-0.1, -0.1) - com.
+  Eigen::Matrix3d want = Eigen::Vector3d(1, 2, 3).asDiagonal();
+  auto point = [&](double mass, const Eigen::Vector3d& r) {
+    want += mass * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose());
+  };
+  point(10, -com);
+  point(1, Eigen::Vector3d(0.2, 0.1, -0.1) - com);
+  point(1, Eigen::Vector3d(0.2, -0.1, -0.1) - com);
+  EXPECT_LT((m.inertia - want).cwiseAbs().maxCoeff(), 1e-12) << m.inertia;
+  EXPECT_NEAR(m.upper_length, 0.2, 1e-12);
+  EXPECT_NEAR(m.lower_length, 0.2, 1e-12);
+  EXPECT_NEAR(m.foot_radius, 0.015, 1e-12);
+  EXPECT_LT((m.body_size - Eigen::Vector3d(0.5, 0.25, 0.1)).norm(), 1e-12);
+  EXPECT_LT((m.max_joint_torque - Eigen::Vector3d(30, 30, 30)).norm(), 1e-12);
+  EXPECT_EQ(m.legs[0].name, "L");
+  EXPECT_EQ(m.legs[1].name, "R");
+  EXPECT_EQ(m.friction, 0.8);
+
+  // An inertia given in a frame turned 90 degrees about z swaps ixx and iyy.
+  const auto turned = RobotModel::from_urdf_xml(
+      urdf(two_legs(), "<inertial><origin rpy=\"0 0 1.5707963267948966\"/><mass value=\"10\"/><inertia ixx=\"2\" "
+                       "ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"3\"/></inertial>"),
+      ini);
+  EXPECT_LT((turned.inertia - want).cwiseAbs().maxCoeff(), 1e-12) << turned.inertia;
+}
+
+TEST(UrdfImport, LegsAreOrderedFrontToBackLeftToRightWhateverTheFileOrder) {
+  std::vector<LegSpec> legs;
+  for (const auto& [name, hip] : std::vector<std::pair<std::string, std::string>>{
+           {"RR", "-0.2 -0.1 0"}, {"FL", "0.2 0.1 0"}, {"RL", "-0.2 0.1 0"}, {"FR", "0.2 -0.1 0"}})
+    legs.push_back(LegSpec{.name = name, .hip = hip});
+  const auto m = RobotModel::from_urdf_xml(urdf(legs), ini);
+  ASSERT_EQ(m.leg_count(), 4);
+  EXPECT_EQ(m.legs[0].name, "FL");
+  EXPECT_EQ(m.legs[1].name, "FR");
+  EXPECT_EQ(m.legs[2].name, "RL");
+  EXPECT_EQ(m.legs[3].name, "RR");
+}
+
+TEST(UrdfImport, AxesAreReadInTheJointFrameAndAnAbductionOffsetIsFolded) {
+  auto legs = two_legs();
+  for (auto& l : legs) {
+    l.axes[1] = "0 -1 0";            // the other sign: accepted
+    l.knee_rpy = "0 0 1.5707963267948966";  // the knee's frame turned: its x axis is the body's y
+    l.axes[2] = "1 0 0";
+  }
+  legs[0].thigh_origin = "0 0.05 0";  // ab/ad axis 5 cm inboard of the thigh joint
+  legs[1].thigh_origin = "0 -0.05 0";
+  const auto m = RobotModel::from_urdf_xml(urdf(legs), ini);
+  const double com_y = 0;  // symmetric
+  EXPECT_NEAR(m.legs[0].hip.y(), 0.15 - com_y, 1e-12);
+  EXPECT_NEAR(m.legs[1].hip.y(), -0.15 - com_y, 1e-12);
+}
+
+TEST(UrdfImport, LinksAreJointToJointDistancesWhateverTheirBendOrZero) {
+  auto legs = two_legs();
+  for (auto& l : legs) l.foot_origin = "-0.05 0 -0.25";
+  legs[0].knee_origin = "0.1 0.03 -0.2";  // the knee ahead of the hip and beside it, outboard
+  legs[1].knee_origin = "0.1 -0.03 -0.2";
+  const auto m = RobotModel::from_urdf_xml(urdf(legs), ini);
+  EXPECT_NEAR(m.upper_length, std::sqrt(0.1 * 0.1 + 0.2 * 0.2), 1e-12);
+  EXPECT_NEAR(m.lower_length, std::sqrt(0.05 * 0.05 + 0.25 * 0.25), 1e-12);
+  // The leg plane is the foot's: the hip moves 3 cm out with the shank.
+  EXPECT_NEAR(m.legs[0].hip.y() - m.legs[1].hip.y(), 0.26, 1e-12);
+}
+
+TEST(UrdfImport, ShapesItCannotDriveAreRefusedNamingTheJointOrLink) {
+  auto with = [](auto change) {
+    auto legs = two_legs();
+    change(legs[1]);
+    return urdf(legs);
+  };
+  struct Case {
+    std::string what, urdf, key, reason;
+  };
+  const std::vector<Case> cases{
+      {"prismatic knee", with([](LegSpec& l) { l.types[2] = "prismatic"; }), "joint R_knee_joint", "not revolute"},
+      {"two joints", with([](LegSpec& l) { l.joints = 2; }), "joint R_hip_joint", "2 actuated joints"},
+      {"four joints", with([](LegSpec& l) { l.fourth_joint = true; }), "joint R_ankle", "fourth actuated joint"},
+      {"ab/ad about y", with([](LegSpec& l) { l.axes[0] = "0 1 0"; }), "joint R_hip_joint", "x axis"},
+      {"knee about z", with([](LegSpec& l) { l.axes[2] = "0 0 1"; }), "joint R_knee_joint", "y axis"},
+      {"no foot", with([](LegSpec& l) { l.foot = false; }), "joint R_knee_joint", "no foot"},
+      {"one thigh longer (the knee ahead of the hip)", with([](LegSpec& l) { l.knee_origin = "0.1 0 -0.2"; }),
+       "joint R_knee_joint", "different lengths"},
+      {"longer shank", with([](LegSpec& l) { l.foot_origin = "0 0 -0.25"; }), "joint R_knee_joint", "different lengths"},
+      {"thigh joint far from ab/ad", with([](LegSpec& l) { l.thigh_origin = "0 -0.25 0"; }), "joint R_thigh_joint",
+       "more than the thigh's length"},
+      {"not XML", "<robot name=\"x\"><link name=\"a\">", "<urdf>", "could not parse"},
+      {"no limits on a revolute joint", "<robot name=\"x\"><link name=\"a\"/><link name=\"b\"/><joint name=\"j\" "
+       "type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/></joint></robot>", "<urdf>", "does not specify limits"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.what);
+    const auto e = refusal([&] { (void)RobotModel::from_urdf_xml(c.urdf, ini); });
+    EXPECT_EQ(e.key(), c.key) << e.what();
+    EXPECT_NE(std::string(e.what()).find(c.reason), std::string::npos) << e.what();
+  }
+}
+
+TEST(UrdfImport, ARobotWithoutMassIsRefused) {
+  auto legs = two_legs();
+  for (auto& l : legs) l.thigh_mass = 0;
+  const auto e = refusal([&] { (void)RobotModel::from_urdf_xml(urdf(legs, ""), ini); });
+  EXPECT_EQ(e.key(), "body.mass") << e.what();
+}
+
+TEST(UrdfImport, TheConfigGivesOnlyWhatTheUrdfLacks) {
+  const std::string u = urdf(two_legs());
+  // A key both give: refused, naming it.
+  auto e = refusal([&] { (void)RobotModel::from_urdf_xml(u, std::string(ini) + "[body]\nmass = 12\n"); });
+  EXPECT_EQ(e.key(), "body.mass") << e.what();
+  EXPECT_NE(std::string(e.what()).find("given by the URDF"), std::string::npos) << e.what();
+  // A key only the config can give: missing, named.
+  e = refusal([&] { (void)RobotModel::from_urdf_xml(u, "[legs]\nfriction = 0.8\nmax_normal_force = 300\n"); });
+  EXPECT_EQ(e.key(), "body.nominal_height") << e.what();
+  // No effort limits in the URDF: the config must give them, and may.
+  auto legs = two_legs();
+  for (auto& l : legs) l.effort = false;
+  e = refusal([&] { (void)RobotModel::from_urdf_xml(urdf(legs), ini); });
+  EXPECT_EQ(e.key(), "legs.max_joint_torque") << e.what();
+  const auto m = RobotModel::from_urdf_xml(urdf(legs), std::string(ini) + "max_joint_torque = 5 6 7\n");
+  EXPECT_EQ(m.max_joint_torque, Eigen::Vector3d(5, 6, 7));
+  // A URDF value out of the physical ranges: refused, and said to come from the URDF.
+  e = refusal([&] {
+    (void)RobotModel::from_urdf_xml(
+        urdf(two_legs(), "<inertial><mass value=\"1e6\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"2\" iyz=\"0\" "
+                         "izz=\"3\"/></inertial>"),
+        ini);
+  });
+  EXPECT_EQ(e.key(), "body.mass") << e.what();
+  EXPECT_NE(std::string(e.what()).find("comes from the URDF"), std::string::npos) << e.what();
+  // Seven legs.
+  std::vector<LegSpec> seven;
+  for (int i = 0; i < 7; ++i) seven.push_back(LegSpec{.name = "L" + std::to_string(i), .hip = std::to_string(0.3 - 0.1 * i) + " 0.1 0"});
+  e = refusal([&] { (void)RobotModel::from_urdf_xml(urdf(seven), ini); });
+  EXPECT_EQ(e.key(), "legs.count") << e.what();
+  // A config naming a URDF that is not there.
+  e = refusal([&] { (void)RobotModel::from_string("urdf = /nonexistent/robot.urdf\n" + std::string(ini)); });
+  EXPECT_EQ(e.key(), "urdf") << e.what();
+}
+
+#else
+
+TEST(UrdfImport, WithoutUrdfdomAConfigNamingAUrdfSaysWhatToInstall) {
+  const auto e = refusal([] { (void)RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped_urdf.ini"); });
+  EXPECT_EQ(e.key(), "urdf");
+  EXPECT_NE(std::string(e.what()).find("liburdfdom-dev"), std::string::npos) << e.what();
+}
+
+#endif
+
+}  // namespace
