@@ -42,6 +42,8 @@ int main(int argc, char** argv) {
       ("horizon", po::value<int>()->default_value(3), "tree steps of 0.1 s (the paper: 6)")
       ("iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iteration budget")
       ("rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
+      ("rollouts-per-expansion", po::value<int>()->default_value(0),
+       "rollouts of one expansion at most: a node opening k children gives each max(1, min(n_sim, this / k)) (0: from the robot, n_sim x 16 up to 4 legs, 16 beyond; negative: no cap)")
       ("stable", po::value<std::uint64_t>()->default_value(PlannerSettings{}.budget.stable_iterations),
        "stop once the recommended path is unchanged for this many iterations (0: never)")
       ("threads", po::value<std::size_t>()->default_value(1), "rollout threads")
@@ -74,6 +76,7 @@ int main(int argc, char** argv) {
     PlannerSettings settings;
     settings.horizon = vm["horizon"].as<int>();
     settings.search.rollouts_per_node = vm["rollouts"].as<std::size_t>();
+    settings.rollouts_per_expansion = vm["rollouts-per-expansion"].as<int>();
     settings.search.threads = vm["threads"].as<std::size_t>();
     settings.cache = !vm["no-cache"].as<bool>();
     settings.budget = {.max_iterations = vm["iterations"].as<std::uint64_t>(),

@@ -54,6 +54,7 @@ std::string option_of(const std::string& field) {
       {"GaitSource::period", "--plan-horizon"},
       {"PlannerSettings::search.threads", "--threads"},
       {"PlannerSettings::search.rollouts_per_node", "--plan-rollouts"},
+      {"PlannerSettings::rollouts_per_expansion", "--plan-rollouts-per-expansion"},
       {"PlannerSettings::contact_cost", "--contact-cost"},
       {"PlannerSettings::max_reach", "--max-reach"},
       {"PlannerSettings::reuse_max_velocity_error", "--reuse-max-error"},
@@ -102,6 +103,8 @@ int main(int argc, char** argv) {
       ("slippery-friction", po::value<double>()->default_value(0.0), "friction coefficient of the patch")
       ("plan-iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iterations per plan")
       ("plan-rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
+      ("plan-rollouts-per-expansion", po::value<int>()->default_value(0),
+       "rollouts of one expansion at most: a node opening k children gives each max(1, min(n_sim, this / k)) (0: from the robot, n_sim x 16 up to 4 legs, 16 beyond; negative: no cap)")
       ("plan-stable", po::value<std::uint64_t>()->default_value(legged::PlannerSettings{}.budget.stable_iterations),
        "stop a plan once its recommended path has not changed for this many iterations (0: never)")
       ("plan-horizon", po::value<int>()->default_value(6), "tree steps of 0.1 s")
@@ -152,6 +155,7 @@ int main(int argc, char** argv) {
     p.search.seed = vm["seed"].as<std::uint64_t>();
     p.search.threads = vm["threads"].as<std::size_t>();
     p.search.rollouts_per_node = vm["plan-rollouts"].as<std::size_t>();
+    p.rollouts_per_expansion = vm["plan-rollouts-per-expansion"].as<int>();
     p.budget.max_iterations = vm["plan-iterations"].as<std::uint64_t>();
     p.budget.stable_iterations = vm["plan-stable"].as<std::uint64_t>();
     p.horizon = vm["plan-horizon"].as<int>();

@@ -25,6 +25,11 @@ struct Options {
   // 1.6 % for 2 (tests/mcts/test_scheduling.cpp, GenericDefaults).
   double exploration = 1.0;
   std::size_t rollouts_per_node = 1;      // random completions averaged per new node (the paper's n_sim: 9)
+  // Rollouts of one expansion at most (0: no cap): a node that opens k
+  // children gives each max(1, min(rollouts_per_node, this / k)), so a wide
+  // node costs no more than a narrow one (the gait planner's hexapod opens up
+  // to 57 children where the quadruped opens 16).
+  std::size_t rollouts_per_expansion = 0;
   std::uint64_t seed = 0;                 // same seed => same search
   std::size_t threads = 1;                // rollouts of one expansion run on this many threads
   std::uint32_t max_nodes = 1u << 22;     // arena cap; reaching it stops the search (StopReason::node_limit)
@@ -41,6 +46,9 @@ struct Options {
     if (rollouts_per_node > 1'000'000)
       throw std::invalid_argument("mcts::Options::rollouts_per_node must be <= 1000000 (got " +
                                   std::to_string(rollouts_per_node) + ")");
+    if (rollouts_per_expansion > 1'000'000'000)
+      throw std::invalid_argument("mcts::Options::rollouts_per_expansion must be <= 1e9 (got " +
+                                  std::to_string(rollouts_per_expansion) + ")");
     if (threads == 0) throw std::invalid_argument("mcts::Options::threads must be >= 1");
     if (threads > 256) throw std::invalid_argument("mcts::Options::threads must be <= 256 (got " + std::to_string(threads) + ")");
     if (max_nodes < 2) throw std::invalid_argument("mcts::Options::max_nodes must be >= 2");

@@ -268,7 +268,9 @@ class Search {
     }
     tree_.mutable_node(parent).num_created += count;
 
-    const std::size_t per_node = evaluate_.samples(options_);
+    std::size_t per_node = evaluate_.samples(options_);
+    if (options_.rollouts_per_expansion > 0)
+      per_node = std::clamp<std::size_t>(options_.rollouts_per_expansion / count, 1, std::max<std::size_t>(per_node, 1));
     if (per_node == 0) throw std::logic_error("mcts::Search: the evaluation policy draws no sample");
     evaluate_nodes(first, count, per_node);
 

@@ -50,6 +50,40 @@ TEST(SequenceCache, StoresFindsForgetsAndGrows) {
   EXPECT_EQ(c.find(keys[4]), nullptr);
 }
 
+TEST(GaitPlanner, WideRobotsShareOneRolloutBudgetPerExpansion) {
+  const PlannerSettings p;
+  // Up to four legs the cap (n_sim x 16) never binds: 2^4 modes.
+  EXPECT_EQ(p.expansion_rollouts(load("quadruped.ini")), 16 * p.search.rollouts_per_node);
+  EXPECT_EQ(p.expansion_rollouts(load("tripod.ini")), 16 * p.search.rollouts_per_node);
+  EXPECT_EQ(p.expansion_rollouts(load("hexapod.ini")), 16u);
+  PlannerSettings q = p;
+  q.rollouts_per_expansion = 40;
+  EXPECT_EQ(q.expansion_rollouts(load("hexapod.ini")), 40u);
+  q.rollouts_per_expansion = -1;
+  EXPECT_EQ(q.expansion_rollouts(load("hexapod.ini")), 0u);  // no cap
+  // The search's own field is this setting's to set: refused, named.
+  q = p;
+  q.search.rollouts_per_expansion = 5;
+  try {
+    q.validate();
+    ADD_FAILURE() << "accepted";
+  } catch (const legged::SettingsError& e) {
+    EXPECT_EQ(e.field(), "PlannerSettings::search.rollouts_per_expansion");
+  }
+  // On the hexapod walking off at 0.5 m/s (a short search: 4 steps, 8
+  // expansions, n_sim 9) the capped plan is the uncapped one's within 2 %
+  // for under half the solves.
+  const auto hex = load("hexapod.ini");
+  PlannerSettings capped = small(4, 8, 9), uncapped = capped;
+  uncapped.rollouts_per_expansion = -1;
+  GaitPlanner a(hex, capped), b(hex, uncapped);
+  BodyState s = standing_state(hex);
+  s.velocity.x() = 0.5;
+  const Plan pa = a.plan(s, SwingClock::standing(6), {0.5, 0, 0}), pb = b.plan(s, SwingClock::standing(6), {0.5, 0, 0});
+  EXPECT_LT(pa.stats.mpc_solves, pb.stats.mpc_solves / 2) << pa.stats.mpc_solves << " vs " << pb.stats.mpc_solves;
+  EXPECT_LT(pa.cost, 1.02 * pb.cost) << pa.cost << " vs " << pb.cost;
+}
+
 TEST(GaitPlanner, SettledRobotAtZeroSpeedStands) {
   const auto robot = load("quadruped.ini");
   GaitPlanner planner(robot, small(3, 5));

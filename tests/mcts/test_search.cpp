@@ -69,6 +69,31 @@ TEST(Search, EvaluationCap) {
   EXPECT_LT(r.evaluations, 50u + 4 * 3);  // overshoot: at most one expansion
 }
 
+TEST(Search, RolloutsPerExpansionShareOneBudgetAmongTheChildren) {
+  // Root: 6 children; below it 5 each. n_sim 9, at most 12 rollouts an
+  // expansion: the root's children get 12 / 6 = 2 each, their children
+  // 12 / 5 = 2; with a cap of 100 (above 6 x 9) every child gets 9.
+  for (const auto& [cap, root_each, below_each] :
+       std::vector<std::tuple<std::size_t, std::uint32_t, std::uint32_t>>{{12, 2, 2}, {100, 9, 9}, {0, 9, 9}, {3, 1, 1}}) {
+    SCOPED_TRACE(cap);
+    mcts::Search<NoRepeat> search(NoRepeat{.width = 6, .depth = 4},
+                                  mcts::Options{.rollouts_per_node = 9, .rollouts_per_expansion = cap});
+    const auto r = search.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 2, .stop_at_full_depth = false});
+    const auto& t = search.tree();
+    std::uint64_t expected = 0;
+    for (auto c : t.children(t.root())) {
+      const auto& n = t.node(c);
+      // A child's visits: its own rollouts plus those of the children it opened.
+      std::uint32_t below = 0;
+      for (auto g : t.children(c)) below += t.node(g).stats.visits;
+      EXPECT_EQ(n.stats.visits - below, root_each);
+      for (auto g : t.children(c)) EXPECT_EQ(t.node(g).stats.visits, below_each);
+      expected += n.stats.visits;
+    }
+    EXPECT_EQ(r.evaluations, expected);
+  }
+}
+
 TEST(Search, ConvergenceRule) {
   mcts::Search<NoRepeat> search(NoRepeat{}, mcts::Options{.exploration = 0.5, .rollouts_per_node = 3});
   const auto r = search.run(NoRepeat::State{},

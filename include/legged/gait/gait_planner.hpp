@@ -43,6 +43,16 @@ struct PlannerSettings {
   // instead of 623; in the closed loop at 0.5 m/s, where the tree is
   // widest, 80-90 ms a plan instead of 160-240 (docs/design-notes.md).
   mcts::Budget budget{.max_iterations = 20, .stop_at_full_depth = true};
+  // Rollouts of one expansion at most (mcts::Options::rollouts_per_expansion,
+  // which stays 0 here: this field sets it): a node opening k children gives
+  // each max(1, min(n_sim, this / k)). 0: from the robot, n_sim x 16 for up
+  // to 4 legs (never binds: 2^4 modes) and 16 for more (about one rollout a
+  // child: a hexapod's nodes open up to 57 children). Measured on plan_bench
+  // (20 hexapod cases, horizon 6): 16 costs +0.35 % on average against the
+  // uncapped search (worst +1.6 %) with 299 instead of 1,379 MPC solves a
+  // plan; on the quadruped 16 would cost +14 % on one case of 50, so the
+  // quadruped keeps Table I's search. Negative: no cap.
+  int rollouts_per_expansion = 0;
   bool cache = true;               // remember the cost of every full sequence solved in a plan
   // Keep the subtree under the step just executed for the next plan (its
   // statistics, from the previous state, act as a prior), when the measured
@@ -81,6 +91,8 @@ struct PlannerSettings {
 
   // Throws SettingsError naming the field.
   void validate() const;
+  // The cap on one expansion's rollouts for `robot` (see rollouts_per_expansion; 0: none).
+  [[nodiscard]] std::size_t expansion_rollouts(const RobotModel& robot) const;
   // The rollouts' MPC: horizon steps of dt.
   [[nodiscard]] MpcSettings mpc_settings() const { return {horizon, dt, mpc, mpc_solver}; }
   // The paper's planner as written: raw c = 1.5, the tree path as the answer.

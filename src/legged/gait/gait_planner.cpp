@@ -32,6 +32,10 @@ void PlannerSettings::validate() const {
   // Each rollout is an MPC solve (~50 us): beyond these a plan takes minutes.
   require(search.rollouts_per_node <= 1000, "PlannerSettings::search.rollouts_per_node",
           "must be <= 1000 (each is an MPC solve; got " + std::to_string(search.rollouts_per_node) + ")");
+  require(search.rollouts_per_expansion == 0, "PlannerSettings::search.rollouts_per_expansion",
+          "is set by PlannerSettings::rollouts_per_expansion; leave it 0");
+  require(rollouts_per_expansion <= 1'000'000, "PlannerSettings::rollouts_per_expansion",
+          "must be <= 1000000 (0: from the robot, negative: no cap; got " + std::to_string(rollouts_per_expansion) + ")");
   try {
     search.validate();
   } catch (const std::invalid_argument& e) {
@@ -42,6 +46,12 @@ void PlannerSettings::validate() const {
     throw SettingsError(field, what);
   }
   mpc_settings().validate();
+}
+
+std::size_t PlannerSettings::expansion_rollouts(const RobotModel& robot) const {
+  if (rollouts_per_expansion < 0) return 0;
+  if (rollouts_per_expansion > 0) return static_cast<std::size_t>(rollouts_per_expansion);
+  return robot.leg_count() <= 4 ? 16 * search.rollouts_per_node : 16;
 }
 
 struct GaitPlanner::Impl {
@@ -58,7 +68,7 @@ struct GaitPlanner::Impl {
   std::vector<ContactMode> landing, options;
 
   Impl(const RobotModel& r, const PlannerSettings& s)
-      : robot(r), settings(checked(r, s)), search(GaitDomain(robot, settings), settings.search) {
+      : robot(r), settings(checked(r, s)), search(GaitDomain(robot, settings), search_options(r, settings)) {
     // Sized up front for a plan of the budget: every expansion creates at
     // most 2^legs children of n_sim rollouts each; a reused subtree keeps
     // fewer nodes than the tree it came from.
@@ -68,6 +78,12 @@ struct GaitPlanner::Impl {
     search.reserve(nodes, width * settings.search.rollouts_per_node, static_cast<std::size_t>(settings.horizon));
     result.actions.reserve(static_cast<std::size_t>(max_horizon));
     result.best_evaluated.reserve(static_cast<std::size_t>(max_horizon));
+  }
+
+  static mcts::Options search_options(const RobotModel& robot, const PlannerSettings& s) {
+    mcts::Options o = s.search;
+    o.rollouts_per_expansion = s.expansion_rollouts(robot);
+    return o;
   }
 
   static PlannerSettings checked(const RobotModel& robot, const PlannerSettings& s) {
