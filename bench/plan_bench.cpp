@@ -42,6 +42,10 @@ int main(int argc, char** argv) {
       ("horizon", po::value<int>()->default_value(3), "tree steps of 0.1 s (the paper: 6)")
       ("iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iteration budget")
       ("rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
+      ("min-stance-legs", po::value<int>()->default_value(0),
+       "legs in stance at every planned step at least (0: 2 for robots of 3 or more legs, 1 for a biped; < 0: no rule)")
+      ("expansion-batch", po::value<int>()->default_value(0),
+       "new children per expansion at most, in random order (0: all at once, the paper's rule)")
       ("rollouts-per-expansion", po::value<int>()->default_value(0),
        "rollouts of one expansion at most: a node opening k children gives each max(1, min(n_sim, this / k)) (0: from the robot, n_sim x 16 up to 4 legs, 16 beyond; negative: no cap)")
       ("stable", po::value<std::uint64_t>()->default_value(PlannerSettings{}.budget.stable_iterations),
@@ -77,6 +81,8 @@ int main(int argc, char** argv) {
     settings.horizon = vm["horizon"].as<int>();
     settings.search.rollouts_per_node = vm["rollouts"].as<std::size_t>();
     settings.rollouts_per_expansion = vm["rollouts-per-expansion"].as<int>();
+    settings.expansion_batch = vm["expansion-batch"].as<int>();
+    settings.min_stance_legs = vm["min-stance-legs"].as<int>();
     settings.search.threads = vm["threads"].as<std::size_t>();
     settings.cache = !vm["no-cache"].as<bool>();
     settings.budget = {.max_iterations = vm["iterations"].as<std::uint64_t>(),

@@ -55,8 +55,10 @@ std::string option_of(const std::string& field) {
       {"PlannerSettings::search.threads", "--threads"},
       {"PlannerSettings::search.rollouts_per_node", "--plan-rollouts"},
       {"PlannerSettings::rollouts_per_expansion", "--plan-rollouts-per-expansion"},
+      {"PlannerSettings::expansion_batch", "--plan-expansion-batch"},
       {"PlannerSettings::contact_cost", "--contact-cost"},
       {"PlannerSettings::max_reach", "--max-reach"},
+      {"PlannerSettings::min_stance_legs", "--min-stance-legs"},
       {"PlannerSettings::reuse_max_velocity_error", "--reuse-max-error"},
       {"ControllerSettings::touchdown_depth", "--touchdown-depth"},
       {"ReferenceSettings::raibert_gain", "--raibert-gain"},
@@ -103,6 +105,8 @@ int main(int argc, char** argv) {
       ("slippery-friction", po::value<double>()->default_value(0.0), "friction coefficient of the patch")
       ("plan-iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iterations per plan")
       ("plan-rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
+      ("plan-expansion-batch", po::value<int>()->default_value(0),
+       "new children per expansion at most, in random order (0: all at once, the paper's rule)")
       ("plan-rollouts-per-expansion", po::value<int>()->default_value(0),
        "rollouts of one expansion at most: a node opening k children gives each max(1, min(n_sim, this / k)) (0: from the robot, n_sim x 16 up to 4 legs, 16 beyond; negative: no cap)")
       ("plan-stable", po::value<std::uint64_t>()->default_value(legged::PlannerSettings{}.budget.stable_iterations),
@@ -125,6 +129,8 @@ int main(int argc, char** argv) {
       ("threads", po::value<std::size_t>()->default_value(1), "planner rollout threads")
       ("contact-cost", po::value<double>()->default_value(legged::PlannerSettings{}.contact_cost),
        "R_c: cost per leg in the air per tree step")
+      ("min-stance-legs", po::value<int>()->default_value(0),
+       "legs in stance at every planned step at least (0: 2 for robots of 3 or more legs, 1 for a biped; < 0: no rule)")
       ("max-reach", po::value<double>()->default_value(0.0),
        "m, a stance foot's horizontal reach from its hip (0: from the leg geometry, < 0: no reach rule)")
       ("raibert-gain", po::value<double>()->default_value(legged::ReferenceSettings{}.raibert_gain),
@@ -156,6 +162,7 @@ int main(int argc, char** argv) {
     p.search.threads = vm["threads"].as<std::size_t>();
     p.search.rollouts_per_node = vm["plan-rollouts"].as<std::size_t>();
     p.rollouts_per_expansion = vm["plan-rollouts-per-expansion"].as<int>();
+    p.expansion_batch = vm["plan-expansion-batch"].as<int>();
     p.budget.max_iterations = vm["plan-iterations"].as<std::uint64_t>();
     p.budget.stable_iterations = vm["plan-stable"].as<std::uint64_t>();
     p.horizon = vm["plan-horizon"].as<int>();
@@ -166,6 +173,7 @@ int main(int argc, char** argv) {
           std::chrono::duration<double, std::milli>(deadline));
     p.contact_cost = vm["contact-cost"].as<double>();
     p.max_reach = vm["max-reach"].as<double>();
+    p.min_stance_legs = vm["min-stance-legs"].as<int>();
     p.reuse_tree = !vm["no-tree-reuse"].as<bool>();
     p.reuse_max_velocity_error = vm["reuse-max-error"].as<double>();
     if (vm["paper"].as<bool>()) p.use_paper_search();

@@ -6,6 +6,7 @@
 // A Backup policy maps a child's contribution into its parent's frame.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <concepts>
 #include <cstddef>
@@ -68,18 +69,37 @@ struct Ucb1 {
 
 // ---- Expansion -----------------------------------------------------------
 // batch(untried): how many of a selected node's untried children to create now.
-// shuffle_actions: create them in a seeded random order instead of the
-// domain's order.
+// shuffle_actions (a constant) or shuffle() (a policy's choice at run time):
+// create them in a seeded random order instead of the domain's order.
 template <class P>
 concept ExpandPolicy = requires(const P& p, std::size_t untried) {
   { p.batch(untried) } -> std::convertible_to<std::size_t>;
-  { P::shuffle_actions } -> std::convertible_to<bool>;
-};
+} && (requires { { P::shuffle_actions } -> std::convertible_to<bool>; } ||
+      requires(const P& p) { { p.shuffle() } -> std::convertible_to<bool>; });
+
+template <ExpandPolicy P>
+[[nodiscard]] bool shuffles(const P& p) noexcept {
+  if constexpr (requires { p.shuffle(); }) return p.shuffle();
+  else return P::shuffle_actions;
+}
 
 // The paper's rule: every feasible child of the selected leaf at once.
 struct ExpandAll {
   static constexpr bool shuffle_actions = false;
   [[nodiscard]] std::size_t batch(std::size_t untried) const noexcept { return untried; }
+};
+
+// At most `most` new children per iteration, in seeded random order (0:
+// every child at once, in the domain's order: ExpandAll). A node keeps being
+// selected for expansion until all its children exist, so a wide node is
+// opened over several iterations, each spending a few rollouts, and a
+// budget of iterations reaches fewer of its children.
+struct ExpandBatch {
+  std::size_t most = 0;
+  [[nodiscard]] std::size_t batch(std::size_t untried) const noexcept {
+    return most == 0 ? untried : std::min(untried, most);
+  }
+  [[nodiscard]] bool shuffle() const noexcept { return most != 0; }
 };
 
 // Classic UCT: one new child per iteration, in random order.

@@ -248,7 +248,7 @@ class Search {
     domain_.actions(tree_.state(id), actions_scratch_);
     if (tree_.slots() + actions_scratch_.size() > options_.max_nodes) return false;
     const NodeId first = tree_.allocate_children(id, actions_scratch_);
-    if constexpr (Expand::shuffle_actions) {
+    if (shuffles(expand_)) {
       Rng rng = Rng::stream(options_.seed, tree_.node(id).serial, shuffle_stream);
       for (std::size_t i = actions_scratch_.size(); i > 1; --i) {
         const auto j = static_cast<NodeId>(rng.uniform_index(i));

@@ -94,6 +94,30 @@ TEST(Search, RolloutsPerExpansionShareOneBudgetAmongTheChildren) {
   }
 }
 
+TEST(Search, ExpandBatchOpensAWideNodeOverSeveralIterations) {
+  // Root: 6 children, 4 a batch: the first iteration opens 4, the second
+  // the other 2 (the root stays selected until it is full), the third goes
+  // below. Batch 0 is ExpandAll: 6 at once, in the domain's order.
+  mcts::Search<NoRepeat, mcts::Lcb, mcts::ExpandBatch> s(NoRepeat{.width = 6, .depth = 3},
+                                                          mcts::Options{.rollouts_per_node = 1}, {}, mcts::ExpandBatch{4});
+  s.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 1, .stop_at_full_depth = false});
+  EXPECT_EQ(s.tree().node(s.tree().root()).num_created, 4u);
+  EXPECT_FALSE(s.tree().node(s.tree().root()).fully_expanded());
+  s.run(mcts::Budget{.max_iterations = 1, .stop_at_full_depth = false});
+  EXPECT_EQ(s.tree().node(s.tree().root()).num_created, 6u);
+  s.run(mcts::Budget{.max_iterations = 1, .stop_at_full_depth = false});
+  std::uint32_t below = 0;
+  for (auto c : s.tree().children(s.tree().root())) below += s.tree().node(c).num_created;
+  EXPECT_EQ(below, 4u);  // one child opened 4 of its 5
+  // Batch 0: all six at once, in the domain's order (0..5), as ExpandAll.
+  mcts::Search<NoRepeat, mcts::Lcb, mcts::ExpandBatch> all(NoRepeat{.width = 6, .depth = 3},
+                                                            mcts::Options{.rollouts_per_node = 1});
+  all.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 1, .stop_at_full_depth = false});
+  int expect = 0;
+  for (auto c : all.tree().children(all.tree().root())) EXPECT_EQ(all.tree().action(c), expect++);
+  EXPECT_EQ(expect, 6);
+}
+
 TEST(Search, ConvergenceRule) {
   mcts::Search<NoRepeat> search(NoRepeat{}, mcts::Options{.exploration = 0.5, .rollouts_per_node = 3});
   const auto r = search.run(NoRepeat::State{},

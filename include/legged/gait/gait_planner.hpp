@@ -53,6 +53,13 @@ struct PlannerSettings {
   // plan; on the quadruped 16 would cost +14 % on one case of 50, so the
   // quadruped keeps Table I's search. Negative: no cap.
   int rollouts_per_expansion = 0;
+  // New children per expansion at most (mcts::ExpandBatch: a wide node is
+  // opened over several expansions, its children in seeded random order);
+  // 0: all at once (the paper's rule). Measured on the hexapod (with the cap
+  // above at 16): 8 takes its closed-loop plans at 0.5 m/s from ~515 to
+  // ~321 MPC solves, but costs +0.84 % on average on plan_bench (worst
+  // +5.8 %), so it is not the default.
+  int expansion_batch = 0;
   bool cache = true;               // remember the cost of every full sequence solved in a plan
   // Keep the subtree under the step just executed for the next plan (its
   // statistics, from the previous state, act as a prior), when the measured
@@ -93,6 +100,10 @@ struct PlannerSettings {
   void validate() const;
   // The cap on one expansion's rollouts for `robot` (see rollouts_per_expansion; 0: none).
   [[nodiscard]] std::size_t expansion_rollouts(const RobotModel& robot) const;
+  // The new children of one expansion at most (0: all).
+  [[nodiscard]] std::size_t expansion_children() const noexcept {
+    return expansion_batch > 0 ? static_cast<std::size_t>(expansion_batch) : 0;
+  }
   // The rollouts' MPC: horizon steps of dt.
   [[nodiscard]] MpcSettings mpc_settings() const { return {horizon, dt, mpc, mpc_solver}; }
   // The paper's planner as written: raw c = 1.5, the tree path as the answer.

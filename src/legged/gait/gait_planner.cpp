@@ -34,6 +34,8 @@ void PlannerSettings::validate() const {
           "must be <= 1000 (each is an MPC solve; got " + std::to_string(search.rollouts_per_node) + ")");
   require(search.rollouts_per_expansion == 0, "PlannerSettings::search.rollouts_per_expansion",
           "is set by PlannerSettings::rollouts_per_expansion; leave it 0");
+  require(expansion_batch <= 64, "PlannerSettings::expansion_batch",
+          "must be <= 64 (a contact mode set has at most 2^6; 0: all at once)");
   require(rollouts_per_expansion <= 1'000'000, "PlannerSettings::rollouts_per_expansion",
           "must be <= 1000000 (0: from the robot, negative: no cap; got " + std::to_string(rollouts_per_expansion) + ")");
   try {
@@ -57,7 +59,7 @@ std::size_t PlannerSettings::expansion_rollouts(const RobotModel& robot) const {
 struct GaitPlanner::Impl {
   RobotModel robot;
   PlannerSettings settings;
-  mcts::Search<GaitDomain> search;  // holds the one domain
+  mcts::Search<GaitDomain, mcts::Lcb, mcts::ExpandBatch> search;  // holds the one domain
   std::vector<ContactMode> last_plan;
   // The last plan's predicted state at the next plan (reuse_max_velocity_error).
   BodyState predicted;
@@ -68,7 +70,8 @@ struct GaitPlanner::Impl {
   std::vector<ContactMode> landing, options;
 
   Impl(const RobotModel& r, const PlannerSettings& s)
-      : robot(r), settings(checked(r, s)), search(GaitDomain(robot, settings), search_options(r, settings)) {
+      : robot(r), settings(checked(r, s)), search(GaitDomain(robot, settings), search_options(r, settings), mcts::Lcb{},
+               mcts::ExpandBatch{settings.expansion_children()}) {
     // Sized up front for a plan of the budget: every expansion creates at
     // most 2^legs children of n_sim rollouts each; a reused subtree keeps
     // fewer nodes than the tree it came from.
