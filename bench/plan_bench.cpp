@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
       ("min-stance-legs", po::value<int>()->default_value(0),
        "legs in stance at every planned step at least (0: 2 for robots of 3 or more legs, 1 for a biped; < 0: no rule)")
       ("expansion-batch", po::value<int>()->default_value(0),
-       "new children per expansion at most, in random order (0: all at once, the paper's rule)")
+       "new children per expansion at most, fewest legs changed first (0: from the robot, all at once up to 4 legs, 6 beyond; negative: all at once)")
       ("rollouts-per-expansion", po::value<int>()->default_value(0),
        "rollouts of one expansion at most: a node opening k children gives each max(1, min(n_sim, this / k)) (0: from the robot, n_sim x 16 up to 4 legs, 16 beyond; negative: no cap)")
       ("stable", po::value<std::uint64_t>()->default_value(PlannerSettings{}.budget.stable_iterations),

@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
       ("plan-iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iterations per plan")
       ("plan-rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
       ("plan-expansion-batch", po::value<int>()->default_value(0),
-       "new children per expansion at most, in random order (0: all at once, the paper's rule)")
+       "new children per expansion at most, fewest legs changed first (0: from the robot, all at once up to 4 legs, 6 beyond; negative: all at once)")
       ("plan-rollouts-per-expansion", po::value<int>()->default_value(0),
        "rollouts of one expansion at most: a node opening k children gives each max(1, min(n_sim, this / k)) (0: from the robot, n_sim x 16 up to 4 legs, 16 beyond; negative: no cap)")
       ("plan-stable", po::value<std::uint64_t>()->default_value(legged::PlannerSettings{}.budget.stable_iterations),

@@ -94,12 +94,15 @@ struct ExpandAll {
 // selected for expansion until all its children exist, so a wide node is
 // opened over several iterations, each spending a few rollouts, and a
 // budget of iterations reaches fewer of its children.
+// With random_order false the children come in the domain's order (a
+// domain that lists its likeliest actions first gets those opened first).
 struct ExpandBatch {
   std::size_t most = 0;
+  bool random_order = true;
   [[nodiscard]] std::size_t batch(std::size_t untried) const noexcept {
     return most == 0 ? untried : std::min(untried, most);
   }
-  [[nodiscard]] bool shuffle() const noexcept { return most != 0; }
+  [[nodiscard]] bool shuffle() const noexcept { return most != 0 && random_order; }
 };
 
 // Classic UCT: one new child per iteration, in random order.

@@ -70,18 +70,26 @@ TEST(GaitPlanner, WideRobotsShareOneRolloutBudgetPerExpansion) {
   } catch (const legged::SettingsError& e) {
     EXPECT_EQ(e.field(), "PlannerSettings::search.rollouts_per_expansion");
   }
-  // On the hexapod walking off at 0.5 m/s (a short search: 4 steps, 8
-  // expansions, n_sim 9) the capped plan is the uncapped one's within 2 %
-  // for under half the solves.
+  // On the hexapod walking at 0.5 and 1.0 m/s (the default search: 6 steps,
+  // 20 expansions, n_sim 9) the plans of the capped, batched search cost
+  // within 2 % of the uncapped search's on average, for under half the solves.
   const auto hex = load("hexapod.ini");
-  PlannerSettings capped = small(4, 8, 9), uncapped = capped;
+  PlannerSettings capped, uncapped = capped;
   uncapped.rollouts_per_expansion = -1;
-  GaitPlanner a(hex, capped), b(hex, uncapped);
-  BodyState s = standing_state(hex);
-  s.velocity.x() = 0.5;
-  const Plan pa = a.plan(s, SwingClock::standing(6), {0.5, 0, 0}), pb = b.plan(s, SwingClock::standing(6), {0.5, 0, 0});
-  EXPECT_LT(pa.stats.mpc_solves, pb.stats.mpc_solves / 2) << pa.stats.mpc_solves << " vs " << pb.stats.mpc_solves;
-  EXPECT_LT(pa.cost, 1.02 * pb.cost) << pa.cost << " vs " << pb.cost;
+  uncapped.expansion_batch = -1;
+  EXPECT_EQ(capped.expansion_children(hex), 6u);
+  EXPECT_EQ(capped.expansion_children(load("quadruped.ini")), 0u);
+  EXPECT_EQ(uncapped.expansion_children(hex), 0u);
+  double ratio = 0;
+  for (const double v : {0.5, 1.0}) {
+    GaitPlanner a(hex, capped), b(hex, uncapped);
+    BodyState s = standing_state(hex);
+    s.velocity.x() = v;
+    const Plan pa = a.plan(s, SwingClock::standing(6), {v, 0, 0}), pb = b.plan(s, SwingClock::standing(6), {v, 0, 0});
+    EXPECT_LT(pa.stats.mpc_solves, pb.stats.mpc_solves / 2) << pa.stats.mpc_solves << " vs " << pb.stats.mpc_solves;
+    ratio += pa.cost / pb.cost / 2;
+  }
+  EXPECT_LT(ratio, 1.02);
 }
 
 TEST(GaitPlanner, SettledRobotAtZeroSpeedStands) {

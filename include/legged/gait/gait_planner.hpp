@@ -54,11 +54,13 @@ struct PlannerSettings {
   // quadruped keeps Table I's search. Negative: no cap.
   int rollouts_per_expansion = 0;
   // New children per expansion at most (mcts::ExpandBatch: a wide node is
-  // opened over several expansions, its children in seeded random order);
-  // 0: all at once (the paper's rule). Measured on the hexapod (with the cap
-  // above at 16): 8 takes its closed-loop plans at 0.5 m/s from ~515 to
-  // ~321 MPC solves, but costs +0.84 % on average on plan_bench (worst
-  // +5.8 %), so it is not the default.
+  // opened over several expansions, the modes that change the fewest legs
+  // first, then those with the most legs down). 0: from the robot, all at
+  // once up to 4 legs (the paper's rule) and 6 beyond; negative: all at
+  // once. Measured on the hexapod with the cap above (plan_bench, 2 x 20
+  // cases against the uncapped search): all at once +0.35 / +0.87 % on
+  // average, 6 +0.12 / +0.80 %, with 250 instead of 300 solves a plan; in the
+  // closed loop at 0.5 m/s 246 instead of 515 (docs/results.md).
   int expansion_batch = 0;
   bool cache = true;               // remember the cost of every full sequence solved in a plan
   // Keep the subtree under the step just executed for the next plan (its
@@ -100,9 +102,10 @@ struct PlannerSettings {
   void validate() const;
   // The cap on one expansion's rollouts for `robot` (see rollouts_per_expansion; 0: none).
   [[nodiscard]] std::size_t expansion_rollouts(const RobotModel& robot) const;
-  // The new children of one expansion at most (0: all).
-  [[nodiscard]] std::size_t expansion_children() const noexcept {
-    return expansion_batch > 0 ? static_cast<std::size_t>(expansion_batch) : 0;
+  // The new children of one expansion at most for `robot` (0: all).
+  [[nodiscard]] std::size_t expansion_children(const RobotModel& robot) const noexcept {
+    if (expansion_batch != 0) return expansion_batch > 0 ? static_cast<std::size_t>(expansion_batch) : 0;
+    return robot.leg_count() <= 4 ? 0 : 6;
   }
   // The rollouts' MPC: horizon steps of dt.
   [[nodiscard]] MpcSettings mpc_settings() const { return {horizon, dt, mpc, mpc_solver}; }

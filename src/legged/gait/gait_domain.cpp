@@ -1,6 +1,7 @@
 #include "gait_domain.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 namespace legged::detail {
@@ -36,6 +37,7 @@ GaitDomain::GaitDomain(const RobotModel& robot, const PlannerSettings& settings)
   } else {
     reach_ = -1;
   }
+  batch_ = settings_.expansion_children(robot) > 0;
   min_stance_ = settings_.min_stance_legs == 0 ? (legs_ >= 3 ? 2 : 1) : std::max(settings_.min_stance_legs, 0);
   const std::size_t n = settings_.search.threads;
   const MpcSettings mpc = settings_.mpc_settings();
@@ -105,12 +107,22 @@ void GaitDomain::actions(const State& s, std::vector<Action>& out) const {
   for (auto it = out.begin() + first; it != out.end(); ++it) most = std::max(most, it->stance_count());
   const int support = std::min(min_stance_, most);
   filter([&](const ContactMode& m) { return m.stance_count() >= support; });
-  if (!(reach_ > 0)) return;
-  // Reach: legs that may not stand over this step.
-  unsigned blocked = 0;
-  for (int i = 0; i < legs_; ++i)
-    if (!reachable(s, i)) blocked |= 1u << i;
-  if (blocked != 0) filter([&](const ContactMode& m) { return (m.bits() & blocked) == 0; });
+  if (reach_ > 0) {
+    // Reach: legs that may not stand over this step.
+    unsigned blocked = 0;
+    for (int i = 0; i < legs_; ++i)
+      if (!reachable(s, i)) blocked |= 1u << i;
+    if (blocked != 0) filter([&](const ContactMode& m) { return (m.bits() & blocked) == 0; });
+  }
+  if (batch_) {
+    // Likeliest first, for an expansion that opens a few children at a time:
+    // the fewest legs changed from the mode now, then the most legs down.
+    const unsigned now = s.clock.mode.bits();
+    std::stable_sort(out.begin() + first, out.end(), [now](const ContactMode& a, const ContactMode& b) {
+      const int ca = std::popcount(a.bits() ^ now), cb = std::popcount(b.bits() ^ now);
+      return ca != cb ? ca < cb : a.stance_count() > b.stance_count();
+    });
+  }
 }
 
 bool GaitDomain::obeys_rules(State from, const std::vector<ContactMode>& seq, std::vector<ContactMode>& options) const {

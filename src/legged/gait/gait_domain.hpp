@@ -160,6 +160,7 @@ class GaitDomain {
   int legs_;
   double reach_ = 0;
   int min_stance_ = 0;
+  bool batch_ = false;  // expansions open a few children at a time: list the likeliest first
   std::vector<Vec3> hips_;
   MinSwingRule rule_;
   BodyState state_;

@@ -35,7 +35,7 @@ void PlannerSettings::validate() const {
   require(search.rollouts_per_expansion == 0, "PlannerSettings::search.rollouts_per_expansion",
           "is set by PlannerSettings::rollouts_per_expansion; leave it 0");
   require(expansion_batch <= 64, "PlannerSettings::expansion_batch",
-          "must be <= 64 (a contact mode set has at most 2^6; 0: all at once)");
+          "must be <= 64 (a contact mode set has at most 2^6; 0: from the robot, negative: all at once)");
   require(rollouts_per_expansion <= 1'000'000, "PlannerSettings::rollouts_per_expansion",
           "must be <= 1000000 (0: from the robot, negative: no cap; got " + std::to_string(rollouts_per_expansion) + ")");
   try {
@@ -71,7 +71,7 @@ struct GaitPlanner::Impl {
 
   Impl(const RobotModel& r, const PlannerSettings& s)
       : robot(r), settings(checked(r, s)), search(GaitDomain(robot, settings), search_options(r, settings), mcts::Lcb{},
-               mcts::ExpandBatch{settings.expansion_children()}) {
+               mcts::ExpandBatch{settings.expansion_children(r), false}) {
     // Sized up front for a plan of the budget: every expansion creates at
     // most 2^legs children of n_sim rollouts each; a reused subtree keeps
     // fewer nodes than the tree it came from.
