@@ -50,8 +50,10 @@ std::string option_of(const std::string& field) {
       {"GaitChoice::period", "--gait-period"},
       {"FixedGait::period", "--gait-period"},
       {"PlannerSettings::horizon", "--plan-horizon"},
+      {"PlannerSettings::dt", "--plan-dt"},
+      {"PlannerSettings::min_swing_time", "--min-swing"},
       {"GaitSource::horizon", "--plan-horizon"},
-      {"GaitSource::period", "--plan-horizon"},
+      {"GaitSource::period", "--plan-dt"},
       {"PlannerSettings::search.threads", "--threads"},
       {"PlannerSettings::search.rollouts_per_node", "--plan-rollouts"},
       {"PlannerSettings::rollouts_per_expansion", "--plan-rollouts-per-expansion"},
@@ -111,7 +113,9 @@ int main(int argc, char** argv) {
        "rollouts of one expansion at most: a node opening k children gives each max(1, min(n_sim, this / k)) (0: from the robot, n_sim x 16 up to 4 legs, 16 beyond; negative: no cap)")
       ("plan-stable", po::value<std::uint64_t>()->default_value(legged::PlannerSettings{}.budget.stable_iterations),
        "stop a plan once its recommended path has not changed for this many iterations (0: never)")
-      ("plan-horizon", po::value<int>()->default_value(6), "tree steps of 0.1 s")
+      ("plan-horizon", po::value<int>()->default_value(6), "tree steps (of --plan-dt)")
+      ("plan-dt", po::value<double>()->default_value(0.1), "s, the tree step: the planner replans every step (the paper: 0.1)")
+      ("min-swing", po::value<double>()->default_value(0.2), "s, a swing's shortest duration (the paper: 0.2)")
       ("timing", po::value<std::string>()->default_value("lockstep"),
        "lockstep: each computation takes effect one latency after its input, in simulated time (deterministic); "
        "wall: the simulation on the wall clock, the MPC and the planner on their own threads; instant: computation "
@@ -166,6 +170,8 @@ int main(int argc, char** argv) {
     p.budget.max_iterations = vm["plan-iterations"].as<std::uint64_t>();
     p.budget.stable_iterations = vm["plan-stable"].as<std::uint64_t>();
     p.horizon = vm["plan-horizon"].as<int>();
+    p.dt = vm["plan-dt"].as<double>();
+    p.min_swing_time = vm["min-swing"].as<double>();
     const double deadline = vm["plan-deadline"].as<double>();
     if (!(deadline >= 0) || deadline > 1e6) throw std::invalid_argument("--plan-deadline: must be in [0, 1e6] ms");
     if (deadline > 0)
