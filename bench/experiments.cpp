@@ -40,7 +40,8 @@ struct Case {
 
 const char* header =
     "id,experiment,robot,gait,speed,param,seed,fell,mean_mpc_cost,speed_error,mean_forward_speed,distance,"
-    "mean_yaw_rate,period_s,lift_offs,plan_ms,mpc_ms,realtime,timing,late_plans,late_mpc,plan_p99_ms,fall_time";
+    "mean_yaw_rate,period_s,lift_offs,plan_ms,mpc_ms,realtime,timing,late_plans,late_mpc,plan_p99_ms,fall_time,"
+    "cmd_vy,cmd_yaw_rate,yaw_rate_error";
 
 double ramp_time(double v) { return std::abs(v) / legged::ControllerSettings{}.max_acceleration; }
 
@@ -84,6 +85,7 @@ void cost_vs_speed(bool quick, std::vector<Case>& out) {
 int push_trials = 250;  // --trials
 legged::Timing timing = legged::Timing::lockstep;  // --timing
 double mpc_latency_ms = -1, plan_latency_ms = -1;  // --mpc-latency, --plan-latency (< 0: one period)
+int omni_seeds = 5;  // --seeds (omnidirectional)
 
 void push_robustness(bool quick, std::vector<Case>& out) {
   const std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.5};
@@ -173,8 +175,35 @@ void closed_loop(bool quick, std::vector<Case>& out) {
     for (int s = 1; s <= seeds; ++s) out.push_back(make_case("closed-loop", "mcts", v, static_cast<std::uint64_t>(s), quick ? 2.0 : 5.0));
 }
 
+// 7. Omnidirectional commands (issue 14): forward 0/0.5/1.0/1.5 m/s x
+// sideways 0/0.3/0.6 m/s x turning 0/0.5/1.0 rad/s, 5 s each; MCTS (5 seeds)
+// against the trot and the pace (deterministic: one run each). Falls and the
+// tracking errors (heading-frame velocity and yaw rate, time-averaged).
+// Quick: forward 0.5 and 1.5 x sideways 0.3 x turning 0.5, one seed, 2 s.
+void omnidirectional(bool quick, std::vector<Case>& out) {
+  const std::vector<double> vxs = quick ? std::vector<double>{0.5, 1.5} : std::vector<double>{0.0, 0.5, 1.0, 1.5};
+  const std::vector<double> vys = quick ? std::vector<double>{0.3} : std::vector<double>{0.0, 0.3, 0.6};
+  const std::vector<double> yaws = quick ? std::vector<double>{0.5} : std::vector<double>{0.0, 0.5, 1.0};
+  const std::vector<std::string> gaits = quick ? std::vector<std::string>{"mcts", "trot"}
+                                               : std::vector<std::string>{"mcts", "trot", "pace"};
+  const int seeds = quick ? 1 : omni_seeds;
+  for (double vx : vxs)
+    for (double vy : vys)
+      for (double w : yaws)
+        for (const auto& g : gaits)
+          for (int s = 1; s <= (g == "mcts" ? seeds : 1); ++s) {
+            Case c = make_case("omnidirectional", g, vx, static_cast<std::uint64_t>(s), quick ? 2.0 : 5.0);
+            c.run.command.vy = vy;
+            c.run.command.yaw_rate = w;
+            std::ostringstream p;
+            p << "vy" << vy << "_w" << w;
+            c.param = p.str();
+            out.push_back(std::move(c));
+          }
+}
+
 const std::vector<std::string> experiment_names{"cost-vs-speed", "push-robustness", "limit-cycle", "terrain", "tripod",
-                                                "closed-loop"};
+                                                "closed-loop", "omnidirectional"};
 
 std::vector<Case> cases_of(const std::string& experiment, bool quick) {
   std::vector<Case> cases;
@@ -184,6 +213,7 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
   else if (experiment == "terrain") terrain(quick, cases);
   else if (experiment == "tripod") tripod(quick, cases);
   else if (experiment == "closed-loop") closed_loop(quick, cases);
+  else if (experiment == "omnidirectional") omnidirectional(quick, cases);
   else {
     std::string known;
     for (const auto& n : experiment_names) known += (known.empty() ? "" : ", ") + n;
@@ -247,7 +277,8 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
         << lifts << ','
         << sim::median(r.plan_times) * 1e3 << ',' << sim::median(r.mpc_times) * 1e3 << ',' << r.realtime << ','
         << legged::to_string(c.run.controller.timing.mode) << ',' << r.late_plans << ',' << r.late_mpc << ','
-        << sim::quantile(r.plan_times, 0.99) * 1e3 << ',' << (r.fell ? r.sim_time : -1.0) << "\n";
+        << sim::quantile(r.plan_times, 0.99) * 1e3 << ',' << (r.fell ? r.sim_time : -1.0) << ',' << c.run.command.vy
+        << ',' << c.run.command.yaw_rate << ',' << r.yaw_rate_error << "\n";
     csv.flush();
     ++done;
     std::cerr << "experiments: case " << c.id << " (" << done << "/" << mine << " of shard " << k << "/" << n
@@ -361,7 +392,7 @@ int main(int argc, char** argv) {
   po::options_description desc(
       "experiments: the paper's closed-loop experiments, sharded\n"
       "  experiments run EXPERIMENT [--quick] [--shard k/N] --csv F\n"
-      "    EXPERIMENT: cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop\n"
+      "    EXPERIMENT: cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, omnidirectional\n"
       "  experiments merge --out F a.csv b.csv ...\n"
       "Options");
   desc.add_options()("help,h", "show this help")
@@ -369,6 +400,7 @@ int main(int argc, char** argv) {
       ("args", po::value<std::vector<std::string>>()->multitoken(), "the experiment (run) or the CSVs (merge)")
       ("quick", po::bool_switch(), "a small sample (CI's smoke test, a minute on 2 cores)")
       ("trials", po::value<int>()->default_value(250), "push-robustness: runs per gait, speed and force level")
+      ("seeds", po::value<int>()->default_value(5), "omnidirectional: MCTS seeds per command")
       ("timing", po::value<std::string>()->default_value("lockstep"),
        "lockstep (each computation takes effect one period after its input, simulated time) or instant (free "
        "computation, the paper's idealisation)")
@@ -403,13 +435,15 @@ int main(int argc, char** argv) {
     else if (t == "instant") timing = legged::Timing::instant;
     else throw std::invalid_argument("--timing: '" + t + "' is not lockstep or instant");
     if (push_trials < 1) throw std::invalid_argument("--trials: must be >= 1");
+    omni_seeds = vm["seeds"].as<int>();
+    if (omni_seeds < 1 || omni_seeds > 1000) throw std::invalid_argument("--seeds: must be 1..1000");
     mpc_latency_ms = vm["mpc-latency"].as<double>();
     plan_latency_ms = vm["plan-latency"].as<double>();
     if (!std::isfinite(mpc_latency_ms) || !std::isfinite(plan_latency_ms))
       throw std::invalid_argument("--mpc-latency, --plan-latency: must be finite numbers of ms");
     if (cmd == "run") {
       if (args.size() != 1)
-        throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop)");
+        throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, omnidirectional)");
       return run(args[0], vm["quick"].as<bool>(), vm["shard"].as<std::string>(), vm["config-dir"].as<std::string>(),
                  vm["csv"].as<std::string>());
     }

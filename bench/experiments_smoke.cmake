@@ -35,7 +35,7 @@ endif()
 message(STATUS "shards merged = single run (${n} lines)")
 
 # Every other experiment's quick sample runs and writes its cases.
-foreach(experiment push-robustness limit-cycle terrain tripod)
+foreach(experiment push-robustness limit-cycle terrain tripod omnidirectional)
   execute_process(COMMAND ${EXE} run ${experiment} --quick --csv ${WORK}/${experiment}.csv RESULT_VARIABLE rc)
   if(NOT rc EQUAL 0)
     message(FATAL_ERROR "experiments run ${experiment} --quick failed (${rc})")

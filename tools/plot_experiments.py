@@ -9,6 +9,9 @@ marked. tripod: lift-offs per leg for each seed.
 push-robustness: the fraction of runs that fell against the push force,
 with 95 % Wilson intervals, one panel per speed, one line per gait.
 
+omnidirectional: per gait, the fraction of runs that fell and the mean
+tracking error over the grid of commands (forward x sideways x turning).
+
 cost-vs-speed: mean MPC running cost over the steady window against the
 commanded speed, one line per gait (the paper's cost-comparison figure); a
 run that fell is left out of the mean and drawn as a cross in the "fell" row
@@ -50,8 +53,11 @@ def main():
     if experiments == {"tripod"}:
         plot_lift_offs(rows, out)
         return
+    if experiments == {"omnidirectional"}:
+        plot_omnidirectional(rows, out)
+        return
     if experiments != {"cost-vs-speed"}:
-        sys.exit("plot_experiments: cost-vs-speed, push-robustness, terrain and tripod are plotted "
+        sys.exit("plot_experiments: cost-vs-speed, push-robustness, terrain, tripod and omnidirectional are plotted "
                  f"(got {sorted(experiments)})")
 
     ok, fell = defaultdict(list), defaultdict(list)
@@ -82,6 +88,50 @@ def main():
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     print(f"plot_experiments: wrote {out}")
+
+
+def plot_omnidirectional(rows, out):
+    """Per gait, two grids over the commands: the fraction of runs that fell,
+    and the mean tracking error (heading-frame velocity, m/s) of the runs
+    that stood; rows the forward speed, columns (sideways, turning)."""
+    gaits = sorted({r["gait"] for r in rows}, key=lambda g: (g != "mcts", g))
+    vxs = sorted({float(r["speed"]) for r in rows})
+    cols = sorted({(float(r["cmd_vy"]), float(r["cmd_yaw_rate"])) for r in rows})
+    fig, axes = plt.subplots(len(gaits), 2, figsize=(11, 2.2 * len(gaits) + 1), squeeze=False)
+    for gi, gait in enumerate(gaits):
+        falls = [[0.0] * len(cols) for _ in vxs]
+        err = [[float("nan")] * len(cols) for _ in vxs]
+        for i, vx in enumerate(vxs):
+            for j, (vy, w) in enumerate(cols):
+                sel = [r for r in rows if r["gait"] == gait and float(r["speed"]) == vx
+                       and (float(r["cmd_vy"]), float(r["cmd_yaw_rate"])) == (vy, w)]
+                if not sel:
+                    continue
+                fell = [r for r in sel if r["fell"] == "1"]
+                falls[i][j] = len(fell) / len(sel)
+                stood = [float(r["speed_error"]) for r in sel if r["fell"] != "1"]
+                if stood:
+                    err[i][j] = statistics.mean(stood)
+        for k, (grid, title, cmap, vmax) in enumerate(
+                [(falls, "fraction fell", "Reds", 1.0), (err, "speed error (m/s), runs that stood", "viridis", None)]):
+            ax = axes[gi][k]
+            im = ax.imshow(grid, cmap=cmap, vmin=0, vmax=vmax, aspect="auto", origin="lower")
+            for i in range(len(vxs)):
+                for j in range(len(cols)):
+                    v = grid[i][j]
+                    if v == v:
+                        ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=6,
+                                color="white" if (vmax and v > 0.5) else "black")
+            ax.set_yticks(range(len(vxs)), [f"{v:g}" for v in vxs])
+            ax.set_xticks(range(len(cols)), [f"{vy:g}\n{w:g}" for vy, w in cols], fontsize=7)
+            ax.set_ylabel("forward (m/s)")
+            ax.set_title(f"{gait}: {title}", fontsize=9)
+            fig.colorbar(im, ax=ax, fraction=0.04)
+    axes[-1][0].set_xlabel("sideways (m/s) / turning (rad/s)")
+    axes[-1][1].set_xlabel("sideways (m/s) / turning (rad/s)")
+    fig.tight_layout()
+    fig.savefig(out, dpi=120)
+    print(f"plot_experiments: {out}")
 
 
 def wilson(k, n, z=1.96):
