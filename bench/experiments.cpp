@@ -86,6 +86,8 @@ int push_trials = 250;  // --trials
 legged::Timing timing = legged::Timing::lockstep;  // --timing
 double mpc_latency_ms = -1, plan_latency_ms = -1;  // --mpc-latency, --plan-latency (< 0: one period)
 int omni_seeds = 5;  // --seeds (omnidirectional)
+double reuse_max_error = legged::PlannerSettings{}.reuse_max_velocity_error;  // --reuse-max-error
+std::string only_gait;  // --gait: run only this gait's cases (ids kept, so shards still merge)
 
 void push_robustness(bool quick, std::vector<Case>& out) {
   const std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.5};
@@ -225,6 +227,7 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
     cases[i].run.controller.timing.mode = timing;
     cases[i].run.controller.timing.mpc_latency = mpc_latency_ms < 0 ? -1 : mpc_latency_ms * 1e-3;
     cases[i].run.controller.timing.plan_latency = plan_latency_ms < 0 ? -1 : plan_latency_ms * 1e-3;
+    cases[i].run.gait.planner.reuse_max_velocity_error = reuse_max_error;
   }
   return cases;
 }
@@ -256,10 +259,11 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
   if (!csv) throw std::runtime_error("--csv: cannot write '" + csv_path + "'");
   csv << header << "\n" << std::setprecision(10);
   int done = 0, mine = 0;
+  auto wanted = [&](const Case& c) { return c.id % n == k - 1 && (only_gait.empty() || c.run.gait.name == only_gait); };
   for (const auto& c : cases)
-    if (c.id % n == k - 1) ++mine;
+    if (wanted(c)) ++mine;
   for (const auto& c : cases) {
-    if (c.id % n != k - 1) continue;
+    if (!wanted(c)) continue;
     auto it = robots.find(c.robot);
     if (it == robots.end()) it = robots.emplace(c.robot, legged::RobotModel::from_file(config_dir + "/" + c.robot)).first;
     const auto& robot = it->second;
@@ -401,6 +405,9 @@ int main(int argc, char** argv) {
       ("quick", po::bool_switch(), "a small sample (CI's smoke test, a minute on 2 cores)")
       ("trials", po::value<int>()->default_value(250), "push-robustness: runs per gait, speed and force level")
       ("seeds", po::value<int>()->default_value(5), "omnidirectional: MCTS seeds per command")
+      ("gait", po::value<std::string>()->default_value(""), "run only the cases of this gait (mcts, trot, ...; ids are kept)")
+      ("reuse-max-error", po::value<double>()->default_value(legged::PlannerSettings{}.reuse_max_velocity_error),
+       "m/s: the planner drops its reused tree when the CoM velocity leaves the last plan's prediction by more (< 0: off)")
       ("timing", po::value<std::string>()->default_value("lockstep"),
        "lockstep (each computation takes effect one period after its input, simulated time) or instant (free "
        "computation, the paper's idealisation)")
@@ -436,6 +443,9 @@ int main(int argc, char** argv) {
     else throw std::invalid_argument("--timing: '" + t + "' is not lockstep or instant");
     if (push_trials < 1) throw std::invalid_argument("--trials: must be >= 1");
     omni_seeds = vm["seeds"].as<int>();
+    only_gait = vm["gait"].as<std::string>();
+    reuse_max_error = vm["reuse-max-error"].as<double>();
+    if (!std::isfinite(reuse_max_error)) throw std::invalid_argument("--reuse-max-error: must be a finite number of m/s");
     if (omni_seeds < 1 || omni_seeds > 1000) throw std::invalid_argument("--seeds: must be 1..1000");
     mpc_latency_ms = vm["mpc-latency"].as<double>();
     plan_latency_ms = vm["plan-latency"].as<double>();
