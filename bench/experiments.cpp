@@ -87,6 +87,7 @@ legged::Timing timing = legged::Timing::lockstep;  // --timing
 double mpc_latency_ms = -1, plan_latency_ms = -1;  // --mpc-latency, --plan-latency (< 0: one period)
 int omni_seeds = 5;  // --seeds (omnidirectional)
 double reuse_max_error = legged::PlannerSettings{}.reuse_max_velocity_error;  // --reuse-max-error
+double hold_gain = legged::ControllerSettings{}.hold_gain;  // --hold-gain
 std::string only_gait;  // --gait: run only this gait's cases (ids kept, so shards still merge)
 
 void push_robustness(bool quick, std::vector<Case>& out) {
@@ -228,6 +229,7 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
     cases[i].run.controller.timing.mpc_latency = mpc_latency_ms < 0 ? -1 : mpc_latency_ms * 1e-3;
     cases[i].run.controller.timing.plan_latency = plan_latency_ms < 0 ? -1 : plan_latency_ms * 1e-3;
     cases[i].run.gait.planner.reuse_max_velocity_error = reuse_max_error;
+    cases[i].run.controller.hold_gain = hold_gain;
   }
   return cases;
 }
@@ -406,6 +408,8 @@ int main(int argc, char** argv) {
       ("trials", po::value<int>()->default_value(250), "push-robustness: runs per gait, speed and force level")
       ("seeds", po::value<int>()->default_value(5), "omnidirectional: MCTS seeds per command")
       ("gait", po::value<std::string>()->default_value(""), "run only the cases of this gait (mcts, trot, ...; ids are kept)")
+      ("hold-gain", po::value<double>()->default_value(legged::ControllerSettings{}.hold_gain),
+       "1/s: station keeping while the commanded linear velocity is zero (0: off)")
       ("reuse-max-error", po::value<double>()->default_value(legged::PlannerSettings{}.reuse_max_velocity_error),
        "m/s: the planner drops its reused tree when the CoM velocity leaves the last plan's prediction by more (< 0: off)")
       ("timing", po::value<std::string>()->default_value("lockstep"),
@@ -445,6 +449,8 @@ int main(int argc, char** argv) {
     omni_seeds = vm["seeds"].as<int>();
     only_gait = vm["gait"].as<std::string>();
     reuse_max_error = vm["reuse-max-error"].as<double>();
+    hold_gain = vm["hold-gain"].as<double>();
+    if (!(hold_gain >= 0 && hold_gain <= 100)) throw std::invalid_argument("--hold-gain: must be in [0, 100] 1/s");
     if (!std::isfinite(reuse_max_error)) throw std::invalid_argument("--reuse-max-error: must be a finite number of m/s");
     if (omni_seeds < 1 || omni_seeds > 1000) throw std::invalid_argument("--seeds: must be 1..1000");
     mpc_latency_ms = vm["mpc-latency"].as<double>();

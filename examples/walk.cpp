@@ -51,6 +51,7 @@ std::string option_of(const std::string& field) {
       {"FixedGait::period", "--gait-period"},
       {"PlannerSettings::horizon", "--plan-horizon"},
       {"PlannerSettings::dt", "--plan-dt"},
+      {"ControllerSettings::hold_gain", "--hold-gain"},
       {"PlannerSettings::min_swing_time", "--min-swing"},
       {"GaitSource::horizon", "--plan-horizon"},
       {"GaitSource::period", "--plan-dt"},
@@ -116,6 +117,8 @@ int main(int argc, char** argv) {
       ("plan-horizon", po::value<int>()->default_value(6), "tree steps (of --plan-dt)")
       ("plan-dt", po::value<double>()->default_value(0.1), "s, the tree step: the planner replans every step (the paper: 0.1)")
       ("min-swing", po::value<double>()->default_value(0.2), "s, a swing's shortest duration (the paper: 0.2)")
+      ("hold-gain", po::value<double>()->default_value(legged::ControllerSettings{}.hold_gain),
+       "1/s: station keeping while the commanded linear velocity is zero (walk back to where it became zero; 0: off)")
       ("timing", po::value<std::string>()->default_value("lockstep"),
        "lockstep: each computation takes effect one latency after its input, in simulated time (deterministic); "
        "wall: the simulation on the wall clock, the MPC and the planner on their own threads; instant: computation "
@@ -205,6 +208,7 @@ int main(int argc, char** argv) {
     c.timing.plan_latency = plan_latency < 0 ? -1 : plan_latency * 1e-3;
     c.timing.measured = vm["measured-latency"].as<bool>();
     c.touchdown_depth = vm["touchdown-depth"].as<double>();
+    c.hold_gain = vm["hold-gain"].as<double>();
     c.reference.raibert_gain = vm["raibert-gain"].as<double>();
     run.command = {vm["vx"].as<double>(), vm["vy"].as<double>(), vm["yaw-rate"].as<double>()};
     run.duration = vm["duration"].as<double>();

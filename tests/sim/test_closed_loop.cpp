@@ -86,6 +86,25 @@ TEST(ClosedLoop, TrotRecoversFromASidewaysPush) {
   EXPECT_NEAR(r.mean_forward_speed, 0.5, 0.15);
 }
 
+// Station keeping: a robot trotting in place is pushed 0.2 m/s sideways
+// (12 N s); with hold_gain it walks back to where it stood, without it it
+// stays where the push left it.
+TEST(ClosedLoop, StationKeepingWalksBackAfterAPush) {
+  const auto robot = load("quadruped.ini");
+  double drift[2] = {0, 0};
+  for (int on = 0; on < 2; ++on) {
+    sim::RunSettings run = walk_run("trot", 0.0, 5.0);
+    run.controller.hold_gain = on ? 2.0 : 0.0;
+    run.sim.pushes.push_back({1.0, 0.2, Vec3(0, 60, 0)});
+    const auto r = sim::run(robot, run);
+    ASSERT_FALSE(r.fell) << r.fall_reason;
+    drift[on] = r.distance;
+  }
+  EXPECT_GT(drift[0], 0.1) << "the push moved the robot";
+  EXPECT_LT(drift[1], 0.5 * drift[0]) << drift[1] << " vs " << drift[0];
+  EXPECT_LT(drift[1], 0.06);
+}
+
 // A gait source of the user's own, written here and not in the library: a
 // crawl that lifts one leg at a time, chosen from the state it is asked
 // about (the stance foot furthest behind its hip), each swing 0.2 s, then

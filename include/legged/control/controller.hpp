@@ -101,6 +101,15 @@ struct ControllerSettings {
   // and the trunk sinks to the ground within 0.3 s).
   double max_acceleration = 1.5;
   double max_yaw_acceleration = 3.0;
+  // Station keeping: while the commanded linear velocity is zero, the jobs
+  // track hold_gain x (the position where it became zero - the CoM's),
+  // heading frame, at most hold_max_speed, on top of the command (so a belt
+  // or a push that carries the robot is walked back). 0: off. Measured
+  // (experiments run terrain, 3 seeds): spinning at 1 rad/s on the
+  // two-speed treadmill MCTS drifted 0.143 m without, 0.020 m with 2 1/s;
+  // standing with a foot on ice under a 40 N push, 0.019 m and 0.005 m.
+  double hold_gain = 2.0;       // 1/s
+  double hold_max_speed = 0.3;  // m/s
 
   void validate() const;  // throws SettingsError naming the field
 };

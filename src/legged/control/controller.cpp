@@ -72,6 +72,10 @@ void ControllerSettings::validate() const {
           "must be a finite number of m/s^2 > 0");
   require(std::isfinite(max_yaw_acceleration) && max_yaw_acceleration > 0, "ControllerSettings::max_yaw_acceleration",
           "must be a finite number of rad/s^2 > 0");
+  require(std::isfinite(hold_gain) && hold_gain >= 0 && hold_gain <= 100, "ControllerSettings::hold_gain",
+          "must be a number in [0, 100] 1/s (0: no station keeping)");
+  require(std::isfinite(hold_max_speed) && hold_max_speed > 0 && hold_max_speed <= 10, "ControllerSettings::hold_max_speed",
+          "must be a number of m/s in (0, 10]");
 }
 
 std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const ControllerSettings& settings) {
@@ -104,6 +108,8 @@ struct Controller::Impl {
   LegKinematics leg;
   double dt, mpc_latency, plan_latency;
   VelocityCommand command, tracked;
+  bool holding = false;     // station keeping: anchor set
+  Vec3 hold_at = Vec3::Zero();
 
   detail::MpcJob mpc_job;
   detail::PlanJob plan_job;
@@ -265,6 +271,32 @@ struct Controller::Impl {
     return c;
   }
 
+  // The command plus the station-keeping correction from the measured body.
+  [[nodiscard]] VelocityCommand held(VelocityCommand c, const Measurement& m) {
+    if (!(settings.hold_gain > 0)) return c;
+    const bool still = command.vx == 0 && command.vy == 0 && tracked.vx == 0 && tracked.vy == 0;
+    if (!still) {
+      holding = false;
+      return c;
+    }
+    if (!holding) {
+      holding = true;
+      hold_at = m.body.position;
+    }
+    const Mat3& r = m.body.rotation;
+    const double yaw = std::atan2(r(1, 0), r(0, 0)), cy = std::cos(yaw), sy = std::sin(yaw);
+    const double ex = hold_at.x() - m.body.position.x(), ey = hold_at.y() - m.body.position.y();
+    double vx = settings.hold_gain * (cy * ex + sy * ey), vy = settings.hold_gain * (-sy * ex + cy * ey);
+    const double speed = std::hypot(vx, vy);
+    if (speed > settings.hold_max_speed) {
+      vx *= settings.hold_max_speed / speed;
+      vy *= settings.hold_max_speed / speed;
+    }
+    c.vx += vx;
+    c.vy += vy;
+    return c;
+  }
+
   void ramp_command() {
     if (mpc_cycles == 0) return;
     auto approach = [this](double& x, double target, double rate) { x += std::clamp(target - x, -rate * dt, rate * dt); };
@@ -346,7 +378,7 @@ struct Controller::Impl {
     plan_in.t_effect = t + plan_latency;
     plan_in.state = m.body;
     plan_in.clock = clock;
-    plan_in.command = command_ahead(plan_latency);
+    plan_in.command = held(command_ahead(plan_latency), m);
     plan_in.reference = settings.reference;
     fill_applied(plan_in.applied, plan_in.t_input, plan_in.t_effect);
     forecast_feet(m, plan_in.t_effect, plan_in.feet);
@@ -404,7 +436,7 @@ struct Controller::Impl {
     mpc_in.state = m.body;
     for (std::size_t k = 0; k < mpc_in.modes.size(); ++k)
       mpc_in.modes[k] = scheduled_mode(mpc_in.t_effect + static_cast<double>(k) * dt);
-    mpc_in.command = status.safe_stance ? VelocityCommand{} : command_ahead(mpc_latency);
+    mpc_in.command = status.safe_stance ? VelocityCommand{} : held(command_ahead(mpc_latency), m);
     fill_applied(mpc_in.applied, mpc_in.t_input, mpc_in.t_effect);
     forecast_feet(m, mpc_in.t_effect, mpc_in.feet);
     if (settings.timing.mode == Timing::threaded) {
