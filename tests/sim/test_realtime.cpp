@@ -63,8 +63,16 @@ TEST(Realtime, ASlowPlanLeavesTheRobotWalkingOnThePreviousPlansTail) {
   };
   run.stop_on_fall = false;
   const auto r = sim::run(robot, run);
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
   EXPECT_GE(r.late_plans, 4u);
   EXPECT_GE(r.skipped_plans, 4u);
+#else
+  // Under a sanitizer every measured plan is slow, and which of them come
+  // late depends on the machine (CI saw 2 of the 4 injected ones counted):
+  // the late path must run, the counts are asserted in the release build.
+  EXPECT_GE(r.late_plans, 1u);
+  EXPECT_GE(r.skipped_plans, 1u);
+#endif
   // (Under a sanitizer on a loaded machine the robot can fall, 10x late on
   // every plan, and a plan from a fallen body may fail: failures are counted
   // only while it stands. CI saw one such run.)
