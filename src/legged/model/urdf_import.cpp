@@ -32,6 +32,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <optional>
 #include <tuple>
@@ -65,6 +66,15 @@ std::string num(double v) {
 std::string vec(const Vec3& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
 
 bool movable(const urdf::Joint& j) { return j.type != urdf::Joint::FIXED; }
+
+// A link's collision (or visual) elements: urdfdom keeps them in an array
+// when there are several and in the single member otherwise.
+template <class T>
+std::vector<std::shared_ptr<T>> elements(const std::vector<std::shared_ptr<T>>& array, const std::shared_ptr<T>& single) {
+  if (!array.empty()) return array;
+  if (single) return {single};
+  return {};
+}
 
 // A link and everything fixed to it (a rigid group), with their poses.
 struct Group {
@@ -182,9 +192,8 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
   std::optional<Vec3> foot;
   double best = -1;
   for (const auto& [link, t] : group.links)
-    for (const auto& c : link->collision_array.empty() ? std::vector<urdf::CollisionSharedPtr>{link->collision}
-                                                       : link->collision_array) {
-      if (!c || !c->geometry || c->geometry->type != urdf::Geometry::SPHERE) continue;
+    for (const auto& c : elements(link->collision_array, link->collision)) {
+      if (!c->geometry || c->geometry->type != urdf::Geometry::SPHERE) continue;
       const Vec3 p = t * to_iso(c->origin).translation();
       const double d = (p - joint_at[2]).norm();
       if (d > best) {
@@ -242,11 +251,9 @@ std::optional<Vec3> body_box(const Group& body) {
     for (const auto& [link, t] : body.links) {
       std::vector<std::pair<urdf::GeometrySharedPtr, urdf::Pose>> geoms;
       if (collision) {
-        for (const auto& c : link->collision_array) geoms.emplace_back(c->geometry, c->origin);
-        if (link->collision_array.empty() && link->collision) geoms.emplace_back(link->collision->geometry, link->collision->origin);
+        for (const auto& c : elements(link->collision_array, link->collision)) geoms.emplace_back(c->geometry, c->origin);
       } else {
-        for (const auto& v : link->visual_array) geoms.emplace_back(v->geometry, v->origin);
-        if (link->visual_array.empty() && link->visual) geoms.emplace_back(link->visual->geometry, link->visual->origin);
+        for (const auto& v : elements(link->visual_array, link->visual)) geoms.emplace_back(v->geometry, v->origin);
       }
       for (const auto& [g, origin] : geoms) {
         if (!g || g->type != urdf::Geometry::BOX) continue;
@@ -266,11 +273,8 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
   auto root = model.getRoot();
   if (!root) throw ConfigError(src, "<urdf>", "has no root link");
   // A world link with one floating joint to the robot: start at the robot.
-  Iso root_pose = Iso::Identity();
-  if (root->child_joints.size() == 1 && root->child_joints[0]->type == urdf::Joint::FLOATING) {
-    root = root->child_links[0];
-  }
-  const Group body = rigid_group(root, root_pose);
+  if (root->child_joints.size() == 1 && root->child_joints[0]->type == urdf::Joint::FLOATING) root = root->child_links[0];
+  const Group body = rigid_group(root, Iso::Identity());
   MassSum mass;
   mass.add(body);
   std::vector<LegShape> legs;
