@@ -9,18 +9,14 @@
 #include <sstream>
 
 #include "legged/model/robot_model.hpp"
+#include "text_file.hpp"
 
 namespace {
 
 using legged::ConfigError;
 using legged::RobotModel;
 
-std::string read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test_files::read;
 
 // A URDF written from parts: a body and legs of three revolute joints.
 struct LegSpec {

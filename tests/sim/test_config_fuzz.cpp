@@ -11,18 +11,14 @@
 #include "legged/model/settings_error.hpp"
 #include "mcts/rng.hpp"
 #include "sim/run.hpp"
+#include "text_file.hpp"
 
 namespace {
 
 using legged::ConfigError;
 using legged::RobotModel;
 
-std::string read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test_files::read;
 
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r");
