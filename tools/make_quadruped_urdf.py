@@ -3,32 +3,85 @@
 as a URDF whose legs carry mass, the trunk's inertia chosen so that the whole
 robot has the paper's. Usage: tools/make_quadruped_urdf.py"""
 import os
+
 import numpy as np
-legs=[('FL',0.3,1),('FR',0.3,-1),('RL',-0.3,1),('RR',-0.3,-1)]
-l1=l2=0.22
-def rod(m,L,r=0.02):
-    ixx=m*(3*r*r+L*L)/12; izz=m*r*r/2
-    return np.diag([ixx,ixx,izz])
-parts=[]
-hipm, thm, shm, ftm = 1.0, 0.02, 0.005, 0.001
-for n,x,s in legs:
-    parts.append((hipm,np.array([x,s*0.075,0.0]),np.diag([2e-4,2e-4,2e-4])))
-    parts.append((thm,np.array([x,s*0.1,-0.11]),rod(thm,l1)))
-    parts.append((shm,np.array([x,s*0.1,-0.22-0.11]),rod(shm,l2,0.015)))
-    parts.append((ftm,np.array([x,s*0.1,-0.44]),np.eye(3)*3e-7))
-M=19.0
-mt=M-sum(p[0] for p in parts)
-zt=-sum(p[0]*p[1][2] for p in parts)/mt
-target=np.diag([0.09,0.60,0.67])
-I=np.zeros((3,3))
-for m,c,i in parts:
-    I+=i+m*(c@c*np.eye(3)-np.outer(c,c))
-ct=np.array([0,0,zt])
-It=target-I-mt*(ct@ct*np.eye(3)-np.outer(ct,ct))
-d=np.diag(It); assert d[0]+d[1]>=d[2] and d[0]+d[2]>=d[1] and d[1]+d[2]>=d[0] and min(d)>0
-fmt=lambda v:'%.15g'%v
-out=[]
-out.append('''<?xml version="1.0"?>
+
+MASS = 19.0                              # kg, the whole robot (Table I)
+INERTIA = np.diag([0.09, 0.60, 0.67])    # kg m^2 about its centre of mass (Table I)
+L1 = L2 = 0.22                           # m, thigh and shank
+HIPS = [('FL', 0.3, 1), ('FR', 0.3, -1), ('RL', -0.3, 1), ('RR', -0.3, -1)]  # name, x, side
+ABAD_Y, THIGH_DY = 0.075, 0.025          # ab/ad joint from the midline; thigh joint outboard of it
+
+
+def rod(m, length, r):
+    """Inertia diagonal of a rod along z about its centre."""
+    ixx = m * (3 * r * r + length * length) / 12
+    return [ixx, ixx, m * r * r / 2]
+
+
+# One row per link of a leg, in chain order: the joint above it (name, type,
+# origin in the parent link, axis, limits), then its mass, inertia diagonal
+# about its centre, the centre's z in the link, and a foot sphere radius.
+LEG = [
+    ('hip', 'hip_joint', 'revolute', None, '1 0 0', (-0.8, 0.8), 1.0, [2e-4] * 3, 0.0, None),
+    ('thigh', 'thigh_joint', 'revolute', (0, THIGH_DY, 0), '0 1 0', (-1.6, 1.6), 0.02, rod(0.02, L1, 0.02), -L1 / 2, None),
+    ('shank', 'knee_joint', 'revolute', (0, 0, -L1), '0 1 0', (0, 2.6), 0.005, rod(0.005, L2, 0.015), -L2 / 2, None),
+    ('foot', 'foot_fixed', 'fixed', (0, 0, -L2), None, None, 0.001, [3e-7] * 3, 0.0, 0.02),
+]
+
+
+def fmt(v):
+    return '%.15g' % v
+
+
+def xyz(v):
+    return ' '.join(fmt(c) for c in v)
+
+
+def leg_parts(x, side):
+    """(mass, centre, inertia) of each link of the leg at hip x on `side`, body frame."""
+    at = np.array([x, side * ABAD_Y, 0.0])
+    out = []
+    for _, _, _, origin, _, _, m, diag, com_z, _ in LEG:
+        if origin is not None:
+            at = at + np.array([origin[0], side * origin[1], origin[2]])
+        out.append((m, at + np.array([0, 0, com_z]), np.diag(diag)))
+    return out
+
+
+parts = [p for _, x, side in HIPS for p in leg_parts(x, side)]
+mt = MASS - sum(m for m, _, _ in parts)
+zt = -sum(m * c[2] for m, c, _ in parts) / mt  # the trunk's centre: the whole robot's at the hips' height
+legs_inertia = sum(i + m * (c @ c * np.eye(3) - np.outer(c, c)) for m, c, i in parts)
+ct = np.array([0, 0, zt])
+It = INERTIA - legs_inertia - mt * (ct @ ct * np.eye(3) - np.outer(ct, ct))
+d = np.diag(It)
+assert d[0] + d[1] >= d[2] and d[0] + d[2] >= d[1] and d[1] + d[2] >= d[0] and min(d) > 0, d
+
+
+def link_xml(name, m, diag, com_z, sphere):
+    inertia = 'ixx="%s" ixy="0" ixz="0" iyy="%s" iyz="0" izz="%s"' % (fmt(diag[0]), fmt(diag[1]), fmt(diag[2]))
+    if com_z:
+        body = ('    <inertial>\n      <origin xyz="0 0 %s"/>\n      <mass value="%s"/>\n      <inertia %s/>\n'
+                '    </inertial>\n' % (fmt(com_z), fmt(m), inertia))
+    else:
+        body = '    <inertial><mass value="%s"/><inertia %s/></inertial>\n' % (fmt(m), inertia)
+    if sphere:
+        body += '    <collision><geometry><sphere radius="%s"/></geometry></collision>\n' % fmt(sphere)
+    return '  <link name="%s">\n%s  </link>' % (name, body)
+
+
+def joint_xml(name, kind, origin, parent, child, axis, limits):
+    s = '  <joint name="%s" type="%s">\n    <origin xyz="%s"/>\n    <parent link="%s"/>\n    <child link="%s"/>\n' % (
+        name, kind, xyz(origin), parent, child)
+    if axis:
+        s += '    <axis xyz="%s"/>\n' % axis
+    if limits:
+        s += '    <limit effort="40" lower="%s" upper="%s" velocity="20"/>\n' % (fmt(limits[0]), fmt(limits[1]))
+    return s + '  </joint>'
+
+
+out = ['''<?xml version="1.0"?>
 <!-- The paper's quadruped as a URDF (our own file): 19 kg in all, whole-body
      inertia diag(0.09, 0.60, 0.67) kg m^2 about the centre of mass, a
      0.6 x 0.2 x 0.1 m trunk, hips (thigh joints) at (+-0.3, +-0.1) m level
@@ -50,54 +103,15 @@ out.append('''<?xml version="1.0"?>
     <collision>
       <geometry><box size="0.6 0.2 0.1"/></geometry>
     </collision>
-  </link>'''%(fmt(zt),fmt(mt),fmt(It[0,0]),fmt(It[1,1]),fmt(It[2,2])))
-for n,x,s in legs:
-    out.append('''  <joint name="{n}_hip_joint" type="revolute">
-    <origin xyz="{x} {y0} 0"/>
-    <parent link="trunk"/>
-    <child link="{n}_hip"/>
-    <axis xyz="1 0 0"/>
-    <limit effort="40" lower="-0.8" upper="0.8" velocity="20"/>
-  </joint>
-  <link name="{n}_hip">
-    <inertial><mass value="{hm}"/><inertia ixx="2e-4" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="2e-4"/></inertial>
-  </link>
-  <joint name="{n}_thigh_joint" type="revolute">
-    <origin xyz="0 {dy} 0"/>
-    <parent link="{n}_hip"/>
-    <child link="{n}_thigh"/>
-    <axis xyz="0 1 0"/>
-    <limit effort="40" lower="-1.6" upper="1.6" velocity="20"/>
-  </joint>
-  <link name="{n}_thigh">
-    <inertial>
-      <origin xyz="0 0 -0.11"/>
-      <mass value="{thm}"/>
-      <inertia ixx="{tx}" ixy="0" ixz="0" iyy="{tx}" iyz="0" izz="{tz}"/>
-    </inertial>
-  </link>
-  <joint name="{n}_knee_joint" type="revolute">
-    <origin xyz="0 0 -0.22"/>
-    <parent link="{n}_thigh"/>
-    <child link="{n}_shank"/>
-    <axis xyz="0 1 0"/>
-    <limit effort="40" lower="0" upper="2.6" velocity="20"/>
-  </joint>
-  <link name="{n}_shank">
-    <inertial>
-      <origin xyz="0 0 -0.11"/>
-      <mass value="{shm}"/>
-      <inertia ixx="{sx}" ixy="0" ixz="0" iyy="{sx}" iyz="0" izz="{sz}"/>
-    </inertial>
-  </link>
-  <joint name="{n}_foot_fixed" type="fixed">
-    <origin xyz="0 0 -0.22"/>
-    <parent link="{n}_shank"/>
-    <child link="{n}_foot"/>
-  </joint>
-  <link name="{n}_foot">
-    <inertial><mass value="{fm}"/><inertia ixx="3e-7" ixy="0" ixz="0" iyy="3e-7" iyz="0" izz="3e-7"/></inertial>
-    <collision><geometry><sphere radius="0.02"/></geometry></collision>
-  </link>'''.format(n=n,x=fmt(x),y0=fmt(s*0.075),dy=fmt(s*0.025),tx=fmt(rod(thm,l1)[0,0]),tz=fmt(rod(thm,l1)[2,2]),sx=fmt(rod(shm,l2,0.015)[0,0]),sz=fmt(rod(shm,l2,0.015)[2,2]),hm=fmt(hipm),thm=fmt(thm),shm=fmt(shm),fm=fmt(ftm)))
+  </link>''' % (fmt(zt), fmt(mt), fmt(It[0, 0]), fmt(It[1, 1]), fmt(It[2, 2]))]
+for n, x, side in HIPS:
+    parent = 'trunk'
+    for link, joint, kind, origin, axis, limits, m, diag, com_z, sphere in LEG:
+        o = (x, side * ABAD_Y, 0) if origin is None else (origin[0], side * origin[1], origin[2])
+        out.append(joint_xml('%s_%s' % (n, joint), kind, o, parent, '%s_%s' % (n, link), axis, limits))
+        out.append(link_xml('%s_%s' % (n, link), m, diag, com_z, sphere))
+        parent = '%s_%s' % (n, link)
 out.append('</robot>\n')
-open(os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'examples', 'config', 'quadruped.urdf'), 'w').write('\n'.join(out))
+path = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'examples', 'config', 'quadruped.urdf')
+with open(path, 'w') as f:
+    f.write('\n'.join(out))

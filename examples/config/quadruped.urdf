@@ -29,7 +29,7 @@
     <limit effort="40" lower="-0.8" upper="0.8" velocity="20"/>
   </joint>
   <link name="FL_hip">
-    <inertial><mass value="1"/><inertia ixx="2e-4" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="2e-4"/></inertial>
+    <inertial><mass value="1"/><inertia ixx="0.0002" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0002"/></inertial>
   </link>
   <joint name="FL_thigh_joint" type="revolute">
     <origin xyz="0 0.025 0"/>
@@ -65,7 +65,7 @@
     <child link="FL_foot"/>
   </joint>
   <link name="FL_foot">
-    <inertial><mass value="0.001"/><inertia ixx="3e-7" ixy="0" ixz="0" iyy="3e-7" iyz="0" izz="3e-7"/></inertial>
+    <inertial><mass value="0.001"/><inertia ixx="3e-07" ixy="0" ixz="0" iyy="3e-07" iyz="0" izz="3e-07"/></inertial>
     <collision><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="FR_hip_joint" type="revolute">
@@ -76,7 +76,7 @@
     <limit effort="40" lower="-0.8" upper="0.8" velocity="20"/>
   </joint>
   <link name="FR_hip">
-    <inertial><mass value="1"/><inertia ixx="2e-4" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="2e-4"/></inertial>
+    <inertial><mass value="1"/><inertia ixx="0.0002" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0002"/></inertial>
   </link>
   <joint name="FR_thigh_joint" type="revolute">
     <origin xyz="0 -0.025 0"/>
@@ -112,7 +112,7 @@
     <child link="FR_foot"/>
   </joint>
   <link name="FR_foot">
-    <inertial><mass value="0.001"/><inertia ixx="3e-7" ixy="0" ixz="0" iyy="3e-7" iyz="0" izz="3e-7"/></inertial>
+    <inertial><mass value="0.001"/><inertia ixx="3e-07" ixy="0" ixz="0" iyy="3e-07" iyz="0" izz="3e-07"/></inertial>
     <collision><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="RL_hip_joint" type="revolute">
@@ -123,7 +123,7 @@
     <limit effort="40" lower="-0.8" upper="0.8" velocity="20"/>
   </joint>
   <link name="RL_hip">
-    <inertial><mass value="1"/><inertia ixx="2e-4" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="2e-4"/></inertial>
+    <inertial><mass value="1"/><inertia ixx="0.0002" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0002"/></inertial>
   </link>
   <joint name="RL_thigh_joint" type="revolute">
     <origin xyz="0 0.025 0"/>
@@ -159,7 +159,7 @@
     <child link="RL_foot"/>
   </joint>
   <link name="RL_foot">
-    <inertial><mass value="0.001"/><inertia ixx="3e-7" ixy="0" ixz="0" iyy="3e-7" iyz="0" izz="3e-7"/></inertial>
+    <inertial><mass value="0.001"/><inertia ixx="3e-07" ixy="0" ixz="0" iyy="3e-07" iyz="0" izz="3e-07"/></inertial>
     <collision><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
   <joint name="RR_hip_joint" type="revolute">
@@ -170,7 +170,7 @@
     <limit effort="40" lower="-0.8" upper="0.8" velocity="20"/>
   </joint>
   <link name="RR_hip">
-    <inertial><mass value="1"/><inertia ixx="2e-4" ixy="0" ixz="0" iyy="2e-4" iyz="0" izz="2e-4"/></inertial>
+    <inertial><mass value="1"/><inertia ixx="0.0002" ixy="0" ixz="0" iyy="0.0002" iyz="0" izz="0.0002"/></inertial>
   </link>
   <joint name="RR_thigh_joint" type="revolute">
     <origin xyz="0 -0.025 0"/>
@@ -206,7 +206,7 @@
     <child link="RR_foot"/>
   </joint>
   <link name="RR_foot">
-    <inertial><mass value="0.001"/><inertia ixx="3e-7" ixy="0" ixz="0" iyy="3e-7" iyz="0" izz="3e-7"/></inertial>
+    <inertial><mass value="0.001"/><inertia ixx="3e-07" ixy="0" ixz="0" iyy="3e-07" iyz="0" izz="3e-07"/></inertial>
     <collision><geometry><sphere radius="0.02"/></geometry></collision>
   </link>
 </robot>
