@@ -18,12 +18,14 @@ inline constexpr int max_legs = 6;
 // A config error: what() is "<source>: <key>: <reason>"; key() names the key.
 class ConfigError : public std::runtime_error {
  public:
-  ConfigError(const std::string& source, std::string key, const std::string& reason)
-      : std::runtime_error(source + ": " + key + ": " + reason), key_(std::move(key)) {}
+  ConfigError(const std::string& source, std::string key, std::string reason)
+      : std::runtime_error(source + ": " + key + ": " + reason), key_(std::move(key)), reason_(std::move(reason)) {}
   [[nodiscard]] const std::string& key() const noexcept { return key_; }
+  [[nodiscard]] const std::string& reason() const noexcept { return reason_; }
 
  private:
   std::string key_;
+  std::string reason_;
 };
 
 struct Leg {

@@ -165,10 +165,7 @@ RobotModel build_checked(const Keys& k) {
     return build(k);
   } catch (const ConfigError& e) {
     if (!k.from_urdf.count(e.key())) throw;
-    const std::string prefix = k.source + ": " + e.key() + ": ";
-    std::string reason = e.what();
-    if (reason.rfind(prefix, 0) == 0) reason.erase(0, prefix.size());
-    throw ConfigError(k.source, e.key(), reason + " (the value comes from the URDF " + k.urdf_path + ")");
+    throw ConfigError(k.source, e.key(), e.reason() + " (the value comes from the URDF " + k.urdf_path + ")");
   }
 }
 
