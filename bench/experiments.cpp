@@ -205,8 +205,27 @@ void omnidirectional(bool quick, std::vector<Case>& out) {
           }
 }
 
+// 8. Every shipped robot over speeds (issue 15's per-robot table): MCTS at
+// 0.5-2.5 m/s, 5 seeds, 5 s, on each robot's own derived timing (quick: the
+// small quadruped and the hexapod at 0.5 m/s, one seed, 2 s).
+void robots(bool quick, std::vector<Case>& out) {
+  const std::vector<std::string> configs =
+      quick ? std::vector<std::string>{"small_quadruped.ini", "hexapod.ini"}
+            : std::vector<std::string>{"quadruped.ini", "small_quadruped.ini", "large_quadruped.ini", "hexapod.ini",
+                                       "tripod.ini"};
+  const std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.0, 1.5, 2.0, 2.5};
+  const int seeds = quick ? 1 : 5;
+  for (const auto& robot : configs)
+    for (double v : speeds)
+      for (int s = 1; s <= seeds; ++s) {
+        Case c = make_case("robots", "mcts", v, static_cast<std::uint64_t>(s), quick ? 2.0 : 5.0);
+        c.robot = robot;
+        out.push_back(std::move(c));
+      }
+}
+
 const std::vector<std::string> experiment_names{"cost-vs-speed", "push-robustness", "limit-cycle", "terrain", "tripod",
-                                                "closed-loop", "omnidirectional"};
+                                                "closed-loop", "omnidirectional", "robots"};
 
 std::vector<Case> cases_of(const std::string& experiment, bool quick) {
   std::vector<Case> cases;
@@ -217,6 +236,7 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
   else if (experiment == "tripod") tripod(quick, cases);
   else if (experiment == "closed-loop") closed_loop(quick, cases);
   else if (experiment == "omnidirectional") omnidirectional(quick, cases);
+  else if (experiment == "robots") robots(quick, cases);
   else {
     std::string known;
     for (const auto& n : experiment_names) known += (known.empty() ? "" : ", ") + n;
@@ -398,7 +418,7 @@ int main(int argc, char** argv) {
   po::options_description desc(
       "experiments: the paper's closed-loop experiments, sharded\n"
       "  experiments run EXPERIMENT [--quick] [--shard k/N] --csv F\n"
-      "    EXPERIMENT: cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, omnidirectional\n"
+      "    EXPERIMENT: cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, omnidirectional, robots\n"
       "  experiments merge --out F a.csv b.csv ...\n"
       "Options");
   desc.add_options()("help,h", "show this help")
@@ -459,7 +479,7 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--mpc-latency, --plan-latency: must be finite numbers of ms");
     if (cmd == "run") {
       if (args.size() != 1)
-        throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, omnidirectional)");
+        throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, omnidirectional, robots)");
       return run(args[0], vm["quick"].as<bool>(), vm["shard"].as<std::string>(), vm["config-dir"].as<std::string>(),
                  vm["csv"].as<std::string>());
     }

@@ -159,11 +159,12 @@ const char* to_string(Bonmin::TMINLP::SolverReturn s) {
 
 }  // namespace
 
-MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSettings& settings,
+MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSettings& given,
                       const legged::BodyState& state, const legged::SwingClock& clock,
                       const legged::VelocityCommand& command, const MiqpOptions& options,
                       const legged::ReferenceSettings& reference) {
   using namespace legged;
+  const PlannerSettings settings = given.for_robot(robot);
   if (settings.mpc.linearization != Linearization::fixed)
     throw std::invalid_argument("solve_miqp: PlannerSettings::mpc.linearization must be fixed (the MIQP's dynamics)");
   if (settings.max_reach >= 0 || settings.min_stance_legs >= 0)
@@ -217,6 +218,27 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
         P.Q(c, v + a) += 2.0 * wv[a] * vr[a];
         P.Q(v + a, c) += 2.0 * wv[a] * vr[a];
         P.p[c] += -2.0 * wv[a] * vr[a] * vr[a];
+      }
+      // The foot row of x_{k+1}: the all-stance problem holds every foot to
+      // the point under its hip, the residual e + o (e = foot - foothold, o
+      // the foothold's offset from the hip); the MPC holds a foot that swings
+      // in step k to its foothold, e + c o. The difference, w ((e + c o)^2 -
+      // (e + o)^2) = w (2 o (c - 1) e + o^2 (c^2 - 1)), with e = e0 + dt
+      // sum_{j <= k} v_j (the fixed linearisation: feet integrate their
+      // velocities, e0 = the foot at t_0 - the foothold at t_{k+1}).
+      const StepReference& rn = ref.steps[static_cast<std::size_t>(k + 1)];
+      for (int a = 0; a < 2; ++a) {
+        const double w = settings.mpc.weights.foot[a], o = rn.foot_offset[a];
+        const double e0 = state.feet(a, i) - rn.feet(a, i);
+        P.Q(c, c) += 2.0 * w * o * o;
+        P.p[c] += 2.0 * w * o * e0;
+        P.r += -2.0 * w * o * e0 - w * o * o;
+        for (int j = 0; j <= k; ++j) {
+          const int vj = problem.block(j, i).velocity + a;
+          P.Q(c, vj) += 2.0 * w * o * dt;
+          P.Q(vj, c) += 2.0 * w * o * dt;
+          P.p[vj] += -2.0 * w * o * dt;
+        }
       }
     }
   }

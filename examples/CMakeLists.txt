@@ -44,7 +44,7 @@ if(MCTS_GAIT_BUILD_TESTS)
               "threads;0;--threads" "threads;300;--threads" "plan-rollouts;0;--plan-rollouts"
               "plan-deadline;-1;--plan-deadline" "raibert-gain;-1;--raibert-gain"
               "touchdown-depth;nan;--touchdown-depth" "reuse-max-error;nan;--reuse-max-error"
-              "contact-cost;-1;--contact-cost" "gait-period;0;--gait-period" "yaw-rate;9;--yaw-rate"
+              "contact-cost;-1;--contact-cost" "gait-period;-1;--gait-period" "plan-dt;0.03;--plan-dt: .*multiple" "yaw-rate;9;--yaw-rate"
               "mpc-solver;osqp;--mpc-solver: unknown MPC solver" "plan-mpc-solver;x;--plan-mpc-solver"
               "robot;/nonexistent.ini;nonexistent")
     list(GET bad 0 option)

@@ -45,5 +45,15 @@ int main(int argc, char** argv) {
             << "gravity: " << m.gravity << " m/s^2\n"
             << m.leg_count() << " legs (hips relative to the CoM, body frame, m):\n";
   for (const auto& leg : m.legs) std::cout << "  " << std::setw(8) << std::left << leg.name << clean(leg.hip.transpose()).format(row) << "\n";
+  // The gait's scales: set in [gait], or derived (RobotModel::gait_timing()).
+  const legged::GaitTiming t = m.gait_timing();
+  auto from = [](double set) { return set > 0 ? " (config)" : ""; };
+  std::cout << std::right << "gait length: " << m.gait_length() << " m (horizontal reach " << m.horizontal_reach()
+            << " m)\n"
+            << "gait timing: tree step " << t.tree_step << " s" << from(m.timing.tree_step) << ", min swing "
+            << t.min_swing << " s" << from(m.timing.min_swing) << ", fixed-gait period " << t.period << " s"
+            << from(m.timing.period) << ", stance duration " << t.stance_duration << " s"
+            << from(m.timing.stance_duration) << ", swing height " << t.swing_height << " m" << from(m.timing.swing_height)
+            << ", max foot offset " << t.max_foot_offset << " m" << from(m.timing.max_foot_offset) << "\n";
   return 0;
 }

@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
       ("help,h", "show this help")
       ("robot", po::value<std::string>()->default_value(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini"), "robot config (INI)")
       ("gait", po::value<std::string>()->default_value("mcts"), "mcts, trot, pace, bound, walk, pronk or stand")
-      ("gait-period", po::value<double>()->default_value(0.5), "s, period of a fixed gait")
+      ("gait-period", po::value<double>()->default_value(0.0), "s, period of a fixed gait (0: the robot's, see robot_info)")
       ("vx", po::value<double>()->default_value(0.5), "forward speed command, m/s (heading frame)")
       ("vy", po::value<double>()->default_value(0.0), "lateral speed command, m/s")
       ("yaw-rate", po::value<double>()->default_value(0.0), "turn rate command, rad/s")
@@ -115,8 +115,10 @@ int main(int argc, char** argv) {
       ("plan-stable", po::value<std::uint64_t>()->default_value(legged::PlannerSettings{}.budget.stable_iterations),
        "stop a plan once its recommended path has not changed for this many iterations (0: never)")
       ("plan-horizon", po::value<int>()->default_value(6), "tree steps (of --plan-dt)")
-      ("plan-dt", po::value<double>()->default_value(0.1), "s, the tree step: the planner replans every step (the paper: 0.1)")
-      ("min-swing", po::value<double>()->default_value(0.2), "s, a swing's shortest duration (the paper: 0.2)")
+      ("plan-dt", po::value<double>()->default_value(0.0),
+       "s, the tree step: the planner replans every step (0: the robot's, see robot_info; the paper's robot: 0.1)")
+      ("min-swing", po::value<double>()->default_value(0.0),
+       "s, a swing's shortest duration (0: the robot's in tree steps, see robot_info; the paper's robot: 0.2)")
       ("hold-gain", po::value<double>()->default_value(legged::ControllerSettings{}.hold_gain),
        "1/s: station keeping while the commanded linear velocity is zero (walk back to where it became zero; 0: off)")
       ("timing", po::value<std::string>()->default_value("lockstep"),

@@ -27,8 +27,8 @@ void GaitChoice::validate() const {
     for (const auto& g : known) list += ", " + g;
     throw legged::SettingsError("GaitChoice::name", "unknown gait '" + name + "' (known: " + list + ")");
   }
-  legged::require(std::isfinite(period) && period >= 0.04 && period <= 60, "GaitChoice::period",
-                  "must be a number of seconds in [0.04, 60] (two MPC steps at least)");
+  legged::require(std::isfinite(period) && (period == 0 || (period >= 0.04 && period <= 60)), "GaitChoice::period",
+                  "must be a number of seconds in [0.04, 60] (two MPC steps at least; 0: the robot's)");
   planner.validate();
 }
 
@@ -36,8 +36,14 @@ std::unique_ptr<legged::GaitSource> make_gait_source(const legged::RobotModel& r
                                                      const legged::ControllerSettings& controller) {
   if (choice.custom) return choice.custom(robot, controller);
   choice.validate();
-  if (choice.name == "mcts") return std::make_unique<legged::MctsGaitSource>(robot, choice.planner);
-  return legged::fixed_gait_source(legged::FixedGait::named(choice.name, robot, choice.period), controller);
+  // What is "the robot's" on the controller's MPC grid (the planner's own
+  // default grid is the default MPC's).
+  const legged::GaitTiming timing = robot.gait_timing(controller.mpc.dt);
+  if (choice.name == "mcts") {
+    return std::make_unique<legged::MctsGaitSource>(robot, choice.planner.for_robot(robot, controller.mpc.dt));
+  }
+  return legged::fixed_gait_source(
+      legged::FixedGait::named(choice.name, robot, choice.period > 0 ? choice.period : timing.period), controller);
 }
 
 

@@ -22,7 +22,7 @@ namespace sim {
 // planner, or a source of the caller's own (`custom`, which wins).
 struct GaitChoice {
   std::string name = "mcts";         // "mcts" or one of legged::FixedGait::names()
-  double period = 0.5;               // s, a fixed gait's period
+  double period = 0;                 // s, a fixed gait's period (0: the robot's, RobotModel::gait_timing())
   legged::PlannerSettings planner;   // "mcts"
   std::function<std::unique_ptr<legged::GaitSource>(const legged::RobotModel&, const legged::ControllerSettings&)> custom;
 

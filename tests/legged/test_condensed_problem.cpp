@@ -35,7 +35,11 @@ double direct_cost(const RobotModel& robot, const MpcWeights& w, const Reference
     j += sq(w.orientation, so3::log(rn.rotation.transpose() * x.rotation));
     j += sq(w.angular_velocity, Vec3(x.angular_velocity - rn.angular_velocity));
     for (int i = 0; i < L; ++i) {
-      j += sq(w.foot, Vec3(x.feet.col(i) - rn.feet.col(i)));
+      // A foot that swings in step k against its foothold, one that stands
+      // against the point under its hip (the foothold less its offset).
+      Vec3 foot_ref = rn.feet.col(i);
+      if (s.modes[k].stance(i)) foot_ref.head<2>() -= rn.foot_offset;
+      j += sq(w.foot, Vec3(x.feet.col(i) - foot_ref));
       j += sq(w.force, Vec3(s.inputs[k].forces.col(i) - Vec3(0, 0, robot.weight() / L)));
       if (!s.modes[k].stance(i))
         j += sq(w.foot_velocity, Eigen::Vector2d(s.inputs[k].foot_velocities.col(i) - rk.velocity.head<2>()));

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cctype>
+#include <cmath>
+#include <utility>
+#include <vector>
 
 #include "legged/model/robot_model.hpp"
 
@@ -149,13 +152,83 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"link zero", edit("upper_length", "upper_length = 0"), "legs.upper_length", "> 0"},
         Bad{"height unreachable", edit("nominal_height", "nominal_height = 0.5"), "body.nominal_height", "stretched leg"},
         Bad{"size missing", edit("size", ""), "body.size", "missing"},
-        Bad{"key twice", good + "[body]\nmass = 20\n", "body.mass", "more than once"}),
+        Bad{"key twice", good + "[body]\nmass = 20\n", "body.mass", "more than once"},
+        Bad{"tree step off the MPC grid", good + "[gait]\ntree_step = 0.05\n", "gait.tree_step", "multiple"},
+        Bad{"tree step negative", good + "[gait]\ntree_step = -0.1\n", "gait.tree_step", "> 0"},
+        Bad{"swing higher than the leg", good + "[gait]\nswing_height = 0.5\n", "gait.swing_height", "leg's length"},
+        Bad{"period too long", good + "[gait]\nperiod = 60\n", "gait.period", "must be in"}),
     [](const ::testing::TestParamInfo<Bad>& info) {
       std::string n = info.param.what;
       for (char& c : n)
         if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
       return n;
     });
+
+// The gait's scales (RobotModel::gait_timing()): the paper's robot derives
+// Table I's tree step and minimum swing and the values it was tuned on.
+TEST(GaitTiming, ThePapersRobotDerivesTableI) {
+  const auto m = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
+  EXPECT_NEAR(m.gait_length(), 0.3, 1e-12);  // half the hips' spread; the reach is 0.322 m
+  const legged::GaitTiming t = m.gait_timing();
+  EXPECT_NEAR(t.tree_step, 0.1, 1e-12);
+  EXPECT_NEAR(t.min_swing, 0.2, 1e-12);
+  EXPECT_NEAR(t.period, 0.5, 1e-12);
+  EXPECT_NEAR(t.stance_duration, 0.25, 1e-12);
+  EXPECT_NEAR(t.swing_height, 0.08, 1e-12);
+  EXPECT_NEAR(t.max_foot_offset, 0.25, 1e-12);
+}
+
+// Dynamic similarity: a robot 4 times the size walks on times twice as long
+// and lengths 4 times as long; on 4 g its times are the paper robot's again.
+TEST(GaitTiming, TimesScaleWithTheSquareRootOfLengthOverGravity) {
+  std::string big = good;
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"size = 0.6 0.2 0.1", "size = 2.4 0.8 0.4"}, {"nominal_height = 0.32", "nominal_height = 1.28"},
+           {"upper_length = 0.22", "upper_length = 0.88"}, {"lower_length = 0.22", "lower_length = 0.88"},
+           {"0.3 0.1 0.0", "1.2 0.4 0.0"}, {"0.3 -0.1 0.0", "1.2 -0.4 0.0"}, {"-0.3 0.1 0.0", "-1.2 0.4 0.0"},
+           {"-0.3 -0.1 0.0", "-1.2 -0.4 0.0"}, {"max_normal_force = 250", "max_normal_force = 1000"}})
+    big = replace_all(big, from, to);
+  const auto m = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n");
+  EXPECT_NEAR(m.gait_length(), 1.2, 1e-12);
+  const legged::GaitTiming t = m.gait_timing();
+  EXPECT_NEAR(t.tree_step, 0.2, 1e-12);
+  EXPECT_NEAR(t.min_swing, 0.4, 1e-12);
+  EXPECT_NEAR(t.period, 1.0, 1e-12);
+  EXPECT_NEAR(t.swing_height, 0.32, 1e-12);
+  EXPECT_NEAR(t.max_foot_offset, 1.0, 1e-12);
+  const auto heavy = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n[world]\ngravity = 39.24\n");
+  EXPECT_NEAR(heavy.gait_timing().tree_step, 0.1, 1e-12);
+  // On the MPC's grid: 0.1 x sqrt(0.19 / 0.3) = 0.0796 s is 4 steps of 0.02 s.
+  std::string small = good;
+  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
+           {"0.3 0.1 0.0", "0.19 0.1 0.0"}, {"0.3 -0.1 0.0", "0.19 -0.1 0.0"}, {"-0.3 0.1 0.0", "-0.19 0.1 0.0"},
+           {"-0.3 -0.1 0.0", "-0.19 -0.1 0.0"}})
+    small = replace_all(small, from, to);
+  EXPECT_NEAR(RobotModel::from_string(small).gait_timing().tree_step, 0.08, 1e-12);
+  EXPECT_NEAR(RobotModel::from_string(small).gait_timing(0.01).tree_step, 0.08, 1e-12);
+  EXPECT_NEAR(RobotModel::from_string(small).gait_timing(0.0).tree_step, 0.1 * std::sqrt(0.19 / 0.3), 1e-12);
+}
+
+// Legs side by side (a biped): no support length along x, the reach rules.
+TEST(GaitTiming, ABipedScalesWithItsReach) {
+  std::string two = edit("count", "count = 2");
+  two = two.substr(0, two.find("[leg0]")) + "[leg0]\nhip = 0 0.1 0\n[leg1]\nhip = 0 -0.1 0\n";
+  const auto m = RobotModel::from_string(two);
+  EXPECT_NEAR(m.gait_length(), m.horizontal_reach(), 1e-12);
+  EXPECT_NEAR(m.horizontal_reach(), std::sqrt(0.44 * 0.44 - 0.30 * 0.30), 1e-12);
+}
+
+// What a config sets is kept; what it leaves derives, the minimum swing in
+// tree steps of the step it set.
+TEST(GaitTiming, AConfigSetsWhatItGives) {
+  const auto m = RobotModel::from_string(good + "[gait]\ntree_step = 0.06\nswing_height = 0.05\n");
+  const legged::GaitTiming t = m.gait_timing();
+  EXPECT_NEAR(t.tree_step, 0.06, 1e-12);
+  EXPECT_NEAR(t.min_swing, 0.12, 1e-12);
+  EXPECT_NEAR(t.period, 0.3, 1e-12);
+  EXPECT_NEAR(t.swing_height, 0.05, 1e-12);
+  EXPECT_NEAR(t.max_foot_offset, 0.25, 1e-12);  // derived from the length, not the step
+}
 
 TEST(RobotModel, TwoLegsAtOneHip) {
   const std::string text = replace_all(good, "hip = 0.3 -0.1 0.0", "hip = 0.3 0.1 0.0");

@@ -92,7 +92,9 @@ TEST(ConfigFuzz, EveryKeyIsRefusedByNameOrRunsWithoutASignal) {
                               {"legs", "upper_length", 1}, {"legs", "lower_length", 1}, {"legs", "foot_radius", 1},
                               {"legs", "friction", 1},   {"legs", "max_normal_force", 1}, {"legs", "max_joint_torque", 3},
                               {"world", "gravity", 1},   {"leg0", "hip", 3},          {"leg3", "hip", 3},
-                              {"leg0", "name", 1}};
+                              {"leg0", "name", 1},       {"gait", "tree_step", 1},    {"gait", "min_swing", 1},
+                              {"gait", "period", 1},     {"gait", "stance_duration", 1}, {"gait", "swing_height", 1},
+                              {"gait", "max_foot_offset", 1}};
   mcts::Rng rng(17);
   int refused = 0, ran = 0;
   for (const auto& k : keys) {

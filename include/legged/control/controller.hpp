@@ -81,7 +81,7 @@ struct ControllerSettings {
   // The references the MPC tracks, and that the gait source is asked to
   // plan against (GaitRequest::reference): one setting for both.
   ReferenceSettings reference;
-  double swing_height = 0.08;        // m, apex above the higher end of the swing
+  double swing_height = 0;           // m, apex above the higher end of the swing (0: the robot's, 0.08 for the paper's)
   // A late touchdown (stance scheduled, foot still in the air): the swing
   // law holds the foot this far below its touchdown point, at rest in the
   // world, until the foot touches. Measured without it: at 2.5 m/s the

@@ -27,8 +27,9 @@ struct FixedGait {
   //   bound: front and rear alternate; pronk: all legs together;
   //   walk: one leg after another, in order around the body, duty 0.75;
   //   stand: always in stance.
-  // Throws std::invalid_argument for an unknown name.
-  static FixedGait named(const std::string& name, const RobotModel& robot, double period = 0.5);
+  // period 0: the robot's (RobotModel::gait_timing(), 0.5 s for the paper's
+  // robot). Throws std::invalid_argument for an unknown name.
+  static FixedGait named(const std::string& name, const RobotModel& robot, double period = 0);
   static const std::vector<std::string>& names();
 };
 

@@ -27,8 +27,12 @@ inline constexpr int max_horizon = 10;
 
 struct PlannerSettings {
   int horizon = 6;                 // tree steps (paper: 6)
-  double dt = 0.1;                 // s per tree step (paper: 0.1); the rollouts' MPC grid is horizon x dt
-  double min_swing_time = 0.2;     // s (paper: 0.2)
+  // s per tree step; the rollouts' MPC grid is horizon x dt. 0: the robot's
+  // (RobotModel::gait_timing(): 0.1 for the paper's robot, Table I).
+  double dt = 0;
+  // s; 0: the robot's in tree steps (with dt 0 too, the robot's: 0.2 for the
+  // paper's robot, Table I; with dt set, 2 steps of it for the paper's robot).
+  double min_swing_time = 0;
   double contact_cost = 30.0;      // R_c, per leg in the air per step (the paper gives no value; ours, see docs/design-notes.md)
   MpcProblemSettings mpc;          // the rollouts' MPC problem (weights, linearisation)
   MpcSolverSettings mpc_solver = ActiveSetSettings{};  // and its solver
@@ -100,6 +104,10 @@ struct PlannerSettings {
 
   // Throws SettingsError naming the field.
   void validate() const;
+  // These settings with what is "from the robot" (dt, min_swing_time: 0)
+  // set from `robot` (the planner and the exact baselines plan on these),
+  // the tree step on the control MPC's grid of `grid` s.
+  [[nodiscard]] PlannerSettings for_robot(const RobotModel& robot, double grid = 0.02) const;
   // The cap on one expansion's rollouts for `robot` (see rollouts_per_expansion; 0: none).
   [[nodiscard]] std::size_t expansion_rollouts(const RobotModel& robot) const;
   // The new children of one expansion at most for `robot` (0: all).
@@ -107,7 +115,7 @@ struct PlannerSettings {
     if (expansion_batch != 0) return expansion_batch > 0 ? static_cast<std::size_t>(expansion_batch) : 0;
     return robot.leg_count() <= 4 ? 0 : 6;
   }
-  // The rollouts' MPC: horizon steps of dt.
+  // The rollouts' MPC: horizon steps of dt (of for_robot()'s settings: dt 0 has no grid).
   [[nodiscard]] MpcSettings mpc_settings() const { return {horizon, dt, mpc, mpc_solver}; }
   // The paper's planner as written: raw c = 1.5, the tree path as the answer.
   void use_paper_search() {

@@ -33,6 +33,29 @@ struct Leg {
   Eigen::Vector3d hip;         // hip (ab/adduction axis) position in the body frame, m
 };
 
+// The gait's time and length scales. A config may set each ([gait]
+// section); RobotModel::gait_timing() derives what it leaves 0 from the
+// robot by dynamic similarity: times scale with sqrt(l / g) and lengths with
+// l, where l (gait_length()) is the shorter of the leg's horizontal reach at
+// the nominal height and the half-distance between the front and rear hips
+// (the body's support length). The constants are the values the paper's
+// robot runs on, so that examples/config/quadruped.ini (l = 0.3 m) derives
+// exactly them: the tree step and minimum swing of Table I (0.1 s, 0.2 s),
+// and our period, stance time, swing height and foothold clip. See
+// docs/design-notes.md, "Gait timing from the robot".
+struct GaitTiming {
+  double tree_step = 0;        // s, the planner's step (Table I: 0.1); derived: rounded to the MPC grid
+  double min_swing = 0;        // s, a swing's shortest duration (Table I: 0.2); derived: 2 tree steps
+  double period = 0;           // s, a fixed gait's period; derived: 5 tree steps (0.5)
+  double stance_duration = 0;  // s, the T_stance of the foothold rule; derived: 2.5 tree steps (0.25)
+  double swing_height = 0;     // m, a swing's apex; derived: 0.08 m x l / 0.3 m
+  double max_foot_offset = 0;  // m, the foothold offset's clip; derived: 0.25 m x l / 0.3 m
+
+  // The paper's robot's length and the values it runs on.
+  static constexpr double reference_length = 0.3, reference_gravity = 9.81;
+  static constexpr double reference_tree_step = 0.1, reference_swing_height = 0.08, reference_foot_offset = 0.25;
+};
+
 struct RobotModel {
   std::string name;
   double mass = 0;                          // kg
@@ -47,9 +70,21 @@ struct RobotModel {
   double max_normal_force = 0;              // per foot, N
   Eigen::Vector3d max_joint_torque;         // hip ab/ad, hip flexion, knee, N m
   double gravity = 9.81;                    // m/s^2
+  GaitTiming timing;                        // as the config sets it; 0: derived (gait_timing())
 
   [[nodiscard]] int leg_count() const noexcept { return static_cast<int>(legs.size()); }
   [[nodiscard]] double weight() const noexcept { return mass * gravity; }
+  // The leg's horizontal reach at the nominal height, a straight leg:
+  // sqrt((l1 + l2)^2 - (h - r)^2).
+  [[nodiscard]] double horizontal_reach() const noexcept;
+  // The length the gait's scales derive from (GaitTiming): the shorter of
+  // horizontal_reach() and half the hips' spread along the body's x; the
+  // reach alone when the hips are (nearly) side by side (spread < half the
+  // reach: a biped).
+  [[nodiscard]] double gait_length() const noexcept;
+  // `timing` with every 0 derived; the tree step on a grid of `grid` s (the
+  // control MPC's step, so that plans and MPC solves share instants).
+  [[nodiscard]] GaitTiming gait_timing(double grid = 0.02) const noexcept;
 
   // Parse and validate; throws ConfigError naming the key and the reason.
   static RobotModel from_file(const std::string& path);

@@ -14,13 +14,18 @@ struct StepReference {
   Vec3 velocity = Vec3::Zero();
   Mat3 rotation = Mat3::Identity();
   Vec3 angular_velocity = Vec3::Zero();  // body frame
-  Feet feet = Feet::Zero();              // foothold references (world)
+  Feet feet = Feet::Zero();              // foothold references (world): hip + offset
+  // The foothold's offset from the hip (world x, y): a foot in stance is
+  // referenced to its hip, feet - offset (see make_reference).
+  Eigen::Vector2d foot_offset = Eigen::Vector2d::Zero();
 };
 
 struct ReferenceSettings {
-  double stance_duration = 0.25;  // s: the T_stance of the Raibert term v * T_stance / 2
+  // s: the T_stance of the Raibert term v * T_stance / 2. 0: the robot's
+  // (RobotModel::gait_timing(): 0.25 for the paper's robot).
+  double stance_duration = 0;
   double raibert_gain = 0.03;     // s: k in k * (v - v_cmd), the velocity-error correction
-  double max_foot_offset = 0.15;  // m: the Raibert offset is clipped to this radius
+  double max_foot_offset = 0;     // m: the Raibert offset is clipped to this radius (0: the robot's, 0.25 for the paper's)
   double ground_height = 0.0;     // m
 };
 
@@ -34,7 +39,10 @@ struct Reference {
 // From the current state: start at its x, y and yaw, at the nominal height,
 // level; move with the command (heading frame) and turn at the yaw rate.
 // Footholds: under each hip of the reference pose, shifted by
-// v_cmd * T_stance / 2 + k (v - v_cmd), clipped.
+// v_cmd * T_stance / 2 + k (v - v_cmd), clipped (StepReference::foot_offset).
+// The MPC holds a swinging foot to the foothold and a standing one to the
+// point under its hip: so a touchdown lands where the stance that follows it
+// is centred under the hip (Raibert's rule for the stance time planned).
 void make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,
                     int steps, const ReferenceSettings& settings, Reference& out);
 Reference make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,

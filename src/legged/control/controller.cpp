@@ -52,15 +52,15 @@ void ControllerSettings::validate() const {
   timing.validate();
   const ReferenceSettings& r = reference;
   require(std::isfinite(r.stance_duration) && r.stance_duration >= 0 && r.stance_duration <= 10,
-          "ReferenceSettings::stance_duration", "must be a number of seconds in [0, 10]");
+          "ReferenceSettings::stance_duration", "must be a number of seconds in [0, 10] (0: the robot's)");
   require(std::isfinite(r.raibert_gain) && r.raibert_gain >= 0 && r.raibert_gain <= 1, "ReferenceSettings::raibert_gain",
           "must be a number of seconds in [0, 1]");
   require(std::isfinite(r.max_foot_offset) && r.max_foot_offset >= 0 && r.max_foot_offset <= 10,
-          "ReferenceSettings::max_foot_offset", "must be a number of metres in [0, 10]");
+          "ReferenceSettings::max_foot_offset", "must be a number of metres in [0, 10] (0: the robot's)");
   require(std::isfinite(r.ground_height) && std::abs(r.ground_height) <= 1e3, "ReferenceSettings::ground_height",
           "must be a finite number of metres within +-1000");
   require(std::isfinite(swing_height) && swing_height >= 0 && swing_height <= 1, "ControllerSettings::swing_height",
-          "must be a number of metres in [0, 1]");
+          "must be a number of metres in [0, 1] (0: the robot's)");
   require(std::isfinite(touchdown_depth) && touchdown_depth <= 0.2, "ControllerSettings::touchdown_depth",
           "must be a finite number of metres, at most 0.2 (negative: off)");
   require(finite_non_negative(gains.kp) && finite_non_negative(gains.kd), "ControllerSettings::gains",
@@ -144,9 +144,18 @@ struct Controller::Impl {
   double safe_until = 0;        // safe stance lasts until then (controller time)
   ControllerStatus status;
 
+  // The settings with what is "the robot's" (0) taken from it.
+  static ControllerSettings resolved(const RobotModel& r, ControllerSettings s) {
+    const GaitTiming t = r.gait_timing(s.mpc.dt);
+    if (s.swing_height == 0) s.swing_height = t.swing_height;
+    if (s.reference.stance_duration == 0) s.reference.stance_duration = t.stance_duration;
+    if (s.reference.max_foot_offset == 0) s.reference.max_foot_offset = t.max_foot_offset;
+    return s;
+  }
+
   Impl(const RobotModel& r, ControllerSettings s, std::unique_ptr<GaitSource> g)
       : robot(r),
-        settings((s.validate(), std::move(s))),
+        settings(resolved(r, (s.validate(), std::move(s)))),
         gait(std::move(g)),
         leg(LegKinematics::of(r)),
         dt(settings.mpc.dt),
@@ -335,6 +344,16 @@ struct Controller::Impl {
     return ContactMode::all_stance(n);  // past the end of the schedule (or none yet): stand
   }
 
+  // A schedule (the one in effect at t, or a plan waiting for its instant)
+  // covers t: past its end the robot stands.
+  [[nodiscard]] bool scheduled(double t) const {
+    if (status.safe_stance) return false;
+    const detail::PlanOutput& p = plan_pending.out;
+    if (plan_pending.waiting && p.outcome.ok && !p.schedule.modes.empty() && t + eps >= p.t_effect)
+      return t < p.t_effect + p.schedule.duration() - eps;
+    return !schedule.modes.empty() && t + eps >= schedule_start && t < schedule_start + schedule.duration() - eps;
+  }
+
   // Each foot at `at`: on its swing trajectory, or where it stands.
   void forecast_feet(const Measurement& m, double at, detail::FootForecast& f) const {
     for (int i = 0; i < robot.leg_count(); ++i) {
@@ -436,7 +455,12 @@ struct Controller::Impl {
     mpc_in.state = m.body;
     for (std::size_t k = 0; k < mpc_in.modes.size(); ++k)
       mpc_in.modes[k] = scheduled_mode(mpc_in.t_effect + static_cast<double>(k) * dt);
-    mpc_in.command = status.safe_stance ? VelocityCommand{} : held(command_ahead(mpc_latency), m);
+    // Standing because no schedule covers now (safe stance, a gait source
+    // that failed past its last plan's end, none yet): the MPC is asked to
+    // stand still, not to move the body over feet that cannot step (measured:
+    // standing under a 0.5 m/s reference after the planner failed, the
+    // robot leaned on and fell within 0.8 s).
+    mpc_in.command = scheduled(mpc_in.t_effect) ? held(command_ahead(mpc_latency), m) : VelocityCommand{};
     fill_applied(mpc_in.applied, mpc_in.t_input, mpc_in.t_effect);
     forecast_feet(m, mpc_in.t_effect, mpc_in.feet);
     if (settings.timing.mode == Timing::threaded) {

@@ -33,7 +33,8 @@ const std::vector<std::string>& FixedGait::names() {
 }
 
 FixedGait FixedGait::named(const std::string& name, const RobotModel& robot, double period) {
-  if (!(period > 0)) throw std::invalid_argument("FixedGait::named: period must be > 0");
+  if (period == 0) period = robot.gait_timing().period;
+  if (!(period > 0)) throw std::invalid_argument("FixedGait::named: period must be > 0 (0: the robot's)");
   const auto n = static_cast<std::size_t>(robot.leg_count());
   FixedGait g{name, period, 0.5, std::vector<double>(n, 0.0)};
   auto front = [&](std::size_t i) { return robot.legs[i].hip.x() > 0; };

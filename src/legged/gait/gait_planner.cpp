@@ -18,9 +18,10 @@ using detail::GaitNode;
 void PlannerSettings::validate() const {
   require(horizon >= 1 && horizon <= max_horizon, "PlannerSettings::horizon",
           "must be 1.." + std::to_string(max_horizon) + " (got " + std::to_string(horizon) + ")");
-  require(std::isfinite(dt) && dt > 0 && dt <= 10, "PlannerSettings::dt", "must be a number of seconds in (0, 10]");
+  require(std::isfinite(dt) && dt >= 0 && dt <= 10, "PlannerSettings::dt",
+          "must be a number of seconds in (0, 10] (0: the robot's)");
   require(std::isfinite(min_swing_time) && min_swing_time >= 0 && min_swing_time <= 10,
-          "PlannerSettings::min_swing_time", "must be a number of seconds in [0, 10]");
+          "PlannerSettings::min_swing_time", "must be a number of seconds in (0, 10] (0: the robot's)");
   require(std::isfinite(contact_cost) && contact_cost >= 0, "PlannerSettings::contact_cost",
           "must be a finite number >= 0");
   require(!std::isnan(reuse_max_velocity_error) && std::isfinite(reuse_max_velocity_error),
@@ -47,7 +48,18 @@ void PlannerSettings::validate() const {
     if (what.rfind(prefix, 0) == 0) field += "." + what.substr(prefix.size(), what.find(' ') - prefix.size());
     throw SettingsError(field, what);
   }
-  mpc_settings().validate();
+  MpcSettings rollouts = mpc_settings();
+  if (rollouts.dt == 0) rollouts.dt = GaitTiming::reference_tree_step;  // the robot's: checked by for_robot's user
+  rollouts.validate();
+}
+
+PlannerSettings PlannerSettings::for_robot(const RobotModel& robot, double grid) const {
+  PlannerSettings s = *this;
+  const GaitTiming t = robot.gait_timing(grid);
+  if (s.dt == 0) s.dt = t.tree_step;
+  // The robot's minimum swing with a step set here: its multiple of the step.
+  if (s.min_swing_time == 0) s.min_swing_time = dt == 0 ? t.min_swing : t.min_swing / t.tree_step * s.dt;
+  return s;
 }
 
 std::size_t PlannerSettings::expansion_rollouts(const RobotModel& robot) const {
@@ -89,7 +101,9 @@ struct GaitPlanner::Impl {
     return o;
   }
 
-  static PlannerSettings checked(const RobotModel& robot, const PlannerSettings& s) {
+  static PlannerSettings checked(const RobotModel& robot, const PlannerSettings& given) {
+    given.validate();
+    const PlannerSettings s = given.for_robot(robot);
     s.validate();
     require(s.min_stance_legs <= robot.leg_count(), "PlannerSettings::min_stance_legs",
             std::to_string(s.min_stance_legs) + " is more than the robot's " + std::to_string(robot.leg_count()) +
@@ -200,7 +214,8 @@ EnumerationResult enumerate_optimum(const RobotModel& robot, const PlannerSettin
                                     const SwingClock& clock, const VelocityCommand& command,
                                     const ReferenceSettings& reference) {
   const auto start = std::chrono::steady_clock::now();
-  PlannerSettings s = settings;
+  settings.validate();
+  PlannerSettings s = settings.for_robot(robot);
   s.search.threads = 1;
   s.validate();
   GaitDomain domain(robot, s);

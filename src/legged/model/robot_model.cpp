@@ -3,6 +3,7 @@
 #include "config_keys.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <boost/program_options.hpp>
 #include <cmath>
 #include <fstream>
@@ -20,7 +21,9 @@ po::options_description schema() {
   auto add = [&](const std::string& key) { d.add_options()(key.c_str(), po::value<std::string>()); };
   for (const char* k : {"name", "urdf", "body.mass", "body.inertia", "body.size", "body.nominal_height", "legs.count",
                         "legs.upper_length", "legs.lower_length", "legs.foot_radius", "legs.friction",
-                        "legs.max_normal_force", "legs.max_joint_torque", "world.gravity"})
+                        "legs.max_normal_force", "legs.max_joint_torque", "world.gravity", "gait.tree_step",
+                        "gait.min_swing", "gait.period", "gait.stance_duration", "gait.swing_height",
+                        "gait.max_foot_offset"})
     add(k);
   for (int i = 0; i < max_legs; ++i) {
     add("leg" + std::to_string(i) + ".name");
@@ -156,6 +159,25 @@ RobotModel build(const Keys& k) {
       if ((other.hip - leg.hip).norm() < 1e-6) throw ConfigError(k.source, sec + ".hip", "same position as " + other.name);
     m.legs.push_back(leg);
   }
+  // The gait's scales the config sets (the rest derive, gait_timing()).
+  const double leg = m.upper_length + m.lower_length;
+  auto timing = [&](const char* key, double& field, double lo, double hi, const char* unit) {
+    if (!k.has(key)) return;
+    field = k.positive(key);
+    in_range(k, key, field, lo, hi, unit);
+  };
+  timing("gait.tree_step", m.timing.tree_step, 0.02, 2.0, "s");
+  // Plans and MPC solves share instants: the tree step is a whole number of
+  // control MPC steps (the default's 0.02 s; with another MPC step, set
+  // PlannerSettings::dt instead).
+  if (k.has("gait.tree_step") && std::abs(m.timing.tree_step / 0.02 - std::round(m.timing.tree_step / 0.02)) > 1e-6)
+    throw ConfigError(k.source, "gait.tree_step",
+                      "must be a multiple of the control MPC's step, 0.02 s (got " + k.text("gait.tree_step") + ")");
+  timing("gait.min_swing", m.timing.min_swing, 0.005, 5.0, "s");
+  timing("gait.period", m.timing.period, 0.02, 10.0, "s");
+  timing("gait.stance_duration", m.timing.stance_duration, 0.005, 5.0, "s");
+  timing("gait.swing_height", m.timing.swing_height, 1e-3, leg, "m (at most the leg's length)");
+  timing("gait.max_foot_offset", m.timing.max_foot_offset, 1e-3, leg, "m (at most the leg's length)");
   return m;
 }
 
@@ -179,6 +201,41 @@ std::string urdf_beside(const Keys& k, const std::string& config_path) {
 }
 
 }  // namespace
+
+double RobotModel::horizontal_reach() const noexcept {
+  const double leg = upper_length + lower_length, drop = nominal_height - foot_radius;
+  return std::sqrt(std::max(leg * leg - drop * drop, 0.0));
+}
+
+double RobotModel::gait_length() const noexcept {
+  const double reach = horizontal_reach();
+  if (legs.empty()) return reach;
+  double lo = legs.front().hip.x(), hi = lo;
+  for (const Leg& l : legs) {
+    lo = std::min(lo, l.hip.x());
+    hi = std::max(hi, l.hip.x());
+  }
+  const double half_spread = 0.5 * (hi - lo);
+  return half_spread < 0.5 * reach ? reach : std::min(reach, half_spread);
+}
+
+GaitTiming RobotModel::gait_timing(double grid) const noexcept {
+  using T = GaitTiming;
+  GaitTiming t = timing;
+  const double length = gait_length(), ratio = length / T::reference_length;
+  // Dynamic similarity (equal Froude numbers v^2 / (g l)): times as sqrt(l / g).
+  const double time_scale = std::sqrt(ratio * T::reference_gravity / gravity);
+  if (!(t.tree_step > 0)) {
+    const double step = T::reference_tree_step * time_scale;
+    t.tree_step = grid > 0 ? std::max(grid, std::round(step / grid) * grid) : step;
+  }
+  if (!(t.min_swing > 0)) t.min_swing = 2 * t.tree_step;
+  if (!(t.period > 0)) t.period = 5 * t.tree_step;
+  if (!(t.stance_duration > 0)) t.stance_duration = 2.5 * t.tree_step;
+  if (!(t.swing_height > 0)) t.swing_height = T::reference_swing_height * ratio;
+  if (!(t.max_foot_offset > 0)) t.max_foot_offset = T::reference_foot_offset * ratio;
+  return t;
+}
 
 RobotModel RobotModel::from_string(const std::string& text, const std::string& source) {
   std::istringstream in(text);

@@ -219,7 +219,15 @@ struct CondensedProblem::Impl {
         for (int a = 0; a < 2; ++a) {
           const int xr = layout.foot(i) + a;
           const double sw = sq_foot[a];
-          const double m_row = sw * (h_next[xr] - rn.feet(a, i));
+          // A foot that swings in step k is held to its foothold at t_{k+1}
+          // (the touchdown row included); one that stands, to the point
+          // under its hip. Against the foothold in stance too, the stance
+          // rows pulled every touchdown a second Raibert offset ahead:
+          // measured in the closed loop, 0.12 m ahead of the hip at 0.5 m/s
+          // for an offset of 0.06, and the leg straight (knee through zero)
+          // from 1.5 m/s (docs/design-notes.md).
+          const double foot_ref = rn.feet(a, i) - (mode.stance(i) ? rn.foot_offset[a] : 0.0);
+          const double m_row = sw * (h_next[xr] - foot_ref);
           mm += m_row * m_row;
           foot_nz.clear();
           for (int c = 0; c < now; ++c)

@@ -15,6 +15,10 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
   Vec3 p(state.position.x(), state.position.y(), settings.ground_height + robot.nominal_height);
   const Vec3 v_cmd0 = Eigen::AngleAxisd(yaw0, Vec3::UnitZ()).toRotationMatrix() * Vec3(cmd.vx, cmd.vy, 0.0);
   const Eigen::Vector2d correction = settings.raibert_gain * (state.velocity.head<2>() - v_cmd0.head<2>());
+  const bool derive = !(settings.stance_duration > 0 && settings.max_foot_offset > 0);
+  const GaitTiming timing = derive ? robot.gait_timing() : GaitTiming{};
+  const double stance = settings.stance_duration > 0 ? settings.stance_duration : timing.stance_duration;
+  const double max_offset = settings.max_foot_offset > 0 ? settings.max_foot_offset : timing.max_foot_offset;
   for (int k = 0; k <= steps; ++k) {
     const double yaw = yaw0 + cmd.yaw_rate * dt * k;
     const Mat3 rz = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
@@ -25,8 +29,9 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
     s.position = p;
     // Raibert: half the stance length ahead, plus a correction for the
     // present velocity error (which only the first steps can act on).
-    Eigen::Vector2d offset = s.velocity.head<2>() * settings.stance_duration * 0.5 + correction;
-    if (offset.norm() > settings.max_foot_offset) offset *= settings.max_foot_offset / offset.norm();
+    Eigen::Vector2d offset = s.velocity.head<2>() * stance * 0.5 + correction;
+    if (offset.norm() > max_offset) offset *= max_offset / offset.norm();
+    s.foot_offset = offset;
     for (int i = 0; i < robot.leg_count(); ++i) {
       const Vec3 hip = p + rz * robot.legs[static_cast<std::size_t>(i)].hip;
       s.feet.col(i) = Vec3(hip.x() + offset.x(), hip.y() + offset.y(), settings.ground_height);
