@@ -41,7 +41,7 @@ struct Case {
 const char* header =
     "id,experiment,robot,gait,speed,param,seed,fell,mean_mpc_cost,speed_error,mean_forward_speed,distance,"
     "mean_yaw_rate,period_s,lift_offs,plan_ms,mpc_ms,realtime,timing,late_plans,late_mpc,plan_p99_ms,fall_time,"
-    "cmd_vy,cmd_yaw_rate,yaw_rate_error";
+    "cmd_vy,cmd_yaw_rate,yaw_rate_error,knee_crossings,max_leg_extension";
 
 double ramp_time(double v) { return std::abs(v) / legged::ControllerSettings{}.max_acceleration; }
 
@@ -304,7 +304,7 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
         << sim::median(r.plan_times) * 1e3 << ',' << sim::median(r.mpc_times) * 1e3 << ',' << r.realtime << ','
         << legged::to_string(c.run.controller.timing.mode) << ',' << r.late_plans << ',' << r.late_mpc << ','
         << sim::quantile(r.plan_times, 0.99) * 1e3 << ',' << (r.fell ? r.sim_time : -1.0) << ',' << c.run.command.vy
-        << ',' << c.run.command.yaw_rate << ',' << r.yaw_rate_error << "\n";
+        << ',' << c.run.command.yaw_rate << ',' << r.yaw_rate_error << ',' << r.knee_crossings << ',' << r.max_leg_extension << "\n";
     csv.flush();
     ++done;
     std::cerr << "experiments: case " << c.id << " (" << done << "/" << mine << " of shard " << k << "/" << n

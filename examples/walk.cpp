@@ -64,6 +64,7 @@ std::string option_of(const std::string& field) {
       {"PlannerSettings::min_stance_legs", "--min-stance-legs"},
       {"PlannerSettings::reuse_max_velocity_error", "--reuse-max-error"},
       {"ControllerSettings::touchdown_depth", "--touchdown-depth"},
+      {"ControllerSettings::max_swing_reach", "--swing-reach"},
       {"ReferenceSettings::raibert_gain", "--raibert-gain"},
       {"TimingSettings::mpc_latency", "--mpc-latency"},
       {"TimingSettings::plan_latency", "--plan-latency"},
@@ -147,6 +148,8 @@ int main(int argc, char** argv) {
       ("touchdown-depth", po::value<double>()->default_value(legged::ControllerSettings{}.touchdown_depth),
        "m: a foot late to touch down reaches this far below its touchdown point until it touches (< 0: off, "
        "the stance force from the scheduled instant)")
+      ("swing-reach", po::value<double>()->default_value(legged::ControllerSettings{}.max_swing_reach),
+       "m: a swing's target within this of its hip at touchdown (0: 0.8 x the leg's horizontal reach; < 0: no limit)")
       ("no-tree-reuse", po::bool_switch(), "plan every time from a fresh tree")
       ("reuse-max-error", po::value<double>()->default_value(legged::PlannerSettings{}.reuse_max_velocity_error),
        "m/s: reuse the tree only while the CoM velocity is within this of the last plan's prediction (< 0: always)")
@@ -210,6 +213,7 @@ int main(int argc, char** argv) {
     c.timing.plan_latency = plan_latency < 0 ? -1 : plan_latency * 1e-3;
     c.timing.measured = vm["measured-latency"].as<bool>();
     c.touchdown_depth = vm["touchdown-depth"].as<double>();
+    c.max_swing_reach = vm["swing-reach"].as<double>();
     c.hold_gain = vm["hold-gain"].as<double>();
     c.reference.raibert_gain = vm["raibert-gain"].as<double>();
     run.command = {vm["vx"].as<double>(), vm["vy"].as<double>(), vm["yaw-rate"].as<double>()};

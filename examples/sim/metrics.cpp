@@ -23,7 +23,10 @@ MetricsRecorder::MetricsRecorder(const legged::RobotModel& robot, const legged::
       settle_(settle),
       legs_(robot.leg_count()),
       start_(first.body.position),
-      previous_(legged::ContactMode::all_stance(robot.leg_count())) {
+      previous_(legged::ContactMode::all_stance(robot.leg_count())),
+      leg_length_(robot.upper_length + robot.lower_length),
+      foot_radius_(robot.foot_radius) {
+  for (const auto& leg : robot.legs) hips_.push_back(leg.hip);
   settle_yaw_ = yaw_unwrapped_ = last_yaw_ = legged::yaw_of(first.body.rotation);
 }
 
@@ -49,6 +52,18 @@ void MetricsRecorder::observe(const legged::Measurement& m, const legged::Contro
   for (int i = 0; i < legs_; ++i)
     if (previous_.stance(i) && !st.mode.stance(i)) ++r.lift_offs[static_cast<std::size_t>(i)];
   previous_ = st.mode;
+  for (int i = 0; i < legs_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double knee = m.q[k][2];
+    if (std::abs(knee) > 0.05) {
+      const int sign = knee > 0 ? 1 : -1;
+      if (knee_sign_[k] != 0 && sign != knee_sign_[k]) ++r.knee_crossings;
+      knee_sign_[k] = sign;
+    }
+    const legged::Vec3 hip = m.body.position + m.body.rotation * hips_[k];
+    const legged::Vec3 foot = m.body.feet.col(i) + legged::Vec3(0, 0, foot_radius_);
+    r.max_leg_extension = std::max(r.max_leg_extension, (foot - hip).norm() / leg_length_);
+  }
   const double yaw = legged::yaw_of(m.body.rotation);
   yaw_unwrapped_ += std::remainder(yaw - last_yaw_, 2 * std::numbers::pi);
   last_yaw_ = yaw;
@@ -124,7 +139,8 @@ std::string summary_line(const RunResult& r) {
   std::snprintf(buf, sizeof buf,
                 "distance %.2f m  speed error %.3f m/s  falls %d  plan median %.1f ms  mpc median %.2f ms  realtime %.2f"
                 "  |  tick p50/p99/p99.9/max %.0f/%.0f/%.0f/%.0f us  plan p50/p99/max %.1f/%.1f/%.1f ms"
-                "  mpc p50/p99/max %.2f/%.2f/%.2f ms  late plans %llu/%zu  late mpc %llu/%zu  overruns %llu",
+                "  mpc p50/p99/max %.2f/%.2f/%.2f ms  late plans %llu/%zu  late mpc %llu/%zu  overruns %llu"
+                "  knee crossings %d  max leg extension %.2f",
                 r.distance, r.speed_error, r.fell ? 1 : 0, median(r.plan_times) * 1e3, median(r.mpc_times) * 1e3,
                 r.realtime, quantile(r.tick_times, 0.5) * 1e6, quantile(r.tick_times, 0.99) * 1e6,
                 quantile(r.tick_times, 0.999) * 1e6, quantile(r.tick_times, 1.0) * 1e6, quantile(r.plan_times, 0.5) * 1e3,
@@ -132,7 +148,7 @@ std::string summary_line(const RunResult& r) {
                 quantile(r.mpc_times, 0.99) * 1e3, quantile(r.mpc_times, 1.0) * 1e3,
                 static_cast<unsigned long long>(r.late_plans), r.plan_times.size(),
                 static_cast<unsigned long long>(r.late_mpc), r.mpc_times.size(),
-                static_cast<unsigned long long>(r.overruns));
+                static_cast<unsigned long long>(r.overruns), r.knee_crossings, r.max_leg_extension);
   return buf;
 }
 

@@ -40,6 +40,12 @@ struct RunResult {
   // that began more than one tick late (Timing::threaded only).
   std::uint64_t late_plans = 0, late_mpc = 0, skipped_plans = 0, skipped_mpc = 0, overruns = 0;
   std::array<int, legged::max_legs> lift_offs{};  // per leg, over the whole run
+  // The legs' workspace, over the whole run: times a knee passed through
+  // zero (its angle changed sign, beyond +-0.05 rad: the leg went straight
+  // and bent the other way, which a knee with stops cannot), and the
+  // largest hip-to-foot-centre distance over the leg's length (1: straight).
+  int knee_crossings = 0;
+  double max_leg_extension = 0;
   std::uint64_t mpc_failures = 0, plan_failures = 0, events = 0;
   std::vector<std::string> event_log;  // "t: what", the first 100
   std::vector<legged::ContactMode> modes;  // the mode executed at each MPC solve (every 0.02 s)
@@ -72,6 +78,9 @@ class MetricsRecorder {
   double cost_sum_ = 0;
   long cost_count_ = 0;
   legged::ContactMode previous_;
+  std::vector<legged::Vec3> hips_;
+  double leg_length_ = 0, foot_radius_ = 0;
+  std::array<int, legged::max_legs> knee_sign_{};
 };
 
 // The period of the executed contact pattern over the last `window` seconds

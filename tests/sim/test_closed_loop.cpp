@@ -68,6 +68,27 @@ TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecond) {
   for (int i = 0; i < 4; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 2) << "leg " << i;
 }
 
+// Touchdowns within the leg's workspace: trotting fast, no leg goes
+// straight and no knee passes through zero. Measured without the swing
+// target's reach limit (ControllerSettings::max_swing_reach): the quadruped
+// at 1.5 m/s reaches 0.98 of its leg, the small quadruped at 2.0 m/s falls;
+// with it 0.96 and 0.96. (Before the MPC held standing feet to their hips,
+// the legs landed straight from 1.5 m/s, each knee crossing zero ~10 times
+// in 5 s.)
+TEST(ClosedLoop, FastTrotLandsWithinTheLegsReach) {
+  struct Case {
+    const char* config;
+    double speed, max_extension;
+  };
+  for (const Case& c : {Case{"quadruped.ini", 1.5, 0.975}, Case{"small_quadruped.ini", 2.0, 0.99}}) {
+    const auto robot = load(c.config);
+    const auto r = sim::run(robot, walk_run("trot", c.speed, 2.5));
+    ASSERT_FALSE(r.fell) << c.config << ": " << r.fall_reason;
+    EXPECT_EQ(r.knee_crossings, 0) << c.config;
+    EXPECT_LT(r.max_leg_extension, c.max_extension) << c.config;
+  }
+}
+
 TEST(ClosedLoop, TripodWalksOnMctsGaits) {
   const auto robot = load("tripod.ini");
   const auto r = sim::run(robot, mcts_run(0.5, 2.0));

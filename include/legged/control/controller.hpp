@@ -89,6 +89,12 @@ struct ControllerSettings {
   // J^T f then threw it 0.3 m sideways in 40 ms and the robot fell (8 of
   // 20 seeds). Negative: off (the stance force from the scheduled instant).
   double touchdown_depth = 0.03;
+  // A swing's target stays within this horizontal distance (m) of its hip
+  // at the touchdown the MPC predicts (the MPC's rigid body knows no leg
+  // workspace; beyond it the leg lands straight and its knee passes through
+  // zero). 0: the planner's reach rule, 0.8 x RobotModel::horizontal_reach();
+  // negative: no limit.
+  double max_swing_reach = 0;
   LegGains gains;
 
   // Consecutive failed MPC solves that are bridged with the last good

@@ -61,6 +61,8 @@ void ControllerSettings::validate() const {
           "must be a finite number of metres within +-1000");
   require(std::isfinite(swing_height) && swing_height >= 0 && swing_height <= 1, "ControllerSettings::swing_height",
           "must be a number of metres in [0, 1] (0: the robot's)");
+  require(std::isfinite(max_swing_reach) && max_swing_reach <= 10, "ControllerSettings::max_swing_reach",
+          "must be a finite number of metres, at most 10 (0: the robot's, negative: no limit)");
   require(std::isfinite(touchdown_depth) && touchdown_depth <= 0.2, "ControllerSettings::touchdown_depth",
           "must be a finite number of metres, at most 0.2 (negative: off)");
   require(finite_non_negative(gains.kp) && finite_non_negative(gains.kd), "ControllerSettings::gains",
@@ -150,6 +152,7 @@ struct Controller::Impl {
     if (s.swing_height == 0) s.swing_height = t.swing_height;
     if (s.reference.stance_duration == 0) s.reference.stance_duration = t.stance_duration;
     if (s.reference.max_foot_offset == 0) s.reference.max_foot_offset = t.max_foot_offset;
+    if (s.max_swing_reach == 0) s.max_swing_reach = 0.8 * r.horizontal_reach();
     return s;
   }
 
@@ -625,9 +628,20 @@ struct Controller::Impl {
       s.trajectory.duration = std::max(t + k * dt - s.lift_off, 2 * dt);
       const auto kk = static_cast<std::size_t>(std::min(base + k, static_cast<double>(settings.mpc.steps)));
       Vec3 target;
-      if (sol) target = sol->states[std::min(kk, sol->states.size() - 1)].feet.col(i);
-      else if (!ref.steps.empty()) target = ref.steps[std::min(kk, ref.steps.size() - 1)].feet.col(i);
-      else target = s.trajectory.target;
+      if (sol) {
+        const BodyState& td = sol->states[std::min(kk, sol->states.size() - 1)];
+        target = td.feet.col(i);
+        if (settings.max_swing_reach > 0) {
+          // Within reach of the hip where the MPC has the body at touchdown.
+          const Vec3 hip = td.position + td.rotation * robot.legs[static_cast<std::size_t>(i)].hip;
+          const Eigen::Vector2d off = target.head<2>() - hip.head<2>();
+          if (off.norm() > settings.max_swing_reach) target.head<2>() = hip.head<2>() + off * (settings.max_swing_reach / off.norm());
+        }
+      } else if (!ref.steps.empty()) {
+        target = ref.steps[std::min(kk, ref.steps.size() - 1)].feet.col(i);
+      } else {
+        target = s.trajectory.target;
+      }
       target.z() = settings.reference.ground_height;
       s.trajectory.target = target;
     }

@@ -32,8 +32,7 @@ GaitDomain::GaitDomain(const RobotModel& robot, const PlannerSettings& settings)
   if (settings_.max_reach > 0) {
     reach_ = settings_.max_reach;
   } else if (settings_.max_reach == 0) {
-    const double l = robot.upper_length + robot.lower_length, h = robot.nominal_height - robot.foot_radius;
-    reach_ = 0.8 * std::sqrt(std::max(l * l - h * h, 0.0));
+    reach_ = 0.8 * robot.horizontal_reach();
   } else {
     reach_ = -1;
   }
