@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
       ("robot", po::value<std::string>()->default_value(MCTS_GAIT_CONFIG_DIR "/quadruped.ini"), "robot config")
       ("cases", po::value<int>()->default_value(50), "number of seeded cases")
       ("seed", po::value<std::uint64_t>()->default_value(1), "seed of the case set")
-      ("horizon", po::value<int>()->default_value(3), "tree steps of 0.1 s (the paper: 6)")
+      ("horizon", po::value<int>()->default_value(3), "tree steps of the robot's tree step (0.1 s for the paper's robot; the paper: 6)")
       ("iterations", po::value<std::uint64_t>()->default_value(20), "MCTS iteration budget")
       ("rollouts", po::value<std::size_t>()->default_value(9), "rollouts per new node (n_sim)")
       ("min-stance-legs", po::value<int>()->default_value(0),

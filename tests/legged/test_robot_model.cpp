@@ -46,6 +46,12 @@ std::string replace_all(std::string text, const std::string& from, const std::st
   return text;
 }
 
+// `text` with each (from, to) replaced everywhere, in order.
+std::string replace_each(std::string text, const std::vector<std::pair<std::string, std::string>>& edits) {
+  for (const auto& [from, to] : edits) text = replace_all(std::move(text), from, to);
+  return text;
+}
+
 // `good` with its first line that starts with `key =` replaced by `line`
 // (removed when `line` is empty).
 std::string edit(const std::string& key, const std::string& line) {
@@ -181,13 +187,11 @@ TEST(GaitTiming, ThePapersRobotDerivesTableI) {
 // Dynamic similarity: a robot 4 times the size walks on times twice as long
 // and lengths 4 times as long; on 4 g its times are the paper robot's again.
 TEST(GaitTiming, TimesScaleWithTheSquareRootOfLengthOverGravity) {
-  std::string big = good;
-  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
-           {"size = 0.6 0.2 0.1", "size = 2.4 0.8 0.4"}, {"nominal_height = 0.32", "nominal_height = 1.28"},
-           {"upper_length = 0.22", "upper_length = 0.88"}, {"lower_length = 0.22", "lower_length = 0.88"},
-           {"0.3 0.1 0.0", "1.2 0.4 0.0"}, {"0.3 -0.1 0.0", "1.2 -0.4 0.0"}, {"-0.3 0.1 0.0", "-1.2 0.4 0.0"},
-           {"-0.3 -0.1 0.0", "-1.2 -0.4 0.0"}, {"max_normal_force = 250", "max_normal_force = 1000"}})
-    big = replace_all(big, from, to);
+  const std::string big = replace_each(
+      good, {{"size = 0.6 0.2 0.1", "size = 2.4 0.8 0.4"}, {"nominal_height = 0.32", "nominal_height = 1.28"},
+             {"upper_length = 0.22", "upper_length = 0.88"}, {"lower_length = 0.22", "lower_length = 0.88"},
+             {"hip = 0.3 ", "hip = 1.2 "}, {"hip = -0.3 ", "hip = -1.2 "}, {" 0.1 0.0", " 0.4 0.0"},
+             {" -0.1 0.0", " -0.4 0.0"}, {"max_normal_force = 250", "max_normal_force = 1000"}});
   const auto m = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n");
   EXPECT_NEAR(m.gait_length(), 1.2, 1e-12);
   const legged::GaitTiming t = m.gait_timing();
@@ -199,11 +203,7 @@ TEST(GaitTiming, TimesScaleWithTheSquareRootOfLengthOverGravity) {
   const auto heavy = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n[world]\ngravity = 39.24\n");
   EXPECT_NEAR(heavy.gait_timing().tree_step, 0.1, 1e-12);
   // On the MPC's grid: 0.1 x sqrt(0.19 / 0.3) = 0.0796 s is 4 steps of 0.02 s.
-  std::string small = good;
-  for (const auto& [from, to] : std::vector<std::pair<std::string, std::string>>{
-           {"0.3 0.1 0.0", "0.19 0.1 0.0"}, {"0.3 -0.1 0.0", "0.19 -0.1 0.0"}, {"-0.3 0.1 0.0", "-0.19 0.1 0.0"},
-           {"-0.3 -0.1 0.0", "-0.19 -0.1 0.0"}})
-    small = replace_all(small, from, to);
+  const std::string small = replace_each(good, {{"hip = 0.3 ", "hip = 0.19 "}, {"hip = -0.3 ", "hip = -0.19 "}});
   EXPECT_NEAR(RobotModel::from_string(small).gait_timing().tree_step, 0.08, 1e-12);
   EXPECT_NEAR(RobotModel::from_string(small).gait_timing(0.01).tree_step, 0.08, 1e-12);
   EXPECT_NEAR(RobotModel::from_string(small).gait_timing(0.0).tree_step, 0.1 * std::sqrt(0.19 / 0.3), 1e-12);
