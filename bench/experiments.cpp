@@ -88,6 +88,9 @@ double mpc_latency_ms = -1, plan_latency_ms = -1;  // --mpc-latency, --plan-late
 int omni_seeds = 5;  // --seeds (omnidirectional)
 double reuse_max_error = legged::PlannerSettings{}.reuse_max_velocity_error;  // --reuse-max-error
 double hold_gain = legged::ControllerSettings{}.hold_gain;  // --hold-gain
+double swing_reach = legged::ControllerSettings{}.max_swing_reach;  // --swing-reach
+double raibert_gain = legged::ReferenceSettings{}.raibert_gain;      // --raibert-gain
+double contact_cost = legged::PlannerSettings{}.contact_cost;        // --contact-cost
 std::string only_gait;  // --gait: run only this gait's cases (ids kept, so shards still merge)
 
 void push_robustness(bool quick, std::vector<Case>& out) {
@@ -250,6 +253,9 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
     cases[i].run.controller.timing.plan_latency = plan_latency_ms < 0 ? -1 : plan_latency_ms * 1e-3;
     cases[i].run.gait.planner.reuse_max_velocity_error = reuse_max_error;
     cases[i].run.controller.hold_gain = hold_gain;
+    cases[i].run.controller.max_swing_reach = swing_reach;
+    cases[i].run.controller.reference.raibert_gain = raibert_gain;
+    cases[i].run.gait.planner.contact_cost = contact_cost;
   }
   return cases;
 }
@@ -430,6 +436,12 @@ int main(int argc, char** argv) {
       ("gait", po::value<std::string>()->default_value(""), "run only the cases of this gait (mcts, trot, ...; ids are kept)")
       ("hold-gain", po::value<double>()->default_value(legged::ControllerSettings{}.hold_gain),
        "1/s: station keeping while the commanded linear velocity is zero (0: off)")
+      ("swing-reach", po::value<double>()->default_value(legged::ControllerSettings{}.max_swing_reach),
+       "m: a swing's target within this of its hip at touchdown (0: 0.8 x the leg's horizontal reach; < 0: no limit)")
+      ("contact-cost", po::value<double>()->default_value(legged::PlannerSettings{}.contact_cost),
+       "R_c: the planner's cost per leg in the air per tree step")
+      ("raibert-gain", po::value<double>()->default_value(legged::ReferenceSettings{}.raibert_gain),
+       "s: k of the foothold correction k (v - v_cmd)")
       ("reuse-max-error", po::value<double>()->default_value(legged::PlannerSettings{}.reuse_max_velocity_error),
        "m/s: the planner drops its reused tree when the CoM velocity leaves the last plan's prediction by more (< 0: off)")
       ("timing", po::value<std::string>()->default_value("lockstep"),
@@ -470,6 +482,12 @@ int main(int argc, char** argv) {
     only_gait = vm["gait"].as<std::string>();
     reuse_max_error = vm["reuse-max-error"].as<double>();
     hold_gain = vm["hold-gain"].as<double>();
+    swing_reach = vm["swing-reach"].as<double>();
+    raibert_gain = vm["raibert-gain"].as<double>();
+    contact_cost = vm["contact-cost"].as<double>();
+    if (!(contact_cost >= 0 && contact_cost <= 1e6)) throw std::invalid_argument("--contact-cost: must be in [0, 1e6]");
+    if (!(raibert_gain >= 0 && raibert_gain <= 1)) throw std::invalid_argument("--raibert-gain: must be in [0, 1] s");
+    if (!std::isfinite(swing_reach) || swing_reach > 10) throw std::invalid_argument("--swing-reach: must be a finite number of metres <= 10");
     if (!(hold_gain >= 0 && hold_gain <= 100)) throw std::invalid_argument("--hold-gain: must be in [0, 100] 1/s");
     if (!std::isfinite(reuse_max_error)) throw std::invalid_argument("--reuse-max-error: must be a finite number of m/s");
     if (omni_seeds < 1 || omni_seeds > 1000) throw std::invalid_argument("--seeds: must be 1..1000");
