@@ -91,6 +91,7 @@ double hold_gain = legged::ControllerSettings{}.hold_gain;  // --hold-gain
 double swing_reach = legged::ControllerSettings{}.max_swing_reach;  // --swing-reach
 double raibert_gain = legged::ReferenceSettings{}.raibert_gain;      // --raibert-gain
 double contact_cost = legged::PlannerSettings{}.contact_cost;        // --contact-cost
+std::uint64_t plan_iterations = legged::PlannerSettings{}.budget.max_iterations;  // --plan-iterations
 std::string only_gait;  // --gait: run only this gait's cases (ids kept, so shards still merge)
 
 void push_robustness(bool quick, std::vector<Case>& out) {
@@ -256,6 +257,7 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
     cases[i].run.controller.max_swing_reach = swing_reach;
     cases[i].run.controller.reference.raibert_gain = raibert_gain;
     cases[i].run.gait.planner.contact_cost = contact_cost;
+    cases[i].run.gait.planner.budget.max_iterations = plan_iterations;
   }
   return cases;
 }
@@ -438,6 +440,8 @@ int main(int argc, char** argv) {
        "1/s: station keeping while the commanded linear velocity is zero (0: off)")
       ("swing-reach", po::value<double>()->default_value(legged::ControllerSettings{}.max_swing_reach),
        "m: a swing's target within this of its hip at touchdown (0: 0.8 x the leg's horizontal reach; < 0: no limit)")
+      ("plan-iterations", po::value<std::uint64_t>()->default_value(legged::PlannerSettings{}.budget.max_iterations),
+       "MCTS iterations (expansions) per plan")
       ("contact-cost", po::value<double>()->default_value(legged::PlannerSettings{}.contact_cost),
        "R_c: the planner's cost per leg in the air per tree step")
       ("raibert-gain", po::value<double>()->default_value(legged::ReferenceSettings{}.raibert_gain),
@@ -485,6 +489,8 @@ int main(int argc, char** argv) {
     swing_reach = vm["swing-reach"].as<double>();
     raibert_gain = vm["raibert-gain"].as<double>();
     contact_cost = vm["contact-cost"].as<double>();
+    plan_iterations = vm["plan-iterations"].as<std::uint64_t>();
+    if (plan_iterations < 1 || plan_iterations > 100000) throw std::invalid_argument("--plan-iterations: must be 1..100000");
     if (!(contact_cost >= 0 && contact_cost <= 1e6)) throw std::invalid_argument("--contact-cost: must be in [0, 1e6]");
     if (!(raibert_gain >= 0 && raibert_gain <= 1)) throw std::invalid_argument("--raibert-gain: must be in [0, 1] s");
     if (!std::isfinite(swing_reach) || swing_reach > 10) throw std::invalid_argument("--swing-reach: must be a finite number of metres <= 10");

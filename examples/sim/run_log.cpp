@@ -29,6 +29,10 @@ std::vector<std::string> run_log_columns(int legs) {
                         "mpc_from", "mpc_effect", "plan_from", "plan_effect"})
     c.emplace_back(s);
   per_leg("q", {"a", "h", "k"});  // joint angles: hip ab/adduction, hip flexion, knee (rad)
+  // The plan taken up this tick: its search's iterations, and 1 if it went
+  // on from the previous plan's subtree (empty on other ticks).
+  c.emplace_back("plan_iterations");
+  c.emplace_back("plan_reused");
   return c;
 }
 
@@ -71,6 +75,8 @@ void RunLog::write(const legged::Measurement& m, const legged::ControllerStatus&
     const auto& q = m.q[static_cast<std::size_t>(i)];
     out_ << ',' << q.x() << ',' << q.y() << ',' << q.z();
   }
+  if (st.planned) out_ << ',' << st.plan_stats.iterations << ',' << (st.plan_stats.reused_tree ? 1 : 0);
+  else out_ << ",,";
   out_ << '\n';
 }
 
