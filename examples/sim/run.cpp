@@ -36,14 +36,12 @@ std::unique_ptr<legged::GaitSource> make_gait_source(const legged::RobotModel& r
                                                      const legged::ControllerSettings& controller) {
   if (choice.custom) return choice.custom(robot, controller);
   choice.validate();
-  // What is "the robot's" on the controller's MPC grid (the planner's own
-  // default grid is the default MPC's).
-  const legged::GaitTiming timing = robot.gait_timing(controller.mpc.dt);
-  if (choice.name == "mcts") {
+  // What is "the robot's", on the controller's MPC grid (the planner's and
+  // FixedGait::named's own default grid is the default MPC's).
+  if (choice.name == "mcts")
     return std::make_unique<legged::MctsGaitSource>(robot, choice.planner.for_robot(robot, controller.mpc.dt));
-  }
-  return legged::fixed_gait_source(
-      legged::FixedGait::named(choice.name, robot, choice.period > 0 ? choice.period : timing.period), controller);
+  const double period = choice.period > 0 ? choice.period : robot.gait_timing(controller.mpc.dt).period;
+  return legged::fixed_gait_source(legged::FixedGait::named(choice.name, robot, period), controller);
 }
 
 

@@ -170,18 +170,23 @@ INSTANTIATE_TEST_SUITE_P(
       return n;
     });
 
+// Every field of `t` is `want`'s.
+void expect_timing(const legged::GaitTiming& t, const legged::GaitTiming& want) {
+  EXPECT_NEAR(t.tree_step, want.tree_step, 1e-12);
+  EXPECT_NEAR(t.min_swing, want.min_swing, 1e-12);
+  EXPECT_NEAR(t.period, want.period, 1e-12);
+  EXPECT_NEAR(t.stance_duration, want.stance_duration, 1e-12);
+  EXPECT_NEAR(t.swing_height, want.swing_height, 1e-12);
+  EXPECT_NEAR(t.max_foot_offset, want.max_foot_offset, 1e-12);
+}
+
 // The gait's scales (RobotModel::gait_timing()): the paper's robot derives
 // Table I's tree step and minimum swing and the values it was tuned on.
 TEST(GaitTiming, ThePapersRobotDerivesTableI) {
   const auto m = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
   EXPECT_NEAR(m.gait_length(), 0.3, 1e-12);  // half the hips' spread; the reach is 0.322 m
-  const legged::GaitTiming t = m.gait_timing();
-  EXPECT_NEAR(t.tree_step, 0.1, 1e-12);
-  EXPECT_NEAR(t.min_swing, 0.2, 1e-12);
-  EXPECT_NEAR(t.period, 0.5, 1e-12);
-  EXPECT_NEAR(t.stance_duration, 0.25, 1e-12);
-  EXPECT_NEAR(t.swing_height, 0.08, 1e-12);
-  EXPECT_NEAR(t.max_foot_offset, 0.25, 1e-12);
+  expect_timing(m.gait_timing(), {.tree_step = 0.1, .min_swing = 0.2, .period = 0.5, .stance_duration = 0.25,
+                                  .swing_height = 0.08, .max_foot_offset = 0.25});
 }
 
 // Dynamic similarity: a robot 4 times the size walks on times twice as long
@@ -194,12 +199,8 @@ TEST(GaitTiming, TimesScaleWithTheSquareRootOfLengthOverGravity) {
              {" -0.1 0.0", " -0.4 0.0"}, {"max_normal_force = 250", "max_normal_force = 1000"}});
   const auto m = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n");
   EXPECT_NEAR(m.gait_length(), 1.2, 1e-12);
-  const legged::GaitTiming t = m.gait_timing();
-  EXPECT_NEAR(t.tree_step, 0.2, 1e-12);
-  EXPECT_NEAR(t.min_swing, 0.4, 1e-12);
-  EXPECT_NEAR(t.period, 1.0, 1e-12);
-  EXPECT_NEAR(t.swing_height, 0.32, 1e-12);
-  EXPECT_NEAR(t.max_foot_offset, 1.0, 1e-12);
+  expect_timing(m.gait_timing(), {.tree_step = 0.2, .min_swing = 0.4, .period = 1.0, .stance_duration = 0.5,
+                                  .swing_height = 0.32, .max_foot_offset = 1.0});
   const auto heavy = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n[world]\ngravity = 39.24\n");
   EXPECT_NEAR(heavy.gait_timing().tree_step, 0.1, 1e-12);
   // On the MPC's grid: 0.1 x sqrt(0.19 / 0.3) = 0.0796 s is 4 steps of 0.02 s.
@@ -222,12 +223,9 @@ TEST(GaitTiming, ABipedScalesWithItsReach) {
 // tree steps of the step it set.
 TEST(GaitTiming, AConfigSetsWhatItGives) {
   const auto m = RobotModel::from_string(good + "[gait]\ntree_step = 0.06\nswing_height = 0.05\n");
-  const legged::GaitTiming t = m.gait_timing();
-  EXPECT_NEAR(t.tree_step, 0.06, 1e-12);
-  EXPECT_NEAR(t.min_swing, 0.12, 1e-12);
-  EXPECT_NEAR(t.period, 0.3, 1e-12);
-  EXPECT_NEAR(t.swing_height, 0.05, 1e-12);
-  EXPECT_NEAR(t.max_foot_offset, 0.25, 1e-12);  // derived from the length, not the step
+  // The foothold clip derives from the length, not the step.
+  expect_timing(m.gait_timing(), {.tree_step = 0.06, .min_swing = 0.12, .period = 0.3, .stance_duration = 0.15,
+                                  .swing_height = 0.05, .max_foot_offset = 0.25});
 }
 
 TEST(RobotModel, TwoLegsAtOneHip) {

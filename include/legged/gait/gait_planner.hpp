@@ -107,7 +107,7 @@ struct PlannerSettings {
   // These settings with what is "from the robot" (dt, min_swing_time: 0)
   // set from `robot` (the planner and the exact baselines plan on these),
   // the tree step on the control MPC's grid of `grid` s.
-  [[nodiscard]] PlannerSettings for_robot(const RobotModel& robot, double grid = 0.02) const;
+  [[nodiscard]] PlannerSettings for_robot(const RobotModel& robot, double grid = GaitTiming::mpc_grid) const;
   // The cap on one expansion's rollouts for `robot` (see rollouts_per_expansion; 0: none).
   [[nodiscard]] std::size_t expansion_rollouts(const RobotModel& robot) const;
   // The new children of one expansion at most for `robot` (0: all).

@@ -54,6 +54,9 @@ struct GaitTiming {
   // The paper's robot's length and the values it runs on.
   static constexpr double reference_length = 0.3, reference_gravity = 9.81;
   static constexpr double reference_tree_step = 0.1, reference_swing_height = 0.08, reference_foot_offset = 0.25;
+  // The control MPC's default step (MpcSettings::control()): a derived tree
+  // step is a multiple of it, and so must a configured one be.
+  static constexpr double mpc_grid = 0.02;
 };
 
 struct RobotModel {
@@ -82,9 +85,13 @@ struct RobotModel {
   // reach alone when the hips are (nearly) side by side (spread < half the
   // reach: a biped).
   [[nodiscard]] double gait_length() const noexcept;
+  // The reach rule: how far (horizontally) a stance foot or a swing's
+  // target may be from its hip, 0.8 x horizontal_reach() (the planner's
+  // PlannerSettings::max_reach and the controller's max_swing_reach, 0).
+  [[nodiscard]] double reach_limit() const noexcept { return 0.8 * horizontal_reach(); }
   // `timing` with every 0 derived; the tree step on a grid of `grid` s (the
   // control MPC's step, so that plans and MPC solves share instants).
-  [[nodiscard]] GaitTiming gait_timing(double grid = 0.02) const noexcept;
+  [[nodiscard]] GaitTiming gait_timing(double grid = GaitTiming::mpc_grid) const noexcept;
 
   // Parse and validate; throws ConfigError naming the key and the reason.
   static RobotModel from_file(const std::string& path);

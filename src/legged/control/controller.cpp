@@ -152,7 +152,7 @@ struct Controller::Impl {
     if (s.swing_height == 0) s.swing_height = t.swing_height;
     if (s.reference.stance_duration == 0) s.reference.stance_duration = t.stance_duration;
     if (s.reference.max_foot_offset == 0) s.reference.max_foot_offset = t.max_foot_offset;
-    if (s.max_swing_reach == 0) s.max_swing_reach = 0.8 * r.horizontal_reach();
+    if (s.max_swing_reach == 0) s.max_swing_reach = r.reach_limit();
     return s;
   }
 

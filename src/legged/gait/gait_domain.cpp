@@ -32,7 +32,7 @@ GaitDomain::GaitDomain(const RobotModel& robot, const PlannerSettings& settings)
   if (settings_.max_reach > 0) {
     reach_ = settings_.max_reach;
   } else if (settings_.max_reach == 0) {
-    reach_ = 0.8 * robot.horizontal_reach();
+    reach_ = robot.reach_limit();
   } else {
     reach_ = -1;
   }

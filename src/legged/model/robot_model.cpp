@@ -166,11 +166,12 @@ RobotModel build(const Keys& k) {
     field = k.positive(key);
     in_range(k, key, field, lo, hi, unit);
   };
-  timing("gait.tree_step", m.timing.tree_step, 0.02, 2.0, "s");
+  constexpr double grid = GaitTiming::mpc_grid;
+  timing("gait.tree_step", m.timing.tree_step, grid, 2.0, "s");
   // Plans and MPC solves share instants: the tree step is a whole number of
   // control MPC steps (the default's 0.02 s; with another MPC step, set
   // PlannerSettings::dt instead).
-  if (k.has("gait.tree_step") && std::abs(m.timing.tree_step / 0.02 - std::round(m.timing.tree_step / 0.02)) > 1e-6)
+  if (k.has("gait.tree_step") && std::abs(m.timing.tree_step / grid - std::round(m.timing.tree_step / grid)) > 1e-6)
     throw ConfigError(k.source, "gait.tree_step",
                       "must be a multiple of the control MPC's step, 0.02 s (got " + k.text("gait.tree_step") + ")");
   timing("gait.min_swing", m.timing.min_swing, 0.005, 5.0, "s");
