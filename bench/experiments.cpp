@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <boost/program_options.hpp>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -24,6 +25,7 @@
 
 #include "mcts/rng.hpp"
 #include "sim/run.hpp"
+#include "sim/run_log.hpp"
 
 namespace po = boost::program_options;
 
@@ -90,9 +92,13 @@ double reuse_max_error = legged::PlannerSettings{}.reuse_max_velocity_error;  //
 double hold_gain = legged::ControllerSettings{}.hold_gain;  // --hold-gain
 double swing_reach = legged::ControllerSettings{}.max_swing_reach;  // --swing-reach
 double raibert_gain = legged::ReferenceSettings{}.raibert_gain;      // --raibert-gain
+double recovery_time = legged::ReferenceSettings{}.recovery_time;    // --recovery-time
+
 double contact_cost = legged::PlannerSettings{}.contact_cost;        // --contact-cost
 std::uint64_t plan_iterations = legged::PlannerSettings{}.budget.max_iterations;  // --plan-iterations
 std::string only_gait;  // --gait: run only this gait's cases (ids kept, so shards still merge)
+std::vector<int> only_cases;  // --case: run only these case ids
+std::string log_dir;          // --log-dir: each case's log.csv, run.json and events.txt in DIR/case-ID/
 
 void push_robustness(bool quick, std::vector<Case>& out) {
   const std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.5};
@@ -256,6 +262,8 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
     cases[i].run.controller.hold_gain = hold_gain;
     cases[i].run.controller.max_swing_reach = swing_reach;
     cases[i].run.controller.reference.raibert_gain = raibert_gain;
+    cases[i].run.controller.reference.recovery_time = recovery_time;
+
     cases[i].run.gait.planner.contact_cost = contact_cost;
     cases[i].run.gait.planner.budget.max_iterations = plan_iterations;
   }
@@ -289,7 +297,14 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
   if (!csv) throw std::runtime_error("--csv: cannot write '" + csv_path + "'");
   csv << header << "\n" << std::setprecision(10);
   int done = 0, mine = 0;
-  auto wanted = [&](const Case& c) { return c.id % n == k - 1 && (only_gait.empty() || c.run.gait.name == only_gait); };
+  auto wanted = [&](const Case& c) {
+    return c.id % n == k - 1 && (only_gait.empty() || c.run.gait.name == only_gait) &&
+           (only_cases.empty() || std::find(only_cases.begin(), only_cases.end(), c.id) != only_cases.end());
+  };
+  for (const int id : only_cases)
+    if (id < 0 || static_cast<std::size_t>(id) >= cases.size())
+      throw std::invalid_argument("--case: " + std::to_string(id) + " is not a case of " + experiment + " (0.." +
+                                  std::to_string(cases.size() - 1) + ")");
   for (const auto& c : cases)
     if (wanted(c)) ++mine;
   for (const auto& c : cases) {
@@ -297,7 +312,21 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
     auto it = robots.find(c.robot);
     if (it == robots.end()) it = robots.emplace(c.robot, legged::RobotModel::from_file(config_dir + "/" + c.robot)).first;
     const auto& robot = it->second;
-    const auto r = sim::run(robot, c.run);
+    sim::RunSettings settings = c.run;
+    std::string dir;
+    if (!log_dir.empty()) {
+      dir = log_dir + "/case-" + std::to_string(c.id);
+      std::filesystem::create_directories(dir);
+      settings.log_path = dir + "/log.csv";
+      sim::write_run_description(dir + "/run.json", robot, settings);
+    }
+    const auto r = sim::run(robot, settings);
+    if (!dir.empty()) {
+      std::ofstream events(dir + "/events.txt");
+      for (const auto& e : r.event_log) events << e << "\n";
+      if (r.fell) events << "fell: " << r.fall_reason << "\n";
+      if (!events) throw std::runtime_error("--log-dir: cannot write '" + dir + "/events.txt'");
+    }
     // The period over the last 4 s (less on short runs), lags up to 2 s.
     const double window = std::min(4.0, c.run.duration - 3.0);
     const int period = r.fell || window < 0.5 ? 0 : sim::limit_cycle_period(r.modes, 0.02, window, 2.0);
@@ -318,7 +347,7 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
     std::cerr << "experiments: case " << c.id << " (" << done << "/" << mine << " of shard " << k << "/" << n
               << "): " << c.experiment << " " << c.run.gait.name << " " << c.run.command.vx << " m/s " << c.param
               << " seed " << c.seed << "  cost " << r.mean_mpc_cost << "  drift " << r.distance
-              << (r.fell ? "  FELL" : "") << "\n";
+              << (r.fell ? "  FELL (" + r.fall_reason + ")" : std::string()) << "\n";
   }
   std::cout << "experiments: " << experiment << " shard " << k << "/" << n << ": " << done << " cases -> " << csv_path
             << "\n";
@@ -436,6 +465,9 @@ int main(int argc, char** argv) {
       ("trials", po::value<int>()->default_value(250), "push-robustness: runs per gait, speed and force level")
       ("seeds", po::value<int>()->default_value(5), "omnidirectional: MCTS seeds per command")
       ("gait", po::value<std::string>()->default_value(""), "run only the cases of this gait (mcts, trot, ...; ids are kept)")
+      ("case", po::value<std::vector<int>>()->multitoken(), "run only these case ids (the CSV's id column)")
+      ("log-dir", po::value<std::string>()->default_value(""),
+       "write each case's log.csv, run.json and events.txt into DIR/case-ID/ (for tools/replay.py, plot_gait.py)")
       ("hold-gain", po::value<double>()->default_value(legged::ControllerSettings{}.hold_gain),
        "1/s: station keeping while the commanded linear velocity is zero (0: off)")
       ("swing-reach", po::value<double>()->default_value(legged::ControllerSettings{}.max_swing_reach),
@@ -446,8 +478,12 @@ int main(int argc, char** argv) {
        "R_c: the planner's cost per leg in the air per tree step")
       ("raibert-gain", po::value<double>()->default_value(legged::ReferenceSettings{}.raibert_gain),
        "s: k of the foothold correction k (v - v_cmd)")
+      ("recovery-time", po::value<double>()->default_value(legged::ReferenceSettings{}.recovery_time),
+       "s: after a velocity surprise the MPC reference's velocity error decays with this time constant (0: the "
+       "robot's; < 0: at once)")
       ("reuse-max-error", po::value<double>()->default_value(legged::PlannerSettings{}.reuse_max_velocity_error),
-       "m/s: the planner drops its reused tree when the CoM velocity leaves the last plan's prediction by more (< 0: off)")
+       "m/s: the planner drops its reused tree when the CoM velocity leaves the last plan's prediction by more (0: "
+       "the robot's; < 0: off)")
       ("timing", po::value<std::string>()->default_value("lockstep"),
        "lockstep (each computation takes effect one period after its input, simulated time) or instant (free "
        "computation, the paper's idealisation)")
@@ -484,10 +520,16 @@ int main(int argc, char** argv) {
     if (push_trials < 1) throw std::invalid_argument("--trials: must be >= 1");
     omni_seeds = vm["seeds"].as<int>();
     only_gait = vm["gait"].as<std::string>();
+    if (vm.count("case")) only_cases = vm["case"].as<std::vector<int>>();
+    log_dir = vm["log-dir"].as<std::string>();
     reuse_max_error = vm["reuse-max-error"].as<double>();
     hold_gain = vm["hold-gain"].as<double>();
     swing_reach = vm["swing-reach"].as<double>();
     raibert_gain = vm["raibert-gain"].as<double>();
+    recovery_time = vm["recovery-time"].as<double>();
+
+    if (!(std::isfinite(recovery_time) && recovery_time <= 10))
+      throw std::invalid_argument("--recovery-time: must be a finite number of seconds <= 10");
     contact_cost = vm["contact-cost"].as<double>();
     plan_iterations = vm["plan-iterations"].as<std::uint64_t>();
     if (plan_iterations < 1 || plan_iterations > 100000) throw std::invalid_argument("--plan-iterations: must be 1..100000");

@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <iostream>
 
+#include "legged/gait/gait_planner.hpp"
 #include "legged/model/robot_model.hpp"
 
 #include "cli.hpp"
@@ -54,6 +55,11 @@ int main(int argc, char** argv) {
             << t.min_swing << " s" << from(m.timing.min_swing) << ", fixed-gait period " << t.period << " s"
             << from(m.timing.period) << ", stance duration " << t.stance_duration << " s"
             << from(m.timing.stance_duration) << ", swing height " << t.swing_height << " m" << from(m.timing.swing_height)
-            << ", max foot offset " << t.max_foot_offset << " m" << from(m.timing.max_foot_offset) << "\n";
+            << ", max foot offset " << t.max_foot_offset << " m" << from(m.timing.max_foot_offset) << ", recovery time "
+            << t.recovery_time << " s" << from(m.timing.recovery_time) << ", surprise velocity " << t.surprise_velocity
+            << " m/s" << from(m.timing.surprise_velocity) << "\n";
+  const legged::PlannerSettings p = legged::PlannerSettings{}.for_robot(m);
+  std::cout << "planner: reach rule " << m.reach_limit() << " m, tree dropped on a velocity surprise over "
+            << p.reuse_max_velocity_error << " m/s\n";
   return 0;
 }

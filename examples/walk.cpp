@@ -66,6 +66,7 @@ std::string option_of(const std::string& field) {
       {"ControllerSettings::touchdown_depth", "--touchdown-depth"},
       {"ControllerSettings::max_swing_reach", "--swing-reach"},
       {"ReferenceSettings::raibert_gain", "--raibert-gain"},
+      {"ReferenceSettings::recovery_time", "--recovery-time"},
       {"TimingSettings::mpc_latency", "--mpc-latency"},
       {"TimingSettings::plan_latency", "--plan-latency"},
       {"RunSettings::duration", "--duration"},
@@ -145,6 +146,9 @@ int main(int argc, char** argv) {
        "m, a stance foot's horizontal reach from its hip (0: from the leg geometry, < 0: no reach rule)")
       ("raibert-gain", po::value<double>()->default_value(legged::ReferenceSettings{}.raibert_gain),
        "s, k of the foothold correction k (v - v_cmd)")
+      ("recovery-time", po::value<double>()->default_value(legged::ReferenceSettings{}.recovery_time),
+       "s: after a velocity surprise the MPC reference's velocity error decays with this time constant, the footholds "
+       "by Raibert's rule on it (0: the robot's, see robot_info; < 0: the reference moves with the command at once)")
       ("touchdown-depth", po::value<double>()->default_value(legged::ControllerSettings{}.touchdown_depth),
        "m: a foot late to touch down reaches this far below its touchdown point until it touches (< 0: off, "
        "the stance force from the scheduled instant)")
@@ -152,7 +156,8 @@ int main(int argc, char** argv) {
        "m: a swing's target within this of its hip at touchdown (0: 0.8 x the leg's horizontal reach; < 0: no limit)")
       ("no-tree-reuse", po::bool_switch(), "plan every time from a fresh tree")
       ("reuse-max-error", po::value<double>()->default_value(legged::PlannerSettings{}.reuse_max_velocity_error),
-       "m/s: reuse the tree only while the CoM velocity is within this of the last plan's prediction (< 0: always)")
+       "m/s: reuse the tree only while the CoM velocity is within this of the last plan's prediction (0: the robot's, "
+       "see robot_info; < 0: always)")
       ("paper", po::bool_switch(), "the paper's search as written: raw c = 1.5, answer = the tree's path")
       ("quiet,q", po::bool_switch(), "no progress lines");
   po::variables_map vm;
@@ -216,6 +221,7 @@ int main(int argc, char** argv) {
     c.max_swing_reach = vm["swing-reach"].as<double>();
     c.hold_gain = vm["hold-gain"].as<double>();
     c.reference.raibert_gain = vm["raibert-gain"].as<double>();
+    c.reference.recovery_time = vm["recovery-time"].as<double>();
     run.command = {vm["vx"].as<double>(), vm["vy"].as<double>(), vm["yaw-rate"].as<double>()};
     run.duration = vm["duration"].as<double>();
     if (vm.count("push"))

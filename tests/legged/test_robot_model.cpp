@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "legged/gait/gait_planner.hpp"
 #include "legged/model/robot_model.hpp"
 
 namespace {
@@ -178,6 +179,8 @@ void expect_timing(const legged::GaitTiming& t, const legged::GaitTiming& want) 
   EXPECT_NEAR(t.stance_duration, want.stance_duration, 1e-12);
   EXPECT_NEAR(t.swing_height, want.swing_height, 1e-12);
   EXPECT_NEAR(t.max_foot_offset, want.max_foot_offset, 1e-12);
+  EXPECT_NEAR(t.recovery_time, want.recovery_time, 1e-12);
+  EXPECT_NEAR(t.surprise_velocity, want.surprise_velocity, 1e-12);
 }
 
 // The gait's scales (RobotModel::gait_timing()): the paper's robot derives
@@ -186,7 +189,8 @@ TEST(GaitTiming, ThePapersRobotDerivesTableI) {
   const auto m = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
   EXPECT_NEAR(m.gait_length(), 0.3, 1e-12);  // half the hips' spread; the reach is 0.322 m
   expect_timing(m.gait_timing(), {.tree_step = 0.1, .min_swing = 0.2, .period = 0.5, .stance_duration = 0.25,
-                                  .swing_height = 0.08, .max_foot_offset = 0.25});
+                                  .swing_height = 0.08, .max_foot_offset = 0.25, .recovery_time = 0.5,
+                                  .surprise_velocity = 0.2});
 }
 
 // Dynamic similarity: a robot 4 times the size walks on times twice as long
@@ -200,9 +204,21 @@ TEST(GaitTiming, TimesScaleWithTheSquareRootOfLengthOverGravity) {
   const auto m = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n");
   EXPECT_NEAR(m.gait_length(), 1.2, 1e-12);
   expect_timing(m.gait_timing(), {.tree_step = 0.2, .min_swing = 0.4, .period = 1.0, .stance_duration = 0.5,
-                                  .swing_height = 0.32, .max_foot_offset = 1.0});
+                                  .swing_height = 0.32, .max_foot_offset = 1.0, .recovery_time = 1.0,
+                                  .surprise_velocity = 0.4});
   const auto heavy = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n[world]\ngravity = 39.24\n");
   EXPECT_NEAR(heavy.gait_timing().tree_step, 0.1, 1e-12);
+  // Velocities as sqrt(g l): the surprise velocity (the planner's tree-drop
+  // bound), 0.2 m/s on the paper's robot, twice that on the big one, 4 times
+  // on 4 g.
+  const auto bound = [](const RobotModel& r) { return legged::PlannerSettings{}.for_robot(r).reuse_max_velocity_error; };
+  EXPECT_NEAR(bound(RobotModel::from_string(good)), 0.2, 1e-12);
+  EXPECT_NEAR(bound(m), 0.4, 1e-12);
+  EXPECT_NEAR(bound(heavy), 0.8, 1e-12);
+  EXPECT_NEAR(heavy.gait_timing().surprise_velocity, 0.8, 1e-12);
+  legged::PlannerSettings off;
+  off.reuse_max_velocity_error = -1;
+  EXPECT_EQ(off.for_robot(m).reuse_max_velocity_error, -1);  // off stays off
   // On the MPC's grid: 0.1 x sqrt(0.19 / 0.3) = 0.0796 s is 4 steps of 0.02 s.
   const std::string small = replace_each(good, {{"hip = 0.3 ", "hip = 0.19 "}, {"hip = -0.3 ", "hip = -0.19 "}});
   EXPECT_NEAR(RobotModel::from_string(small).gait_timing().tree_step, 0.08, 1e-12);
@@ -225,7 +241,8 @@ TEST(GaitTiming, AConfigSetsWhatItGives) {
   const auto m = RobotModel::from_string(good + "[gait]\ntree_step = 0.06\nswing_height = 0.05\n");
   // The foothold clip derives from the length, not the step.
   expect_timing(m.gait_timing(), {.tree_step = 0.06, .min_swing = 0.12, .period = 0.3, .stance_duration = 0.15,
-                                  .swing_height = 0.05, .max_foot_offset = 0.25});
+                                  .swing_height = 0.05, .max_foot_offset = 0.25, .recovery_time = 0.3,
+                                  .surprise_velocity = 0.2});
 }
 
 TEST(RobotModel, TwoLegsAtOneHip) {

@@ -94,7 +94,8 @@ TEST(ConfigFuzz, EveryKeyIsRefusedByNameOrRunsWithoutASignal) {
                               {"world", "gravity", 1},   {"leg0", "hip", 3},          {"leg3", "hip", 3},
                               {"leg0", "name", 1},       {"gait", "tree_step", 1},    {"gait", "min_swing", 1},
                               {"gait", "period", 1},     {"gait", "stance_duration", 1}, {"gait", "swing_height", 1},
-                              {"gait", "max_foot_offset", 1}};
+                              {"gait", "max_foot_offset", 1}, {"gait", "recovery_time", 1},
+                              {"gait", "surprise_velocity", 1}};
   mcts::Rng rng(17);
   int refused = 0, ran = 0;
   for (const auto& k : keys) {

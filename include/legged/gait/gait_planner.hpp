@@ -74,10 +74,13 @@ struct PlannerSettings {
   // Reuse only while the robot moves as planned: when >= 0, the tree is
   // dropped if the measured CoM velocity differs by more than this (m/s)
   // from the one the last plan's MPC predicted for now (a push, a slip).
-  // Negative: off (reuse whenever the contact mode matches). Measured at
-  // 1.5 m/s under three 50 N pushes: reuse 32 of 60 runs fell, a fresh tree
-  // every plan 7 of 60 (docs/results.md).
-  double reuse_max_velocity_error = -1.0;
+  // Negative: off (reuse whenever the contact mode matches). 0: the
+  // robot's GaitTiming::surprise_velocity (0.2 m/s for the paper's robot).
+  // Measured on the quadruped (docs/results.md): at 1.5 m/s under three 50 N
+  // pushes reuse 32 of 60 runs fell, a fresh tree every plan 7 of 60; with
+  // 0.2 m/s at 0.5 m/s under 150 N pushes 72 of 100 instead of 93, and no
+  // fall on the omnidirectional grid (7 of 180 with reuse always).
+  double reuse_max_velocity_error = 0.0;
   // The plan returned: the cheapest full sequence any rollout evaluated
   // (true: mcts::Result::best_evaluated), or the tree's recommended path
   // (false: the paper's answer). Rollouts are deterministic MPC solves, so

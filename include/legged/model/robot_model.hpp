@@ -50,10 +50,19 @@ struct GaitTiming {
   double stance_duration = 0;  // s, the T_stance of the foothold rule; derived: 2.5 tree steps (0.25)
   double swing_height = 0;     // m, a swing's apex; derived: 0.08 m x l / 0.3 m
   double max_foot_offset = 0;  // m, the foothold offset's clip; derived: 0.25 m x l / 0.3 m
+  // s, the time constant of the MPC reference's return from a velocity
+  // surprise to the command (ReferenceSettings::recovery_time); derived: the
+  // period (one stride).
+  double recovery_time = 0;
+  // m/s, a velocity error larger than walking's own, i.e. a push or a slip
+  // (the reference's recovery deadband, the planner's tree-drop bound);
+  // derived: 0.2 m/s x sqrt(g l / (9.81 m/s^2 x 0.3 m)).
+  double surprise_velocity = 0;
 
   // The paper's robot's length and the values it runs on.
   static constexpr double reference_length = 0.3, reference_gravity = 9.81;
-  static constexpr double reference_tree_step = 0.1, reference_swing_height = 0.08, reference_foot_offset = 0.25;
+  static constexpr double reference_tree_step = 0.1, reference_swing_height = 0.08, reference_foot_offset = 0.25,
+                          reference_surprise_velocity = 0.2;
   // The control MPC's default step (MpcSettings::control()): a derived tree
   // step is a multiple of it, and so must a configured one be.
   static constexpr double mpc_grid = 0.02;

@@ -27,6 +27,21 @@ struct ReferenceSettings {
   double raibert_gain = 0.03;     // s: k in k * (v - v_cmd), the velocity-error correction
   double max_foot_offset = 0;     // m: the Raibert offset is clipped to this radius (0: the robot's, 0.25 for the paper's)
   double ground_height = 0.0;     // m
+  // s: how the reference takes the body from a velocity surprise back to
+  // the command. Negative: at once (the paper's: the reference starts where
+  // the body is and moves with the command, so after a push the MPC plans
+  // to stop the body where it stands, and the feet land under the hips of
+  // that plan, behind the moving body). > 0: the part of the horizontal
+  // velocity error beyond recovery_deadband decays as exp(-t /
+  // recovery_time); the reference's velocity, its path and its hips move
+  // with it, and the footholds follow Raibert's rule with that velocity,
+  // v T_stance / 2 + k (v - v_cmd): after a push the feet step out towards
+  // where the body is going. Errors within the deadband (the stride's own)
+  // are corrected at once, as before. 0: the robot's (GaitTiming: the
+  // period, 0.5 s for the paper's robot; the deadband its surprise
+  // velocity, 0.2 m/s). Measured in docs/results.md (pushes).
+  double recovery_time = 0.0;
+  double recovery_deadband = 0.0;  // m/s (0: the robot's)
 };
 
 // steps[k] is the reference at t_k = k dt, k = 0..N (N + 1 entries).

@@ -55,6 +55,10 @@ void ControllerSettings::validate() const {
           "ReferenceSettings::stance_duration", "must be a number of seconds in [0, 10] (0: the robot's)");
   require(std::isfinite(r.raibert_gain) && r.raibert_gain >= 0 && r.raibert_gain <= 1, "ReferenceSettings::raibert_gain",
           "must be a number of seconds in [0, 1]");
+  require(std::isfinite(r.recovery_time) && r.recovery_time <= 10, "ReferenceSettings::recovery_time",
+          "must be a number of seconds <= 10 (0: the robot's, negative: at once)");
+  require(std::isfinite(r.recovery_deadband) && r.recovery_deadband >= 0 && r.recovery_deadband <= 10,
+          "ReferenceSettings::recovery_deadband", "must be a number of m/s in [0, 10] (0: the robot's)");
   require(std::isfinite(r.max_foot_offset) && r.max_foot_offset >= 0 && r.max_foot_offset <= 10,
           "ReferenceSettings::max_foot_offset", "must be a number of metres in [0, 10] (0: the robot's)");
   require(std::isfinite(r.ground_height) && std::abs(r.ground_height) <= 1e3, "ReferenceSettings::ground_height",
@@ -152,6 +156,8 @@ struct Controller::Impl {
     if (s.swing_height == 0) s.swing_height = t.swing_height;
     if (s.reference.stance_duration == 0) s.reference.stance_duration = t.stance_duration;
     if (s.reference.max_foot_offset == 0) s.reference.max_foot_offset = t.max_foot_offset;
+    if (s.reference.recovery_time == 0) s.reference.recovery_time = t.recovery_time;
+    if (s.reference.recovery_deadband == 0) s.reference.recovery_deadband = t.surprise_velocity;
     if (s.max_swing_reach == 0) s.max_swing_reach = r.reach_limit();
     return s;
   }

@@ -25,7 +25,7 @@ void PlannerSettings::validate() const {
   require(std::isfinite(contact_cost) && contact_cost >= 0, "PlannerSettings::contact_cost",
           "must be a finite number >= 0");
   require(!std::isnan(reuse_max_velocity_error) && std::isfinite(reuse_max_velocity_error),
-          "PlannerSettings::reuse_max_velocity_error", "must be a finite number of m/s (negative: off)");
+          "PlannerSettings::reuse_max_velocity_error", "must be a finite number of m/s (0: the robot's, negative: off)");
   require(std::isfinite(failed_solve_cost) && failed_solve_cost > 0, "PlannerSettings::failed_solve_cost",
           "must be a finite number > 0");
   require(std::isfinite(max_reach), "PlannerSettings::max_reach",
@@ -59,6 +59,7 @@ PlannerSettings PlannerSettings::for_robot(const RobotModel& robot, double grid)
   if (s.dt == 0) s.dt = t.tree_step;
   // The robot's minimum swing with a step set here: its multiple of the step.
   if (s.min_swing_time == 0) s.min_swing_time = dt == 0 ? t.min_swing : t.min_swing / t.tree_step * s.dt;
+  if (s.reuse_max_velocity_error == 0) s.reuse_max_velocity_error = t.surprise_velocity;
   return s;
 }
 

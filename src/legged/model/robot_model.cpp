@@ -23,7 +23,7 @@ po::options_description schema() {
                         "legs.upper_length", "legs.lower_length", "legs.foot_radius", "legs.friction",
                         "legs.max_normal_force", "legs.max_joint_torque", "world.gravity", "gait.tree_step",
                         "gait.min_swing", "gait.period", "gait.stance_duration", "gait.swing_height",
-                        "gait.max_foot_offset"})
+                        "gait.max_foot_offset", "gait.recovery_time", "gait.surprise_velocity"})
     add(k);
   for (int i = 0; i < max_legs; ++i) {
     add("leg" + std::to_string(i) + ".name");
@@ -179,6 +179,8 @@ RobotModel build(const Keys& k) {
   timing("gait.stance_duration", m.timing.stance_duration, 0.005, 5.0, "s");
   timing("gait.swing_height", m.timing.swing_height, 1e-3, leg, "m (at most the leg's length)");
   timing("gait.max_foot_offset", m.timing.max_foot_offset, 1e-3, leg, "m (at most the leg's length)");
+  timing("gait.recovery_time", m.timing.recovery_time, 0.01, 10.0, "s");
+  timing("gait.surprise_velocity", m.timing.surprise_velocity, 1e-3, 10.0, "m/s");
   return m;
 }
 
@@ -235,6 +237,9 @@ GaitTiming RobotModel::gait_timing(double grid) const noexcept {
   if (!(t.stance_duration > 0)) t.stance_duration = 2.5 * t.tree_step;
   if (!(t.swing_height > 0)) t.swing_height = T::reference_swing_height * ratio;
   if (!(t.max_foot_offset > 0)) t.max_foot_offset = T::reference_foot_offset * ratio;
+  if (!(t.recovery_time > 0)) t.recovery_time = t.period;
+  // Velocities as length / time: sqrt(g l).
+  if (!(t.surprise_velocity > 0)) t.surprise_velocity = T::reference_surprise_velocity * ratio / time_scale;
   return t;
 }
 

@@ -1,5 +1,6 @@
 #include "legged/mpc/reference.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace legged {
@@ -14,11 +15,24 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
   const double yaw0 = yaw_of(state.rotation);
   Vec3 p(state.position.x(), state.position.y(), settings.ground_height + robot.nominal_height);
   const Vec3 v_cmd0 = Eigen::AngleAxisd(yaw0, Vec3::UnitZ()).toRotationMatrix() * Vec3(cmd.vx, cmd.vy, 0.0);
-  const Eigen::Vector2d correction = settings.raibert_gain * (state.velocity.head<2>() - v_cmd0.head<2>());
-  const bool derive = !(settings.stance_duration > 0 && settings.max_foot_offset > 0);
+  const Eigen::Vector2d error0 = state.velocity.head<2>() - v_cmd0.head<2>();
+  const Eigen::Vector2d correction = settings.raibert_gain * error0;
+  const bool derive = !(settings.stance_duration > 0 && settings.max_foot_offset > 0 && settings.recovery_time != 0 &&
+                        settings.recovery_deadband > 0);
   const GaitTiming timing = derive ? robot.gait_timing() : GaitTiming{};
   const double stance = settings.stance_duration > 0 ? settings.stance_duration : timing.stance_duration;
   const double max_offset = settings.max_foot_offset > 0 ? settings.max_foot_offset : timing.max_foot_offset;
+  const double tau = settings.recovery_time != 0 ? settings.recovery_time : timing.recovery_time;
+  const double deadband = settings.recovery_deadband > 0 ? settings.recovery_deadband : timing.surprise_velocity;
+  // The part of the velocity error beyond the deadband (a push, not the
+  // stride's own swing): what the reference lets decay.
+  // At most the error whose Raibert offset the clip still lets through
+  // (2 m/s for the paper's robot): beyond it the footholds cannot follow,
+  // and an absurd measurement (1e200 m/s) gives a bounded reference.
+  const double e0 = error0.norm(), most = max_offset / (0.5 * stance);
+  const Eigen::Vector2d surprise = tau > 0 && e0 > deadband && std::isfinite(e0)
+                                       ? Eigen::Vector2d(error0 * (std::min(e0 - deadband, most) / e0))
+                                       : Eigen::Vector2d::Zero();
   for (int k = 0; k <= steps; ++k) {
     const double yaw = yaw0 + cmd.yaw_rate * dt * k;
     const Mat3 rz = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
@@ -27,9 +41,18 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
     s.velocity = rz * Vec3(cmd.vx, cmd.vy, 0.0);
     s.angular_velocity = Vec3(0, 0, cmd.yaw_rate);
     s.position = p;
-    // Raibert: half the stance length ahead, plus a correction for the
-    // present velocity error (which only the first steps can act on).
-    Eigen::Vector2d offset = s.velocity.head<2>() * stance * 0.5 + correction;
+    Eigen::Vector2d offset;
+    if (tau > 0) {
+      // The velocity error beyond the deadband decays: the reference's
+      // velocity, and Raibert's rule with it.
+      const Eigen::Vector2d error = surprise * std::exp(-k * dt / tau);
+      s.velocity.head<2>() += error;
+      offset = s.velocity.head<2>() * stance * 0.5 + settings.raibert_gain * (error + (error0 - surprise));
+    } else {
+      // Raibert: half the stance length ahead, plus a correction for the
+      // present velocity error (which only the first steps can act on).
+      offset = s.velocity.head<2>() * stance * 0.5 + correction;
+    }
     if (offset.norm() > max_offset) offset *= max_offset / offset.norm();
     s.foot_offset = offset;
     for (int i = 0; i < robot.leg_count(); ++i) {
@@ -39,6 +62,8 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
     // Integrate with the mid-step heading, exact for constant speed and turn rate to O(dt^2).
     const double yaw_mid = yaw + 0.5 * cmd.yaw_rate * dt;
     p += Eigen::AngleAxisd(yaw_mid, Vec3::UnitZ()).toRotationMatrix() * Vec3(cmd.vx, cmd.vy, 0.0) * dt;
+    // The decaying error's exact integral over the step.
+    if (tau > 0) p.head<2>() += surprise * tau * (std::exp(-k * dt / tau) - std::exp(-(k + 1) * dt / tau));
   }
 }
 
