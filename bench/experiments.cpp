@@ -93,7 +93,6 @@ double hold_gain = legged::ControllerSettings{}.hold_gain;  // --hold-gain
 double swing_reach = legged::ControllerSettings{}.max_swing_reach;  // --swing-reach
 double raibert_gain = legged::ReferenceSettings{}.raibert_gain;      // --raibert-gain
 double recovery_time = legged::ReferenceSettings{}.recovery_time;    // --recovery-time
-
 double contact_cost = legged::PlannerSettings{}.contact_cost;        // --contact-cost
 std::uint64_t plan_iterations = legged::PlannerSettings{}.budget.max_iterations;  // --plan-iterations
 std::string only_gait;  // --gait: run only this gait's cases (ids kept, so shards still merge)
@@ -263,7 +262,6 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
     cases[i].run.controller.max_swing_reach = swing_reach;
     cases[i].run.controller.reference.raibert_gain = raibert_gain;
     cases[i].run.controller.reference.recovery_time = recovery_time;
-
     cases[i].run.gait.planner.contact_cost = contact_cost;
     cases[i].run.gait.planner.budget.max_iterations = plan_iterations;
   }
@@ -321,12 +319,7 @@ int run(const std::string& experiment, bool quick, const std::string& shard, con
       sim::write_run_description(dir + "/run.json", robot, settings);
     }
     const auto r = sim::run(robot, settings);
-    if (!dir.empty()) {
-      std::ofstream events(dir + "/events.txt");
-      for (const auto& e : r.event_log) events << e << "\n";
-      if (r.fell) events << "fell: " << r.fall_reason << "\n";
-      if (!events) throw std::runtime_error("--log-dir: cannot write '" + dir + "/events.txt'");
-    }
+    if (!dir.empty()) sim::write_events(dir + "/events.txt", r);
     // The period over the last 4 s (less on short runs), lags up to 2 s.
     const double window = std::min(4.0, c.run.duration - 3.0);
     const int period = r.fell || window < 0.5 ? 0 : sim::limit_cycle_period(r.modes, 0.02, window, 2.0);
@@ -527,7 +520,6 @@ int main(int argc, char** argv) {
     swing_reach = vm["swing-reach"].as<double>();
     raibert_gain = vm["raibert-gain"].as<double>();
     recovery_time = vm["recovery-time"].as<double>();
-
     if (!(std::isfinite(recovery_time) && recovery_time <= 10))
       throw std::invalid_argument("--recovery-time: must be a finite number of seconds <= 10");
     contact_cost = vm["contact-cost"].as<double>();

@@ -281,9 +281,7 @@ int main(int argc, char** argv) {
     const sim::RunResult r = sim::run(robot, run);
     if (!out.empty()) {
       sim::write_run_description(out + "/run.json", robot, run);
-      std::ofstream events(out + "/events.txt");
-      for (const auto& e : r.event_log) events << e << "\n";
-      if (r.fell) events << "fell: " << r.fall_reason << "\n";
+      sim::write_events(out + "/events.txt", r);
     }
     for (std::size_t i = 0; i < r.event_log.size() && i < 10; ++i) std::cout << "event " << r.event_log[i] << "\n";
     if (r.fell) std::cout << "fell: " << r.fall_reason << "\n";

@@ -134,4 +134,11 @@ void write_run_description(const std::string& path, const legged::RobotModel& ro
   out << "\n}\n";
 }
 
+void write_events(const std::string& path, const RunResult& result) {
+  std::ofstream out(path);
+  for (const auto& e : result.event_log) out << e << "\n";
+  if (result.fell) out << "fell: " << result.fall_reason << "\n";
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
+
 }  // namespace sim

@@ -30,8 +30,12 @@ class RunLog {
 };
 
 struct RunSettings;
+struct RunResult;
 // run.json beside a log: the robot's geometry and the run's scenario (gait,
 // timing, command, pushes, treadmills, slippery patch), for tools/replay.
 void write_run_description(const std::string& path, const legged::RobotModel& robot, const RunSettings& run);
+// events.txt beside a log: the run's events, a line each, and its fall's
+// reason last if it fell. Throws std::runtime_error if it cannot write.
+void write_events(const std::string& path, const RunResult& result);
 
 }  // namespace sim

@@ -16,7 +16,6 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
   Vec3 p(state.position.x(), state.position.y(), settings.ground_height + robot.nominal_height);
   const Vec3 v_cmd0 = Eigen::AngleAxisd(yaw0, Vec3::UnitZ()).toRotationMatrix() * Vec3(cmd.vx, cmd.vy, 0.0);
   const Eigen::Vector2d error0 = state.velocity.head<2>() - v_cmd0.head<2>();
-  const Eigen::Vector2d correction = settings.raibert_gain * error0;
   const bool derive = !(settings.stance_duration > 0 && settings.max_foot_offset > 0 && settings.recovery_time != 0 &&
                         settings.recovery_deadband > 0);
   const GaitTiming timing = derive ? robot.gait_timing() : GaitTiming{};
@@ -25,10 +24,11 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
   const double tau = settings.recovery_time != 0 ? settings.recovery_time : timing.recovery_time;
   const double deadband = settings.recovery_deadband > 0 ? settings.recovery_deadband : timing.surprise_velocity;
   // The part of the velocity error beyond the deadband (a push, not the
-  // stride's own swing): what the reference lets decay.
-  // At most the error whose Raibert offset the clip still lets through
-  // (2 m/s for the paper's robot): beyond it the footholds cannot follow,
-  // and an absurd measurement (1e200 m/s) gives a bounded reference.
+  // stride's own swing): what the reference lets decay. At most the error
+  // whose Raibert offset the clip still lets through (2 m/s for the paper's
+  // robot): beyond it the footholds cannot follow, and an absurd
+  // measurement (1e200 m/s) gives a bounded reference. Zero when the
+  // recovery is off (tau < 0): the paper's reference.
   const double e0 = error0.norm(), most = max_offset / (0.5 * stance);
   const Eigen::Vector2d surprise = tau > 0 && e0 > deadband && std::isfinite(e0)
                                        ? Eigen::Vector2d(error0 * (std::min(e0 - deadband, most) / e0))
@@ -41,18 +41,13 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
     s.velocity = rz * Vec3(cmd.vx, cmd.vy, 0.0);
     s.angular_velocity = Vec3(0, 0, cmd.yaw_rate);
     s.position = p;
-    Eigen::Vector2d offset;
-    if (tau > 0) {
-      // The velocity error beyond the deadband decays: the reference's
-      // velocity, and Raibert's rule with it.
-      const Eigen::Vector2d error = surprise * std::exp(-k * dt / tau);
-      s.velocity.head<2>() += error;
-      offset = s.velocity.head<2>() * stance * 0.5 + settings.raibert_gain * (error + (error0 - surprise));
-    } else {
-      // Raibert: half the stance length ahead, plus a correction for the
-      // present velocity error (which only the first steps can act on).
-      offset = s.velocity.head<2>() * stance * 0.5 + correction;
-    }
+    // The surprise decays in the reference's velocity. Raibert: half the
+    // stance length ahead at that velocity, plus k times the velocity error
+    // (the decaying surprise, and the rest of the present error, which only
+    // the first steps can act on).
+    const Eigen::Vector2d error = tau > 0 ? Eigen::Vector2d(surprise * std::exp(-k * dt / tau)) : Eigen::Vector2d::Zero();
+    s.velocity.head<2>() += error;
+    Eigen::Vector2d offset = s.velocity.head<2>() * stance * 0.5 + settings.raibert_gain * (error + (error0 - surprise));
     if (offset.norm() > max_offset) offset *= max_offset / offset.norm();
     s.foot_offset = offset;
     for (int i = 0; i < robot.leg_count(); ++i) {
