@@ -93,6 +93,8 @@ double hold_gain = legged::ControllerSettings{}.hold_gain;  // --hold-gain
 double swing_reach = legged::ControllerSettings{}.max_swing_reach;  // --swing-reach
 double raibert_gain = legged::ReferenceSettings{}.raibert_gain;      // --raibert-gain
 double recovery_time = legged::ReferenceSettings{}.recovery_time;    // --recovery-time
+legged::ControllerSettings::SurpriseDetector surprise_detector = legged::ControllerSettings{}.surprise_detector;  // --surprise
+double surprise_threshold = legged::ControllerSettings{}.surprise_threshold;  // --surprise-threshold
 double contact_cost = legged::PlannerSettings{}.contact_cost;        // --contact-cost
 std::uint64_t plan_iterations = legged::PlannerSettings{}.budget.max_iterations;  // --plan-iterations
 std::string only_gait;  // --gait: run only this gait's cases (ids kept, so shards still merge)
@@ -262,6 +264,8 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
     cases[i].run.controller.max_swing_reach = swing_reach;
     cases[i].run.controller.reference.raibert_gain = raibert_gain;
     cases[i].run.controller.reference.recovery_time = recovery_time;
+    cases[i].run.controller.surprise_detector = surprise_detector;
+    cases[i].run.controller.surprise_threshold = surprise_threshold;
     cases[i].run.gait.planner.contact_cost = contact_cost;
     cases[i].run.gait.planner.budget.max_iterations = plan_iterations;
   }
@@ -474,6 +478,11 @@ int main(int argc, char** argv) {
       ("recovery-time", po::value<double>()->default_value(legged::ReferenceSettings{}.recovery_time),
        "s: after a velocity surprise the MPC reference's velocity error decays with this time constant (0: the "
        "robot's; < 0: at once)")
+      ("surprise", po::value<std::string>()->default_value("prediction"),
+       "what is a velocity surprise: prediction (what the MPC's last solution did not predict, summed and decaying) "
+       "or command (the error to the command beyond the robot's surprise velocity)")
+      ("surprise-threshold", po::value<double>()->default_value(legged::ControllerSettings{}.surprise_threshold),
+       "m/s: --surprise prediction counts the part of the sum beyond this (0: half the robot's surprise velocity)")
       ("reuse-max-error", po::value<double>()->default_value(legged::PlannerSettings{}.reuse_max_velocity_error),
        "m/s: the planner drops its reused tree when the CoM velocity leaves the last plan's prediction by more (0: "
        "the robot's; < 0: off)")
@@ -522,6 +531,10 @@ int main(int argc, char** argv) {
     recovery_time = vm["recovery-time"].as<double>();
     if (!(std::isfinite(recovery_time) && recovery_time <= 10))
       throw std::invalid_argument("--recovery-time: must be a finite number of seconds <= 10");
+    surprise_detector = legged::surprise_detector_of(vm["surprise"].as<std::string>());
+    surprise_threshold = vm["surprise-threshold"].as<double>();
+    if (!(surprise_threshold >= 0 && surprise_threshold <= 10))
+      throw std::invalid_argument("--surprise-threshold: must be a number of m/s in [0, 10]");
     contact_cost = vm["contact-cost"].as<double>();
     plan_iterations = vm["plan-iterations"].as<std::uint64_t>();
     if (plan_iterations < 1 || plan_iterations > 100000) throw std::invalid_argument("--plan-iterations: must be 1..100000");

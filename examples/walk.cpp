@@ -67,6 +67,8 @@ std::string option_of(const std::string& field) {
       {"ControllerSettings::max_swing_reach", "--swing-reach"},
       {"ReferenceSettings::raibert_gain", "--raibert-gain"},
       {"ReferenceSettings::recovery_time", "--recovery-time"},
+      {"ControllerSettings::surprise_detector", "--surprise"},
+      {"ControllerSettings::surprise_threshold", "--surprise-threshold"},
       {"TimingSettings::mpc_latency", "--mpc-latency"},
       {"TimingSettings::plan_latency", "--plan-latency"},
       {"RunSettings::duration", "--duration"},
@@ -149,6 +151,11 @@ int main(int argc, char** argv) {
       ("recovery-time", po::value<double>()->default_value(legged::ReferenceSettings{}.recovery_time),
        "s: after a velocity surprise the MPC reference's velocity error decays with this time constant, the footholds "
        "by Raibert's rule on it (0: the robot's, see robot_info; < 0: the reference moves with the command at once)")
+      ("surprise", po::value<std::string>()->default_value("prediction"),
+       "what is a velocity surprise the reference recovers from: prediction (what the MPC's last solution did not "
+       "predict, summed and decaying) or command (the error to the command beyond the robot's surprise velocity)")
+      ("surprise-threshold", po::value<double>()->default_value(legged::ControllerSettings{}.surprise_threshold),
+       "m/s: --surprise prediction counts the part of the sum beyond this (0: half the robot's surprise velocity)")
       ("touchdown-depth", po::value<double>()->default_value(legged::ControllerSettings{}.touchdown_depth),
        "m: a foot late to touch down reaches this far below its touchdown point until it touches (< 0: off, "
        "the stance force from the scheduled instant)")
@@ -222,6 +229,8 @@ int main(int argc, char** argv) {
     c.hold_gain = vm["hold-gain"].as<double>();
     c.reference.raibert_gain = vm["raibert-gain"].as<double>();
     c.reference.recovery_time = vm["recovery-time"].as<double>();
+    c.surprise_detector = legged::surprise_detector_of(vm["surprise"].as<std::string>());
+    c.surprise_threshold = vm["surprise-threshold"].as<double>();
     run.command = {vm["vx"].as<double>(), vm["vy"].as<double>(), vm["yaw-rate"].as<double>()};
     run.duration = vm["duration"].as<double>();
     if (vm.count("push"))

@@ -33,6 +33,10 @@ std::vector<std::string> run_log_columns(int legs) {
   // on from the previous plan's subtree (empty on other ticks).
   c.emplace_back("plan_iterations");
   c.emplace_back("plan_reused");
+  // The velocity surprise the MPC's reference decays (world, m/s; the
+  // latest solution's, ControllerSettings::surprise_detector).
+  c.emplace_back("surprise_x");
+  c.emplace_back("surprise_y");
   return c;
 }
 
@@ -77,7 +81,7 @@ void RunLog::write(const legged::Measurement& m, const legged::ControllerStatus&
   }
   if (st.planned) out_ << ',' << st.plan_stats.iterations << ',' << (st.plan_stats.reused_tree ? 1 : 0);
   else out_ << ",,";
-  out_ << '\n';
+  out_ << ',' << st.surprise.x() << ',' << st.surprise.y() << '\n';
 }
 
 void write_run_description(const std::string& path, const legged::RobotModel& robot, const RunSettings& run) {

@@ -108,4 +108,49 @@ TEST(Reference, AnErrorWithinTheDeadbandIsCorrectedAtOnce) {
   }
 }
 
+// A surprise the controller's detector measured replaces the deadband
+// rule: that part of the error decays, the rest is corrected at once, and
+// the reference says which part it let decay. A measured zero is walking's
+// own swing, however large its error to the command.
+TEST(Reference, AMeasuredSurpriseReplacesTheDeadbandRule) {
+  const auto robot = load("quadruped.ini");
+  const GaitTiming g = robot.gait_timing();
+  const VelocityCommand cmd{0.5, 0, 0};
+  const auto x = standing(robot, Vec3(0.5, 0.6, 0));  // 0.6 m/s beside the command: past the deadband
+  ReferenceSettings measured;
+  measured.surprise = Eigen::Vector2d(0.0, 0.35);
+  const auto a = make_reference(robot, x, cmd, dt, steps, measured);
+  EXPECT_NEAR((a.surprise - Eigen::Vector2d(0.0, 0.35)).norm(), 0.0, 1e-12);
+  for (int k = 0; k <= steps; ++k) {
+    const auto& r = a.steps[static_cast<std::size_t>(k)];
+    EXPECT_NEAR(r.velocity.y(), 0.35 * std::exp(-k * dt / g.recovery_time), 1e-12) << k;
+  }
+  // The deadband rule on the same state lets 0.6 - 0.2 decay.
+  const auto rule = make_reference(robot, x, cmd, dt, steps);
+  EXPECT_NEAR(rule.surprise.y(), 0.6 - g.surprise_velocity, 1e-12);
+  // None measured: the paper's reference, as with the recovery off.
+  ReferenceSettings none, off;
+  none.surprise = Eigen::Vector2d::Zero();
+  off.recovery_time = -1;
+  const auto b = make_reference(robot, x, cmd, dt, steps, none);
+  const auto c = make_reference(robot, x, cmd, dt, steps, off);
+  EXPECT_EQ(b.surprise.norm(), 0.0);
+  for (int k = 0; k <= steps; ++k) {
+    const auto kk = static_cast<std::size_t>(k);
+    EXPECT_NEAR((b.steps[kk].position - c.steps[kk].position).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((b.steps[kk].velocity - c.steps[kk].velocity).norm(), 0.0, 1e-12);
+    EXPECT_NEAR((b.steps[kk].feet - c.steps[kk].feet).norm(), 0.0, 1e-12);
+  }
+  // Off, a measured surprise is ignored; an absurd one is capped where the
+  // foothold clip stops following.
+  ReferenceSettings off_measured = off;
+  off_measured.surprise = Eigen::Vector2d(0.0, 0.35);
+  EXPECT_EQ(make_reference(robot, x, cmd, dt, steps, off_measured).surprise.norm(), 0.0);
+  ReferenceSettings absurd;
+  absurd.surprise = Eigen::Vector2d(0.0, 1e200);
+  const auto d = make_reference(robot, x, cmd, dt, steps, absurd);
+  EXPECT_NEAR(d.surprise.y(), g.max_foot_offset / (0.5 * g.stance_duration), 1e-9);
+  for (const auto& r : d.steps) EXPECT_TRUE(r.feet.allFinite());
+}
+
 }  // namespace

@@ -3,6 +3,11 @@
 // settings and failures. Short runs: the suite must stay fast.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
 #include "mcts/rng.hpp"
 #include "sim/run.hpp"
 
@@ -95,6 +100,73 @@ TEST(ClosedLoop, TripodWalksOnMctsGaits) {
   ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_GT(r.distance, 0.4);
   for (int i = 0; i < 3; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 1) << "leg " << i;
+}
+
+// A run's log as columns by name (every cell a number; empty ones NaN).
+std::map<std::string, std::vector<double>> read_log(const std::string& path) {
+  std::ifstream in(path);
+  std::string line, cell;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  for (std::stringstream h(line); std::getline(h, cell, ',');) names.push_back(cell);
+  std::map<std::string, std::vector<double>> log;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    for (const auto& name : names) {
+      std::getline(row, cell, ',');
+      log[name].push_back(cell.empty() || cell[0] == '"' ? std::nan("") : std::stod(cell));
+    }
+  }
+  return log;
+}
+
+// The controller's surprise detector (ControllerSettings::surprise_detector):
+// what the MPC's solutions did not predict. A push is a surprise of about
+// its impulse over the mass, in its direction; walking's own velocity swing
+// is not, even on the tripod, whose swing passes the command rule's
+// deadband (the rule the detector replaces, which flags it).
+TEST(ClosedLoop, TheSurpriseDetectorTellsAPushFromTheStride) {
+  const std::string dir = ::testing::TempDir();
+  {
+    const auto robot = load("quadruped.ini");
+    sim::RunSettings run = walk_run("trot", 0.5, 2.2);
+    run.sim.pushes.push_back({1.5, 0.2, Vec3(0, 80, 0)});  // 16 N s: 0.84 m/s on 19 kg
+    run.log_path = dir + "surprise_push.csv";
+    const auto r = sim::run(robot, run);
+    ASSERT_FALSE(r.fell) << r.fall_reason;
+    auto log = read_log(run.log_path);
+    const auto& t = log["t"];
+    ASSERT_FALSE(t.empty());
+    double before = 0, after_y = 0, after_x = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const double sx = log["surprise_x"][i], sy = log["surprise_y"][i];
+      if (t[i] > 0.5 && t[i] < 1.5) before = std::max(before, std::hypot(sx, sy));
+      if (std::abs(t[i] - 1.74) < 5e-4) {
+        after_x = sx;
+        after_y = sy;
+      }
+    }
+    EXPECT_EQ(before, 0.0) << "trotting, before the push";
+    const double impulse = 16.0 / robot.mass;
+    EXPECT_GT(after_y, 0.4 * impulse);
+    EXPECT_LT(after_y, impulse);
+    EXPECT_LT(std::abs(after_x), 0.15);
+  }
+  const auto robot = load("tripod.ini");
+  double flagged[2] = {0, 0};
+  for (int rule = 0; rule < 2; ++rule) {
+    sim::RunSettings run = mcts_run(0.5, 3.0);
+    run.controller.surprise_detector = rule ? legged::ControllerSettings::SurpriseDetector::command
+                                            : legged::ControllerSettings::SurpriseDetector::prediction;
+    run.log_path = dir + "surprise_tripod.csv";
+    const auto r = sim::run(robot, run);
+    ASSERT_FALSE(r.fell) << r.fall_reason;
+    auto log = read_log(run.log_path);
+    for (std::size_t i = 0; i < log["t"].size(); ++i)
+      if (log["t"][i] > 1.0) flagged[rule] = std::max(flagged[rule], std::hypot(log["surprise_x"][i], log["surprise_y"][i]));
+  }
+  EXPECT_EQ(flagged[0], 0.0) << "the detector: walking is no surprise";
+  EXPECT_GT(flagged[1], 0.0) << "the command rule flags the tripod's swing";
 }
 
 TEST(ClosedLoop, TrotRecoversFromASidewaysPush) {

@@ -116,6 +116,24 @@ struct ControllerSettings {
   // standing with a foot on ice under a 40 N push, 0.019 m and 0.005 m.
   double hold_gain = 2.0;       // 1/s
   double hold_max_speed = 0.3;  // m/s
+  // How a velocity surprise (the part of the velocity error the reference
+  // lets decay, ReferenceSettings::recovery_time) is told from walking's
+  // own velocity swing.
+  //   prediction: what the MPC's solutions did not predict. Each solve
+  //     compares the state at its start with the last solution's prediction
+  //     for that instant; the misses are summed, decay with the recovery
+  //     time, and the part beyond surprise_threshold is the surprise (the
+  //     MPC and the planner both get it). A stride's swing is predicted, a
+  //     push is not: walking at 0.5 m/s the sum stays below 0.05 m/s (p99)
+  //     on the paper's robot and on the tripod, a 150 N push of 0.2 s
+  //     makes it 1.3 m/s.
+  //   command: the velocity error to the command beyond
+  //     ReferenceSettings::recovery_deadband (the reference's own rule;
+  //     walking's swing passes it on robots with a large one).
+  // Measured in docs/design-notes.md ("A push is a surprise").
+  enum class SurpriseDetector { prediction, command };
+  SurpriseDetector surprise_detector = SurpriseDetector::prediction;
+  double surprise_threshold = 0;  // m/s (0: half the robot's surprise velocity, 0.1 m/s for the paper's robot)
 
   void validate() const;  // throws SettingsError naming the field
 };
@@ -124,6 +142,11 @@ struct ControllerSettings {
 // sampled on the MPC's grid, each answer one gait period beyond the MPC's
 // horizon (so that every swing's touchdown is in sight).
 std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const ControllerSettings& settings);
+
+// "prediction" or "command" (ControllerSettings::surprise_detector); throws
+// SettingsError naming the field for anything else.
+ControllerSettings::SurpriseDetector surprise_detector_of(const std::string& name);
+const char* to_string(ControllerSettings::SurpriseDetector detector) noexcept;
 
 // When a job's result was computed from and when it took effect
 // (controller time, s), and how long it computed (wall clock, s).
@@ -153,6 +176,10 @@ struct ControllerStatus {
   // starts skipped because the job was still busy with the last one.
   std::uint64_t late_mpc = 0, late_plans = 0, skipped_mpc = 0, skipped_plans = 0;
   std::string event;                // a fallback taken this tick, else empty
+  // The velocity surprise (world x, y, m/s) the last MPC solution's
+  // reference decays (ControllerSettings::surprise_detector: with the
+  // command rule, the part of the error beyond the deadband).
+  Eigen::Vector2d surprise = Eigen::Vector2d::Zero();
 };
 
 class Controller {

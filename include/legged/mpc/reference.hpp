@@ -2,6 +2,7 @@
 // command, and Raibert-style foothold references that move with the body.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include "legged/model/robot_model.hpp"
@@ -42,6 +43,12 @@ struct ReferenceSettings {
   // velocity, 0.2 m/s). Measured in docs/results.md (pushes).
   double recovery_time = 0.0;
   double recovery_deadband = 0.0;  // m/s (0: the robot's)
+  // The surprise itself (world x, y, m/s), when a detector measured it:
+  // the controller's is what the last MPC solutions did not predict
+  // (ControllerSettings::surprise). Set, it replaces the deadband rule: this
+  // part of the error decays, the rest is corrected at once; still capped
+  // as the deadband rule's is. Ignored when the recovery is off.
+  std::optional<Eigen::Vector2d> surprise;
 };
 
 // steps[k] is the reference at t_k = k dt, k = 0..N (N + 1 entries).
@@ -49,6 +56,9 @@ struct Reference {
   double dt = 0.02;
   VelocityCommand command;
   std::vector<StepReference> steps;
+  // The velocity surprise (world x, y, m/s) at step 0 that decays in it
+  // (ReferenceSettings::recovery_time; zero with the recovery off).
+  Eigen::Vector2d surprise = Eigen::Vector2d::Zero();
 };
 
 // From the current state: start at its x, y and yaw, at the nominal height,

@@ -80,8 +80,24 @@ void ControllerSettings::validate() const {
           "must be a finite number of rad/s^2 > 0");
   require(std::isfinite(hold_gain) && hold_gain >= 0 && hold_gain <= 100, "ControllerSettings::hold_gain",
           "must be a number in [0, 100] 1/s (0: no station keeping)");
+  require(std::isfinite(surprise_threshold) && surprise_threshold >= 0 && surprise_threshold <= 10,
+          "ControllerSettings::surprise_threshold", "must be a number of m/s in [0, 10] (0: the robot's)");
+  require(surprise_detector == SurpriseDetector::prediction || surprise_detector == SurpriseDetector::command,
+          "ControllerSettings::surprise_detector", "must be prediction or command");
+  require(!reference.surprise, "ReferenceSettings::surprise",
+          "is what the controller's detector measures, not a setting: leave it unset (see surprise_detector)");
   require(std::isfinite(hold_max_speed) && hold_max_speed > 0 && hold_max_speed <= 10, "ControllerSettings::hold_max_speed",
           "must be a number of m/s in (0, 10]");
+}
+
+ControllerSettings::SurpriseDetector surprise_detector_of(const std::string& name) {
+  if (name == "prediction") return ControllerSettings::SurpriseDetector::prediction;
+  if (name == "command") return ControllerSettings::SurpriseDetector::command;
+  throw SettingsError("ControllerSettings::surprise_detector", "must be prediction or command, got '" + name + "'");
+}
+
+const char* to_string(ControllerSettings::SurpriseDetector detector) noexcept {
+  return detector == ControllerSettings::SurpriseDetector::command ? "command" : "prediction";
 }
 
 std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const ControllerSettings& settings) {
@@ -133,6 +149,10 @@ struct Controller::Impl {
   double good_effect = 0;
   bool have_good = false;
   int failures_in_a_row = 0;
+  // The MPC job's last surprise (ControllerSettings::surprise_detector) and
+  // the instant it is for: the plan job's reference decays it on.
+  Eigen::Vector2d surprise = Eigen::Vector2d::Zero();
+  double surprise_time = 0;
 
   // Timing on the controller's own clock (the measurement's time).
   bool started = false;
@@ -158,6 +178,7 @@ struct Controller::Impl {
     if (s.reference.max_foot_offset == 0) s.reference.max_foot_offset = t.max_foot_offset;
     if (s.reference.recovery_time == 0) s.reference.recovery_time = t.recovery_time;
     if (s.reference.recovery_deadband == 0) s.reference.recovery_deadband = t.surprise_velocity;
+    if (s.surprise_threshold == 0) s.surprise_threshold = 0.5 * t.surprise_velocity;
     if (s.max_swing_reach == 0) s.max_swing_reach = r.reach_limit();
     return s;
   }
@@ -408,6 +429,9 @@ struct Controller::Impl {
     plan_in.clock = clock;
     plan_in.command = held(command_ahead(plan_latency), m);
     plan_in.reference = settings.reference;
+    if (detects_surprise())
+      plan_in.reference.surprise =
+          surprise * std::exp(-std::max(plan_in.t_effect - surprise_time, 0.0) / settings.reference.recovery_time);
     fill_applied(plan_in.applied, plan_in.t_input, plan_in.t_effect);
     forecast_feet(m, plan_in.t_effect, plan_in.feet);
     plan_in.deadline = std::chrono::steady_clock::time_point::max();
@@ -485,9 +509,19 @@ struct Controller::Impl {
     return true;
   }
 
+  [[nodiscard]] bool detects_surprise() const {
+    return settings.surprise_detector == ControllerSettings::SurpriseDetector::prediction &&
+           settings.reference.recovery_time > 0;
+  }
+
   void take_mpc(const Measurement& m, double t) {
     std::swap(active, mpc_pending.out);
     mpc_pending.waiting = false;
+    if (active.error.empty()) {
+      surprise = active.reference.surprise;
+      surprise_time = active.t_effect;
+      status.surprise = surprise;
+    }
     const MpcSolution& sol = active.solution;
     const int n = robot.leg_count();
     status.solved = true;

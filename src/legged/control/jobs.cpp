@@ -44,13 +44,51 @@ MpcJob::MpcJob(const RobotModel& robot, const ControllerSettings& settings)
       mpc_settings_(settings.mpc),
       reference_(settings.reference),
       hook_(settings.timing.before_mpc),
-      mpc_(robot, settings.mpc) {}
+      mpc_(robot, settings.mpc) {
+  detect_ = reference_.recovery_time > 0 && settings.surprise_detector == ControllerSettings::SurpriseDetector::prediction;
+  threshold_ = settings.surprise_threshold;
+}
+
+// What the last solution predicted for this start and the state says
+// instead: the surprise since the last solve (its own start came from the
+// measurement then, so each part is counted once); the sum decays with the
+// recovery time, and the part beyond the threshold is the reference's.
+void MpcJob::update_surprise(const BodyState& x, double t) {
+  if (!detect_) return;
+  const double tau = reference_.recovery_time;
+  surprise_ *= std::exp(-std::max(t - surprise_time_, 0.0) / tau);
+  surprise_time_ = t;
+  if (have_last_ && !last_.states.empty()) {
+    const double k = (t - last_effect_) / mpc_settings_.dt;
+    const double end = static_cast<double>(last_.states.size() - 1);
+    if (k >= -eps && k <= end + eps) {
+      const auto i = static_cast<std::size_t>(std::clamp(std::floor(k), 0.0, std::max(end - 1, 0.0)));
+      const double a = std::clamp(k - static_cast<double>(i), 0.0, 1.0);
+      const std::size_t j = std::min(i + 1, last_.states.size() - 1);
+      const Eigen::Vector2d predicted =
+          (1 - a) * last_.states[i].velocity.head<2>() + a * last_.states[j].velocity.head<2>();
+      const Eigen::Vector2d innovation = x.velocity.head<2>() - predicted;
+      if (innovation.allFinite()) surprise_ += innovation;
+    }
+  }
+  // At most what the reference can use (its own cap) past the threshold: an
+  // absurd measurement is forgotten as fast as a real push.
+  double n = std::hypot(surprise_.x(), surprise_.y());
+  const double most = threshold_ + reference_.max_foot_offset / (0.5 * reference_.stance_duration);
+  if (n > most) {
+    surprise_ *= most / n;
+    n = most;
+  }
+  if (n > threshold_) reference_.surprise = Eigen::Vector2d(surprise_ * ((n - threshold_) / n));
+  else reference_.surprise = Eigen::Vector2d::Zero();
+}
 
 void MpcJob::operator()(const MpcInput& in, MpcOutput& out) {
   const auto start = std::chrono::steady_clock::now();
   out.t_input = in.t_input;
   out.t_effect = in.t_effect;
   out.modes = in.modes;
+  out.reference.surprise.setZero();
   out.error.clear();
   try {
     if (hook_) hook_();
@@ -59,6 +97,16 @@ void MpcJob::operator()(const MpcInput& in, MpcOutput& out) {
       predict(dynamics_, in.applied, in.t_input, in.t_effect, x, nullptr);
       in.feet.apply(x, robot_.leg_count());
     }
+    update_surprise(x, in.t_effect);
+    // No foot steps within the horizon (standing, a safe stance): the body
+    // cannot go where the surprise sends it and keep its feet, so this
+    // reference stops it (the sum is kept, decaying, for the plans).
+    // Measured: a standing robot pushed 0.63 m/s sideways drifted 0.33 m
+    // with the surprise in its reference, 0.02 m without.
+    const int legs = robot_.leg_count();
+    if (detect_ && std::none_of(in.modes.begin(), in.modes.end(),
+                                [legs](const ContactMode& m) { return m.stance_count() < legs; }))
+      reference_.surprise = Eigen::Vector2d::Zero();
     make_reference(robot_, x, in.command, mpc_settings_.dt, mpc_settings_.steps, reference_, out.reference);
     // The last usable solution, moved on to this one's start, seeds a
     // solver that takes a start (the QP ignores it).

@@ -69,6 +69,11 @@ class MpcJob {
   void operator()(const MpcInput& in, MpcOutput& out);
 
  private:
+  void update_surprise(const BodyState& x, double t);
+
+ public:
+
+ private:
   RobotModel robot_;
   SrbDynamics dynamics_;
   MpcSettings mpc_settings_;
@@ -78,6 +83,12 @@ class MpcJob {
   MpcSolution last_;  // the last usable solution: the next solve's warm start
   double last_effect_ = 0;
   bool have_last_ = false;
+  // The velocity surprise (world x, y) at surprise_time_: the sum of what
+  // each solution's prediction missed at the next one's start, decaying.
+  Eigen::Vector2d surprise_ = Eigen::Vector2d::Zero();
+  double surprise_time_ = 0;
+  bool detect_ = false;
+  double threshold_ = 0;
 };
 
 struct PlanInput {

@@ -30,9 +30,14 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
   // measurement (1e200 m/s) gives a bounded reference. Zero when the
   // recovery is off (tau < 0): the paper's reference.
   const double e0 = error0.norm(), most = max_offset / (0.5 * stance);
-  const Eigen::Vector2d surprise = tau > 0 && e0 > deadband && std::isfinite(e0)
-                                       ? Eigen::Vector2d(error0 * (std::min(e0 - deadband, most) / e0))
-                                       : Eigen::Vector2d::Zero();
+  Eigen::Vector2d surprise = Eigen::Vector2d::Zero();
+  if (tau > 0 && settings.surprise) {
+    const double n = std::hypot(settings.surprise->x(), settings.surprise->y());
+    if (std::isfinite(n) && n > 0) surprise = *settings.surprise * (std::min(n, most) / n);
+  } else if (tau > 0 && e0 > deadband && std::isfinite(e0)) {
+    surprise = error0 * (std::min(e0 - deadband, most) / e0);
+  }
+  out.surprise = surprise;
   for (int k = 0; k <= steps; ++k) {
     const double yaw = yaw0 + cmd.yaw_rate * dt * k;
     const Mat3 rz = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
