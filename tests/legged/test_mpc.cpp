@@ -16,7 +16,7 @@ RobotModel load(const char* name) { return RobotModel::from_file(std::string(MCT
 std::vector<ContactMode> modes_of(const ContactSchedule& s) { return s.modes; }
 
 void expect_constraints(const RobotModel& robot, const MpcSolution& sol, double tol = 1e-6) {
-  const double mu = robot.friction;
+  const double mu = robot.friction * MpcProblemSettings{}.friction_fraction;
   for (std::size_t k = 0; k < sol.inputs.size(); ++k) {
     const auto& mode = sol.modes[k];
     for (int i = 0; i < robot.leg_count(); ++i) {
@@ -26,6 +26,7 @@ void expect_constraints(const RobotModel& robot, const MpcSolution& sol, double 
         EXPECT_LE(f.z(), robot.max_normal_force + tol);
         EXPECT_LE(std::abs(f.x()), mu * f.z() + tol) << "pyramid, step " << k << " leg " << i;
         EXPECT_LE(std::abs(f.y()), mu * f.z() + tol) << "pyramid, step " << k << " leg " << i;
+        EXPECT_LE(f.head<2>().norm(), robot.friction * f.z() + tol) << "Coulomb cone, step " << k << " leg " << i;
         // A stance foot does not move.
         EXPECT_EQ(sol.inputs[k].foot_velocities.col(i).norm(), 0.0);
         EXPECT_LT((sol.states[k + 1].feet.col(i) - sol.states[k].feet.col(i)).norm(), 1e-12);
@@ -172,6 +173,46 @@ TEST(Mpc, BadInputIsAStatusNotACrash) {
 // The exact QP and Ceres solve the same problem: on random feasible
 // sequences from disturbed states the QP's plan obeys every constraint to
 // 1e-6 N and costs no more than Ceres' (which stops at a tolerance).
+// Stopping a body that slides diagonally asks for the most friction in x
+// and in y at once: the paper's pyramid (friction_fraction 1) gives forces
+// at its corners, sqrt(2) past the Coulomb cone, which slip; the default
+// pyramid is inside the cone. Both backends.
+TEST(Mpc, TheFrictionPyramidIsInsideTheCone) {
+  const auto robot = load("quadruped.ini");
+  BodyState x0 = standing_state(robot);
+  x0.velocity = Vec3(1.5, 1.5, 0.0);
+  const auto ref = make_reference(robot, x0, {}, 0.02, 20);
+  const std::vector<ContactMode> stand(20, ContactMode::all_stance(4));
+  for (int backend = 0; backend < 2; ++backend) {
+    double worst[2] = {0, 0};  // max |f_t| / (mu f_z): the default, then the paper's
+    for (int paper = 0; paper < 2; ++paper) {
+      MpcSettings s = MpcSettings::control();
+      if (paper) s.problem.friction_fraction = 1.0;
+      if (backend) s.solver = CeresSettings{.max_iterations = 200};
+      Mpc mpc(robot, s);
+      const auto sol = mpc.solve(x0, stand, ref);
+      ASSERT_TRUE(sol.usable()) << to_string(sol.status) << " " << sol.message;
+      for (const auto& u : sol.inputs)
+        for (int i = 0; i < 4; ++i) {
+          const Vec3 f = u.forces.col(i);
+          if (f.z() > 1.0) worst[paper] = std::max(worst[paper], f.head<2>().norm() / (robot.friction * f.z()));
+        }
+    }
+    EXPECT_LE(worst[0], 1.0 + 1e-4) << "backend " << backend;
+    EXPECT_GT(worst[1], 1.2) << "backend " << backend << ": the paper's pyramid's corners";
+  }
+  MpcSettings bad = MpcSettings::control();
+  for (double f : {0.0, 1.5, std::nan("")}) {
+    bad.problem.friction_fraction = f;
+    try {
+      Mpc mpc(robot, bad);
+      ADD_FAILURE() << "friction_fraction " << f << " accepted";
+    } catch (const SettingsError& e) {
+      EXPECT_NE(std::string(e.what()).find("MpcProblemSettings::friction_fraction"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Mpc, ActiveSetOptimumIsFeasibleAndNoWorseThanCeres) {
   const auto robot = load("quadruped.ini");
   MpcSettings qp_settings = MpcSettings::rollout(), ceres_settings = MpcSettings::rollout();

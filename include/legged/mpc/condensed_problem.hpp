@@ -55,6 +55,14 @@ struct MpcProblemSettings {
   MpcWeights weights;
   double max_foot_speed = 5;  // m/s, bound on a swing foot's horizontal speed
   Linearization linearization = Linearization::per_mode;
+  // The friction pyramid is |f_x|, |f_y| <= friction_fraction x mu x f_z
+  // (mu: RobotModel::friction). 1/sqrt(2), the default, inscribes it in the
+  // Coulomb cone |f_t| <= mu f_z, so that no force it allows slips, whatever
+  // its direction; 1 is the paper's pyramid, whose corners pass the cone by
+  // sqrt(2). Measured (docs/design-notes.md, "The friction pyramid"): on the
+  // hardest omnidirectional command a stance foot slid at the pyramid's
+  // corner and the robot fell.
+  double friction_fraction = 0.70710678118654752;
 
   void validate() const;  // throws SettingsError
 };
@@ -91,6 +99,8 @@ class CondensedProblem {
   [[nodiscard]] double dt() const noexcept;
   [[nodiscard]] const RobotModel& robot() const noexcept;
   [[nodiscard]] const MpcProblemSettings& settings() const noexcept;
+  // The pyramid's coefficient: friction_fraction x the robot's mu.
+  [[nodiscard]] double friction() const noexcept;
   [[nodiscard]] ActiveInputs active_inputs() const noexcept;
   [[nodiscard]] const std::vector<ContactMode>& modes() const noexcept;  // of the last build
 

@@ -114,7 +114,7 @@ class CeresBackend final : public MpcBackend {
         N_(problem.steps()),
         L_(problem.robot().leg_count()),
         rows_(problem.max_variables()),
-        map_{settings.friction == FrictionParameterization::smooth, problem.robot().friction,
+        map_{settings.friction == FrictionParameterization::smooth, problem.friction(),
              problem.robot().max_normal_force, problem.settings().max_foot_speed} {
     settings_.validate();
     if (problem.active_inputs() != ActiveInputs::by_contact)

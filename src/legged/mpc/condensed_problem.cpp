@@ -33,6 +33,8 @@ void MpcProblemSettings::validate() const {
           "MpcProblemSettings::weights.foot_velocity", "must be finite and > 0");
   require(std::isfinite(max_foot_speed) && max_foot_speed > 0, "MpcProblemSettings::max_foot_speed",
           "must be a finite number of m/s > 0");
+  require(std::isfinite(friction_fraction) && friction_fraction > 0 && friction_fraction <= 1,
+          "MpcProblemSettings::friction_fraction", "must be a number in (0, 1] (1/sqrt(2): the pyramid inside the cone)");
 }
 
 struct CondensedProblem::Impl {
@@ -286,7 +288,7 @@ struct CondensedProblem::Impl {
 
   void build_constraints() {
     constraints.clear();
-    const double mu = robot.friction, f_max = robot.max_normal_force, v_max = settings.max_foot_speed;
+    const double mu = robot.friction * settings.friction_fraction, f_max = robot.max_normal_force, v_max = settings.max_foot_speed;
     for (const InputBlock& b : blocks) {
       if (b.force >= 0) {
         const int o = b.force;
@@ -364,6 +366,7 @@ int CondensedProblem::steps() const noexcept { return impl_->N; }
 double CondensedProblem::dt() const noexcept { return impl_->dt; }
 const RobotModel& CondensedProblem::robot() const noexcept { return impl_->robot; }
 const MpcProblemSettings& CondensedProblem::settings() const noexcept { return impl_->settings; }
+double CondensedProblem::friction() const noexcept { return impl_->robot.friction * impl_->settings.friction_fraction; }
 ActiveInputs CondensedProblem::active_inputs() const noexcept { return impl_->inputs; }
 const std::vector<ContactMode>& CondensedProblem::modes() const noexcept { return impl_->modes; }
 int CondensedProblem::variables() const noexcept { return impl_->active; }
