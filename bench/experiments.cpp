@@ -85,6 +85,9 @@ void cost_vs_speed(bool quick, std::vector<Case>& out) {
 // degrees, random side), at 0.5 m/s (50-200 N) and 1.5 m/s (10-50 N); a
 // failure is a fall.
 int push_trials = 250;  // --trials
+// --levels V:F,F,...: push forces (N) at speed V (m/s) instead of the
+// defaults; the speeds given are the only ones run.
+std::map<double, std::vector<double>> push_levels;
 legged::Timing timing = legged::Timing::lockstep;  // --timing
 double mpc_latency_ms = -1, plan_latency_ms = -1;  // --mpc-latency, --plan-latency (< 0: one period)
 int omni_seeds = 5;  // --seeds (omnidirectional)
@@ -95,6 +98,7 @@ double raibert_gain = legged::ReferenceSettings{}.raibert_gain;      // --raiber
 double recovery_time = legged::ReferenceSettings{}.recovery_time;    // --recovery-time
 legged::ControllerSettings::SurpriseDetector surprise_detector = legged::ControllerSettings{}.surprise_detector;  // --surprise
 double surprise_threshold = legged::ControllerSettings{}.surprise_threshold;  // --surprise-threshold
+double friction_fraction = legged::MpcProblemSettings{}.friction_fraction;    // --friction-fraction
 double contact_cost = legged::PlannerSettings{}.contact_cost;        // --contact-cost
 std::uint64_t plan_iterations = legged::PlannerSettings{}.budget.max_iterations;  // --plan-iterations
 std::string only_gait;  // --gait: run only this gait's cases (ids kept, so shards still merge)
@@ -102,12 +106,17 @@ std::vector<int> only_cases;  // --case: run only these case ids
 std::string log_dir;          // --log-dir: each case's log.csv, run.json and events.txt in DIR/case-ID/
 
 void push_robustness(bool quick, std::vector<Case>& out) {
-  const std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.5};
+  std::vector<double> speeds = quick ? std::vector<double>{0.5} : std::vector<double>{0.5, 1.5};
+  if (!push_levels.empty()) {
+    speeds.clear();
+    for (const auto& [v, levels] : push_levels) speeds.push_back(v);
+  }
   const std::vector<std::string> gaits = quick ? std::vector<std::string>{"mcts"} : all_gaits;
   // Force levels per speed: at 1.5 m/s every gait fell 10 of 10 already at
   // 50 N (the first push, 10 N s sideways, topples a fast trot), so the
   // levels there are lower, for fractions between 0 and 1.
   auto forces = [&](double v) {
+    if (!push_levels.empty()) return push_levels.at(v);
     if (quick) return std::vector<double>{100};
     return v < 1.0 ? std::vector<double>{50, 100, 150, 200} : std::vector<double>{10, 20, 35, 50};
   };
@@ -266,6 +275,8 @@ std::vector<Case> cases_of(const std::string& experiment, bool quick) {
     cases[i].run.controller.reference.recovery_time = recovery_time;
     cases[i].run.controller.surprise_detector = surprise_detector;
     cases[i].run.controller.surprise_threshold = surprise_threshold;
+    cases[i].run.controller.mpc.problem.friction_fraction = friction_fraction;
+    cases[i].run.gait.planner.mpc.friction_fraction = friction_fraction;
     cases[i].run.gait.planner.contact_cost = contact_cost;
     cases[i].run.gait.planner.budget.max_iterations = plan_iterations;
   }
@@ -460,6 +471,9 @@ int main(int argc, char** argv) {
       ("args", po::value<std::vector<std::string>>()->multitoken(), "the experiment (run) or the CSVs (merge)")
       ("quick", po::bool_switch(), "a small sample (CI's smoke test, a minute on 2 cores)")
       ("trials", po::value<int>()->default_value(250), "push-robustness: runs per gait, speed and force level")
+      ("levels", po::value<std::vector<std::string>>()->multitoken(),
+       "push-robustness: V:F,F,... push forces (N) at speed V (m/s), repeatable; only the speeds given run "
+       "(default: 0.5:50,100,150,200 and 1.5:10,20,35,50)")
       ("seeds", po::value<int>()->default_value(5), "omnidirectional: MCTS seeds per command")
       ("gait", po::value<std::string>()->default_value(""), "run only the cases of this gait (mcts, trot, ...; ids are kept)")
       ("case", po::value<std::vector<int>>()->multitoken(), "run only these case ids (the CSV's id column)")
@@ -483,6 +497,8 @@ int main(int argc, char** argv) {
        "or command (the error to the command beyond the robot's surprise velocity)")
       ("surprise-threshold", po::value<double>()->default_value(legged::ControllerSettings{}.surprise_threshold),
        "m/s: --surprise prediction counts the part of the sum beyond this (0: half the robot's surprise velocity)")
+      ("friction-fraction", po::value<double>()->default_value(legged::MpcProblemSettings{}.friction_fraction),
+       "the MPCs' friction pyramid |f_x|, |f_y| <= this x mu x f_z (0.707: inside the Coulomb cone; 1: the paper's)")
       ("reuse-max-error", po::value<double>()->default_value(legged::PlannerSettings{}.reuse_max_velocity_error),
        "m/s: the planner drops its reused tree when the CoM velocity leaves the last plan's prediction by more (0: "
        "the robot's; < 0: off)")
@@ -515,6 +531,36 @@ int main(int argc, char** argv) {
     const auto cmd = vm["command"].as<std::string>();
     const auto args = vm.count("args") ? vm["args"].as<std::vector<std::string>>() : std::vector<std::string>{};
     push_trials = vm["trials"].as<int>();
+    if (vm.count("levels"))
+      for (const std::string& spec : vm["levels"].as<std::vector<std::string>>()) {
+        const auto colon = spec.find(':');
+        const auto bad = [&](const std::string& why) {
+          return std::invalid_argument("--levels: '" + spec + "': " + why + " (want V:F,F,..., e.g. 0.5:250,300)");
+        };
+        if (colon == std::string::npos) throw bad("no ':'");
+        std::size_t used = 0;
+        double v = 0;
+        try {
+          v = std::stod(spec.substr(0, colon), &used);
+        } catch (const std::exception&) {
+          throw bad("the speed is not a number");
+        }
+        if (used != colon || !(v >= 0 && v <= 5)) throw bad("the speed must be a number of m/s in [0, 5]");
+        std::vector<double> levels;
+        std::stringstream in(spec.substr(colon + 1));
+        for (std::string f; std::getline(in, f, ',');) {
+          double x = 0;
+          try {
+            x = std::stod(f, &used);
+          } catch (const std::exception&) {
+            throw bad("'" + f + "' is not a number");
+          }
+          if (used != f.size() || !(x >= 0 && x <= 2000)) throw bad("a force must be a number of N in [0, 2000]");
+          levels.push_back(x);
+        }
+        if (levels.empty()) throw bad("no force");
+        push_levels[v] = levels;
+      }
     const std::string t = vm["timing"].as<std::string>();
     if (t == "lockstep") timing = legged::Timing::lockstep;
     else if (t == "instant") timing = legged::Timing::instant;
@@ -533,6 +579,9 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--recovery-time: must be a finite number of seconds <= 10");
     surprise_detector = legged::surprise_detector_of(vm["surprise"].as<std::string>());
     surprise_threshold = vm["surprise-threshold"].as<double>();
+    friction_fraction = vm["friction-fraction"].as<double>();
+    if (!(friction_fraction > 0 && friction_fraction <= 1))
+      throw std::invalid_argument("--friction-fraction: must be a number in (0, 1]");
     if (!(surprise_threshold >= 0 && surprise_threshold <= 10))
       throw std::invalid_argument("--surprise-threshold: must be a number of m/s in [0, 10]");
     contact_cost = vm["contact-cost"].as<double>();

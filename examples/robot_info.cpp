@@ -61,5 +61,10 @@ int main(int argc, char** argv) {
   const legged::PlannerSettings p = legged::PlannerSettings{}.for_robot(m);
   std::cout << "planner: reach rule " << m.reach_limit() << " m, tree dropped on a velocity surprise over "
             << p.reuse_max_velocity_error << " m/s\n";
+  std::cout << "controller: surprise threshold " << t.surprise_threshold()
+            << " m/s (what the MPC did not predict beyond it is a surprise; ControllerSettings::surprise_threshold), "
+               "friction pyramid "
+            << legged::MpcProblemSettings{}.friction_fraction * m.friction << " x f_z (mu " << m.friction
+            << " inside the cone)\n";
   return 0;
 }

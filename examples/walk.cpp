@@ -68,6 +68,7 @@ std::string option_of(const std::string& field) {
       {"ReferenceSettings::raibert_gain", "--raibert-gain"},
       {"ReferenceSettings::recovery_time", "--recovery-time"},
       {"ControllerSettings::surprise_detector", "--surprise"},
+      {"MpcProblemSettings::friction_fraction", "--friction-fraction"},
       {"ControllerSettings::surprise_threshold", "--surprise-threshold"},
       {"TimingSettings::mpc_latency", "--mpc-latency"},
       {"TimingSettings::plan_latency", "--plan-latency"},
@@ -135,6 +136,8 @@ int main(int argc, char** argv) {
        "lockstep: a result takes effect after its latency or its measured computation, whichever is longer")
       ("mpc-solver", po::value<std::string>()->default_value("active_set"),
        "the control MPC's solver: active_set (the exact QP) or ceres")
+      ("friction-fraction", po::value<double>()->default_value(legged::MpcProblemSettings{}.friction_fraction),
+       "the MPCs' friction pyramid |f_x|, |f_y| <= this x mu x f_z (0.707: inside the Coulomb cone; 1: the paper's)")
       ("plan-mpc-solver", po::value<std::string>()->default_value("active_set"),
        "the planner's rollout MPC solver: active_set or ceres (~20x slower a solve)")
       ("plan-deadline", po::value<double>()->default_value(0.0),
@@ -205,6 +208,7 @@ int main(int argc, char** argv) {
     if (vm["paper"].as<bool>()) p.use_paper_search();
     c.mpc.solver = solver_named("--mpc-solver", vm["mpc-solver"].as<std::string>());
     p.mpc_solver = solver_named("--plan-mpc-solver", vm["plan-mpc-solver"].as<std::string>());
+    c.mpc.problem.friction_fraction = p.mpc.friction_fraction = vm["friction-fraction"].as<double>();
     const std::string timing = vm["timing"].as<std::string>();
     if (timing == "lockstep") c.timing.mode = legged::Timing::lockstep;
     else if (timing == "instant") c.timing.mode = legged::Timing::instant;

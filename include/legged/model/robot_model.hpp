@@ -58,6 +58,11 @@ struct GaitTiming {
   // (the reference's recovery deadband, the planner's tree-drop bound);
   // derived: 0.2 m/s x sqrt(g l / (9.81 m/s^2 x 0.3 m)).
   double surprise_velocity = 0;
+  // The controller's surprise detector's threshold on what the MPC did not
+  // predict (ControllerSettings::surprise_threshold): half the surprise
+  // velocity (measured: walking leaves less than 0.05 m/s unpredicted on
+  // the paper's robot, docs/design-notes.md). Always derived.
+  [[nodiscard]] double surprise_threshold() const noexcept { return 0.5 * surprise_velocity; }
 
   // The paper's robot's length and the values it runs on.
   static constexpr double reference_length = 0.3, reference_gravity = 9.81;

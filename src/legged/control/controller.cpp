@@ -178,7 +178,7 @@ struct Controller::Impl {
     if (s.reference.max_foot_offset == 0) s.reference.max_foot_offset = t.max_foot_offset;
     if (s.reference.recovery_time == 0) s.reference.recovery_time = t.recovery_time;
     if (s.reference.recovery_deadband == 0) s.reference.recovery_deadband = t.surprise_velocity;
-    if (s.surprise_threshold == 0) s.surprise_threshold = 0.5 * t.surprise_velocity;
+    if (s.surprise_threshold == 0) s.surprise_threshold = t.surprise_threshold();
     if (s.max_swing_reach == 0) s.max_swing_reach = r.reach_limit();
     return s;
   }
