@@ -130,7 +130,8 @@ struct ControllerSettings {
   //   command: the velocity error to the command beyond
   //     ReferenceSettings::recovery_deadband (the reference's own rule;
   //     walking's swing passes it on robots with a large one).
-  // Measured in docs/design-notes.md ("A push is a surprise").
+  // Measured in docs/design-notes.md ("A surprise is what the MPC did not
+  // predict").
   enum class SurpriseDetector { prediction, command };
   SurpriseDetector surprise_detector = SurpriseDetector::prediction;
   double surprise_threshold = 0;  // m/s (0: half the robot's surprise velocity, 0.1 m/s for the paper's robot)
@@ -146,7 +147,6 @@ std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const Contr
 // "prediction" or "command" (ControllerSettings::surprise_detector); throws
 // SettingsError naming the field for anything else.
 ControllerSettings::SurpriseDetector surprise_detector_of(const std::string& name);
-const char* to_string(ControllerSettings::SurpriseDetector detector) noexcept;
 
 // When a job's result was computed from and when it took effect
 // (controller time, s), and how long it computed (wall clock, s).

@@ -73,6 +73,13 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
 Reference make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,
                          int steps, const ReferenceSettings& settings = {});
 
+// The largest velocity error (m/s) whose Raibert offset v T_stance / 2 the
+// foothold clip still lets through: the cap on a surprise the reference
+// lets decay (2 m/s for the paper's robot).
+inline double largest_followed_error(double max_foot_offset, double stance_duration) {
+  return max_foot_offset / (0.5 * stance_duration);
+}
+
 // Heading (yaw) of a rotation, about world z.
 double yaw_of(const Mat3& rotation);
 

@@ -96,10 +96,6 @@ ControllerSettings::SurpriseDetector surprise_detector_of(const std::string& nam
   throw SettingsError("ControllerSettings::surprise_detector", "must be prediction or command, got '" + name + "'");
 }
 
-const char* to_string(ControllerSettings::SurpriseDetector detector) noexcept {
-  return detector == ControllerSettings::SurpriseDetector::command ? "command" : "prediction";
-}
-
 std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const ControllerSettings& settings) {
   return std::make_unique<FixedGaitSource>(
       gait, settings.mpc.dt,
@@ -429,7 +425,7 @@ struct Controller::Impl {
     plan_in.clock = clock;
     plan_in.command = held(command_ahead(plan_latency), m);
     plan_in.reference = settings.reference;
-    if (detects_surprise())
+    if (mpc_job.detects_surprise())
       plan_in.reference.surprise =
           surprise * std::exp(-std::max(plan_in.t_effect - surprise_time, 0.0) / settings.reference.recovery_time);
     fill_applied(plan_in.applied, plan_in.t_input, plan_in.t_effect);
@@ -507,11 +503,6 @@ struct Controller::Impl {
     if (t + eps < mpc_pending.take_at) return false;
     take_mpc(m, t);
     return true;
-  }
-
-  [[nodiscard]] bool detects_surprise() const {
-    return settings.surprise_detector == ControllerSettings::SurpriseDetector::prediction &&
-           settings.reference.recovery_time > 0;
   }
 
   void take_mpc(const Measurement& m, double t) {

@@ -74,7 +74,7 @@ void MpcJob::update_surprise(const BodyState& x, double t) {
   // At most what the reference can use (its own cap) past the threshold: an
   // absurd measurement is forgotten as fast as a real push.
   double n = std::hypot(surprise_.x(), surprise_.y());
-  const double most = threshold_ + reference_.max_foot_offset / (0.5 * reference_.stance_duration);
+  const double most = threshold_ + largest_followed_error(reference_.max_foot_offset, reference_.stance_duration);
   if (n > most) {
     surprise_ *= most / n;
     n = most;

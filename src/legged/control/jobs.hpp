@@ -67,13 +67,13 @@ class MpcJob {
  public:
   MpcJob(const RobotModel& robot, const ControllerSettings& settings);
   void operator()(const MpcInput& in, MpcOutput& out);
+  // True when it measures surprises (ControllerSettings::surprise_detector
+  // is prediction and the recovery is on). Fixed at construction.
+  [[nodiscard]] bool detects_surprise() const noexcept { return detect_; }
 
  private:
   void update_surprise(const BodyState& x, double t);
 
- public:
-
- private:
   RobotModel robot_;
   SrbDynamics dynamics_;
   MpcSettings mpc_settings_;

@@ -29,7 +29,7 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
   // robot): beyond it the footholds cannot follow, and an absurd
   // measurement (1e200 m/s) gives a bounded reference. Zero when the
   // recovery is off (tau < 0): the paper's reference.
-  const double e0 = error0.norm(), most = max_offset / (0.5 * stance);
+  const double e0 = error0.norm(), most = largest_followed_error(max_offset, stance);
   Eigen::Vector2d surprise = Eigen::Vector2d::Zero();
   if (tau > 0 && settings.surprise) {
     const double n = std::hypot(settings.surprise->x(), settings.surprise->y());
