@@ -46,6 +46,16 @@ int main(int argc, char** argv) {
             << "gravity: " << m.gravity << " m/s^2\n"
             << m.leg_count() << " legs (hips relative to the CoM, body frame, m):\n";
   for (const auto& leg : m.legs) std::cout << "  " << std::setw(8) << std::left << leg.name << clean(leg.hip.transpose()).format(row) << "\n";
+  // The joint map: each library joint's robot index, name, sign and offset.
+  std::cout << "joints (the robot's index, name, sign, zero offset in rad; q_robot = sign q + offset):\n";
+  for (int i = 0; i < m.leg_count(); ++i)
+    for (int j = 0; j < 3; ++j) {
+      const auto& mj = m.joint_map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+      std::cout << "  " << std::setw(8) << std::left << m.legs[static_cast<std::size_t>(i)].name << std::setw(6)
+                << (j == 0 ? "abad" : j == 1 ? "hip" : "knee") << std::right << std::setw(3) << mj.index << "  "
+                << std::left << std::setw(20) << m.legs[static_cast<std::size_t>(i)].joint_names[static_cast<std::size_t>(j)]
+                << std::right << (mj.sign > 0 ? " +1" : " -1") << "  " << mj.offset << "\n";
+    }
   // The gait's scales: set in [gait], or derived (RobotModel::gait_timing()).
   const legged::GaitTiming t = m.gait_timing();
   auto from = [](double set) { return set > 0 ? " (config)" : ""; };

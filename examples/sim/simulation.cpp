@@ -5,6 +5,7 @@
 #include <ode/ode.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <mutex>
@@ -56,7 +57,12 @@ struct Simulation::Impl {
     dGeomID foot = nullptr, knee = nullptr;
   };
   std::array<LegParts, legged::max_legs> legs{};
-  std::array<double, 3> angle_sign{1.0, 1.0, 1.0};
+  // The robot's joints (RobotModel::joint_map): each hinge turns about the
+  // robot's axis (its sign times the library's), so that ODE's angle is the
+  // robot's encoder reading less its zero offset; the drives take torques in
+  // the robot's order and signs.
+  legged::JointMap map;
+  std::array<double, 3 * legged::max_legs> drive_torques{};  // robot order
   legged::JointTorques torques{};
   std::array<bool, legged::max_legs> foot_contact{};
   double time = 0;
@@ -130,19 +136,23 @@ void Simulation::Impl::build(double x, double y, double yaw) {
     dBodySetMass(leg.lower, &m);
     dBodySetPosition(leg.lower, hip.x(), hip.y(), hip.z() - l1 - l2 / 2);
 
-    // Hinges: body 1 the child, body 2 the parent.
+    // Hinges: body 1 the child, body 2 the parent. ODE's hinge angle grows
+    // as body 1 turns positively about the axis (the ODE manual's convention,
+    // checked by the posture test): about the robot's axis, the library's
+    // x, y, y times the robot's sign, it reads the robot's angle.
+    const auto& mapped = map.joints[static_cast<std::size_t>(i)];
     leg.joint[0] = dJointCreateHinge(world, nullptr);
     dJointAttach(leg.joint[0], leg.hip, trunk);
     dJointSetHingeAnchor(leg.joint[0], hip.x(), hip.y(), hip.z());
-    dJointSetHingeAxis(leg.joint[0], 1, 0, 0);
+    dJointSetHingeAxis(leg.joint[0], mapped[0].sign, 0, 0);
     leg.joint[1] = dJointCreateHinge(world, nullptr);
     dJointAttach(leg.joint[1], leg.upper, leg.hip);
     dJointSetHingeAnchor(leg.joint[1], hip.x(), hip.y(), hip.z());
-    dJointSetHingeAxis(leg.joint[1], 0, 1, 0);
+    dJointSetHingeAxis(leg.joint[1], 0, mapped[1].sign, 0);
     leg.joint[2] = dJointCreateHinge(world, nullptr);
     dJointAttach(leg.joint[2], leg.lower, leg.upper);
     dJointSetHingeAnchor(leg.joint[2], hip.x(), hip.y(), hip.z() - l1);
-    dJointSetHingeAxis(leg.joint[2], 0, 1, 0);
+    dJointSetHingeAxis(leg.joint[2], 0, mapped[2].sign, 0);
 
     leg.foot = dCreateSphere(space, r.foot_radius);
     dGeomSetBody(leg.foot, leg.lower);
@@ -153,13 +163,6 @@ void Simulation::Impl::build(double x, double y, double yaw) {
     dGeomSetOffsetPosition(leg.knee, 0, 0, -l1 / 2);
     dGeomSetData(leg.knee, reinterpret_cast<void*>(knee_tag));
   }
-
-  // Which way ODE counts each hinge's angle against ours (child turning
-  // positively about the axis): read it off a known posture.
-  std::array<Vec3, legged::max_legs> probe{};
-  probe.fill(Vec3(0.1, 0.2, 0.3));
-  place(p0, Mat3::Identity(), probe);
-  for (int j = 0; j < 3; ++j) angle_sign[static_cast<std::size_t>(j)] = dJointGetHingeAngle(legs[0].joint[j]) * probe[0][j] > 0 ? 1.0 : -1.0;
 
   // Standing: feet on the ground under the hips.
   const Mat3 rot = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
@@ -273,24 +276,69 @@ Simulation::Simulation(const legged::RobotModel& robot, const SimSettings& setti
   std::call_once(ode_init, [] { dInitODE2(0); });
   impl_->robot = robot;
   impl_->settings = settings;
+  // A model built by hand, without a config, has no map: the library's own.
+  const int n = robot.leg_count();
+  impl_->map = robot.joint_map.legs == 0 ? legged::JointMap::identity(n) : robot.joint_map;
+  if (impl_->map.legs != n)
+    throw SimError("joint_map: maps " + std::to_string(impl_->map.legs) + " legs, the robot has " + std::to_string(n));
+  try {
+    impl_->map.validate();
+  } catch (const std::exception& e) {
+    throw SimError(std::string("joint_map: ") + e.what());
+  }
   impl_->build(x, y, yaw);
 }
 
 Simulation::~Simulation() = default;
 
 void Simulation::set_torques(const legged::JointTorques& tau) {
-  const Vec3& lim = impl_->robot.max_joint_torque;
-  for (int i = 0; i < impl_->robot.leg_count(); ++i) {
+  auto& s = *impl_;
+  const Vec3& lim = s.robot.max_joint_torque;
+  for (int i = 0; i < s.robot.leg_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
-    impl_->torques[k] = tau[k].allFinite() ? Vec3(tau[k].cwiseMax(-lim).cwiseMin(lim)) : Vec3::Zero();
+    s.torques[k] = tau[k].allFinite() ? Vec3(tau[k].cwiseMax(-lim).cwiseMin(lim)) : Vec3::Zero();
   }
+  s.map.to_robot(s.torques, std::span(s.drive_torques.data(), static_cast<std::size_t>(3 * s.robot.leg_count())));
+}
+
+void Simulation::set_drive_torques(std::span<const double> tau) {
+  auto& s = *impl_;
+  const int n = s.robot.leg_count();
+  if (tau.size() != static_cast<std::size_t>(3 * n))
+    throw SimError("set_drive_torques: needs " + std::to_string(3 * n) + " torques (the robot's joints), got " +
+                   std::to_string(tau.size()));
+  for (int r = 0; r < 3 * n; ++r) {
+    const auto [i, j] = s.map.library_joint(r);
+    const double lim = s.robot.max_joint_torque[j];
+    const double t = tau[static_cast<std::size_t>(r)];
+    s.drive_torques[static_cast<std::size_t>(r)] = std::isfinite(t) ? std::clamp(t, -lim, lim) : 0.0;
+    s.torques[static_cast<std::size_t>(i)][j] = s.map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].sign *
+                                                s.drive_torques[static_cast<std::size_t>(r)];
+  }
+}
+
+void Simulation::read_encoders(std::span<double> q, std::span<double> qdot) const {
+  const auto& s = *impl_;
+  const int n = s.robot.leg_count();
+  if (q.size() != static_cast<std::size_t>(3 * n) || qdot.size() != static_cast<std::size_t>(3 * n))
+    throw SimError("read_encoders: needs room for " + std::to_string(3 * n) + " angles and rates (the robot's joints)");
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const auto& m = s.map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+      const auto r = static_cast<std::size_t>(m.index);
+      dJointID hinge = s.legs[static_cast<std::size_t>(i)].joint[j];
+      // A zero offset is not added: x + 0 would turn an angle of -0 into +0.
+      q[r] = m.offset == 0 ? dJointGetHingeAngle(hinge) : dJointGetHingeAngle(hinge) + m.offset;
+      qdot[r] = dJointGetHingeAngleRate(hinge);
+    }
 }
 
 void Simulation::step() {
   auto& s = *impl_;
   for (int i = 0; i < s.robot.leg_count(); ++i)
     for (int j = 0; j < 3; ++j)
-      dJointAddHingeTorque(s.legs[static_cast<std::size_t>(i)].joint[j], s.torques[static_cast<std::size_t>(i)][j]);
+      dJointAddHingeTorque(s.legs[static_cast<std::size_t>(i)].joint[j],
+                           s.drive_torques[static_cast<std::size_t>(s.map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].index)]);
   const Vec3 f = push_force();
   if (!f.isZero()) dBodyAddForce(s.trunk, f.x(), f.y(), f.z());
   s.foot_contact.fill(false);
@@ -328,15 +376,15 @@ legged::Measurement Simulation::measure() const {
   m.body.velocity = vec(dBodyGetLinearVel(s.trunk));
   m.body.rotation = rotation_of(s.trunk);
   m.body.angular_velocity = m.body.rotation.transpose() * vec(dBodyGetAngularVel(s.trunk));
+  // The joints as the robot's encoders read them, turned into the
+  // library's angles by the robot's map.
+  std::array<double, 3 * legged::max_legs> q{}, qdot{};
+  const auto joints = static_cast<std::size_t>(3 * s.robot.leg_count());
+  read_encoders(std::span(q.data(), joints), std::span(qdot.data(), joints));
+  s.map.to_library(std::span<const double>(q.data(), joints), std::span<const double>(qdot.data(), joints), m.q, m.qdot);
   for (int i = 0; i < s.robot.leg_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const auto& leg = s.legs[k];
-    m.body.feet.col(i) = vec(dGeomGetPosition(leg.foot)) - Vec3(0, 0, s.robot.foot_radius);
-    for (int j = 0; j < 3; ++j) {
-      const auto jj = static_cast<std::size_t>(j);
-      m.q[k][j] = s.angle_sign[jj] * dJointGetHingeAngle(leg.joint[j]);
-      m.qdot[k][j] = s.angle_sign[jj] * dJointGetHingeAngleRate(leg.joint[j]);
-    }
+    m.body.feet.col(i) = vec(dGeomGetPosition(s.legs[k].foot)) - Vec3(0, 0, s.robot.foot_radius);
     m.contact[k] = s.foot_contact[k];
   }
   m.has_contact = true;

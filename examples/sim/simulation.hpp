@@ -9,6 +9,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -73,8 +74,15 @@ class Simulation {
   Simulation& operator=(const Simulation&) = delete;
 
   // Joint torques (hip ab/ad, hip flexion, knee per leg), applied from the
-  // next step on; clamped to the config's limits.
+  // next step on; clamped to the config's limits. The library's joints:
+  // the robot's map (RobotModel::joint_map) takes them to the drives.
   void set_torques(const legged::JointTorques& tau);
+  // The same in the robot's own joint order and signs (3 x legs values), as
+  // a robot's drives take them; clamped to the limits, non-finite -> 0.
+  void set_drive_torques(std::span<const double> tau);
+  // The joint encoders in the robot's own order, signs and zeros (3 x legs
+  // each): what a robot's driver reads before its joint map.
+  void read_encoders(std::span<double> q, std::span<double> qdot) const;
   // Advance one dt.
   void step();
 

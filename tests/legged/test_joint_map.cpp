@@ -4,7 +4,8 @@
 
 #include <vector>
 
-#include "legged/control/joint_map.hpp"
+#include "legged/control/io.hpp"
+#include "legged/model/joint_map.hpp"
 #include "legged/model/settings_error.hpp"
 
 namespace {

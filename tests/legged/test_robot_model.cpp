@@ -2,6 +2,8 @@
 // value is an error that names its key.
 #include <gtest/gtest.h>
 
+#include <array>
+
 #include <cctype>
 #include <cmath>
 #include <utility>
@@ -163,7 +165,24 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"tree step off the MPC grid", good + "[gait]\ntree_step = 0.05\n", "gait.tree_step", "multiple"},
         Bad{"tree step negative", good + "[gait]\ntree_step = -0.1\n", "gait.tree_step", "> 0"},
         Bad{"swing higher than the leg", good + "[gait]\nswing_height = 0.5\n", "gait.swing_height", "leg's length"},
-        Bad{"period too long", good + "[gait]\nperiod = 60\n", "gait.period", "must be in"}),
+        Bad{"period too long", good + "[gait]\nperiod = 60\n", "gait.period", "must be in"},
+        Bad{"joint sign not +-1", good + "[leg0]\njoint_sign = 1 0.5 1\n", "leg0.joint_sign", "1 or -1"},
+        Bad{"joint sign two values", good + "[leg1]\njoint_sign = 1 -1\n", "leg1.joint_sign", "3 numbers"},
+        Bad{"joint offset huge", good + "[leg2]\njoint_offset = 0 7 0\n", "leg2.joint_offset", "2 pi"},
+        Bad{"joint names two", good + "[leg0]\njoints = a b\n", "leg0.joints", "3 joint names"},
+        Bad{"joint name twice", good + "[leg0]\njoints = a b c\n[leg1]\njoints = d e a\n", "leg1.joints", "twice"},
+        Bad{"order too short", good + "[joints]\norder = leg0_abad leg0_hip\n", "joints.order", "12 joint names"},
+        Bad{"order unknown joint",
+            good + "[joints]\norder = leg0_abad leg0_hip leg0_knee leg1_abad leg1_hip leg1_knee leg2_abad leg2_hip "
+                   "leg2_knee leg3_abad leg3_hip elbow\n",
+            "joints.order", "'elbow' is not a joint"},
+        Bad{"order repeats",
+            good + "[joints]\norder = leg0_abad leg0_hip leg0_knee leg1_abad leg1_hip leg1_knee leg2_abad leg2_hip "
+                   "leg2_knee leg3_abad leg3_hip leg0_hip\n",
+            "joints.order", "listed twice"},
+        Bad{"joint keys beyond count",
+            replace_all(edit("count", "count = 3"), "[leg3]\nhip = -0.3 -0.1 0.0\n", "") + "[leg3]\njoint_sign = 1 1 1\n", "leg3.joint_sign",
+            "legs.count is 3"}),
     [](const ::testing::TestParamInfo<Bad>& info) {
       std::string n = info.param.what;
       for (char& c : n)
@@ -243,6 +262,31 @@ TEST(GaitTiming, AConfigSetsWhatItGives) {
   expect_timing(m.gait_timing(), {.tree_step = 0.06, .min_swing = 0.12, .period = 0.3, .stance_duration = 0.15,
                                   .swing_height = 0.05, .max_foot_offset = 0.25, .recovery_time = 0.3,
                                   .surprise_velocity = 0.2});
+}
+
+// The joint map a config gives (README, "Robot config"): names per leg,
+// signs and zeros in the library's order, the robot's order by name.
+TEST(RobotModel, TheJointMapIsTheConfigs) {
+  const auto plain = RobotModel::from_string(good);
+  EXPECT_EQ(plain.joint_map.legs, 4);
+  for (int r = 0; r < 12; ++r) EXPECT_EQ(plain.joint_map.library_joint(r), (std::array<int, 2>{r / 3, r % 3}));
+  EXPECT_EQ(plain.legs[1].joint_names[2], "leg1_knee");
+  const auto m = RobotModel::from_string(
+      good + "[leg0]\njoints = fl_a fl_h fl_k\njoint_sign = -1 1 -1\njoint_offset = 0.1 -0.2 0.3\n"
+             "[joints]\norder = leg1_abad leg1_hip leg1_knee fl_a fl_h fl_k leg3_abad leg3_hip leg3_knee leg2_abad "
+             "leg2_hip leg2_knee\n");
+  EXPECT_EQ(m.legs[0].joint_names[1], "fl_h");
+  const auto& fl = m.joint_map.joints[0];
+  EXPECT_EQ(fl[0].index, 3);
+  EXPECT_EQ(fl[2].index, 5);
+  EXPECT_EQ(fl[0].sign, -1.0);
+  EXPECT_EQ(fl[1].sign, 1.0);
+  EXPECT_EQ(fl[2].offset, 0.3);
+  EXPECT_EQ(m.joint_map.joints[1][0].index, 0);
+  EXPECT_EQ(m.joint_map.joints[2][1].index, 10);
+  EXPECT_EQ(m.joint_map.joints[3][2].index, 8);
+  EXPECT_EQ(m.joint_map.joints[3][2].sign, 1.0);
+  m.joint_map.validate();
 }
 
 TEST(RobotModel, TwoLegsAtOneHip) {

@@ -8,6 +8,10 @@
 #include <fstream>
 #include <sstream>
 
+#include <Eigen/Geometry>
+#include <array>
+
+#include "legged/model/leg_kinematics.hpp"
 #include "legged/model/robot_model.hpp"
 #include "text_file.hpp"
 
@@ -183,6 +187,50 @@ TEST(UrdfImport, AxesAreReadInTheJointFrameAndAnAbductionOffsetIsFolded) {
   const double com_y = 0;  // symmetric
   EXPECT_NEAR(m.legs[0].hip.y(), 0.15 - com_y, 1e-12);
   EXPECT_NEAR(m.legs[1].hip.y(), -0.15 - com_y, 1e-12);
+}
+
+// The joint map from the URDF (RobotModel::joint_map): a joint whose axis
+// points against the library's has sign -1, a zero pose whose thigh points
+// 30 degrees forward has offsets; and the physical fact: the URDF's own
+// kinematics at the robot's angles (map.to_robot of library angles q) put
+// the foot where legged::LegKinematics puts it for q.
+TEST(UrdfImport, TheJointMapTakesTheUrdfsAxesAndZeros) {
+  auto legs = two_legs();
+  const double a = 30.0 * 3.14159265358979323846 / 180;
+  for (auto& l : legs) {
+    l.knee_origin = "0.1 0 -0.17320508075688773";  // the thigh, 0.2 m, 30 deg forward of straight down
+    l.axes[2] = "0 -1 0";  // the knee turns the other way
+  }
+  const auto m = RobotModel::from_urdf_xml(urdf(legs), ini);
+  const auto& map = m.joint_map;
+  ASSERT_EQ(map.legs, 2);
+  map.validate();
+  EXPECT_EQ(m.legs[0].joint_names[2], "L_knee_joint");
+  for (const auto& leg : map.joints) {
+    if (&leg - &map.joints[0] >= 2) break;
+    EXPECT_EQ(leg[0].sign, 1.0);
+    EXPECT_EQ(leg[1].sign, 1.0);
+    EXPECT_EQ(leg[2].sign, -1.0);
+    EXPECT_NEAR(leg[0].offset, 0.0, 1e-12);
+    EXPECT_NEAR(leg[1].offset, a, 1e-12);  // the library's hip angle is -30 deg in the URDF's zero pose
+    EXPECT_NEAR(leg[2].offset, a, 1e-12);  // its knee +30 deg, read through the flipped axis
+  }
+  const legged::LegKinematics kin = legged::LegKinematics::of(m);
+  auto rx = [](double t) { return Eigen::AngleAxisd(t, Eigen::Vector3d::UnitX()).toRotationMatrix(); };
+  auto ry = [](double t) { return Eigen::AngleAxisd(t, Eigen::Vector3d::UnitY()).toRotationMatrix(); };
+  std::array<Eigen::Vector3d, legged::max_legs> q{}, qd{};
+  for (auto& v : q) v = Eigen::Vector3d(0.2, 0.6, -1.1);
+  for (auto& v : qd) v = Eigen::Vector3d::Zero();
+  std::array<double, 6> qr{}, qdr{};
+  map.to_robot(q, qd, qr, qdr);
+  for (int i = 0; i < 2; ++i) {
+    const double* r = &qr[static_cast<std::size_t>(map.joints[static_cast<std::size_t>(i)][0].index)];
+    // Leg i's joints are the robot's 3i..3i+2 (the library's order: no joints.order).
+    const Eigen::Matrix3d r_thigh = rx(r[0]) * ry(r[1]);
+    const Eigen::Matrix3d r_shank = r_thigh * ry(-r[2]);  // about -y
+    const Eigen::Vector3d foot = r_thigh * Eigen::Vector3d(0.1, 0, -0.17320508075688773) + r_shank * Eigen::Vector3d(0, 0, -0.2);
+    EXPECT_LT((foot - kin.foot(q[static_cast<std::size_t>(i)])).norm(), 1e-9) << "leg " << i << ": " << foot.transpose();
+  }
 }
 
 TEST(UrdfImport, LinksAreJointToJointDistancesWhateverTheirBendOrZero) {

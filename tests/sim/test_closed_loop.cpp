@@ -90,6 +90,45 @@ TEST(ClosedLoop, TrotsOnItsOwnEstimateRepeatablyForASeed) {
   EXPECT_FALSE(sim::run(robot, run).estimator.measured);
 }
 
+// A robot whose joints are numbered, signed and zeroed its own way (the
+// config's joint map: knees first, legs reversed, every other joint
+// flipped, offsets) is built by it in the simulator and walks exactly as
+// the plain one: its hinges turn about its own axes, its drives take its
+// torques, and the map brings both back to the library's joints.
+std::string scrambled_joints(const RobotModel& plain) {
+  std::ostringstream ini;
+  const int n = plain.leg_count();
+  ini << "\n[joints]\norder =";
+  for (int j = 2; j >= 0; --j)
+    for (int i = n - 1; i >= 0; --i) ini << " " << plain.legs[static_cast<std::size_t>(i)].joint_names[static_cast<std::size_t>(j)];
+  ini << "\n";
+  for (int i = 0; i < n; ++i)
+    ini << "[leg" << i << "]\njoint_sign = " << (i % 2 ? "-1 1 -1" : "1 -1 1") << "\njoint_offset = " << 0.1 * i
+        << " -0.7 1.3\n";
+  return ini.str();
+}
+
+TEST(ClosedLoop, ARobotWithItsOwnJointOrderSignsAndZerosWalksAsThePlainOne) {
+  const std::string path = MCTS_GAIT_CONFIG_DIR "/quadruped.ini";
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  const auto plain = RobotModel::from_string(text.str(), path);
+  const auto mapped = RobotModel::from_string(text.str() + scrambled_joints(plain), path + " (scrambled joints)");
+  ASSERT_NE(mapped.joint_map.joints[0][0].index, plain.joint_map.joints[0][0].index);
+  for (const char* gait : {"trot", "mcts"}) {
+    const sim::RunSettings run = std::string(gait) == "mcts" ? mcts_run(1.0, 2.0) : walk_run(gait, 1.0, 2.0);
+    const auto a = sim::run(plain, run), b = sim::run(mapped, run);
+    ASSERT_FALSE(a.fell) << gait << ": " << a.fall_reason;
+    ASSERT_FALSE(b.fell) << gait << ": " << b.fall_reason;
+    EXPECT_NEAR(b.distance, a.distance, 1e-6) << gait;
+    EXPECT_NEAR(b.speed_error, a.speed_error, 1e-6) << gait;
+    EXPECT_NEAR(b.mean_mpc_cost, a.mean_mpc_cost, 1e-6 * a.mean_mpc_cost) << gait;
+    EXPECT_EQ(b.lift_offs, a.lift_offs) << gait;
+    EXPECT_EQ(b.modes, a.modes) << gait << ": the same contact modes at every MPC solve";
+  }
+}
+
 TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecond) {
   const auto robot = load("quadruped.ini");
   const auto r = sim::run(robot, mcts_run(1.0, 2.0));

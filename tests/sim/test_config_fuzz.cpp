@@ -95,7 +95,8 @@ TEST(ConfigFuzz, EveryKeyIsRefusedByNameOrRunsWithoutASignal) {
                               {"leg0", "name", 1},       {"gait", "tree_step", 1},    {"gait", "min_swing", 1},
                               {"gait", "period", 1},     {"gait", "stance_duration", 1}, {"gait", "swing_height", 1},
                               {"gait", "max_foot_offset", 1}, {"gait", "recovery_time", 1},
-                              {"gait", "surprise_velocity", 1}};
+                              {"gait", "surprise_velocity", 1}, {"leg1", "joint_sign", 3},
+                              {"leg2", "joint_offset", 3}, {"leg0", "joints", 3},      {"joints", "order", 12}};
   mcts::Rng rng(17);
   int refused = 0, ran = 0;
   for (const auto& k : keys) {

@@ -4,6 +4,12 @@
 // lets a pushed robot slide, a push moves it).
 #include <gtest/gtest.h>
 
+#include <vector>
+
+#include <sstream>
+
+#include <fstream>
+
 #include "legged/model/leg_kinematics.hpp"
 #include "sim/run.hpp"
 #include "sim/simulation.hpp"
@@ -58,13 +64,55 @@ TEST(Simulation, PositiveTorqueTurnsTheJointPositively) {
       std::array<Vec3, legged::max_legs> q{};
       q.fill(Vec3(0, 0.3, 0.6));
       s.set_posture(Vec3(0, 0, 3.0), Eigen::Matrix3d::Identity(), q);
-      legged::JointTorques tau{};
+      legged::JointTorques tau;
+      tau.fill(Vec3::Zero());  // Eigen leaves a default-constructed vector uninitialised
       tau[2][joint] = 2.0 * sign;
       s.set_torques(tau);
       for (int k = 0; k < 20; ++k) s.step();
       EXPECT_GT(sign * s.measure().qdot[2][joint], 1.0) << "joint " << joint << " sign " << sign;
       EXPECT_FALSE(s.fallen());
     }
+}
+
+// The robot's own joints (its config's map): the encoders read a posture
+// set in the library's angles in the robot's order, signs and zeros, and a
+// positive drive torque turns the robot's joint its own positive way.
+TEST(Simulation, EncodersAndDrivesAreTheRobotsOwnJoints) {
+  const std::string extra =
+      "\n[joints]\norder = RR_knee RR_hip RR_abad RL_knee RL_hip RL_abad FR_knee FR_hip FR_abad FL_knee FL_hip FL_abad\n"
+      "[leg0]\njoint_sign = -1 -1 -1\njoint_offset = 0.2 0.3 -0.4\n[leg3]\njoint_sign = 1 -1 1\n";
+  std::ifstream in(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
+  std::stringstream text;
+  text << in.rdbuf();
+  const auto robot = RobotModel::from_string(text.str() + extra);
+  sim::Simulation s(robot, {});
+  std::array<Vec3, legged::max_legs> q{};
+  for (int i = 0; i < 4; ++i) q[static_cast<std::size_t>(i)] = Vec3(0.1 * (i + 1), 0.4 - 0.1 * i, 0.9 + 0.05 * i);
+  s.set_posture(Vec3(0, 0, 1.5), Eigen::Matrix3d::Identity(), q);
+  std::vector<double> enc(12), rate(12);
+  s.read_encoders(enc, rate);
+  // FL (leg 0) is the robot's joints 11 (ab/ad), 10 (hip), 9 (knee), all flipped and offset.
+  EXPECT_NEAR(enc[11], -0.1 + 0.2, 1e-9);
+  EXPECT_NEAR(enc[10], -0.4 + 0.3, 1e-9);
+  EXPECT_NEAR(enc[9], -0.9 - 0.4, 1e-9);
+  // RR (leg 3): joints 2, 1, 0; the hip flipped.
+  EXPECT_NEAR(enc[2], 0.4, 1e-9);
+  EXPECT_NEAR(enc[1], -0.1, 1e-9);
+  EXPECT_NEAR(enc[0], 1.05, 1e-9);
+  // The truth in the library's angles, through the map.
+  const auto m = s.measure();
+  for (int i = 0; i < 4; ++i) EXPECT_LT((m.q[static_cast<std::size_t>(i)] - q[static_cast<std::size_t>(i)]).norm(), 1e-9);
+  // In free fall a positive drive torque on FL's knee (robot joint 9,
+  // flipped) turns it positively as the robot counts: the library's knee
+  // closes the other way.
+  std::vector<double> tau(12, 0.0);
+  tau[9] = 2.0;
+  s.set_drive_torques(tau);
+  for (int k = 0; k < 20; ++k) s.step();
+  s.read_encoders(enc, rate);
+  EXPECT_GT(rate[9], 1.0);
+  EXPECT_LT(s.measure().qdot[0][2], -1.0);
+  EXPECT_THROW(s.set_drive_torques(std::vector<double>(11, 0.0)), sim::SimError);
 }
 
 TEST(Simulation, StandingStartIsOnTheGround) {

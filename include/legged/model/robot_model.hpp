@@ -11,14 +11,13 @@
 #include <string>
 #include <vector>
 
+#include "legged/model/joint_map.hpp"
+#include "legged/model/legs.hpp"
+
 /// The legged-contact domain: robot model, contact modes, SO(3) rigid-body dynamics, the MPC, the MCTS gait
 /// planner, leg kinematics and the controller.
 namespace legged {
 
-/// Fewest legs a robot may have.
-inline constexpr int min_legs = 2;
-/// Most legs a robot may have (the size of the per-leg arrays, and of a ContactMode).
-inline constexpr int max_legs = 6;
 
 /// A config error: what() is `"<source>: <key>: <reason>"`; key() names the key.
 class ConfigError : public std::runtime_error {
@@ -40,6 +39,9 @@ class ConfigError : public std::runtime_error {
 struct Leg {
   std::string name;            ///< e.g. "FL"
   Eigen::Vector3d hip;         ///< hip (ab/adduction axis) position in the body frame, m
+  /// The robot's names of the leg's joints (ab/ad, hip flexion, knee): the
+  /// URDF's, the config's leg<i>.joints, else name + "_abad", "_hip", "_knee".
+  std::array<std::string, 3> joint_names;
 };
 
 /// The gait's time and length scales. A config may set each ([gait]
@@ -100,6 +102,10 @@ struct RobotModel {
   Eigen::Vector3d max_joint_torque;         ///< hip ab/ad, hip flexion, knee, N m
   double gravity = 9.81;                    ///< m/s^2
   GaitTiming timing;                        ///< as the config sets it; 0: derived (gait_timing())
+  /// The robot's joint order, signs and zeros against the library's (the
+  /// config's joints.order and leg<i>.joint_sign / joint_offset, or the
+  /// URDF's axes and zero pose; identity when the config gives none).
+  JointMap joint_map;
 
   /// Number of legs.
   [[nodiscard]] int leg_count() const noexcept { return static_cast<int>(legs.size()); }

@@ -23,11 +23,14 @@ po::options_description schema() {
                         "legs.upper_length", "legs.lower_length", "legs.foot_radius", "legs.friction",
                         "legs.max_normal_force", "legs.max_joint_torque", "world.gravity", "gait.tree_step",
                         "gait.min_swing", "gait.period", "gait.stance_duration", "gait.swing_height",
-                        "gait.max_foot_offset", "gait.recovery_time", "gait.surprise_velocity"})
+                        "gait.max_foot_offset", "gait.recovery_time", "gait.surprise_velocity", "joints.order"})
     add(k);
   for (int i = 0; i < max_legs; ++i) {
     add("leg" + std::to_string(i) + ".name");
     add("leg" + std::to_string(i) + ".hip");
+    add("leg" + std::to_string(i) + ".joints");
+    add("leg" + std::to_string(i) + ".joint_sign");
+    add("leg" + std::to_string(i) + ".joint_offset");
   }
   return d;
 }
@@ -68,6 +71,77 @@ double in_range(const Keys& k, const std::string& key, double v, double lo, doub
     throw ConfigError(k.source, key, why.str());
   }
   return v;
+}
+
+// The robot's joint names (leg<i>.joints, else <leg name>_abad/_hip/_knee),
+// signs and zero offsets (leg<i>.joint_sign/joint_offset, library order)
+// and its joint order (joints.order, by name; else leg by leg).
+void read_joint_map(const Keys& k, RobotModel& m) {
+  const int n = m.leg_count();
+  JointMap& map = m.joint_map;
+  map = JointMap::identity(n);
+  std::map<std::string, int> index_of_name;  // name -> 3 leg + joint
+  for (int i = 0; i < n; ++i) {
+    const std::string sec = "leg" + std::to_string(i);
+    Leg& leg = m.legs[static_cast<std::size_t>(i)];
+    if (k.has(sec + ".joints")) {
+      std::istringstream words(k.text(sec + ".joints"));
+      std::vector<std::string> names;
+      for (std::string w; words >> w;) names.push_back(w);
+      if (names.size() != 3)
+        throw ConfigError(k.source, sec + ".joints",
+                          "expected 3 joint names (ab/adduction, hip flexion, knee), got " + std::to_string(names.size()));
+      for (std::size_t j = 0; j < 3; ++j) leg.joint_names[j] = names[j];
+    } else {
+      leg.joint_names = {leg.name + "_abad", leg.name + "_hip", leg.name + "_knee"};
+    }
+    for (int j = 0; j < 3; ++j) {
+      const std::string& name = leg.joint_names[static_cast<std::size_t>(j)];
+      if (!index_of_name.emplace(name, 3 * i + j).second)
+        throw ConfigError(k.source, k.has(sec + ".joints") ? sec + ".joints" : sec + ".name",
+                          "joint name '" + name + "' is used twice (joint names must be unique)");
+    }
+    auto& joints = map.joints[static_cast<std::size_t>(i)];
+    if (k.has(sec + ".joint_sign")) {
+      const Eigen::Vector3d sign = k.vec3(sec + ".joint_sign");
+      for (int j = 0; j < 3; ++j) {
+        if (sign[j] != 1.0 && sign[j] != -1.0)
+          throw ConfigError(k.source, sec + ".joint_sign",
+                            "each sign must be 1 or -1 (the robot's positive direction along or against the library's)");
+        joints[static_cast<std::size_t>(j)].sign = sign[j];
+      }
+    }
+    if (k.has(sec + ".joint_offset")) {
+      const Eigen::Vector3d offset = k.vec3(sec + ".joint_offset");
+      for (int j = 0; j < 3; ++j) {
+        if (!(std::abs(offset[j]) <= 2 * 3.14159265358979323846))
+          throw ConfigError(k.source, sec + ".joint_offset", "each offset must be within +-2 pi rad (the robot's "
+                                                             "reading with the leg straight down)");
+        joints[static_cast<std::size_t>(j)].offset = offset[j];
+      }
+    }
+  }
+  if (!k.has("joints.order")) return;
+  std::istringstream words(k.text("joints.order"));
+  std::vector<std::string> order;
+  for (std::string w; words >> w;) order.push_back(w);
+  if (order.size() != static_cast<std::size_t>(3 * n))
+    throw ConfigError(k.source, "joints.order",
+                      "expected the robot's " + std::to_string(3 * n) + " joint names in its order, got " +
+                          std::to_string(order.size()));
+  std::vector<bool> seen(static_cast<std::size_t>(3 * n), false);
+  for (std::size_t r = 0; r < order.size(); ++r) {
+    auto it = index_of_name.find(order[r]);
+    if (it == index_of_name.end()) {
+      std::string known;
+      for (const auto& [name, idx] : index_of_name) known += (known.empty() ? "" : " ") + name;
+      throw ConfigError(k.source, "joints.order", "'" + order[r] + "' is not a joint of this robot (its joints: " + known + ")");
+    }
+    if (seen[static_cast<std::size_t>(it->second)])
+      throw ConfigError(k.source, "joints.order", "'" + order[r] + "' is listed twice");
+    seen[static_cast<std::size_t>(it->second)] = true;
+    map.joints[static_cast<std::size_t>(it->second / 3)][static_cast<std::size_t>(it->second % 3)].index = static_cast<int>(r);
+  }
 }
 
 RobotModel build(const Keys& k) {
@@ -142,7 +216,7 @@ RobotModel build(const Keys& k) {
   for (int i = 0; i < max_legs; ++i) {
     const std::string sec = "leg" + std::to_string(i);
     if (i >= n) {
-      for (const char* f : {".hip", ".name"})
+      for (const char* f : {".hip", ".name", ".joints", ".joint_sign", ".joint_offset"})
         if (k.has(sec + f)) throw ConfigError(k.source, sec + f, "legs.count is " + std::to_string(n) + ", so there is no " + sec);
       continue;
     }
@@ -159,6 +233,7 @@ RobotModel build(const Keys& k) {
       if ((other.hip - leg.hip).norm() < 1e-6) throw ConfigError(k.source, sec + ".hip", "same position as " + other.name);
     m.legs.push_back(leg);
   }
+  read_joint_map(k, m);
   // The gait's scales the config sets (the rest derive, gait_timing()).
   const double leg = m.upper_length + m.lower_length;
   auto timing = [&](const char* key, double& field, double lo, double hi, const char* unit) {

@@ -132,6 +132,12 @@ struct LegShape {
   Vec3 torque;       // effort limits; 0 where the URDF has none
   std::array<std::string, 3> joints;
   double foot_radius = 0;  // 0: no sphere found
+  // The joint map's part (RobotModel::joint_map): +-1 where the URDF's axis
+  // points along or against the library's (x, y, y), and the URDF's reading
+  // in the library's zero pose (the straight leg), sign x the URDF pose's
+  // library angle negated.
+  Vec3 sign = Vec3::Ones();
+  Vec3 offset = Vec3::Zero();
 };
 
 constexpr double axis_tolerance = 0.9998;  // cos(~1.1 deg)
@@ -159,6 +165,7 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
     if (!(a.norm() > 0)) throw ConfigError(src, "joint " + j->name, "has a zero axis");
     const Vec3 axis = pose.linear() * a.normalized();
     const Vec3 want = i == 0 ? Vec3::UnitX() : Vec3::UnitY();
+    leg.sign[static_cast<int>(i)] = axis.dot(want) > 0 ? 1.0 : -1.0;
     if (!(std::abs(axis.dot(want)) >= axis_tolerance))
       throw ConfigError(src, "joint " + j->name,
                         "turns about (" + vec(axis) + ") in the body frame; a leg's " +
@@ -233,6 +240,14 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
                           ": more than the thigh's length; not a leg shape this library supports");
   leg.upper = thigh.norm();
   leg.lower = shank.norm();
+  // The URDF's zero pose in the library's angles: the ab/ad at 0 (the leg's
+  // plane is taken vertical there, above), the thigh and the shank at their
+  // directions' angles from straight down (the library's q1 turns the thigh
+  // from -z towards -x, q1 + q2 the shank). A URDF reading of 0 there means
+  // offset = -sign x that angle.
+  const double thigh_angle = std::atan2(-thigh.x(), -thigh.z()), shank_angle = std::atan2(-shank.x(), -shank.z());
+  const Vec3 zero_pose(0, thigh_angle, shank_angle - thigh_angle);
+  for (int a = 0; a < 3; ++a) leg.offset[a] = zero_pose[a] == 0 ? 0.0 : -leg.sign[a] * zero_pose[a];
   // Name: the joints' common prefix, without trailing separators.
   std::string prefix = leg.joints[0];
   for (const auto& name : leg.joints)
@@ -377,6 +392,9 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
     if (repeated) name << '_' << i;
     set(sec + ".name", name.str());
     set(sec + ".hip", vec(legs[i].hip - com));
+    set(sec + ".joints", legs[i].joints[0] + " " + legs[i].joints[1] + " " + legs[i].joints[2]);
+    set(sec + ".joint_sign", vec(legs[i].sign));
+    set(sec + ".joint_offset", vec(legs[i].offset));
   }
 }
 

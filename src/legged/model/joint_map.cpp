@@ -1,4 +1,4 @@
-#include "legged/control/joint_map.hpp"
+#include "legged/model/joint_map.hpp"
 
 #include <cmath>
 #include <string>
@@ -6,6 +6,7 @@
 #include "legged/model/settings_error.hpp"
 
 namespace legged {
+using Vec3 = Eigen::Vector3d;
 namespace {
 std::string field(int leg, int joint, const char* member) {
   return "JointMap::joints[" + std::to_string(leg) + "][" + std::to_string(joint) + "]." + member;
@@ -68,13 +69,20 @@ void JointMap::to_robot(const std::array<Vec3, max_legs>& q, const std::array<Ve
     }
 }
 
-void JointMap::to_robot(const JointTorques& tau, std::span<double> tau_robot) const {
+void JointMap::to_robot(const std::array<Vec3, max_legs>& tau, std::span<double> tau_robot) const {
   require_size(tau_robot, legs, "to_robot: tau_robot");
   for (int i = 0; i < legs; ++i)
     for (int j = 0; j < 3; ++j) {
       const MappedJoint& m = joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
       tau_robot[static_cast<std::size_t>(m.index)] = m.sign * tau[static_cast<std::size_t>(i)][j];
     }
+}
+
+std::array<int, 2> JointMap::library_joint(int index) const noexcept {
+  for (int i = 0; i < legs && i < max_legs; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].index == index) return {i, j};
+  return {-1, -1};
 }
 
 }  // namespace legged

@@ -8,16 +8,19 @@
 ///     q_robot = sign * q_library + offset,  qdot_robot = sign * qdot_library,
 ///     tau_robot = sign * tau_library.
 ///
-/// A robot's driver reads its encoders in its own order into a flat array,
+/// A RobotModel carries its robot's map (RobotModel::joint_map: from the
+/// config's [joints] section and legs' joint_sign / joint_offset keys, or
+/// from a URDF's joint axes and zero pose); the simulator builds its hinges
+/// by it. A robot's driver reads its encoders in its own order into a flat array,
 /// the map turns them into the library's angles, and the controller's
 /// torques back into the drives' order and signs.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <span>
 
-#include "legged/control/io.hpp"
-#include "legged/model/robot_model.hpp"
+#include "legged/model/legs.hpp"
 
 namespace legged {
 
@@ -41,12 +44,14 @@ struct JointMap {
 
   /// Robot-order angles and rates (3 x legs each) into the library's.
   void to_library(std::span<const double> q_robot, std::span<const double> qdot_robot,
-                  std::array<Vec3, max_legs>& q, std::array<Vec3, max_legs>& qdot) const;
+                  std::array<Eigen::Vector3d, max_legs>& q, std::array<Eigen::Vector3d, max_legs>& qdot) const;
   /// Library angles and rates into the robot's order (3 x legs each).
-  void to_robot(const std::array<Vec3, max_legs>& q, const std::array<Vec3, max_legs>& qdot,
+  void to_robot(const std::array<Eigen::Vector3d, max_legs>& q, const std::array<Eigen::Vector3d, max_legs>& qdot,
                 std::span<double> q_robot, std::span<double> qdot_robot) const;
   /// The controller's torques into the robot's order and signs (3 x legs).
-  void to_robot(const JointTorques& tau, std::span<double> tau_robot) const;
+  void to_robot(const std::array<Eigen::Vector3d, max_legs>& tau, std::span<double> tau_robot) const;
+  /// The library joint (leg, joint 0..2) robot joint `index` is; {-1, -1} if none.
+  [[nodiscard]] std::array<int, 2> library_joint(int index) const noexcept;
 };
 
 }  // namespace legged
