@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
                   "plan-dt", "min-swing", "hold-gain", "timing", "mpc-latency", "plan-latency", "measured-latency",
                   "mpc-solver", "friction-fraction", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
                   "min-stance-legs", "max-reach", "raibert-gain", "recovery-time", "surprise", "surprise-threshold",
-                  "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "state", "sensors",
+                  "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "state", "sensors", "sensor-config",
                   "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors"});
   auto quiet_option = options::flag("quiet", quiet, "no progress lines");
   quiet_option.short_name = 'q';

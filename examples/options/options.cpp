@@ -361,6 +361,17 @@ std::vector<Option> settings_options(Settings& s) {
       "gear: noise, bias, quantisation, 1 ms delay; see examples/sim/sensors.cpp) or ideal (none)",
       {}));
   t.push_back(custom(
+      "sensor-config",
+      [&run](const std::string& path) {
+        // A ConfigError names the file and the key; the option's name is added by the parser.
+        sim::read_sensor_config(path, run.sensors);
+      },
+      [] { return std::optional<std::string>(); },
+      "--state estimated: an INI whose [sensors] section sets the sensors' rates, delays, noise, biases, "
+      "resolution, the IMU's mount and contact switches (SI units; keys in examples/sim/sensors.hpp, README); the "
+      "robot's own config may carry it; over --sensors, before the options below",
+      {}));
+  t.push_back(custom(
       "noise-scale",
       [&run](const std::string& text) {
         const double k = read_number(text);

@@ -1,6 +1,13 @@
 #include "sim/sensors.hpp"
 
+#include <Eigen/Geometry>
+#include <boost/program_options.hpp>
 #include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+#include <utility>
 
 #include "legged/model/settings_error.hpp"
 
@@ -171,6 +178,121 @@ void SimulatedSensors::read(const legged::Measurement& truth, legged::SensorRead
   if (!imu_.at(t - is.delay, out.imu)) out.imu = imu_.ring[0];
   if (!joints_.at(t - js.delay, out.joints)) out.joints = joints_.ring[0];
   if (!feet_.at(t - settings_.feet.delay, out.feet)) out.feet = feet_.ring[0];
+}
+
+}  // namespace sim
+
+namespace sim {
+namespace {
+
+namespace po = boost::program_options;
+
+// One key's numbers, `count` of them, finite; else a ConfigError naming it.
+std::vector<double> numbers(const std::string& source, const std::string& key, const std::string& text,
+                            std::size_t count) {
+  std::istringstream in(text);
+  std::vector<double> out;
+  for (std::string word; in >> word;) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(word, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != word.size() || !std::isfinite(v))
+      throw legged::ConfigError(source, key, "'" + word + "' is not a finite number");
+    out.push_back(v);
+  }
+  if (out.size() != count)
+    throw legged::ConfigError(source, key, "expected " + std::to_string(count) + " number" + (count > 1 ? "s" : "") +
+                                               ", got " + std::to_string(out.size()));
+  return out;
+}
+
+}  // namespace
+
+void read_sensor_config_text(const std::string& text, const std::string& source, SensorSettings& settings) {
+  SensorSettings s = settings;
+  std::map<std::string, std::function<void(const std::string&, const std::string&)>> keys;
+  auto number = [&](const char* name, double& field) {
+    keys[name] = [&field, &source](const std::string& key, const std::string& v) { field = numbers(source, key, v, 1)[0]; };
+  };
+  auto channel = [&](const std::string& prefix, ChannelNoise& n) {
+    for (auto [suffix, field] : {std::pair<const char*, double*>{"_density", &n.density}, {"_bias_walk", &n.bias_walk},
+                                 {"_bias_initial", &n.bias_initial}, {"_quantum", &n.quantum}})
+      keys[prefix + suffix] = [field, &source](const std::string& key, const std::string& v) {
+        *field = numbers(source, key, v, 1)[0];
+      };
+  };
+  number("imu_rate", s.imu.rate);
+  number("imu_delay", s.imu.delay);
+  keys["imu_position"] = [&](const std::string& key, const std::string& v) {
+    const auto p = numbers(source, key, v, 3);
+    s.imu.mount.position = Vec3(p[0], p[1], p[2]);
+  };
+  keys["imu_rpy"] = [&](const std::string& key, const std::string& v) {
+    const auto a = numbers(source, key, v, 3);
+    for (double x : a)
+      if (std::abs(x) > 2 * 3.14159265358979323846)
+        throw legged::ConfigError(source, key, "each angle must be within +-2 pi rad");
+    s.imu.mount.rotation = (Eigen::AngleAxisd(a[2], Vec3::UnitZ()) * Eigen::AngleAxisd(a[1], Vec3::UnitY()) *
+                            Eigen::AngleAxisd(a[0], Vec3::UnitX()))
+                               .toRotationMatrix();
+  };
+  channel("gyro", s.imu.gyro);
+  channel("accel", s.imu.accel);
+  number("joint_rate", s.joints.rate);
+  number("joint_delay", s.joints.delay);
+  channel("angle", s.joints.angle);
+  channel("velocity", s.joints.velocity);
+  keys["contact"] = [&](const std::string& key, const std::string& v) {
+    if (v == "true" || v == "1") s.feet.present = true;
+    else if (v == "false" || v == "0") s.feet.present = false;
+    else throw legged::ConfigError(source, key, "must be true or false (the feet have contact switches), got '" + v + "'");
+  };
+  number("contact_delay", s.feet.delay);
+  keys["seed"] = [&](const std::string& key, const std::string& v) {
+    const double x = numbers(source, key, v, 1)[0];
+    if (!(x >= 0 && x <= 1e15 && x == std::floor(x))) throw legged::ConfigError(source, key, "must be a whole number >= 0");
+    s.seed = static_cast<std::uint64_t>(x);
+  };
+
+  po::options_description schema;
+  for (const auto& [name, set] : keys) schema.add_options()(("sensors." + name).c_str(), po::value<std::string>());
+  std::istringstream in(text);
+  po::parsed_options parsed(&schema);
+  try {
+    parsed = po::parse_config_file(in, schema, /*allow_unregistered=*/true);
+  } catch (const po::error& e) {
+    throw legged::ConfigError(source, "sensors", e.what());
+  }
+  std::map<std::string, std::string> seen;
+  for (const auto& o : parsed.options) {
+    if (o.string_key.rfind("sensors.", 0) != 0) continue;  // the robot's keys
+    if (o.unregistered) {
+      std::string known;
+      for (const auto& [name, set] : keys) known += (known.empty() ? "" : " ") + name;
+      throw legged::ConfigError(source, o.string_key, "unknown key (the [sensors] keys: " + known + ")");
+    }
+    if (!seen.emplace(o.string_key, o.value.empty() ? std::string() : o.value.front()).second)
+      throw legged::ConfigError(source, o.string_key, "given more than once");
+  }
+  for (const auto& [key, value] : seen) keys.at(key.substr(8))(key, value);
+  try {
+    s.validate();
+  } catch (const legged::SettingsError& e) {
+    throw legged::ConfigError(source, "sensors", e.what());
+  }
+  settings = s;
+}
+
+void read_sensor_config(const std::string& path, SensorSettings& settings) {
+  std::ifstream in(path);
+  if (!in) throw legged::ConfigError(path, "<file>", "cannot be opened");
+  std::stringstream text;
+  text << in.rdbuf();
+  read_sensor_config_text(text.str(), path, settings);
 }
 
 }  // namespace sim

@@ -63,6 +63,23 @@ struct SensorSettings {
   void validate() const;
 };
 
+// The [sensors] section of an INI file (the robot's config may carry it:
+// RobotModel ignores the section) over `settings`: each key it gives
+// replaces that field, the rest stay. Keys (SI units: s, Hz, rad, m):
+//   imu_rate, imu_delay, imu_position (x y z, body frame from the CoM),
+//   imu_rpy (roll pitch yaw of the IMU's axes in the body, rad),
+//   gyro_density, gyro_bias_walk, gyro_bias_initial, gyro_quantum (rad/s),
+//   accel_density, accel_bias_walk, accel_bias_initial, accel_quantum (m/s^2),
+//   joint_rate, joint_delay, angle_density, angle_bias_walk,
+//   angle_bias_initial, angle_quantum (rad), velocity_density,
+//   velocity_bias_walk, velocity_bias_initial, velocity_quantum (rad/s),
+//   contact (true | false), contact_delay, seed.
+// Throws legged::ConfigError naming the file and the key (sensors.<key>);
+// a file without the section changes nothing.
+void read_sensor_config(const std::string& path, SensorSettings& settings);
+// The same from an INI's text (`source` names it in the errors).
+void read_sensor_config_text(const std::string& text, const std::string& source, SensorSettings& settings);
+
 class SimulatedSensors {
  public:
   static constexpr std::size_t history = 256;  // samples kept for the delays (at 1 kHz, 0.256 s)

@@ -191,6 +191,49 @@ TEST(StateEstimator, BadOrStalePacketsAreNamedFaultsAndTheEstimateCoasts) {
   EXPECT_TRUE(m.body.finite());
 }
 
+// An IMU away from the CoM feels the trunk's turning: a = a_com + w' x r +
+// w x (w x r). A trunk rocking in roll about its still CoM (0.1 rad at
+// 2 Hz: w' up to 16 rad/s^2, 1.3 m/s^2 at the IMU's 8 cm lever) is still
+// estimated still and level.
+TEST(StateEstimator, AnImuOffTheCentreOfMassFeelsNoFalseAcceleration) {
+  Motion motion{quadruped()};
+  LegKinematicEstimatorSettings s;
+  s.imu.position = Vec3(0.1, 0.05, 0.08);
+  LegKinematicEstimator est(motion.robot, s);
+  est.reset(motion.start, 0.0);
+  const double amplitude = 0.1, w = 2 * M_PI * 2.0;
+  auto rotation = [&](double t) { return Mat3(Eigen::AngleAxisd(amplitude * std::sin(w * t), Vec3::UnitX())); };
+  Measurement m;
+  double worst_v = 0, worst_roll = 0;
+  for (int k = 1; k <= 2000; ++k) {
+    const double t = 1e-3 * k;
+    SensorReadings r = motion.readings(t);  // the joints of a still trunk; rotation replaced below
+    const Mat3 rot = rotation(t);
+    const Vec3 omega = Vec3(amplitude * w * std::cos(w * t), 0, 0), omega_dot = Vec3(-amplitude * w * w * std::sin(w * t), 0, 0);
+    r.imu.gyro = omega;
+    r.imu.accel = rot.transpose() * Vec3(0, 0, motion.robot.gravity) + omega_dot.cross(s.imu.position) +
+                  omega.cross(omega.cross(s.imu.position));
+    // The feet stand still in the world: the joints of the rocking trunk.
+    for (int i = 0; i < 4; ++i) {
+      const auto kk = static_cast<std::size_t>(i);
+      const Vec3 foot = motion.start.feet.col(i);
+      const Vec3 in_hip = rot.transpose() * (foot - motion.start.position) - motion.robot.legs[kk].hip;
+      Vec3 q;
+      ASSERT_TRUE(motion.leg.inverse(in_hip, q));
+      r.joints.q[kk] = q;
+      const Vec3 rate = rot.transpose() * (-(rot * omega).cross(foot - motion.start.position));
+      r.joints.qdot[kk] = motion.leg.jacobian(q).inverse() * rate;
+    }
+    est.update(r, ContactMode::all_stance(4), m);
+    if (t > 0.5) {
+      worst_v = std::max(worst_v, m.body.velocity.norm());
+      worst_roll = std::max(worst_roll, std::abs(roll_of(m.body.rotation) - amplitude * std::sin(w * t)));
+    }
+  }
+  EXPECT_LT(worst_v, 0.01);
+  EXPECT_LT(worst_roll, 0.2 * M_PI / 180);
+}
+
 TEST(StateEstimator, AnImuThatGivesItsOrientationIsBelievedThroughItsMount) {
   Motion motion{quadruped()};
   LegKinematicEstimatorSettings s;

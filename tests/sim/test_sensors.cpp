@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "legged/model/settings_error.hpp"
@@ -116,6 +118,72 @@ TEST(SimulatedSensors, BadSettingsNameTheirField) {
   s = sim::SensorSettings::datasheet();
   s.joints.angle.density = -1;
   EXPECT_THROW(sim::SimulatedSensors(quadruped(), s), legged::SettingsError);
+}
+
+}  // namespace
+
+namespace {
+
+// A [sensors] section sets the fields it names and leaves the rest; the
+// robot's own config may carry it (RobotModel ignores it); a bad key or
+// value is refused naming the file and the key.
+TEST(SensorConfig, ASectionSetsWhatItNamesAndTheRobotConfigMayCarryIt) {
+  const std::string robot_text = [] {
+    std::ifstream in(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini");
+    std::stringstream t;
+    t << in.rdbuf();
+    return t.str();
+  }();
+  const std::string text = robot_text +
+                           "\n[sensors]\nimu_rate = 400\nimu_delay = 0.002\nimu_position = 0.1 0 0.05\n"
+                           "imu_rpy = 0 0 1.5707963267948966\ngyro_density = 1e-4\naccel_bias_initial = 0.05\n"
+                           "angle_quantum = 1e-4\ncontact = false\ncontact_delay = 0.003\nseed = 7\n";
+  const auto robot = legged::RobotModel::from_string(text, "robot.ini");  // the section is not the model's
+  EXPECT_EQ(robot.mass, quadruped().mass);
+  sim::SensorSettings s = sim::SensorSettings::datasheet();
+  const sim::SensorSettings before = s;
+  sim::read_sensor_config_text(text, "robot.ini", s);
+  EXPECT_EQ(s.imu.rate, 400);
+  EXPECT_EQ(s.imu.delay, 0.002);
+  EXPECT_EQ(s.imu.mount.position, Vec3(0.1, 0, 0.05));
+  EXPECT_LT((s.imu.mount.rotation * Vec3::UnitX() - Vec3::UnitY()).norm(), 1e-12);  // the IMU's x along the body's y
+  EXPECT_EQ(s.imu.gyro.density, 1e-4);
+  EXPECT_EQ(s.imu.gyro.quantum, before.imu.gyro.quantum);  // not named: kept
+  EXPECT_EQ(s.imu.accel.bias_initial, 0.05);
+  EXPECT_EQ(s.joints.angle.quantum, 1e-4);
+  EXPECT_EQ(s.joints.rate, before.joints.rate);
+  EXPECT_FALSE(s.feet.present);
+  EXPECT_EQ(s.feet.delay, 0.003);
+  EXPECT_EQ(s.seed, 7u);
+  // No section: nothing changes.
+  sim::SensorSettings same = before;
+  sim::read_sensor_config_text(robot_text, "robot.ini", same);
+  EXPECT_EQ(same.imu.rate, before.imu.rate);
+  EXPECT_EQ(same.imu.gyro.density, before.imu.gyro.density);
+
+  struct Bad {
+    std::string line, key, reason;
+  };
+  for (const Bad& b : {Bad{"imu_rat = 100", "sensors.imu_rat", "unknown key"},
+                       Bad{"imu_rate = fast", "sensors.imu_rate", "not a finite number"},
+                       Bad{"imu_position = 0 0", "sensors.imu_position", "expected 3"},
+                       Bad{"contact = maybe", "sensors.contact", "true or false"},
+                       Bad{"imu_rate = 0", "sensors", "imu.rate"},
+                       Bad{"gyro_density = -1", "sensors", "gyro.density"},
+                       Bad{"imu_delay = 5", "sensors", "imu.delay"},
+                       Bad{"seed = 1.5", "sensors.seed", "whole number"}}) {
+    sim::SensorSettings t = before;
+    try {
+      sim::read_sensor_config_text("[sensors]\n" + b.line + "\n", "s.ini", t);
+      ADD_FAILURE() << b.line << ": accepted";
+    } catch (const legged::ConfigError& e) {
+      EXPECT_EQ(e.key(), b.key) << e.what();
+      EXPECT_NE(std::string(e.what()).find(b.reason), std::string::npos) << e.what();
+      EXPECT_EQ(t.imu.rate, before.imu.rate) << "a refused file changes nothing";
+    }
+  }
+  // A robot config's unknown section is still refused; only [sensors] is passed over.
+  EXPECT_THROW((void)legged::RobotModel::from_string(robot_text + "\n[sensor]\nimu_rate = 1\n"), legged::ConfigError);
 }
 
 }  // namespace

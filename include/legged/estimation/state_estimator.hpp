@@ -147,8 +147,13 @@ class LegKinematicEstimator final : public StateEstimator {
   std::array<Vec3, max_legs> q_{}, qdot_{};  // the last good joints
   Vec3 accel_world_ = Vec3::Zero();
   Vec3 linear_accel_ = Vec3::Zero();  // world, the trunk's acceleration from the velocity estimate, low-passed
-  Vec3 specific_force_ = Vec3::Zero();
-  double disagreeing_ = 0;  // s every standing foot has disagreed with the estimate  // world, the accelerometer's specific force, low-passed alike
+  Vec3 specific_force_ = Vec3::Zero();  // world, the accelerometer's specific force at the CoM, low-passed alike
+  double disagreeing_ = 0;  // s every standing foot has disagreed with the estimate
+  // The body rate's derivative, differenced between IMU samples (the lever
+  // arm's tangential part), and the sample it was differenced from.
+  Vec3 omega_dot_ = Vec3::Zero(), last_gyro_ = Vec3::Zero();
+  double last_gyro_time_ = 0;
+  bool has_last_gyro_ = false;
 };
 
 }  // namespace legged

@@ -98,6 +98,10 @@ void LegKinematicEstimator::reset(const BodyState& initial, double time) {
   linear_accel_.setZero();
   disagreeing_ = 0;
   specific_force_ = Vec3(0, 0, robot_.gravity);
+  omega_dot_.setZero();
+  last_gyro_.setZero();
+  last_gyro_time_ = 0;
+  has_last_gyro_ = false;
 }
 
 void LegKinematicEstimator::update_attitude(const Vec3& gyro_body, const Vec3& accel_body, double dt) {
@@ -186,10 +190,19 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
       // attitude.
       update_attitude(gyro_body, rotation_.transpose() * (specific_force_ - linear_accel_), dt);
     }
-    // The specific force at the CoM (the IMU's lever arm's centripetal part
-    // removed), in the world, gravity added back.
+    // The specific force at the CoM (the IMU's lever arm's centripetal and
+    // tangential parts removed: a_imu = a_com + w' x r + w x (w x r)), in
+    // the world, gravity added back. w' is the gyro differenced between its
+    // samples (held while a slower IMU repeats one).
     const Vec3& lever = settings_.imu.position;
-    const Vec3 at_com = r_bi * imu.accel - omega_.cross(omega_.cross(lever));
+    if (imu.time > last_gyro_time_ || !has_last_gyro_) {
+      const double h = imu.time - last_gyro_time_;
+      omega_dot_ = has_last_gyro_ && h > 0 && h < 0.1 ? Vec3((gyro_body - last_gyro_) / h) : Vec3(Vec3::Zero());
+      last_gyro_ = gyro_body;
+      last_gyro_time_ = imu.time;
+      has_last_gyro_ = true;
+    }
+    const Vec3 at_com = r_bi * imu.accel - omega_dot_.cross(lever) - omega_.cross(omega_.cross(lever));
     accel_world_ = rotation_ * at_com - Vec3(0, 0, robot_.gravity);
   } else {
     rotation_ = rotation_ * so3::exp(omega_ * dt);  // coast on the last rate and acceleration

@@ -50,7 +50,15 @@ Keys read_keys(std::istream& in, const std::string& source) {
   keys.source = source;
   po::variables_map vm;
   try {
-    po::store(po::parse_config_file(in, schema(), /*allow_unregistered=*/false), vm);
+    // A [sensors] section is the robot's sensors' (the simulator reads it,
+    // examples/sim/sensors.hpp): not the model's, and not an error here.
+    const po::options_description known = schema();  // parsed_options points into it
+    po::parsed_options parsed = po::parse_config_file(in, known, /*allow_unregistered=*/true);
+    for (const auto& o : parsed.options)
+      if (o.unregistered && o.string_key.rfind("sensors.", 0) != 0)
+        throw ConfigError(source, o.string_key, "unknown key (see README, 'Robot config', for the keys)");
+    std::erase_if(parsed.options, [](const po::option& o) { return o.unregistered; });
+    po::store(parsed, vm);
   } catch (const po::unknown_option& e) {
     throw ConfigError(source, key_of(e), "unknown key (see README, 'Robot config', for the keys)");
   } catch (const po::multiple_occurrences& e) {
