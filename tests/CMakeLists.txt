@@ -78,6 +78,7 @@ target_include_directories(test_legged_controller_parts PRIVATE ${PROJECT_SOURCE
 legged_test(test_legged_robot_loop legged/test_robot_loop.cpp)
 legged_test(test_legged_state_estimator legged/test_state_estimator.cpp)
 legged_test(test_legged_joint_map legged/test_joint_map.cpp)
+legged_test(test_legged_drive_output legged/test_drive_output.cpp)
 # Own binary: it replaces operator new and malloc to count allocations.
 legged_test(test_legged_controller_allocation legged/test_controller_allocation.cpp)
 

@@ -50,10 +50,13 @@ using namespace legged;
 // the tick) and on their own threads (threaded: the counter is global, so
 // the workers' allocations count too; ticks paced at 1 kHz of wall time so
 // that the workers keep up).
-void warm_ticks_allocate_nothing(Timing timing, const char* gait) {
+// joint_pd: the tick hands out drive commands (every other tick through the
+// torque entry, which evaluates them).
+void warm_ticks_allocate_nothing(Timing timing, const char* gait, DriveOutput output = DriveOutput::torque) {
   const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini");
   ControllerSettings s;
   s.timing.mode = timing;
+  s.output = output;
   // MCTS: the planner at a cut budget (the suite must stay fast); the
   // search, its cache and the MPC rollouts are the same code at any budget.
   PlannerSettings p;
@@ -68,6 +71,7 @@ void warm_ticks_allocate_nothing(Timing timing, const char* gait) {
   m.body = standing_state(robot);
   const Feet feet = m.body.feet;
   JointTorques tau{};
+  DriveCommands commands{};
   const auto start = std::chrono::steady_clock::now();
   // Warm: a full gait period and more (every leg has lifted and landed),
   // with the state drifting a little as in a real loop (the feet move with
@@ -80,7 +84,8 @@ void warm_ticks_allocate_nothing(Timing timing, const char* gait) {
     m.body.feet.row(0).array() += 0.5 * m.time;
     m.body.velocity.x() = 0.5;
     for (int i = 0; i < 4; ++i) m.q[static_cast<std::size_t>(i)] = Vec3(0.0, 0.7, -1.4 + 0.001 * (k % 7));
-    c.update(m, tau);
+    if (output == DriveOutput::joint_pd && k % 2 == 0) c.update(m, commands);
+    else c.update(m, tau);
   };
   int k = 0;
   for (; k < 1200; ++k) tick(k);
@@ -100,6 +105,15 @@ void warm_ticks_allocate_nothing(Timing timing, const char* gait) {
 TEST(ControllerAllocation, WarmTicksAllocateNothing) {
   for (Timing timing : {Timing::instant, Timing::lockstep})
     for (const char* gait : {"trot", "stand", "mcts"}) warm_ticks_allocate_nothing(timing, gait);
+#ifndef COUNTS_MALLOC
+  GTEST_SKIP() << "malloc is the sanitizer's here: only operator new was counted";
+#endif
+}
+
+// The drives' commands (joint PD targets: inverse kinematics, the
+// Jacobian's inverse) allocate nothing either.
+TEST(ControllerAllocation, WarmJointPdTicksAllocateNothing) {
+  for (const char* gait : {"trot", "mcts"}) warm_ticks_allocate_nothing(Timing::lockstep, gait, DriveOutput::joint_pd);
 #ifndef COUNTS_MALLOC
   GTEST_SKIP() << "malloc is the sanitizer's here: only operator new was counted";
 #endif
@@ -173,30 +187,35 @@ TEST(ControllerAllocation, FallbackTicksAllocateNothing) {
 }
 
 // A controller tick fed sensor readings (the estimator inside) allocates
-// nothing once warm either: a trot, lockstep.
+// nothing once warm either: a trot, lockstep, with torques or drive commands out.
 TEST(ControllerAllocation, SensorTicksAllocateNothing) {
   const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini");
-  ControllerSettings s;
-  s.timing.mode = Timing::lockstep;
-  Controller c(robot, s, fixed_gait_source(FixedGait::named("trot", robot), s));
-  c.set_command({0.3, 0.0, 0.0});
-  c.reset_estimate(standing_state(robot), 0.0);
-  SensorReadings r;
-  r.imu.accel = Vec3(0, 0, robot.gravity);
-  for (auto& q : r.joints.q) q = Vec3(0.0, 0.7, -1.4);
-  JointTorques tau{};
-  auto tick = [&](int k) {
-    r.time = r.imu.time = r.joints.time = 1e-3 * k;
-    c.update(r, tau);
-  };
-  int k = 1;
-  for (; k <= 1200; ++k) tick(k);
-  allocations = 0;
-  counting = true;
-  for (; k <= 2200; ++k) tick(k);
-  counting = false;
-  EXPECT_EQ(allocations.load(), 0u);
-  EXPECT_GT(c.status().mpc_solves, 80u);
+  for (DriveOutput output : {DriveOutput::torque, DriveOutput::joint_pd}) {
+    ControllerSettings s;
+    s.timing.mode = Timing::lockstep;
+    s.output = output;
+    Controller c(robot, s, fixed_gait_source(FixedGait::named("trot", robot), s));
+    c.set_command({0.3, 0.0, 0.0});
+    c.reset_estimate(standing_state(robot), 0.0);
+    SensorReadings r;
+    r.imu.accel = Vec3(0, 0, robot.gravity);
+    for (auto& q : r.joints.q) q = Vec3(0.0, 0.7, -1.4);
+    JointTorques tau{};
+    DriveCommands commands{};
+    auto tick = [&](int k) {
+      r.time = r.imu.time = r.joints.time = 1e-3 * k;
+      if (output == DriveOutput::joint_pd) c.update(r, commands);
+      else c.update(r, tau);
+    };
+    int k = 1;
+    for (; k <= 1200; ++k) tick(k);
+    allocations = 0;
+    counting = true;
+    for (; k <= 2200; ++k) tick(k);
+    counting = false;
+    EXPECT_EQ(allocations.load(), 0u) << to_string(output);
+    EXPECT_GT(c.status().mpc_solves, 80u) << to_string(output);
+  }
 #ifndef COUNTS_MALLOC
   GTEST_SKIP() << "malloc is the sanitizer's here: only operator new was counted";
 #endif

@@ -416,4 +416,107 @@ TEST(TorqueLaw, ALateTouchdownReachesDownInsteadOfPushing) {
   EXPECT_GT((late[0] - stance).norm(), 1e-3);
 }
 
+// The same law as drive commands (DriveOutput::joint_pd), one tick with a
+// leg in the air, one reaching down late and two standing, the body moving
+// and turning: the swing leg's PD target is the swing's foot (forward
+// kinematics within 1e-9) moving at the swing's velocity, so a drive on
+// target makes its feed-forward (0); a landed stance leg's feed-forward is
+// the torque the torque law gives, exactly, and its damping aims at the
+// rates of a foot standing still (the ball rolling on its contact point).
+TEST(TorqueLaw, DriveCommandsTargetTheSwingFootAndFeedTheStanceForward) {
+  const RobotModel robot = quadruped();
+  const double dt = 0.02, depth = 0.03;
+  SwingPlanner swings(robot, {.dt = dt, .mpc_steps = 20, .height = 0.08, .max_reach = -1, .ground_height = 0,
+                              .touchdown_depth = depth});
+  const JointPdGains gains = nominal_joint_gains(robot, LegGains{});
+  TorqueLaw law(robot, LegGains{}, depth, gains);
+  Measurement m;
+  m.body = standing_state(robot);
+  m.body.velocity = Vec3(0.5, -0.1, 0.02);
+  m.body.angular_velocity = Vec3(0.1, -0.2, 0.3);
+  m.body.rotation = Eigen::AngleAxisd(0.05, Vec3::UnitZ()).toRotationMatrix();
+  for (int i = 0; i < 4; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    m.q[k] = Vec3(0.02 * i, 0.7, 1.4);
+    m.qdot[k] = Vec3(0.1, -0.3, 0.2 * i);
+  }
+  // Leg 0 lifts at 0 towards a foothold 5 cm ahead, touchdown at 0.1 s;
+  // leg 1 has swung and is scheduled down but has not touched.
+  swings.execute(m.body, 0.0, mode("0011"));
+  MpcSolution sol = good_solution(20);
+  for (auto& x : sol.states) x = m.body;
+  sol.states[5].feet.col(0) += Vec3(0.05, 0, 0);
+  const auto schedule = [](double t) { return t < 0.1 - 1e-9 ? ContactMode::parse("0011") : ContactMode::parse("1111"); };
+  swings.aim(0.0, 1.0, &sol, 0.0, Reference{}, schedule);
+  swings.execute(m.body, 0.04, mode("0111"));  // leg 1 down (scheduled), not landed
+  std::array<bool, max_legs> contact{};
+  contact[2] = contact[3] = true;
+  swings.note_contacts(mode("0111"), contact, true);
+  ASSERT_TRUE(swings[0].active);
+  ASSERT_FALSE(swings[1].landed);
+  Feet forces = Feet::Zero();
+  forces.col(2) = Vec3(5, -3, 90);
+  forces.col(3) = Vec3(-2, 4, 100);
+  const double t = 0.05;
+  DriveCommands cmd;
+  JointTorques tau;
+  law.commands(m, t, mode("0111"), forces, swings, cmd);
+  law(m, t, mode("0111"), forces, swings, tau);
+  const LegKinematics& leg = law.kinematics();
+  const Mat3& rot = m.body.rotation;
+  const Vec3 omega = rot * m.body.angular_velocity;
+  // Where the swing law pulls a foot and how fast, hip frame / body axes.
+  auto wanted = [&](int i, const Vec3& center, const Vec3& v, Vec3& p, Vec3& pd) {
+    const Vec3 rel = center - m.body.position;
+    p = rot.transpose() * rel - robot.legs[static_cast<std::size_t>(i)].hip;
+    pd = rot.transpose() * (v - m.body.velocity - omega.cross(rel));
+  };
+  Vec3 p, pd;
+  // Swing.
+  const auto& s0 = swings[0];
+  wanted(0, s0.trajectory.position(t - s0.lift_off) + Vec3(0, 0, robot.foot_radius), s0.trajectory.velocity(t - s0.lift_off),
+         p, pd);
+  EXPECT_LT((leg.foot(cmd[0].q_des) - p).norm(), 1e-9);
+  EXPECT_LT((leg.jacobian(cmd[0].q_des) * cmd[0].qd_des - pd).norm(), 1e-9);
+  EXPECT_GT(pd.norm(), 0.1);  // a moving target
+  EXPECT_EQ(cmd[0].kp, gains.swing_kp);
+  EXPECT_EQ(cmd[0].kd, gains.swing_kd);
+  EXPECT_EQ(cmd[0].tau_ff, Vec3::Zero());
+  EXPECT_EQ(drive_torque(cmd[0], cmd[0].q_des, cmd[0].qd_des), cmd[0].tau_ff);
+  // Off target the drive pulls towards it: positive work moving the joints to q_des.
+  const Vec3 pulled = drive_torque(cmd[0], m.q[0], cmd[0].qd_des);
+  EXPECT_GT(pulled.dot(cmd[0].q_des - m.q[0]), 0.0);
+  // Late touchdown: touchdown_depth below the touchdown point, at rest in the world.
+  wanted(1, swings[1].trajectory.target + Vec3(0, 0, robot.foot_radius - depth), Vec3::Zero(), p, pd);
+  EXPECT_LT((leg.foot(cmd[1].q_des) - p).norm(), 1e-9);
+  EXPECT_LT((leg.jacobian(cmd[1].q_des) * cmd[1].qd_des - pd).norm(), 1e-9);
+  EXPECT_EQ(cmd[1].kp, gains.swing_kp);
+  EXPECT_EQ(cmd[1].tau_ff, Vec3::Zero());
+  // Stance: the torque law's torque as feed-forward, exactly; no stiffness;
+  // the damping's target the rates of the foot at rest in the world.
+  for (int i : {2, 3}) {
+    const auto k = static_cast<std::size_t>(i);
+    EXPECT_EQ(cmd[k].tau_ff, tau[k]) << "leg " << i;
+    EXPECT_EQ(cmd[k].kp, Vec3::Zero());
+    EXPECT_EQ(cmd[k].kd, gains.stance_kd);
+    EXPECT_EQ(cmd[k].q_des, m.q[k]);
+    // The foot's centre moves with the body and the joints; the ball rolls
+    // with the shank: the point it touches the ground with stays still.
+    const Vec3& q = m.q[k];
+    const Vec3& qd = cmd[k].qd_des;
+    const Vec3 rel = rot * (robot.legs[k].hip + leg.foot(q));
+    const Vec3 centre = m.body.velocity + omega.cross(rel) + rot * (leg.jacobian(q) * qd);
+    const Vec3 shank = omega + rot * (qd.x() * Vec3::UnitX() + (qd.y() + qd.z()) * Vec3(0, std::cos(q.x()), std::sin(q.x())));
+    const Vec3 contact_point = centre + shank.cross(Vec3(0, 0, -robot.foot_radius));
+    EXPECT_LT(contact_point.norm(), 1e-9) << "leg " << i;
+    EXPECT_GT(centre.norm(), 1e-3) << "leg " << i;  // the centre rolls along
+  }
+  // Legs past the robot's count: nothing.
+  for (std::size_t k : {4u, 5u}) {
+    EXPECT_EQ(cmd[k].kp, Vec3::Zero());
+    EXPECT_EQ(cmd[k].kd, Vec3::Zero());
+    EXPECT_EQ(cmd[k].tau_ff, Vec3::Zero());
+  }
+}
+
 }  // namespace

@@ -84,6 +84,22 @@ struct TimingSettings {
   void validate() const;  ///< throws SettingsError naming the field
 };
 
+/// What the tick hands the joints (ControllerSettings::output).
+enum class DriveOutput {
+  /// Joint torques: the drives are torque sources. Drive commands carry them
+  /// as tau_ff with kp = kd = 0 (a drive evaluating one makes exactly the torque).
+  torque,
+  /// Joint PD targets with a feed-forward torque, for drives that close their
+  /// own joint loop (legged::JointCommand): a swing leg's target from the
+  /// inverse kinematics of its swing, a stance leg's force as tau_ff.
+  joint_pd,
+};
+/// "torque" or "joint_pd".
+const char* to_string(DriveOutput o);
+/// The DriveOutput named `name` ("torque", "joint_pd"); throws SettingsError
+/// naming ControllerSettings::output for anything else.
+DriveOutput drive_output_of(const std::string& name);
+
 /// Everything the controller is set with; 0 means "the robot's" where a comment says so.
 struct ControllerSettings {
   MpcSettings mpc = MpcSettings::control();  ///< solved every mpc.dt seconds
@@ -106,6 +122,13 @@ struct ControllerSettings {
   /// negative: no limit.
   double max_swing_reach = 0;
   LegGains gains;  ///< the swing legs' PD gains
+  /// What update() hands the joints: torques (the default) or joint PD
+  /// commands (see DriveOutput and "Drive-level outputs" in
+  /// docs/design-notes.md).
+  DriveOutput output = DriveOutput::torque;
+  /// The drives' joint gains with DriveOutput::joint_pd (negative
+  /// components: derived from `gains`, nominal_joint_gains()).
+  JointPdGains joint_gains;
 
   /// Consecutive failed MPC solves that are bridged with the last good
   /// solution before the controller switches to a safe stance.
@@ -229,14 +252,29 @@ class Controller {
   [[nodiscard]] const VelocityCommand& tracked_command() const noexcept;
 
   /// One tick (call it at the torque rate, 1 kHz): the measurement in, the
-  /// joint torques out. Bounded work whatever the jobs are doing.
+  /// joint torques out. Bounded work whatever the jobs are doing. With
+  /// DriveOutput::joint_pd: the torques the drives' PD law makes at the
+  /// measured angles and rates (drive_torques() of the tick's commands,
+  /// before any saturation).
   void update(const Measurement& m, JointTorques& torques);
+  /// One tick with the drives' commands out (ControllerSettings::output):
+  /// DriveOutput::torque: kp = kd = 0, tau_ff = the torques update(m,
+  /// JointTorques&) gives, q_des and qd_des the measured angles and rates;
+  /// DriveOutput::joint_pd: a landed stance leg kp = 0, kd the stance
+  /// damping, tau_ff its stance torque, qd_des the rates of its foot at
+  /// rest; a swing (or late-touchdown) leg its PD target from the inverse
+  /// kinematics, the swing gains, tau_ff = 0. A measurement that is not
+  /// finite (the estimator lost) gives all-zero commands in both modes: no
+  /// stiffness, no damping, no torque. Legs past the robot's count: zero.
+  void update(const Measurement& m, DriveCommands& commands);
 
   /// One tick from the robot's sensors: the state estimator (the stock
   /// LegKinematicEstimator unless set_estimator() gave another) turns the
   /// readings into the measurement, told which legs the controller has
   /// down, then update(const Measurement&, ...) runs on it. Bounded work.
   void update(const SensorReadings& readings, JointTorques& torques);
+  /// The same, with the drives' commands out (update(const Measurement&, DriveCommands&)).
+  void update(const SensorReadings& readings, DriveCommands& commands);
   /// Replaces the state estimator (before the first tick fed readings).
   /// Throws std::invalid_argument for a null one.
   void set_estimator(std::unique_ptr<StateEstimator> estimator);

@@ -1,7 +1,8 @@
 /// @file
 /// What a robot (or a simulator) and the controller exchange each tick: the
-/// measurement in, the joint torques out. Plain values, no dependency on the
-/// planner, the MPC or the search.
+/// measurement in, the joint torques (or the drives' commands: a joint PD
+/// target with a feed-forward torque) out. Plain values, no dependency on
+/// the planner, the MPC or the search.
 #pragma once
 
 #include <array>
@@ -12,6 +13,38 @@
 namespace legged {
 
 using JointTorques = std::array<Vec3, max_legs>;  ///< per leg: hip ab/ad, hip flexion, knee (N m)
+
+/// What one leg's three joint drives are told (hip ab/ad, hip flexion, knee;
+/// library order and signs, legged::LegKinematics' angles): a drive that
+/// runs its own PD loop makes, at its own rate and from its own encoder,
+/// tau = kp (q_des - q) + kd (qd_des - qd) + tau_ff (drive_torque()), then
+/// saturates at its limit. Zero gains make it a torque command: tau = tau_ff.
+struct JointCommand {
+  Vec3 q_des = Vec3::Zero();   ///< rad, the angles the PD pulls towards
+  Vec3 qd_des = Vec3::Zero();  ///< rad/s, the rates the PD damps towards
+  Vec3 kp = Vec3::Zero();      ///< N m/rad, the stiffness per joint (>= 0)
+  Vec3 kd = Vec3::Zero();      ///< N m s/rad, the damping per joint (>= 0)
+  Vec3 tau_ff = Vec3::Zero();  ///< N m, the feed-forward torque
+};
+/// Per leg (RobotModel::legs order; legs past the robot's count: all zero).
+using DriveCommands = std::array<JointCommand, max_legs>;
+
+/// What a drive makes of its command at joint angles q and rates qd:
+/// kp (q_des - q) + kd (qd_des - qd) + tau_ff, per joint, before the drive's
+/// own saturation. The one definition the simulator's drives and a robot's
+/// driver share. With kp = kd = 0 it is tau_ff exactly, whatever (finite) q
+/// and qd are.
+inline Vec3 drive_torque(const JointCommand& c, const Vec3& q, const Vec3& qd) {
+  return c.kp.cwiseProduct(c.q_des - q) + c.kd.cwiseProduct(c.qd_des - qd) + c.tau_ff;
+}
+
+/// drive_torque() of every leg: the torques the drives make at angles q and
+/// rates qd (legs past `legs` get zero).
+inline void drive_torques(const DriveCommands& c, const std::array<Vec3, max_legs>& q,
+                          const std::array<Vec3, max_legs>& qd, JointTorques& tau, int legs = max_legs) {
+  for (std::size_t k = 0; k < tau.size(); ++k)
+    tau[k] = static_cast<int>(k) < legs ? drive_torque(c[k], q[k], qd[k]) : Vec3(Vec3::Zero());
+}
 
 /// What the controller is told each tick. Whatever fills it (the simulator's
 /// true state here, a state estimator on a robot) is the only thing that

@@ -101,11 +101,21 @@ class RobotLoop {
   /// measurement (a robot with its own estimator, a simulator's truth), or
   /// `read(SensorReadings&)` its sensor readings (the controller's estimator
   /// then makes the measurement); `write(const JointTorques&, double update_seconds)` sends
-  /// the torques (and may return false to stop). Returns the statistics of
-  /// this run (also in stats()).
+  /// the torques (and may return false to stop); or, a `write(const
+  /// DriveCommands&, double update_seconds)` (one that does not take
+  /// torques), the drives' commands (Controller::update(..., DriveCommands&):
+  /// joint PD targets with ControllerSettings::output joint_pd). Returns the
+  /// statistics of this run (also in stats()).
   template <class Read, class Write>
   const LoopStats& run(Controller& controller, Read&& read, Write&& write, std::uint64_t ticks = 0,
                        std::stop_token stop = {}) {
+    constexpr bool torques = std::is_invocable_v<Write&, const JointTorques&, double>;
+    static_assert(torques || std::is_invocable_v<Write&, const DriveCommands&, double>,
+                  "write takes (const JointTorques&, double) or (const DriveCommands&, double)");
+    auto& out = [this]() -> auto& {
+      if constexpr (torques) return torques_;
+      else return commands_;
+    }();
     begin();
     for (std::uint64_t k = 0; (ticks == 0 || k < ticks) && !stop.stop_requested(); ++k) {
       wait_for(k);
@@ -113,19 +123,19 @@ class RobotLoop {
       if constexpr (std::is_invocable_v<Read&, SensorReadings&>) {
         read(readings_);
         t0 = std::chrono::steady_clock::now();
-        controller.update(readings_, torques_);  // the estimator inside the tick
+        controller.update(readings_, out);  // the estimator inside the tick
       } else {
         read(measurement_);
         t0 = std::chrono::steady_clock::now();
-        controller.update(measurement_, torques_);
+        controller.update(measurement_, out);
       }
       const double update = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       stats_.update.add(update);
       ++stats_.ticks;
-      if constexpr (std::is_same_v<decltype(write(torques_, update)), bool>) {
-        if (!write(torques_, update)) break;
+      if constexpr (std::is_same_v<decltype(write(out, update)), bool>) {
+        if (!write(out, update)) break;
       } else {
-        write(torques_, update);
+        write(out, update);
       }
     }
     return stats_;
@@ -149,6 +159,7 @@ class RobotLoop {
   Measurement measurement_;
   SensorReadings readings_;
   JointTorques torques_{};
+  DriveCommands commands_{};
   std::chrono::steady_clock::time_point start_;
   std::chrono::steady_clock::duration period_{};
 };

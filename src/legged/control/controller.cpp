@@ -27,6 +27,8 @@ bool is_multiple(double a, double b) {
   return r >= 1 - 1e-9 && std::abs(r - std::round(r)) < 1e-6;
 }
 bool finite_non_negative(const Vec3& v) { return v.allFinite() && (v.array() >= 0).all(); }
+// A joint gain: finite and at most `max` (a negative component: derived).
+bool joint_gain(const Vec3& v, double max) { return v.allFinite() && (v.array() <= max).all(); }
 std::string seconds(double s) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g s", s);
@@ -41,6 +43,20 @@ const char* to_string(Timing t) {
     case Timing::threaded: return "threaded";
   }
   return "unknown";
+}
+
+const char* to_string(DriveOutput o) {
+  switch (o) {
+    case DriveOutput::torque: return "torque";
+    case DriveOutput::joint_pd: return "joint_pd";
+  }
+  return "unknown";
+}
+
+DriveOutput drive_output_of(const std::string& name) {
+  if (name == "torque") return DriveOutput::torque;
+  if (name == "joint_pd") return DriveOutput::joint_pd;
+  throw SettingsError("ControllerSettings::output", "must be torque or joint_pd, got '" + name + "'");
 }
 
 void TimingSettings::validate() const {
@@ -80,6 +96,14 @@ void ControllerSettings::validate() const {
           "must be a finite number of metres, at most 0.2 (negative: off)");
   require(finite_non_negative(gains.kp) && finite_non_negative(gains.kd), "ControllerSettings::gains",
           "kp and kd must be finite and >= 0");
+  require(output == DriveOutput::torque || output == DriveOutput::joint_pd, "ControllerSettings::output",
+          "must be torque or joint_pd");
+  require(joint_gain(joint_gains.swing_kp, 1e4), "ControllerSettings::joint_gains.swing_kp",
+          "must be finite, at most 1e4 N m/rad per joint (negative: from the swing gains)");
+  require(joint_gain(joint_gains.swing_kd, 1e3), "ControllerSettings::joint_gains.swing_kd",
+          "must be finite, at most 1e3 N m s/rad per joint (negative: from the swing gains)");
+  require(joint_gain(joint_gains.stance_kd, 1e3), "ControllerSettings::joint_gains.stance_kd",
+          "must be finite, at most 1e3 N m s/rad per joint (negative: a fifth of the derived swing damping)");
   require(max_mpc_failures >= 0, "ControllerSettings::max_mpc_failures", "must be >= 0");
   require(std::isfinite(safe_stance_time) && safe_stance_time > 0 && safe_stance_time <= 3600,
           "ControllerSettings::safe_stance_time", "must be a number of seconds in (0, 3600]");
@@ -117,7 +141,7 @@ std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const Contr
 //   FallbackPolicy  the last good solution, then the safe stance; the events
 //   BalanceLaw      the stance forces without an MPC solution
 //   SwingPlanner    the swings, their targets and the feet's forecast
-//   TorqueLaw       the joint torques of a tick
+//   TorqueLaw       the joint torques of a tick (or the drives' commands)
 struct Controller::Impl {
   using MpcRunner = detail::JobRunner<detail::MpcInput, detail::MpcOutput>;
   using PlanRunner = detail::JobRunner<detail::PlanInput, detail::PlanOutput>;
@@ -156,6 +180,8 @@ struct Controller::Impl {
   ContactMode executing;
   Feet forces = Feet::Zero();   // stance forces held until the next MPC step
   ControllerStatus status;
+  JointTorques law_torques{};  // the torque law's, for drive commands in torque mode
+  DriveCommands law_commands{};  // the drive commands, for torques in joint PD mode
   // The tick fed sensor readings: the estimator and what it made of them.
   std::unique_ptr<StateEstimator> estimator;
   Measurement estimate;
@@ -171,6 +197,12 @@ struct Controller::Impl {
     if (s.reference.recovery_deadband == 0) s.reference.recovery_deadband = t.surprise_velocity;
     if (s.surprise_threshold == 0) s.surprise_threshold = t.surprise_threshold();
     if (s.max_swing_reach == 0) s.max_swing_reach = r.reach_limit();
+    const JointPdGains derived = nominal_joint_gains(r, s.gains);
+    for (int j = 0; j < 3; ++j) {
+      if (s.joint_gains.swing_kp[j] < 0) s.joint_gains.swing_kp[j] = derived.swing_kp[j];
+      if (s.joint_gains.swing_kd[j] < 0) s.joint_gains.swing_kd[j] = derived.swing_kd[j];
+      if (s.joint_gains.stance_kd[j] < 0) s.joint_gains.stance_kd[j] = derived.stance_kd[j];
+    }
     return s;
   }
 
@@ -207,7 +239,7 @@ struct Controller::Impl {
         balance(robot, settings.reference.ground_height),
         swings(robot, {dt, settings.mpc.steps, settings.swing_height, settings.max_swing_reach,
                        settings.reference.ground_height, settings.touchdown_depth}),
-        torque_law(robot, settings.gains, settings.touchdown_depth),
+        torque_law(robot, settings.gains, settings.touchdown_depth, settings.joint_gains),
         mpc_job(robot, settings),
         plan_job(robot, checked_source(gait.get(), settings), settings.timing.before_plan),
         mpc_runner(mpc_mode(settings.timing), settings.timing.measured,
@@ -237,7 +269,48 @@ struct Controller::Impl {
 
   // ---- the tick -------------------------------------------------------------
 
+  // The tick's output, either way round (ControllerSettings::output).
   void update(const Measurement& m, JointTorques& torques) {
+    if (!tick(m)) {
+      // Nothing sensible can be computed from a NaN state: no torque at all.
+      for (auto& tau : torques) tau.setZero();
+      return;
+    }
+    const double t = m.time - start_time;
+    if (settings.output == DriveOutput::torque) {
+      torque_law(m, t, executing, forces, swings, torques);
+      return;
+    }
+    torque_law.commands(m, t, executing, forces, swings, law_commands);
+    drive_torques(law_commands, m.q, m.qdot, torques, robot.leg_count());
+  }
+
+  void update(const Measurement& m, DriveCommands& commands) {
+    if (!tick(m)) {
+      // No stiffness, no damping, no torque: the drives go limp.
+      commands.fill(JointCommand{});
+      return;
+    }
+    const double t = m.time - start_time;
+    if (settings.output == DriveOutput::joint_pd) {
+      torque_law.commands(m, t, executing, forces, swings, commands);
+      return;
+    }
+    torque_law(m, t, executing, forces, swings, law_torques);
+    for (std::size_t k = 0; k < commands.size(); ++k) {
+      JointCommand& c = commands[k];
+      const bool leg = static_cast<int>(k) < robot.leg_count();
+      c.q_des = leg ? m.q[k] : Vec3(Vec3::Zero());
+      c.qd_des = leg ? m.qdot[k] : Vec3(Vec3::Zero());
+      c.kp.setZero();
+      c.kd.setZero();
+      c.tau_ff = law_torques[k];
+    }
+  }
+
+  // Everything of the tick but the torque law; false (the status says why)
+  // when the measurement cannot be used.
+  bool tick(const Measurement& m) {
     status.solved = status.planned = false;
     status.event.clear();
     status.estimator_fault = EstimatorFault::none;
@@ -245,7 +318,7 @@ struct Controller::Impl {
       started = true;
       start_time = m.time;
     }
-    if (!measurement_usable(m, torques)) return;
+    if (!measurement_usable(m)) return false;
     const double t = m.time - start_time;
     mpc_runner.collect(t);
     if (plan_runner.collect(t)) offer_plan();
@@ -273,16 +346,14 @@ struct Controller::Impl {
     status.mode = executing;
     status.forces = forces;
     status.safe_stance = fallback.safe_stance();
-    torque_law(m, t, executing, forces, swings, torques);
+    return true;
   }
 
-  bool measurement_usable(const Measurement& m, JointTorques& torques) {
+  bool measurement_usable(const Measurement& m) {
     bool finite = m.body.finite() && std::isfinite(m.time);
     for (int i = 0; i < robot.leg_count(); ++i)
       finite = finite && m.q[static_cast<std::size_t>(i)].allFinite() && m.qdot[static_cast<std::size_t>(i)].allFinite();
     if (finite) return true;
-    // Nothing sensible can be computed from a NaN state: no torque at all.
-    for (auto& tau : torques) tau.setZero();
     status.event.kind = FallbackEvent::measurement_not_finite;
     return false;
   }
@@ -522,10 +593,17 @@ void Controller::set_command(const VelocityCommand& command) {
 const VelocityCommand& Controller::command() const noexcept { return impl_->shaper.command(); }
 const VelocityCommand& Controller::tracked_command() const noexcept { return impl_->shaper.tracked(); }
 void Controller::update(const Measurement& m, JointTorques& torques) { impl_->update(m, torques); }
+void Controller::update(const Measurement& m, DriveCommands& commands) { impl_->update(m, commands); }
 void Controller::update(const SensorReadings& readings, JointTorques& torques) {
   Impl& d = *impl_;
   d.estimator_status = d.estimator->update(readings, d.executing, d.estimate);
   d.update(d.estimate, torques);
+  d.status.estimator_fault = d.estimator_status.fault;
+}
+void Controller::update(const SensorReadings& readings, DriveCommands& commands) {
+  Impl& d = *impl_;
+  d.estimator_status = d.estimator->update(readings, d.executing, d.estimate);
+  d.update(d.estimate, commands);
   d.status.estimator_fault = d.estimator_status.fault;
 }
 void Controller::set_estimator(std::unique_ptr<StateEstimator> estimator) {

@@ -2,34 +2,65 @@
 
 namespace legged::detail {
 
+void TorqueLaw::foot_target(const Measurement& m, double t, bool stance, int i, const SwingPlanner& swings,
+                            Vec3& target_hip, Vec3& v_body) const {
+  const RobotModel& robot = *robot_;
+  const Mat3& rot = m.body.rotation;
+  const auto k = static_cast<std::size_t>(i);
+  const auto& s = swings[i];
+  Vec3 center, v;
+  if (stance) {
+    // Late touchdown: reach down below the touchdown point, at rest.
+    center = s.trajectory.target + Vec3(0, 0, robot.foot_radius - touchdown_depth_);
+    v.setZero();
+  } else {
+    const double ts = t - s.lift_off;
+    center = s.trajectory.position(ts) + Vec3(0, 0, robot.foot_radius);
+    v = s.trajectory.velocity(ts);
+  }
+  const Vec3 omega_world = rot * m.body.angular_velocity;
+  const Vec3 rel = center - m.body.position;
+  target_hip = rot.transpose() * rel - robot.legs[k].hip;
+  v_body = rot.transpose() * (v - m.body.velocity - omega_world.cross(rel));
+}
+
 void TorqueLaw::operator()(const Measurement& m, double t, const ContactMode& executing, const Feet& forces,
                            const SwingPlanner& swings, JointTorques& torques) const {
   const RobotModel& robot = *robot_;
   const Mat3& rot = m.body.rotation;
-  const Vec3 omega_world = rot * m.body.angular_velocity;
   for (int i = 0; i < robot.leg_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const auto& s = swings[i];
-    Vec3 center, v;
-    if (executing.stance(i)) {
-      if (s.landed) {
-        torques[k] = stance_torques(leg_, m.q[k], rot, forces.col(i), robot.max_joint_torque);
-        continue;
-      }
-      // Late touchdown: reach down below the touchdown point, at rest.
-      center = s.trajectory.target + Vec3(0, 0, robot.foot_radius - touchdown_depth_);
-      v.setZero();
-    } else {
-      const double ts = t - s.lift_off;
-      center = s.trajectory.position(ts) + Vec3(0, 0, robot.foot_radius);
-      v = s.trajectory.velocity(ts);
+    const bool stance = executing.stance(i);
+    if (stance && swings[i].landed) {
+      torques[k] = stance_torques(leg_, m.q[k], rot, forces.col(i), robot.max_joint_torque);
+      continue;
     }
-    const Vec3 rel = center - m.body.position;
-    const Vec3 target_hip = rot.transpose() * rel - robot.legs[k].hip;
-    const Vec3 v_body = rot.transpose() * (v - m.body.velocity - omega_world.cross(rel));
+    Vec3 target_hip, v_body;
+    foot_target(m, t, stance, i, swings, target_hip, v_body);
     torques[k] = swing_torques(leg_, m.q[k], m.qdot[k], target_hip, v_body, gains_, robot.max_joint_torque);
   }
   for (int i = robot.leg_count(); i < max_legs; ++i) torques[static_cast<std::size_t>(i)].setZero();
+}
+
+void TorqueLaw::commands(const Measurement& m, double t, const ContactMode& executing, const Feet& forces,
+                         const SwingPlanner& swings, DriveCommands& out) const {
+  const RobotModel& robot = *robot_;
+  const Mat3& rot = m.body.rotation;
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const bool stance = executing.stance(i);
+    if (stance && swings[i].landed) {
+      // The rates of the foot (where the joints put it) standing still, rolling on the ground.
+      Vec3 at_rest;
+      standing_joint_rates(leg_, robot.legs[k].hip, robot.foot_radius, m.q[k], m.body, at_rest);
+      out[k] = stance_command(leg_, m.q[k], rot, forces.col(i), robot.max_joint_torque, at_rest, joint_.stance_kd);
+      continue;
+    }
+    Vec3 target_hip, v_body;
+    foot_target(m, t, stance, i, swings, target_hip, v_body);
+    out[k] = swing_command(leg_, target_hip, v_body, joint_.swing_kp, joint_.swing_kd);
+  }
+  for (int i = robot.leg_count(); i < max_legs; ++i) out[static_cast<std::size_t>(i)] = JointCommand{};
 }
 
 }  // namespace legged::detail

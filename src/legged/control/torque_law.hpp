@@ -5,6 +5,12 @@
 // the foot; a stance leg whose foot has not touched yet (a late touchdown)
 // reaches, at rest, touchdown_depth below its touchdown point. Legs past the
 // robot's count get zero.
+//
+// The same law as drive commands (DriveOutput::joint_pd, commands()): a
+// landed stance leg's feed-forward is its stance torque, with the stance
+// damping on the rates of a foot at rest; a swing or late-touchdown leg's
+// PD target is the inverse kinematics of the point its foot PD pulls to,
+// with the joint gains.
 #pragma once
 
 #include "legged/control/io.hpp"
@@ -18,20 +24,33 @@ namespace legged::detail {
 
 class TorqueLaw {
  public:
+  // With the joint gains derived from `gains` (nominal_joint_gains()).
   TorqueLaw(const RobotModel& robot, const LegGains& gains, double touchdown_depth)
-      : robot_(&robot), leg_(LegKinematics::of(robot)), gains_(gains), touchdown_depth_(touchdown_depth) {}
+      : TorqueLaw(robot, gains, touchdown_depth, nominal_joint_gains(robot, gains)) {}
+  // `joint`: resolved gains (no negative component).
+  TorqueLaw(const RobotModel& robot, const LegGains& gains, double touchdown_depth, const JointPdGains& joint)
+      : robot_(&robot), leg_(LegKinematics::of(robot)), gains_(gains), joint_(joint), touchdown_depth_(touchdown_depth) {}
 
   // The torques at controller time t for the measurement, the mode being
   // executed, the stance forces (world, N) and the swings.
   void operator()(const Measurement& m, double t, const ContactMode& executing, const Feet& forces,
                   const SwingPlanner& swings, JointTorques& torques) const;
+  // The same law as joint PD commands (see this file's description).
+  void commands(const Measurement& m, double t, const ContactMode& executing, const Feet& forces,
+                const SwingPlanner& swings, DriveCommands& out) const;
 
   [[nodiscard]] const LegKinematics& kinematics() const noexcept { return leg_; }
 
  private:
+  // Where a swinging (or late-touchdown) leg i's foot PD pulls to and at
+  // what velocity, hip frame / body axes, relative to the moving body.
+  void foot_target(const Measurement& m, double t, bool stance, int i, const SwingPlanner& swings, Vec3& target_hip,
+                   Vec3& v_body) const;
+
   const RobotModel* robot_;
   LegKinematics leg_;
   LegGains gains_;
+  JointPdGains joint_;
   double touchdown_depth_;
 };
 
