@@ -565,7 +565,8 @@ int main(int argc, char** argv) {
                          "plot_gait.py)"));
   cli.add(options::settings_options(es.shared),
           {"hold-gain", "swing-reach", "plan-iterations", "contact-cost", "raibert-gain", "recovery-time", "surprise",
-           "surprise-threshold", "friction-fraction", "reuse-max-error", "timing", "mpc-latency", "plan-latency", "state",
+           "surprise-threshold", "friction-fraction", "reuse-max-error", "timing", "mpc-latency", "plan-latency", "output",
+           "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state",
            "sensors", "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors"});
   cli.add(options::value("shard", shard, "k/N: run cases with id % N == k - 1"));
   cli.add(options::value("config-dir", config_dir, "where the robot configs are"));

@@ -26,7 +26,8 @@ int main(int argc, char** argv) {
                   "plan-dt", "min-swing", "hold-gain", "timing", "mpc-latency", "plan-latency", "measured-latency",
                   "mpc-solver", "friction-fraction", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
                   "min-stance-legs", "max-reach", "raibert-gain", "recovery-time", "surprise", "surprise-threshold",
-                  "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "state", "sensors",
+                  "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "output",
+                  "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "sensors",
                   "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors"});
   auto quiet_option = options::flag("quiet", quiet, "no progress lines");
   quiet_option.short_name = 'q';
@@ -61,7 +62,7 @@ int main(int argc, char** argv) {
               << ", rollouts "
               << legged::solver_name(run.gait.planner.mpc_solver) << "), command vx " << run.command.vx << " vy " << run.command.vy << " yaw rate " << run.command.yaw_rate
               << ", " << run.duration << " s, fed " << (run.state == sim::RunSettings::State::truth ? "the truth" : "its estimate")
-              << "\n"
+              << (run.controller.output == legged::DriveOutput::joint_pd ? ", drives joint_pd" : "") << "\n"
               << std::flush;
     const sim::RunResult r = sim::run(robot, run);
     if (!out.empty()) {

@@ -340,6 +340,38 @@ std::vector<Option> settings_options(Settings& s) {
                     "0: no limit)",
                     {"ControllerSettings::max_swing_reach"}));
 
+  // What the controller hands the joints: torques, or joint PD commands.
+  t.push_back(custom(
+      "output", [&c](const std::string& text) { c.output = legged::drive_output_of(text); },
+      [&c] { return std::optional<std::string>(legged::to_string(c.output)); },
+      "what the controller hands the joints: torque (joint torques) or joint_pd (per joint q_des, qd_des, kp, kd, "
+      "tau_ff; the simulated drive makes kp (q_des - q) + kd (qd_des - qd) + tau_ff every step from its own "
+      "encoder)",
+      {"ControllerSettings::output"}));
+  auto joint_gain = [](Eigen::Vector3d& gain) {
+    return [&gain](const std::string& text) {
+      const auto v = read_numbers(text, 3);
+      gain = Eigen::Vector3d(v[0], v[1], v[2]);
+    };
+  };
+  auto show_gain = [](const Eigen::Vector3d& gain) {
+    return [&gain] {
+      return std::optional<std::string>(text_of(gain[0]) + ":" + text_of(gain[1]) + ":" + text_of(gain[2]));
+    };
+  };
+  t.push_back(custom("swing-joint-kp", joint_gain(c.joint_gains.swing_kp), show_gain(c.joint_gains.swing_kp),
+                     "--output joint_pd: a swing leg's joint stiffness ab/ad:hip:knee, N m/rad (negative: the swing "
+                     "law's Cartesian gain mapped to the joint at the nominal posture, diag(J^T K J))",
+                     {"ControllerSettings::joint_gains.swing_kp"}));
+  t.push_back(custom("swing-joint-kd", joint_gain(c.joint_gains.swing_kd), show_gain(c.joint_gains.swing_kd),
+                     "--output joint_pd: a swing leg's joint damping ab/ad:hip:knee, N m s/rad (negative: diag(J^T D "
+                     "J) at the nominal posture)",
+                     {"ControllerSettings::joint_gains.swing_kd"}));
+  t.push_back(custom("stance-joint-kd", joint_gain(c.joint_gains.stance_kd), show_gain(c.joint_gains.stance_kd),
+                     "--output joint_pd: a stance leg's joint damping ab/ad:hip:knee, N m s/rad, on the rates of a "
+                     "foot at rest (negative: a fifth of the derived swing damping)",
+                     {"ControllerSettings::joint_gains.stance_kd"}));
+
   // What the controller knows: the truth, or its estimate from simulated sensors.
   t.push_back(custom(
       "state", [&run](const std::string& text) { run.state = sim::state_named(text); },

@@ -121,7 +121,9 @@ Option list(std::string name, std::function<void(const std::string&)> add, std::
 //   threads contact-cost min-stance-legs max-reach no-tree-reuse
 //   reuse-max-error no-cache paper; timing mpc-latency plan-latency
 //   measured-latency mpc-solver friction-fraction hold-gain raibert-gain
-//   recovery-time surprise surprise-threshold touchdown-depth swing-reach.
+//   recovery-time surprise surprise-threshold touchdown-depth swing-reach;
+//   output swing-joint-kp swing-joint-kd stance-joint-kd; state sensors
+//   noise-scale sensor-seed imu-rate imu-delay joint-delay no-contact-sensors.
 std::vector<Option> settings_options(Settings& s);
 
 // --timing's name of a timing mode: lockstep, instant or wall (Timing::threaded).

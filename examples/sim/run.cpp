@@ -116,24 +116,38 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
     }
     return true;
   };
-  const auto ticks = static_cast<std::uint64_t>(std::max(steps, 0L));
-  if (ticks > 0 && estimated) {
-    loop.run(
-        controller,
-        [&](legged::SensorReadings& out) {
-          truth = sim.measure();
-          sensors->read(truth, out);
-        },
-        write, ticks);
-  } else if (ticks > 0) {
-    loop.run(
-        controller,
-        [&](legged::Measurement& out) {
-          truth = sim.measure();
-          out = truth;
-        },
-        write, ticks);
-  }
+  // Drives with their own joint loop (ControllerSettings::output joint_pd):
+  // each simulation step the simulated drive evaluates its PD law on the
+  // true joint angles and rates (its own encoder), at the tick's rate; the
+  // simulator saturates the torque at the robot's limit as it does any.
+  legged::JointTorques drive_tau{};
+  auto drive = [&](const legged::DriveCommands& commands, double tick) {
+    legged::drive_torques(commands, truth.q, truth.qdot, drive_tau, robot.leg_count());
+    return write(drive_tau, tick);
+  };
+  auto run_loop = [&](auto&& out) {
+    const auto ticks = static_cast<std::uint64_t>(std::max(steps, 0L));
+    if (ticks == 0) return;
+    if (estimated) {
+      loop.run(
+          controller,
+          [&](legged::SensorReadings& in) {
+            truth = sim.measure();
+            sensors->read(truth, in);
+          },
+          out, ticks);
+    } else {
+      loop.run(
+          controller,
+          [&](legged::Measurement& in) {
+            truth = sim.measure();
+            in = truth;
+          },
+          out, ticks);
+    }
+  };
+  if (settings.controller.output == legged::DriveOutput::joint_pd) run_loop(drive);
+  else run_loop(write);
   const std::uint64_t overruns = loop.stats().overruns;
   RunResult r;
   metrics.finish(sim.measure(), sim.time(), controller.status(), r);

@@ -124,6 +124,8 @@ void write_run_description(const std::string& path, const legged::RobotModel& ro
   text(run.gait.custom ? std::string("custom") : run.gait.name);
   out << ", \"timing\": ";
   text(legged::to_string(run.controller.timing.mode));
+  out << ", \"output\": ";
+  text(legged::to_string(run.controller.output));
   out << ", \"command\": [" << run.command.vx << ", " << run.command.vy << ", " << run.command.yaw_rate
       << "], \"duration\": " << run.duration << ",\n  \"pushes\": [";
   for (std::size_t i = 0; i < run.sim.pushes.size(); ++i) {

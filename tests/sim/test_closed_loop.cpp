@@ -100,6 +100,30 @@ TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecond) {
   for (int i = 0; i < 4; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 2) << "leg " << i;
 }
 
+// Drives with their own joint PD loop (ControllerSettings::output
+// joint_pd): the simulated drive makes kp (q_des - q) + kd (qd_des - qd) +
+// tau_ff every step from the true joint angles. The quadruped trots and
+// walks on MCTS at 1 m/s as it does on torques (the same bounds, which
+// torque mode meets too; measured mean speed, torque / joint PD: trot 3 s
+// 1.025 / 1.030 m/s, MCTS 3 s 1.026 / 1.029 m/s).
+TEST(ClosedLoop, TrotsAndWalksOnMctsOnJointPdDrives) {
+  const auto robot = load("quadruped.ini");
+  sim::RunSettings trot = walk_run("trot", 1.0, 3.0);
+  trot.controller.output = legged::DriveOutput::joint_pd;
+  const auto t = sim::run(robot, trot);
+  ASSERT_FALSE(t.fell) << t.fall_reason;
+  EXPECT_NEAR(t.mean_forward_speed, 1.0, 0.1);
+  EXPECT_EQ(t.mpc_failures, 0u);
+  EXPECT_EQ(t.knee_crossings, 0);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(t.lift_offs[static_cast<std::size_t>(i)], 6, 1) << "leg " << i;
+  sim::RunSettings mcts = mcts_run(1.0, 3.0);
+  mcts.controller.output = legged::DriveOutput::joint_pd;
+  const auto m = sim::run(robot, mcts);
+  ASSERT_FALSE(m.fell) << m.fall_reason;
+  EXPECT_NEAR(m.mean_forward_speed, 1.0, 0.1);
+  for (int i = 0; i < 4; ++i) EXPECT_GE(m.lift_offs[static_cast<std::size_t>(i)], 3) << "leg " << i;
+}
+
 // Touchdowns within the leg's workspace: trotting fast, no leg goes
 // straight and no knee passes through zero. Measured without the swing
 // target's reach limit (ControllerSettings::max_swing_reach): the quadruped
