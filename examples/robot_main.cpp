@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <span>
 #include <string>
 
 #include "cli.hpp"
@@ -30,7 +31,8 @@ namespace {
 // Your robot: sensors in, torques out.
 class Hardware {
  public:
-  explicit Hardware(const legged::RobotModel& robot) : start_(legged::standing_state(robot)) {
+  explicit Hardware(const legged::RobotModel& robot)
+      : start_(legged::standing_state(robot)), map_(robot.joint_map), joints_(static_cast<std::size_t>(3 * robot.leg_count())) {
     // The joint angles of that stance (the stand-in's encoders).
     const auto leg = legged::LegKinematics::of(robot);
     for (int i = 0; i < robot.leg_count(); ++i) {
@@ -40,27 +42,40 @@ class Hardware {
       if (!leg.inverse(in_hip, q_[k])) throw std::runtime_error("the standing foot of leg " + robot.legs[k].name +
                                                                 " is out of its reach");
     }
+    // ... as the robot's own encoders read them: its order, signs and zeros
+    // (the config's joint map, RobotModel::joint_map).
+    const auto joints = static_cast<std::size_t>(3 * robot.leg_count());
+    map_.to_robot(q_, legged::Measurement::zero_vectors(), std::span(encoder_q_.data(), joints),
+                  std::span(encoder_qd_.data(), joints));
   }
 
   // Fill the measurement: time (s), trunk pose and velocity, foot positions,
   // joint angles and rates (library order: legged::RobotModel::legs, joints
   // hip ab/ad, hip flexion, knee), contacts if the robot senses them.
+  // A driver reads its encoders in the robot's own order into flat arrays;
+  // the joint map turns them into the library's angles.
   void read(legged::Measurement& m) {
     m.time = static_cast<double>(ticks_) * 1e-3;
     m.body = start_;
-    m.q = q_;
+    map_.to_library(std::span<const double>(encoder_q_.data(), joints_), std::span<const double>(encoder_qd_.data(), joints_),
+                    m.q, m.qdot);
   }
-  // Send the torques (N m, library order) to the drives; false stops the loop.
+  // Send the torques (N m, library order) to the drives, in the robot's
+  // order and signs (the map again); false stops the loop.
   bool write(const legged::JointTorques& tau) {
     ++ticks_;
-    for (const auto& t : tau) peak_ = std::max(peak_, t.cwiseAbs().maxCoeff());
+    map_.to_robot(tau, std::span(drive_tau_.data(), joints_));
+    for (std::size_t r = 0; r < joints_; ++r) peak_ = std::max(peak_, std::abs(drive_tau_[r]));
     return true;
   }
   [[nodiscard]] double peak_torque() const { return peak_; }
 
  private:
   legged::BodyState start_;
+  legged::JointMap map_;
+  std::size_t joints_;
   std::array<legged::Vec3, legged::max_legs> q_ = legged::Measurement::zero_vectors();
+  std::array<double, 3 * legged::max_legs> encoder_q_{}, encoder_qd_{}, drive_tau_{};  // the robot's order
   long ticks_ = 0;
   double peak_ = 0;
 };

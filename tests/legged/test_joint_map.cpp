@@ -82,4 +82,36 @@ TEST(JointMap, BadMapsNameTheField) {
   EXPECT_THROW(JointMap::identity(4).to_library(short_array, short_array, q, qd), SettingsError);
 }
 
+// Drive commands in the robot's convention: its drive law on its own
+// readings makes sign x the library's drive torque, in its own order.
+TEST(JointMap, DriveCommandsGoToTheRobotsDrives) {
+  const int legs = 3;
+  const JointMap map = scrambled(legs);
+  DriveCommands c{};
+  std::array<Vec3, max_legs> q{}, qd{};
+  for (int i = 0; i < legs; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    c[k] = {Vec3(0.1, 0.8 - 0.1 * i, -1.5), Vec3(0.5, -1.0, 2.0 * i), Vec3(30, 40, 20 + i), Vec3(1, 2, 0.5), Vec3(-3, 4, 1.5 * i)};
+    q[k] = Vec3(0.05 * i, 0.7, -1.3);
+    qd[k] = Vec3(0.2, 0.1 * i, -0.4);
+  }
+  std::vector<RobotJointCommand> out(9);
+  to_robot(map, c, out);
+  std::vector<double> qr(9), qdr(9);
+  map.to_robot(q, qd, qr, qdr);
+  for (int i = 0; i < legs; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const MappedJoint& m = map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+      const RobotJointCommand& r = out[static_cast<std::size_t>(m.index)];
+      const double robot_tau = r.kp * (r.q_des - qr[static_cast<std::size_t>(m.index)]) +
+                               r.kd * (r.qd_des - qdr[static_cast<std::size_t>(m.index)]) + r.tau_ff;
+      EXPECT_NEAR(robot_tau, m.sign * drive_torque(c[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i)],
+                                                   qd[static_cast<std::size_t>(i)])[j], 1e-9)
+          << "leg " << i << " joint " << j;
+      EXPECT_GE(r.kp, 0);
+    }
+  std::vector<RobotJointCommand> short_out(8);
+  EXPECT_THROW(to_robot(map, c, short_out), SettingsError);
+}
+
 }  // namespace

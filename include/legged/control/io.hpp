@@ -6,8 +6,12 @@
 #pragma once
 
 #include <array>
+#include <span>
+#include <string>
 
+#include "legged/model/joint_map.hpp"
 #include "legged/model/robot_model.hpp"
+#include "legged/model/settings_error.hpp"
 #include "legged/model/state.hpp"
 
 namespace legged {
@@ -44,6 +48,34 @@ inline void drive_torques(const DriveCommands& c, const std::array<Vec3, max_leg
                           const std::array<Vec3, max_legs>& qd, JointTorques& tau, int legs = max_legs) {
   for (std::size_t k = 0; k < tau.size(); ++k)
     tau[k] = static_cast<int>(k) < legs ? drive_torque(c[k], q[k], qd[k]) : Vec3(Vec3::Zero());
+}
+
+/// One robot joint's drive command in the robot's own sign and zero (see
+/// JointMap): what a driver sends to the drive numbered JointMap's index.
+struct RobotJointCommand {
+  double q_des = 0;   ///< rad, the robot's reading the PD pulls towards
+  double qd_des = 0;  ///< rad/s
+  double kp = 0;      ///< N m/rad
+  double kd = 0;      ///< N m s/rad
+  double tau_ff = 0;  ///< N m, in the robot's direction
+};
+
+/// The commands into the robot's joint order, signs and zeros (3 x
+/// map.legs entries, `out[index]`): q_des = sign q_des + offset, qd_des and
+/// tau_ff times the sign, the gains as they are, so that the robot's drive
+/// law on its own readings makes sign x the library's drive torque.
+/// Throws SettingsError (JointMap's) when `out` has another size.
+inline void to_robot(const JointMap& map, const DriveCommands& c, std::span<RobotJointCommand> out) {
+  if (out.size() != static_cast<std::size_t>(3 * map.legs))
+    throw SettingsError("to_robot: drive commands", "needs " + std::to_string(3 * map.legs) +
+                                                        " entries (3 a leg), got " + std::to_string(out.size()));
+  for (int i = 0; i < map.legs; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const MappedJoint& m = map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+      const JointCommand& l = c[static_cast<std::size_t>(i)];
+      out[static_cast<std::size_t>(m.index)] = {m.sign * l.q_des[j] + m.offset, m.sign * l.qd_des[j], l.kp[j], l.kd[j],
+                                                m.sign * l.tau_ff[j]};
+    }
 }
 
 /// What the controller is told each tick. Whatever fills it (the simulator's
