@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
                   "min-stance-legs", "max-reach", "raibert-gain", "recovery-time", "surprise", "surprise-threshold",
                   "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "output",
                   "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "sensors", "sensor-config",
-                  "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors"});
+                  "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors", "command-every", "command-range", "command-seed"});
   auto quiet_option = options::flag("quiet", quiet, "no progress lines");
   quiet_option.short_name = 'q';
   cli.add(std::move(quiet_option));
@@ -82,6 +82,7 @@ int main(int argc, char** argv) {
                 << "  max " << *std::max_element(r.plan_solves.begin(), r.plan_solves.end()) << "\n";
     if (!out.empty()) std::cout << "log: " << run.log_path << "\n";
     if (r.estimator.measured) std::cout << sim::estimator_line(r.estimator) << "\n";
+    std::cout << sim::surprise_line(r) << "\n";
     std::cout << sim::summary_line(r) << std::endl;
     return r.fell ? 1 : 0;
   } catch (const std::exception& e) {

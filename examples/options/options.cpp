@@ -372,6 +372,30 @@ std::vector<Option> settings_options(Settings& s) {
                      "foot at rest (negative: a fifth of the derived swing damping)",
                      {"ControllerSettings::joint_gains.stance_kd"}));
 
+  // A command that changes during the run.
+  t.push_back(value("command-every", run.command_changes.every,
+                    "s: every this long a new command drawn at random within --command-range (0: the command holds)",
+                    {"RunSettings::command_changes.every"}));
+  t.push_back(custom(
+      "command-range",
+      [&run](const std::string& text) {
+        const auto v = read_numbers(text, 4);
+        run.command_changes.vx_min = v[0];
+        run.command_changes.vx_max = v[1];
+        run.command_changes.vy_max = v[2];
+        run.command_changes.yaw_rate_max = v[3];
+      },
+      [&run] {
+        const auto& c = run.command_changes;
+        return std::optional<std::string>(text_of(c.vx_min) + ":" + text_of(c.vx_max) + ":" + text_of(c.vy_max) + ":" +
+                                          text_of(c.yaw_rate_max));
+      },
+      "vx_min:vx_max:vy_max:yaw_rate_max: --command-every draws forward speed in [vx_min, vx_max], sideways and "
+      "turning within +-vy_max (m/s), +-yaw_rate_max (rad/s)",
+      {"RunSettings::command_changes"}));
+  t.push_back(value("command-seed", run.command_changes.seed, "the seed of --command-every's draws",
+                    {"RunSettings::command_changes.seed"}));
+
   // What the controller knows: the truth, or its estimate from simulated sensors.
   t.push_back(custom(
       "state", [&run](const std::string& text) { run.state = sim::state_named(text); },

@@ -33,6 +33,12 @@ MetricsRecorder::MetricsRecorder(const legged::RobotModel& robot, const legged::
 void MetricsRecorder::observe(const legged::Measurement& m, const legged::ControllerStatus& st, double tick) {
   RunResult& r = r_;
   r.tick_times.push_back(tick);
+  ++r.ticks;
+  const bool surprised = st.surprise.squaredNorm() > 0;
+  if (surprised) ++r.surprise_ticks;
+  if (surprised && !surprised_) ++r.surprises;
+  surprised_ = surprised;
+  if (st.planned && plans_seen_++ > 0 && !st.plan_stats.reused_tree) ++r.tree_drops;
   if (st.planned) {
     r.plan_times.push_back(st.plan_time);
     r.plan_solves.push_back(static_cast<double>(st.plan_stats.mpc_solves));
@@ -194,6 +200,15 @@ void EstimatorRecorder::finish(EstimatorErrors& out) const {
   out.drift_per_metre = path_ > 0.1 ? drift_ / path_ : 0.0;
   out.yaw_drift = yaw_drift_;
   out.fault_ticks = faults_;
+}
+
+std::string surprise_line(const RunResult& r) {
+  std::ostringstream out;
+  const double per10 = r.sim_time > 0 ? 10.0 * r.surprises / r.sim_time : 0.0;
+  out << std::fixed << std::setprecision(1) << "surprises " << r.surprises << " (" << per10 << " per 10 s), in "
+      << (r.ticks ? 100.0 * static_cast<double>(r.surprise_ticks) / static_cast<double>(r.ticks) : 0.0)
+      << " % of the ticks; tree drops " << r.tree_drops;
+  return out.str();
 }
 
 std::string estimator_line(const EstimatorErrors& e) {

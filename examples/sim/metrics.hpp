@@ -79,6 +79,14 @@ struct RunResult {
   double max_leg_extension = 0;
   std::uint64_t mpc_failures = 0, plan_failures = 0, events = 0;
   std::vector<std::string> event_log;  // "t: what", the first 100
+  // The surprise detector (ControllerStatus::surprise): how often it
+  // started reporting a surprise (a zero surprise turning non-zero), and
+  // the ticks it reported one; plans whose search did not go on from the
+  // last plan's tree (a tree drop: a velocity surprise or a mode the tree
+  // does not hold), the first plan not counted. Over the whole run.
+  int surprises = 0;
+  std::uint64_t surprise_ticks = 0, ticks = 0;
+  int tree_drops = 0;
   std::vector<legged::ContactMode> modes;  // the mode executed at each MPC solve (every 0.02 s)
   EstimatorErrors estimator;               // a run fed its estimate
 };
@@ -113,6 +121,8 @@ class MetricsRecorder {
   std::vector<legged::Vec3> hips_;
   double leg_length_ = 0, foot_radius_ = 0;
   std::array<int, legged::max_legs> knee_sign_{};
+  bool surprised_ = false;
+  int plans_seen_ = 0;
 };
 
 // The period of the executed contact pattern over the last `window` seconds
@@ -127,6 +137,8 @@ double quantile(std::vector<double> v, double q);
 legged::Vec3 roll_pitch_yaw(const Eigen::Matrix3d& r);
 // The last line `walk` prints.
 std::string summary_line(const RunResult& r);
+// The surprise detector's counts in one line (surprises, per 10 s, ticks, tree drops).
+std::string surprise_line(const RunResult& r);
 // The estimator's errors in one line (walk prints it above the summary when the run was fed its estimate).
 std::string estimator_line(const EstimatorErrors& e);
 

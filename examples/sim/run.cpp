@@ -8,7 +8,9 @@
 #include <cmath>
 #include <cstdio>
 #include <iomanip>
+#include <limits>
 #include <optional>
+#include <random>
 #include <ostream>
 #include <sstream>
 #include <thread>
@@ -27,6 +29,16 @@ void RunSettings::validate() const {
           "must be finite and within +-5 rad/s");
   require(std::isfinite(x) && std::isfinite(y) && std::isfinite(yaw) && std::abs(x) <= 1e4 && std::abs(y) <= 1e4,
           "RunSettings::x/y/yaw", "the start pose must be finite, within 10 km of the origin");
+  const auto& cc = command_changes;
+  require(std::isfinite(cc.every) && cc.every >= 0 && (cc.every == 0 || cc.every >= 0.05),
+          "RunSettings::command_changes.every", "must be 0 (no changes) or a number of seconds >= 0.05");
+  require(std::isfinite(cc.vx_min) && std::isfinite(cc.vx_max) && cc.vx_min <= cc.vx_max && std::abs(cc.vx_min) <= 5 &&
+              std::abs(cc.vx_max) <= 5,
+          "RunSettings::command_changes.vx_min/vx_max", "must be finite, vx_min <= vx_max, within +-5 m/s");
+  require(std::isfinite(cc.vy_max) && cc.vy_max >= 0 && cc.vy_max <= 5, "RunSettings::command_changes.vy_max",
+          "must be in [0, 5] m/s");
+  require(std::isfinite(cc.yaw_rate_max) && cc.yaw_rate_max >= 0 && cc.yaw_rate_max <= 5,
+          "RunSettings::command_changes.yaw_rate_max", "must be in [0, 5] rad/s");
   require(std::isfinite(progress_every) && progress_every > 0, "RunSettings::progress_every", "must be > 0 s");
   require(std::isfinite(measure_from), "RunSettings::measure_from", "must be a finite number of seconds");
   require(state == State::truth || state == State::estimated, "RunSettings::state", "must be truth or estimated");
@@ -96,6 +108,11 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
     loop_settings.lock_memory = settings.loop_priority > 0;
   }
   legged::RobotLoop loop(loop_settings);
+  // A changing command (RunSettings::command_changes): drawn between ticks.
+  const auto& changes = settings.command_changes;
+  std::mt19937_64 command_rng(changes.seed);
+  double next_change = changes.every > 0 ? changes.every : std::numeric_limits<double>::infinity();
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(command_rng); };
   auto write = [&](const legged::JointTorques& tau, double tick) {
     const auto& st = controller.status();
     metrics.observe(truth, st, tick);
@@ -108,6 +125,14 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
       fell = true;
       fall_reason = sim.fall_reason();
       if (settings.stop_on_fall) return false;
+    }
+    if (sim.time() + 1e-9 >= next_change) {
+      next_change += changes.every;
+      legged::VelocityCommand c;
+      c.vx = uniform(changes.vx_min, changes.vx_max);
+      c.vy = changes.vy_max > 0 ? uniform(-changes.vy_max, changes.vy_max) : 0.0;
+      c.yaw_rate = changes.yaw_rate_max > 0 ? uniform(-changes.yaw_rate_max, changes.yaw_rate_max) : 0.0;
+      controller.set_command(c);
     }
     if (settings.progress && sim.time() + 1e-9 >= next_progress) {
       next_progress += settings.progress_every;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <iosfwd>
@@ -33,6 +34,16 @@ struct RunSettings {
   legged::GaitChoice gait;
   SimSettings sim;
   legged::VelocityCommand command;
+  // A command that changes: every `every` s (0: never) a new one drawn
+  // uniformly, seeded, forward in [vx_min, vx_max], sideways and turning
+  // within +-vy_max, +-yaw_rate_max (the test of a changing
+  // command; the first `command` holds until the first change).
+  struct CommandChanges {
+    double every = 0;
+    double vx_min = -0.5, vx_max = 1.5, vy_max = 0.5, yaw_rate_max = 1.0;
+    std::uint64_t seed = 1;
+  };
+  CommandChanges command_changes;
   double duration = 5.0;           // s of simulated time
   double x = 0, y = 0, yaw = 0;    // start pose
   std::string log_path;            // CSV, one row per ms; empty = no log
