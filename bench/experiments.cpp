@@ -566,7 +566,9 @@ int main(int argc, char** argv) {
   cli.add(options::settings_options(es.shared),
           {"hold-gain", "swing-reach", "plan-iterations", "contact-cost", "raibert-gain", "recovery-time", "surprise",
            "surprise-threshold", "friction-fraction", "reuse-max-error", "timing", "mpc-latency", "plan-latency", "state",
-           "sensors", "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors"});
+           "sensors", "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors",
+           "sim-mass-scale", "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",
+           "sim-joint-friction", "sim-motor-max-speed"});
   cli.add(options::value("shard", shard, "k/N: run cases with id % N == k - 1"));
   cli.add(options::value("config-dir", config_dir, "where the robot configs are"));
   cli.add(options::value("csv", csv, "output CSV (run)"));
@@ -588,6 +590,10 @@ int main(int argc, char** argv) {
     es.shared.run.validate();
     es.shared.run.controller.validate();
     es.shared.run.gait.validate();
+    es.shared.run.sim.model_error.validate();  // its ranges; each robot's own when its case starts
+    if (!es.shared.run.sim.model_error.none())
+      std::cerr << "experiments: model error: every case's simulated robot has " << es.shared.run.sim.model_error.describe()
+                << "\n";
     if (command == "run") {
       if (args.size() != 1)
         throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, omnidirectional, robots)");

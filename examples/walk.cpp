@@ -21,7 +21,9 @@ int main(int argc, char** argv) {
   const auto table = options::settings_options(s);
   cli.add(table, {"robot", "gait", "gait-period", "vx", "vy", "yaw-rate", "duration", "seed"});
   cli.add(options::value("out", out, "directory for log.csv and events.txt (none: no files)"));
-  cli.add(table, {"push", "treadmill-left", "treadmill-right", "slippery", "slippery-friction", "plan-iterations",
+  cli.add(table, {"push", "treadmill-left", "treadmill-right", "slippery", "slippery-friction", "sim-mass-scale",
+                  "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",
+                  "sim-joint-friction", "sim-motor-max-speed", "plan-iterations",
                   "plan-rollouts", "plan-expansion-batch", "plan-rollouts-per-expansion", "plan-stable", "plan-horizon",
                   "plan-dt", "min-swing", "hold-gain", "timing", "mpc-latency", "plan-latency", "measured-latency",
                   "mpc-solver", "friction-fraction", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
@@ -61,8 +63,10 @@ int main(int argc, char** argv) {
               << ", rollouts "
               << legged::solver_name(run.gait.planner.mpc_solver) << "), command vx " << run.command.vx << " vy " << run.command.vy << " yaw rate " << run.command.yaw_rate
               << ", " << run.duration << " s, fed " << (run.state == sim::RunSettings::State::truth ? "the truth" : "its estimate")
-              << "\n"
-              << std::flush;
+              << "\n";
+    // A reader of the output must know when the simulated robot was not the config's.
+    if (!run.sim.model_error.none()) std::cout << "model error: the simulated robot has " << run.sim.model_error.describe() << "\n";
+    std::cout << std::flush;
     const sim::RunResult r = sim::run(robot, run);
     if (!out.empty()) {
       sim::write_run_description(out + "/run.json", robot, run);
@@ -81,7 +85,9 @@ int main(int argc, char** argv) {
                 << "  max " << *std::max_element(r.plan_solves.begin(), r.plan_solves.end()) << "\n";
     if (!out.empty()) std::cout << "log: " << run.log_path << "\n";
     if (r.estimator.measured) std::cout << sim::estimator_line(r.estimator) << "\n";
-    std::cout << sim::summary_line(r) << std::endl;
+    std::cout << sim::summary_line(r);
+    if (!run.sim.model_error.none()) std::cout << "  |  model error: " << run.sim.model_error.describe();
+    std::cout << std::endl;
     return r.fell ? 1 : 0;
   } catch (const std::exception& e) {
     std::cerr << "walk: " << e.what() << "\n";

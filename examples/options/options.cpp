@@ -114,6 +114,8 @@ const char* timing_name(legged::Timing t) {
 
 namespace {
 
+using sim::Vec3;
+
 // An option whose value is read and shown by the functions given.
 Option custom(std::string name, std::function<void(const std::string&)> set,
               std::function<std::optional<std::string>()> show, std::string help, std::vector<std::string> fields) {
@@ -142,6 +144,20 @@ Option latency(std::string name, double& seconds, std::string help, std::string 
       [&seconds] { return std::optional<std::string>(text_of(seconds < 0 ? -1 : seconds * 1e3)); }, std::move(help),
       {std::move(field)});
 }
+
+// "x:y:z" (as --push's lists), or "x y z".
+Vec3 read_vec3(const std::string& text) {
+  std::string joined = text;
+  if (text.find(':') == std::string::npos) {
+    std::istringstream words(text);
+    joined.clear();
+    for (std::string w; words >> w;) joined += (joined.empty() ? "" : ":") + w;
+  }
+  const auto v = read_numbers(joined, 3);
+  return {v[0], v[1], v[2]};
+}
+
+std::string vec3_text(const Vec3& v) { return text_of(v.x()) + ":" + text_of(v.y()) + ":" + text_of(v.z()); }
 
 std::string gait_names() {
   std::string known = "mcts";
@@ -203,6 +219,47 @@ std::vector<Option> settings_options(Settings& s) {
       },
       [&world] { return std::optional<std::string>(text_of(world.slippery ? world.slippery->friction : sim::Patch{}.friction)); },
       "friction coefficient of the patch (--slippery)", {"slippery patch"}));
+
+  // The simulated robot against the config the controller is given (sim::ModelError; none by default).
+  auto& error = world.model_error;
+  t.push_back(value("sim-mass-scale", error.mass_scale,
+                    "the simulated robot's total mass over the config's, in [0.5, 2] (the legs keep theirs, the trunk "
+                    "takes the rest; its inertia does not follow: --sim-inertia-scale)",
+                    {"model_error.mass_scale"}));
+  t.push_back(custom(
+      "sim-inertia-scale",
+      [&error](const std::string& text) {
+        const bool one = text.find(':') == std::string::npos && text.find(' ') == std::string::npos;
+        error.inertia_scale = one ? Vec3::Constant(read_number(text)) : read_vec3(text);
+      },
+      [&error] {
+        const Vec3& v = error.inertia_scale;
+        return std::optional<std::string>(v.x() == v.y() && v.y() == v.z() ? text_of(v.x()) : vec3_text(v));
+      },
+      "the simulated trunk's inertia over the config's, one factor or x:y:z per body axis, each in [0.25, 4]",
+      {"model_error.inertia_scale"}));
+  t.push_back(custom(
+      "sim-com-offset", [&error](const std::string& text) { error.com_offset = read_vec3(text); },
+      [&error] { return std::optional<std::string>(vec3_text(error.com_offset)); },
+      "x:y:z (or \"x y z\"), m, trunk frame: the simulated trunk's centre of mass from where the config puts it "
+      "(within the trunk box); the controller is fed the config's point",
+      {"model_error.com_offset"}));
+  t.push_back(value("sim-link-mass-scale", error.link_mass_scale,
+                    "the simulated thigh, shank and hip masses over the simulator's own (0.15, 0.15, 0.1 kg), in [0.1, "
+                    "10]; the total mass stays (the trunk is lighter)",
+                    {"model_error.link_mass_scale"}));
+  t.push_back(value("sim-joint-damping", error.joint_damping,
+                    "N m s/rad, every simulated joint's viscous friction (tau -= d qdot; at most half the shank's "
+                    "inertia about the knee over dt, 1.2 for the quadruped)",
+                    {"model_error.joint_damping"}));
+  t.push_back(value("sim-joint-friction", error.joint_friction,
+                    "N m, every simulated joint's Coulomb friction (exact static friction: ODE's hinge motor at zero "
+                    "speed), at most the smallest max_joint_torque",
+                    {"model_error.joint_friction"}));
+  t.push_back(value("sim-motor-max-speed", error.motor_max_speed,
+                    "rad/s, the simulated motors' no-load speed: the torque available falls linearly from the "
+                    "config's max_joint_torque at rest to 0 there (0: no limit; else in [1, 1000])",
+                    {"model_error.motor_max_speed"}));
 
   // The planner.
   t.push_back(value("seed", p.search.seed, "seed of the planner's random rollouts"));

@@ -115,7 +115,9 @@ Option list(std::string name, std::function<void(const std::string&)> add, std::
 // option that completes another comes after it: --slippery-friction after
 // --slippery). Each sets part of `s` and nothing else:
 //   robot; gait gait-period; vx vy yaw-rate duration; push treadmill-left
-//   treadmill-right slippery slippery-friction; seed plan-iterations
+//   treadmill-right slippery slippery-friction; sim-mass-scale
+//   sim-inertia-scale sim-com-offset sim-link-mass-scale sim-joint-damping
+//   sim-joint-friction sim-motor-max-speed; seed plan-iterations
 //   plan-rollouts plan-expansion-batch plan-rollouts-per-expansion
 //   plan-stable plan-horizon plan-dt min-swing plan-mpc-solver plan-deadline
 //   threads contact-cost min-stance-legs max-reach no-tree-reuse

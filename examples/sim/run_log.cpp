@@ -143,6 +143,16 @@ void write_run_description(const std::string& path, const legged::RobotModel& ro
   } else {
     out << "null";
   }
+  // Only when the simulated robot was not the config's (the files of runs without stay as they were).
+  const ModelError& e = run.sim.model_error;
+  if (!e.none()) {
+    out << ",\n  \"model_error\": {\"mass_scale\": " << e.mass_scale << ", \"inertia_scale\": ";
+    vec(e.inertia_scale);
+    out << ", \"com_offset\": ";
+    vec(e.com_offset);
+    out << ", \"link_mass_scale\": " << e.link_mass_scale << ", \"joint_damping\": " << e.joint_damping
+        << ", \"joint_friction\": " << e.joint_friction << ", \"motor_max_speed\": " << e.motor_max_speed << '}';
+  }
   out << "\n}\n";
 }
 

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <mutex>
+#include <sstream>
 
 namespace sim {
 namespace {
@@ -36,6 +37,13 @@ Mat3 rotation_of(dBodyID b) {
   return r;
 }
 Vec3 vec(const dReal* v) { return {v[0], v[1], v[2]}; }
+
+// A number as a reader wants it in a message (6 significant digits, no trailing zeros).
+std::string num(double x) {
+  std::ostringstream out;
+  out << x;
+  return out.str();
+}
 
 // Geom tags (dGeomSetData): feet carry 1 + leg, other robot parts a negative code.
 constexpr std::intptr_t trunk_tag = -1;
@@ -69,6 +77,8 @@ struct Simulation::Impl {
   bool fallen = false;
   std::string fall_reason;
   double soft_erp = 0.2, soft_cfm = 1e-5;
+  std::array<std::array<dJointID, 3>, legged::max_legs> motors{};  // model_error.motor_max_speed's angular motors
+  bool has_com_offset = false;  // settings.model_error.com_offset != 0: the trunk body is not at the frame's origin
 
   Impl() = default;
   Impl(const Impl&) = delete;
@@ -90,6 +100,7 @@ struct Simulation::Impl {
 void Simulation::Impl::build(double x, double y, double yaw) {
   const auto& r = robot;
   const int n = r.leg_count();
+  has_com_offset = settings.model_error.com_offset != Vec3::Zero();
   world = dWorldCreate();
   dWorldSetGravity(world, 0, 0, -r.gravity);
   space = dSimpleSpaceCreate(nullptr);
@@ -100,23 +111,30 @@ void Simulation::Impl::build(double x, double y, double yaw) {
   soft_erp = h * k / (h * k + c);
   soft_cfm = 1.0 / (h * k + c);
 
-  const double leg_mass = 2 * settings.link_mass + settings.hip_mass;
-  const double trunk_mass = r.mass - n * leg_mass;
-  if (!(trunk_mass > 0.2 * r.mass))
-    throw SimError("link_mass: the legs (" + std::to_string(n * leg_mass) + " kg) leave the trunk too little of " +
-                   std::to_string(r.mass) + " kg");
+  // The model error (SimSettings::validate has checked the masses add up).
+  const ModelError& error = settings.model_error;
+  const double link_mass = settings.link_mass * error.link_mass_scale, hip_mass = settings.hip_mass * error.link_mass_scale;
+  const double trunk_mass = error.mass_scale * r.mass - n * (2 * link_mass + hip_mass);
+  Mat3 inertia = r.inertia;
+  if (error.inertia_scale != Vec3::Ones())
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) inertia(i, j) *= std::sqrt(error.inertia_scale[i] * error.inertia_scale[j]);
 
   // Build at q = 0 (legs straight down) high above the ground, so that every
   // hinge's zero angle is the straight leg; then place the standing posture.
+  // The trunk body is at its true CoM, com_offset from the trunk frame's
+  // origin p0 (the hips and the box are placed about p0).
   const Vec3 p0(0, 0, 2.0);
   trunk = dBodyCreate(world);
   dMass m;
-  dMassSetParameters(&m, trunk_mass, 0, 0, 0, r.inertia(0, 0), r.inertia(1, 1), r.inertia(2, 2), r.inertia(0, 1),
-                     r.inertia(0, 2), r.inertia(1, 2));
+  dMassSetParameters(&m, trunk_mass, 0, 0, 0, inertia(0, 0), inertia(1, 1), inertia(2, 2), inertia(0, 1),
+                     inertia(0, 2), inertia(1, 2));
   dBodySetMass(trunk, &m);
-  dBodySetPosition(trunk, p0.x(), p0.y(), p0.z());
+  const Vec3 com0 = has_com_offset ? Vec3(p0 + error.com_offset) : p0;
+  dBodySetPosition(trunk, com0.x(), com0.y(), com0.z());
   dGeomID box = dCreateBox(space, r.body_size.x(), r.body_size.y(), r.body_size.z());
   dGeomSetBody(box, trunk);
+  if (has_com_offset) dGeomSetOffsetPosition(box, -error.com_offset.x(), -error.com_offset.y(), -error.com_offset.z());
   dGeomSetData(box, reinterpret_cast<void*>(trunk_tag));
 
   const double l1 = r.upper_length, l2 = r.lower_length, link_radius = 0.015;
@@ -124,15 +142,15 @@ void Simulation::Impl::build(double x, double y, double yaw) {
     auto& leg = legs[static_cast<std::size_t>(i)];
     const Vec3 hip = p0 + r.legs[static_cast<std::size_t>(i)].hip;
     leg.hip = dBodyCreate(world);
-    dMassSetSphereTotal(&m, settings.hip_mass, 0.03);
+    dMassSetSphereTotal(&m, hip_mass, 0.03);
     dBodySetMass(leg.hip, &m);
     dBodySetPosition(leg.hip, hip.x(), hip.y(), hip.z());
     leg.upper = dBodyCreate(world);
-    dMassSetCapsuleTotal(&m, settings.link_mass, 3, link_radius, l1);
+    dMassSetCapsuleTotal(&m, link_mass, 3, link_radius, l1);
     dBodySetMass(leg.upper, &m);
     dBodySetPosition(leg.upper, hip.x(), hip.y(), hip.z() - l1 / 2);
     leg.lower = dBodyCreate(world);
-    dMassSetCapsuleTotal(&m, settings.link_mass, 3, link_radius, l2);
+    dMassSetCapsuleTotal(&m, link_mass, 3, link_radius, l2);
     dBodySetMass(leg.lower, &m);
     dBodySetPosition(leg.lower, hip.x(), hip.y(), hip.z() - l1 - l2 / 2);
 
@@ -164,6 +182,35 @@ void Simulation::Impl::build(double x, double y, double yaw) {
     dGeomSetData(leg.knee, reinterpret_cast<void*>(knee_tag));
   }
 
+  // Joint friction: each hinge's motor held at zero speed, at most the
+  // friction's torque (ODE's way: exact static friction).
+  if (error.joint_friction > 0)
+    for (int i = 0; i < n; ++i)
+      for (dJointID j : legs[static_cast<std::size_t>(i)].joint) {
+        dJointSetHingeParam(j, dParamVel, 0.0);
+        dJointSetHingeParam(j, dParamFMax, error.joint_friction);
+      }
+  // The motors' torque-speed line: an angular motor on each hinge's axis
+  // (step() sets its target speed and largest torque). A velocity motor
+  // with CFM e gives the torque (v_target - qdot_next) / e (ODE solves
+  // J v_next = c - CFM lambda), so e = max_speed / tau_max is the line
+  // tau_max (1 - qdot / max_speed), taken at the step's end: implicit.
+  if (error.motor_max_speed > 0)
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < 3; ++j) {
+        const auto& leg = legs[static_cast<std::size_t>(i)];
+        dVector3 axis;
+        dJointGetHingeAxis(leg.joint[j], axis);
+        dJointID motor = dJointCreateAMotor(world, nullptr);
+        dJointAttach(motor, dJointGetBody(leg.joint[j], 0), dJointGetBody(leg.joint[j], 1));
+        dJointSetAMotorMode(motor, dAMotorUser);
+        dJointSetAMotorNumAxes(motor, 1);
+        dJointSetAMotorAxis(motor, 0, 1, axis[0], axis[1], axis[2]);  // fixed in the child (body 1)
+        dJointSetAMotorParam(motor, dParamCFM, error.motor_max_speed / r.max_joint_torque[j]);
+        dJointSetAMotorParam(motor, dParamFMax, 0.0);
+        motors[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = motor;
+      }
+
   // Standing: feet on the ground under the hips.
   const Mat3 rot = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
   const Vec3 p(x, y, r.nominal_height);
@@ -185,7 +232,7 @@ void Simulation::Impl::place(const Vec3& p, const Mat3& rot, const std::array<Ve
     dBodySetLinearVel(b, 0, 0, 0);
     dBodySetAngularVel(b, 0, 0, 0);
   };
-  put(trunk, p, rot);
+  put(trunk, has_com_offset ? Vec3(p + rot * settings.model_error.com_offset) : p, rot);
   for (int i = 0; i < robot.leg_count(); ++i) {
     const auto& leg = legs[static_cast<std::size_t>(i)];
     const Vec3& qi = q[static_cast<std::size_t>(i)];
@@ -242,6 +289,52 @@ void Simulation::Impl::collide(dGeomID part, dGeomID other) {
   }
 }
 
+bool ModelError::none() const {
+  return mass_scale == 1 && inertia_scale == Vec3::Ones() && com_offset == Vec3::Zero() && link_mass_scale == 1 &&
+         joint_damping == 0 && joint_friction == 0 && motor_max_speed == 0;
+}
+
+std::string ModelError::describe() const {
+  std::ostringstream out;
+  const char* sep = "";
+  auto item = [&]() -> std::ostream& {
+    out << sep;
+    sep = ", ";
+    return out;
+  };
+  auto vec3 = [&](const Vec3& v) { out << '(' << v.x() << ", " << v.y() << ", " << v.z() << ')'; };
+  if (mass_scale != 1) item() << "mass x" << mass_scale;
+  if (inertia_scale != Vec3::Ones()) {
+    item() << "trunk inertia x";
+    if (inertia_scale.x() == inertia_scale.y() && inertia_scale.y() == inertia_scale.z()) out << inertia_scale.x();
+    else vec3(inertia_scale);
+  }
+  if (com_offset != Vec3::Zero()) {
+    item() << "CoM offset ";
+    vec3(com_offset);
+    out << " m";
+  }
+  if (link_mass_scale != 1) item() << "leg link masses x" << link_mass_scale;
+  if (joint_damping != 0) item() << "joint damping " << joint_damping << " N m s/rad";
+  if (joint_friction != 0) item() << "joint friction " << joint_friction << " N m";
+  if (motor_max_speed != 0) item() << "motor no-load speed " << motor_max_speed << " rad/s";
+  return out.str();
+}
+
+void ModelError::validate() const {
+  auto in = [](double x, double lo, double hi) { return x >= lo && x <= hi; };  // false for NaN
+  if (!in(mass_scale, 0.5, 2)) throw SimError("model_error.mass_scale: must be in [0.5, 2]");
+  for (int i = 0; i < 3; ++i)
+    if (!in(inertia_scale[i], 0.25, 4)) throw SimError("model_error.inertia_scale: each axis's must be in [0.25, 4]");
+  for (int i = 0; i < 3; ++i)
+    if (!in(com_offset[i], -1, 1)) throw SimError("model_error.com_offset: must be finite, within the trunk box (m)");
+  if (!in(link_mass_scale, 0.1, 10)) throw SimError("model_error.link_mass_scale: must be in [0.1, 10]");
+  if (!in(joint_damping, 0, 100)) throw SimError("model_error.joint_damping: must be in [0, 100] N m s/rad");
+  if (!in(joint_friction, 0, 1000)) throw SimError("model_error.joint_friction: must be in [0, 1000] N m");
+  if (!(motor_max_speed == 0 || in(motor_max_speed, 1, 1000)))
+    throw SimError("model_error.motor_max_speed: must be 0 (none) or in [1, 1000] rad/s");
+}
+
 void SimSettings::validate(const legged::RobotModel& robot) const {
   const SimSettings& settings = *this;
   if (!(settings.dt > 0 && settings.dt <= 0.01)) throw SimError("dt: must be in (0, 0.01] s");
@@ -266,6 +359,32 @@ void SimSettings::validate(const legged::RobotModel& robot) const {
   }
   if (settings.treadmills && !(std::abs(settings.treadmills->left_speed) <= 10 && std::abs(settings.treadmills->right_speed) <= 10))
     throw SimError("treadmill: belt speeds must be finite and within +-10 m/s");
+
+  // The model error: its own ranges, then those of this robot.
+  const ModelError& e = settings.model_error;
+  e.validate();
+  const double total = e.mass_scale * robot.mass;
+  const double legs = robot.leg_count() * (2 * settings.link_mass + settings.hip_mass) * e.link_mass_scale;
+  if (!(total - legs > 0.2 * total))
+    throw SimError(std::string(e.link_mass_scale != 1 ? "model_error.link_mass_scale"
+                               : e.mass_scale != 1  ? "model_error.mass_scale"
+                                                    : "link_mass") +
+                   ": the legs (" + num(legs) + " kg) leave the trunk less than 20 % of " + num(total) + " kg");
+  const Vec3 half_box = robot.body_size / 2;
+  if (!(e.com_offset.cwiseAbs().array() <= half_box.array()).all())
+    throw SimError("model_error.com_offset: must be within the trunk box, |x| <= " + num(half_box.x()) +
+                   ", |y| <= " + num(half_box.y()) + ", |z| <= " + num(half_box.z()) + " m");
+  // Explicit damping: d dt over the smallest joint inertia (the shank's about
+  // the knee, a rod's m l^2 / 3) at most 1/2.
+  const double shank = settings.link_mass * e.link_mass_scale * robot.lower_length * robot.lower_length / 3;
+  const double max_damping = 0.5 * shank / settings.dt;
+  if (!(e.joint_damping <= max_damping))
+    throw SimError("model_error.joint_damping: must be in [0, " + num(max_damping) +
+                   "] N m s/rad (half the shank's inertia about the knee over dt: applied explicitly)");
+  const double weakest = robot.max_joint_torque.minCoeff();
+  if (!(e.joint_friction <= weakest))
+    throw SimError("model_error.joint_friction: must be in [0, " + num(weakest) +
+                   "] N m (the smallest max_joint_torque: a stronger friction would lock the joints)");
 }
 
 Simulation::Simulation(const legged::RobotModel& robot, const SimSettings& settings, double x, double y, double yaw)
@@ -335,10 +454,25 @@ void Simulation::read_encoders(std::span<double> q, std::span<double> qdot) cons
 
 void Simulation::step() {
   auto& s = *impl_;
+  const ModelError& error = s.settings.model_error;
+  const bool speed_limit = error.motor_max_speed > 0, damping = error.joint_damping > 0;
   for (int i = 0; i < s.robot.leg_count(); ++i)
-    for (int j = 0; j < 3; ++j)
-      dJointAddHingeTorque(s.legs[static_cast<std::size_t>(i)].joint[j],
-                           s.drive_torques[static_cast<std::size_t>(s.map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].index)]);
+    for (int j = 0; j < 3; ++j) {
+      const auto k = static_cast<std::size_t>(i);
+      const dJointID joint = s.legs[k].joint[j];
+      double tau = s.drive_torques[static_cast<std::size_t>(s.map.joints[k][static_cast<std::size_t>(j)].index)];
+      if (speed_limit) {
+        // The motor's torque through its constraint (torque-speed line, implicit): driving
+        // towards the no-load speed the way the torque turns, at most the torque commanded.
+        const dJointID motor = s.motors[k][static_cast<std::size_t>(j)];
+        dJointSetAMotorParam(motor, dParamVel, std::copysign(error.motor_max_speed, tau));
+        dJointSetAMotorParam(motor, dParamFMax, std::abs(tau));
+        tau = 0;
+      }
+      // Viscous friction, in the hinge's own convention (the robot's drive: its torque and rate alike).
+      if (damping) tau -= error.joint_damping * dJointGetHingeAngleRate(joint);
+      if (!speed_limit || damping) dJointAddHingeTorque(joint, tau);
+    }
   const Vec3 f = push_force();
   if (!f.isZero()) dBodyAddForce(s.trunk, f.x(), f.y(), f.z());
   s.foot_contact.fill(false);
@@ -375,6 +509,12 @@ legged::Measurement Simulation::measure() const {
   m.body.position = vec(dBodyGetPosition(s.trunk));
   m.body.velocity = vec(dBodyGetLinearVel(s.trunk));
   m.body.rotation = rotation_of(s.trunk);
+  if (s.has_com_offset) {
+    // The trunk frame's origin (the believed CoM), not the ODE body's (the true CoM).
+    const Vec3 c = m.body.rotation * s.settings.model_error.com_offset;
+    m.body.position -= c;
+    m.body.velocity -= vec(dBodyGetAngularVel(s.trunk)).cross(c);
+  }
   m.body.angular_velocity = m.body.rotation.transpose() * vec(dBodyGetAngularVel(s.trunk));
   // The joints as the robot's encoders read them, turned into the
   // library's angles by the robot's map.

@@ -42,6 +42,61 @@ struct Patch {
   [[nodiscard]] bool contains(double x, double y) const { return x >= x_min && x <= x_max && y >= y_min && y <= y_max; }
 };
 
+// How the simulated robot differs from the legged::RobotModel the controller
+// is given (model error, for robustness tests). The defaults are no error:
+// the simulation is the config's robot, bit for bit as without this struct
+// (no ODE call is added while a field holds its default).
+struct ModelError {
+  // The simulated total mass (trunk + legs) = this x the config's mass. The
+  // legs keep their masses (SimSettings::link_mass and hip_mass, times
+  // link_mass_scale); the trunk takes the rest. The trunk's inertia does not
+  // follow: inertia_scale sets it. [0.5, 2]
+  double mass_scale = 1.0;
+  // The trunk's inertia tensor (the config's, about its CoM), scaled per body
+  // axis: I_ij x sqrt(s_i s_j) (a diagonal tensor: I_ii x s_i; all three
+  // equal: the whole tensor x s). Each in [0.25, 4].
+  Vec3 inertia_scale = Vec3::Ones();
+  // m, trunk frame: the trunk's true centre of mass, from the point the
+  // controller believes it is (the config's trunk frame origin, about which
+  // its inertia is taken). The ODE trunk body sits at the true CoM; the box
+  // and the hips are where the config puts them about the believed point,
+  // which measure() reports (its position and velocity). Pushes act at the
+  // true CoM. Within the trunk box (|c_i| <= body size_i / 2).
+  Vec3 com_offset = Vec3::Zero();
+  // The thigh, shank and hip bodies' masses (link_mass, hip_mass) x this;
+  // the total stays mass_scale x the config's (the trunk is lighter). [0.1, 10]
+  double link_mass_scale = 1.0;
+  // N m s/rad, every joint: viscous friction, tau -= d qdot, explicit (added
+  // to the motor torque each step), so at most half the shank's inertia about
+  // the knee over dt (1.2 for the quadruped at 1 kHz; stable and not
+  // oscillating). >= 0.
+  double joint_damping = 0.0;
+  // N m, every joint: Coulomb friction, exact static friction (ODE's hinge
+  // motor held at zero speed with this as its largest torque: a joint whose
+  // other torques stay below it does not move). In [0, the smallest
+  // max_joint_torque].
+  double joint_friction = 0.0;
+  // rad/s, the motors' no-load speed (0: none): a DC motor at its supply
+  // voltage. The torque it gives the way it is commanded falls linearly from
+  // max_joint_torque at rest to 0 at this speed, tau <= tau_max (1 - qdot /
+  // max_speed) for qdot along the command (beyond it the motor brakes, up to
+  // the command); against the motion the whole command is there. Implicit
+  // (ODE's angular motor, the line its softness), exact at any step and
+  // joint inertia: an explicit clamp on the last step's qdot lets a light
+  // shank overshoot (full torque adds ~40 rad/s in one ms). 0 or in [1, 1000].
+  double motor_max_speed = 0.0;
+
+  // Every field at its default (the simulation is the config's robot).
+  [[nodiscard]] bool none() const;
+  // The fields not at their default, for a reader of a run's output:
+  // "mass x1.2, CoM offset (0.03, 0.02, 0) m" ("" for none()).
+  [[nodiscard]] std::string describe() const;
+  // Throws SimError naming the field ("model_error.mass_scale: must be in
+  // [0.5, 2]"), the ranges above that do not depend on the robot;
+  // SimSettings::validate() checks the rest.
+  void validate() const;
+};
+
 struct SimSettings {
   double dt = 0.001;                  // s (1 kHz)
   double link_mass = 0.15;            // kg per thigh and per shank; the trunk gets the rest of the config's mass
@@ -51,10 +106,12 @@ struct SimSettings {
   std::vector<Push> pushes;
   std::optional<Treadmills> treadmills;
   std::optional<Patch> slippery;
+  ModelError model_error;  // the simulated robot against the config (none by default)
 
   // Throws SimError naming the field for a value the simulation cannot run
   // with this robot (ranges: belts within +-10 m/s, pushes up to 100 times
-  // the robot's weight, the patch within 10 km, friction in [0, 5], ...).
+  // the robot's weight, the patch within 10 km, friction in [0, 5], the
+  // model error's ranges, ...).
   void validate(const legged::RobotModel& robot) const;
 };
 
@@ -98,7 +155,7 @@ class Simulation {
   // Joint angles the simulation reads for a posture it was set to (tests).
   void set_posture(const Vec3& trunk_position, const Eigen::Matrix3d& trunk_rotation,
                    const std::array<Vec3, legged::max_legs>& q);
-  // Mass of all bodies (trunk + links), kg.
+  // Mass of all bodies (trunk + links), kg: the config's mass x model_error.mass_scale.
   [[nodiscard]] double total_mass() const;
   // Trunk's applied external force this step (the active pushes), world, N.
   [[nodiscard]] Vec3 push_force() const;

@@ -139,6 +139,36 @@ TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecond) {
   for (int i = 0; i < 4; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 2) << "leg " << i;
 }
 
+// Model error (sim::ModelError): the controller believes the config, the
+// simulated robot is 20 % heavier, or its CoM is 3 cm ahead of and 2 cm to
+// the left of where the config puts it. At 1 m/s for 3 s the quadruped
+// neither trots nor walks on MCTS gaits into a fall, and it moves on.
+sim::RunSettings with_model_error(sim::RunSettings run, int which) {
+  if (which == 0) run.sim.model_error.mass_scale = 1.2;
+  else run.sim.model_error.com_offset = Vec3(0.03, 0.02, 0.0);
+  return run;
+}
+
+TEST(ClosedLoop, TrotsAtOneMeterPerSecondWithModelError) {
+  const auto robot = load("quadruped.ini");
+  for (int which = 0; which < 2; ++which) {
+    const auto run = with_model_error(walk_run("trot", 1.0, 3.0), which);
+    const auto r = sim::run(robot, run);
+    ASSERT_FALSE(r.fell) << run.sim.model_error.describe() << ": " << r.fall_reason;
+    EXPECT_GT(r.distance, 2.0) << run.sim.model_error.describe();
+  }
+}
+
+TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecondWithModelError) {
+  const auto robot = load("quadruped.ini");
+  for (int which = 0; which < 2; ++which) {
+    const auto run = with_model_error(mcts_run(1.0, 3.0), which);
+    const auto r = sim::run(robot, run);
+    ASSERT_FALSE(r.fell) << run.sim.model_error.describe() << ": " << r.fall_reason;
+    EXPECT_GT(r.distance, 1.5) << run.sim.model_error.describe();
+  }
+}
+
 // Touchdowns within the leg's workspace: trotting fast, no leg goes
 // straight and no knee passes through zero. Measured without the swing
 // target's reach limit (ControllerSettings::max_swing_reach): the quadruped

@@ -4,11 +4,12 @@
 // lets a pushed robot slide, a push moves it).
 #include <gtest/gtest.h>
 
-#include <vector>
-
-#include <sstream>
-
+#include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <functional>
+#include <sstream>
+#include <vector>
 
 #include "legged/model/leg_kinematics.hpp"
 #include "sim/run.hpp"
@@ -152,6 +153,242 @@ TEST(Simulation, BadSettingsNameTheField) {
   sim::SimSettings patch;
   patch.slippery = sim::Patch{1, 0, 0, 1, 0};
   EXPECT_THROW(sim::Simulation(robot, patch), sim::SimError);
+}
+
+// The model error (sim::ModelError): the simulated robot differs from the
+// config the controller is given, as physics says.
+
+TEST(ModelError, TotalMassIsTheScaledConfigs) {
+  const auto robot = load("quadruped.ini");
+  for (double scale : {0.8, 1.2})
+    for (double links : {1.0, 3.0}) {
+      sim::SimSettings settings;
+      settings.model_error.mass_scale = scale;
+      settings.model_error.link_mass_scale = links;
+      sim::Simulation s(robot, settings);
+      EXPECT_NEAR(s.total_mass(), scale * robot.mass, 1e-9) << scale << " " << links;
+    }
+}
+
+// With the true CoM elsewhere the controller is still told where the
+// config's trunk frame is: the same pose, the same feet, the same joint
+// angles as without; and in free fall (no torques, no contact) every point
+// falls at g, the reported origin as the trunk body's own CoM.
+TEST(ModelError, ComOffsetReportsTheBelievedFrame) {
+  const auto robot = load("quadruped.ini");
+  sim::SimSettings offset;
+  offset.model_error.com_offset = Vec3(0.05, -0.03, 0.02);
+  sim::Simulation a(robot, {}, 1.0, 2.0, 0.5), b(robot, offset, 1.0, 2.0, 0.5);
+  auto same = [](const legged::Measurement& x, const legged::Measurement& y, double tol, const char* what) {
+    EXPECT_LT((x.body.position - y.body.position).norm(), tol) << what;
+    EXPECT_LT((x.body.velocity - y.body.velocity).norm(), tol) << what;
+    EXPECT_LT((x.body.rotation - y.body.rotation).norm(), tol) << what;
+    EXPECT_LT((x.body.feet - y.body.feet).norm(), tol) << what;
+    for (std::size_t k = 0; k < 4; ++k) EXPECT_LT((x.q[k] - y.q[k]).norm(), tol) << what << " leg " << k;
+  };
+  same(a.measure(), b.measure(), 1e-12, "standing start");
+  EXPECT_NEAR(b.measure().body.position.z(), robot.nominal_height, 1e-12);
+
+  std::array<Vec3, legged::max_legs> q{};
+  q.fill(Vec3(0.1, 0.5, 0.8));
+  const Vec3 p(0.3, -0.2, 3.0);
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(0.4, Vec3::UnitZ()).toRotationMatrix() *
+                            Eigen::AngleAxisd(0.2, Vec3::UnitY()).toRotationMatrix();
+  a.set_posture(p, r, q);
+  b.set_posture(p, r, q);
+  same(a.measure(), b.measure(), 1e-12, "posture");
+  EXPECT_LT((b.measure().body.position - p).norm(), 1e-12);
+  for (int k = 0; k < 300; ++k) {
+    a.step();
+    b.step();
+  }
+  same(a.measure(), b.measure(), 1e-9, "free fall");
+  EXPECT_NEAR(b.measure().body.velocity.z(), -robot.gravity * 0.3, 1e-9);
+  EXPECT_LT(b.measure().body.angular_velocity.norm(), 1e-9);
+}
+
+// Joint friction above the gravity torques makes the unpowered robot a
+// table (exact static friction: no joint creeps). Standing on the soft
+// contact (k per foot), it sinks by its weight over 4 k, the scaled mass's
+// weight; a true CoM c ahead of the believed one moves m_trunk g c / L of
+// the load onto the front feet (L the hips' spacing), which sink deeper: the
+// trunk pitches nose down by m_trunk g c / (L^2 k) more than without.
+TEST(ModelError, ALockedRobotSinksAndTiltsAsItsTrueMassSays) {
+  const auto robot = load("quadruped.ini");
+  struct Stand {
+    double sink, pitch, joint_rate;
+  };
+  auto stand = [&](double mass_scale, double com_x) {
+    sim::SimSettings settings;
+    settings.model_error.joint_friction = 30;
+    settings.model_error.mass_scale = mass_scale;
+    settings.model_error.com_offset = Vec3(com_x, 0, 0);
+    sim::Simulation s(robot, settings);
+    for (int k = 0; k < 500; ++k) s.step();
+    EXPECT_FALSE(s.fallen()) << s.fall_reason();
+    const auto m = s.measure();
+    double rate = 0;
+    for (std::size_t k = 0; k < 4; ++k) rate = std::max(rate, m.qdot[k].cwiseAbs().maxCoeff());
+    return Stand{robot.nominal_height - m.body.position.z(), sim::roll_pitch_yaw(m.body.rotation).y(), rate};
+  };
+  const double k = sim::SimSettings{}.contact_stiffness;
+  const double trunk_mass = robot.mass - 4 * (2 * sim::SimSettings{}.link_mass + sim::SimSettings{}.hip_mass);
+  const Stand plain = stand(1.0, 0.0), heavy = stand(1.2, 0.0), forward = stand(1.0, 0.1);
+  EXPECT_LT(plain.joint_rate, 1e-6);
+  EXPECT_NEAR(plain.sink, robot.weight() / (4 * k), 0.05 * robot.weight() / (4 * k));
+  EXPECT_NEAR(heavy.sink, 1.2 * robot.weight() / (4 * k), 0.05 * robot.weight() / (4 * k));
+  const double hips = 0.6;  // front to rear
+  const double tilt = trunk_mass * robot.gravity * 0.1 / (hips * hips * k);
+  EXPECT_NEAR(forward.pitch - plain.pitch, tilt, 0.15 * tilt);
+}
+
+// Free fall (no gravity torques at the joints): a torque below the joint
+// friction leaves the joint still, one above it turns the joint.
+TEST(ModelError, JointFrictionHoldsATorqueBelowIt) {
+  const auto robot = load("quadruped.ini");
+  for (double torque : {1.5, 2.5}) {
+    sim::SimSettings settings;
+    settings.model_error.joint_friction = 2.0;
+    sim::Simulation s(robot, settings);
+    std::array<Vec3, legged::max_legs> q{};
+    q.fill(Vec3(0, 0.3, 0.6));
+    s.set_posture(Vec3(0, 0, 3.0), Eigen::Matrix3d::Identity(), q);
+    legged::JointTorques tau = legged::Measurement::zero_vectors();  // (JointTorques{} leaves Eigen vectors unset)
+    tau[1] = Vec3(torque, torque, torque);
+    s.set_torques(tau);
+    for (int k = 0; k < 100; ++k) s.step();
+    const auto m = s.measure();
+    if (torque < 2.0) {
+      EXPECT_LT((m.q[1] - q[1]).norm(), 1e-6);
+      EXPECT_LT(m.qdot[1].norm(), 1e-6);
+    } else {
+      EXPECT_GT(m.qdot[1].minCoeff(), 0.5);
+    }
+  }
+}
+
+// A knee spun up in free fall, then left alone: with viscous damping its
+// rate dies away (time constant ~ its inertia / d, 0.05 s here); without,
+// it keeps turning.
+TEST(ModelError, JointDampingSlowsASpinningJoint) {
+  const auto robot = load("quadruped.ini");
+  auto spin = [&](double damping) {
+    sim::SimSettings settings;
+    settings.model_error.joint_damping = damping;
+    sim::Simulation s(robot, settings);
+    std::array<Vec3, legged::max_legs> q{};
+    q.fill(Vec3(0, 0.3, 0.6));
+    s.set_posture(Vec3(0, 0, 3.0), Eigen::Matrix3d::Identity(), q);
+    legged::JointTorques tau = legged::Measurement::zero_vectors();
+    tau[0][2] = 1.0;
+    s.set_torques(tau);
+    for (int k = 0; k < 30; ++k) s.step();
+    const double spun = s.measure().qdot[0][2];
+    s.set_torques(legged::Measurement::zero_vectors());
+    for (int k = 0; k < 300; ++k) s.step();
+    return s.measure().qdot[0][2] / spun;
+  };
+  EXPECT_GT(spin(0.0), 0.5);
+  const double left = spin(0.05);
+  EXPECT_GT(left, 0.0);
+  EXPECT_LT(left, 0.05);
+}
+
+// The motors' torque-speed line: a knee driven at full torque in free fall
+// speeds up to the no-load speed and no further (the torque there is 0);
+// without the limit it passes it. Against a joint friction f (a constant
+// load while it turns) it settles where the line gives f: max_speed (1 - f /
+// tau_max), half the no-load speed for f = tau_max / 2.
+TEST(ModelError, MotorsFollowTheirTorqueSpeedLine) {
+  const auto robot = load("quadruped.ini");
+  const double tau_max = robot.max_joint_torque[2];
+  auto drive = [&](double max_speed, double friction) {
+    sim::SimSettings settings;
+    settings.model_error.motor_max_speed = max_speed;
+    settings.model_error.joint_friction = friction;
+    sim::Simulation s(robot, settings);
+    std::array<Vec3, legged::max_legs> q{};
+    q.fill(Vec3(0, 0.3, 0.6));
+    s.set_posture(Vec3(0, 0, 5.0), Eigen::Matrix3d::Identity(), q);
+    legged::JointTorques tau = legged::Measurement::zero_vectors();
+    tau[0][2] = tau_max;
+    s.set_torques(tau);
+    std::vector<double> rates;
+    for (int k = 0; k < 400; ++k) {
+      s.step();
+      rates.push_back(s.measure().qdot[0][2]);
+    }
+    return rates;
+  };
+  const auto free = drive(0.0, 0.0), limited = drive(10.0, 0.0), loaded = drive(10.0, tau_max / 2);
+  EXPECT_GT(*std::max_element(free.begin(), free.end()), 20.0);
+  EXPECT_LT(*std::max_element(limited.begin(), limited.end()), 10.05);
+  EXPECT_GT(limited.back(), 9.9);
+  // Near the no-load speed the torque is ~0: the rate no longer grows.
+  EXPECT_LT(std::abs(limited.back() - limited[limited.size() - 11]), 0.01);
+  for (std::size_t k = loaded.size() - 100; k < loaded.size(); ++k) EXPECT_NEAR(loaded[k], 5.0, 0.01) << k;
+}
+
+// A torque on a hip ab/ad joint in free fall rolls the trunk the other way;
+// a trunk of twice the roll inertia rolls about half as fast.
+TEST(ModelError, InertiaScaleSlowsTheTrunksReaction) {
+  const auto robot = load("quadruped.ini");
+  auto roll_rate = [&](const Vec3& scale) {
+    sim::SimSettings settings;
+    settings.model_error.inertia_scale = scale;
+    sim::Simulation s(robot, settings);
+    std::array<Vec3, legged::max_legs> q{};
+    q.fill(Vec3(0, 0.3, 0.6));
+    s.set_posture(Vec3(0, 0, 3.0), Eigen::Matrix3d::Identity(), q);
+    legged::JointTorques tau = legged::Measurement::zero_vectors();
+    tau[0][0] = 2.0;
+    s.set_torques(tau);
+    for (int k = 0; k < 20; ++k) s.step();
+    return s.measure().body.angular_velocity.x();
+  };
+  const double plain = roll_rate(Vec3::Ones()), heavy = roll_rate(Vec3(2, 1, 1));
+  EXPECT_LT(plain, 0.0);
+  EXPECT_GT(plain / heavy, 1.5);
+  EXPECT_LT(plain / heavy, 2.05);
+}
+
+TEST(ModelError, BadValuesNameTheField) {
+  const auto robot = load("quadruped.ini");
+  const std::vector<std::pair<std::string, std::function<void(sim::SimSettings&)>>> bad{
+      {"model_error.mass_scale", [](sim::SimSettings& s) { s.model_error.mass_scale = 2.5; }},
+      {"model_error.mass_scale", [](sim::SimSettings& s) { s.model_error.mass_scale = std::nan(""); }},
+      {"model_error.mass_scale", [](sim::SimSettings& s) {  // legs 4 x 2.1 kg of 9.5 kg
+         s.model_error.mass_scale = 0.5;
+         s.link_mass = 1.0;
+       }},
+      {"model_error.inertia_scale", [](sim::SimSettings& s) { s.model_error.inertia_scale = Vec3(1, 0.1, 1); }},
+      {"model_error.com_offset", [](sim::SimSettings& s) { s.model_error.com_offset = Vec3(0.31, 0, 0); }},  // outside the box
+      {"model_error.com_offset", [](sim::SimSettings& s) { s.model_error.com_offset = Vec3(0, std::nan(""), 0); }},
+      {"model_error.link_mass_scale", [](sim::SimSettings& s) { s.model_error.link_mass_scale = 0; }},
+      {"model_error.link_mass_scale", [](sim::SimSettings& s) { s.model_error.link_mass_scale = 10; }},  // legs 16 of 19 kg
+      {"model_error.joint_damping", [](sim::SimSettings& s) { s.model_error.joint_damping = -0.1; }},
+      {"model_error.joint_damping", [](sim::SimSettings& s) { s.model_error.joint_damping = 2; }},  // unstable explicitly
+      {"model_error.joint_friction", [](sim::SimSettings& s) { s.model_error.joint_friction = 41; }},
+      {"model_error.motor_max_speed", [](sim::SimSettings& s) { s.model_error.motor_max_speed = 0.5; }},
+      {"model_error.motor_max_speed", [](sim::SimSettings& s) { s.model_error.motor_max_speed = -1; }},
+  };
+  for (const auto& [field, make] : bad) {
+    sim::SimSettings settings;
+    make(settings);
+    try {
+      settings.validate(robot);
+      ADD_FAILURE() << field << ": accepted";
+    } catch (const sim::SimError& e) {
+      EXPECT_EQ(std::string(e.what()).rfind(field + ":", 0), 0u) << e.what();
+    }
+  }
+  sim::ModelError e;
+  EXPECT_TRUE(e.none());
+  EXPECT_EQ(e.describe(), "");
+  e.mass_scale = 1.2;
+  e.com_offset = Vec3(0.03, 0.02, 0);
+  EXPECT_FALSE(e.none());
+  EXPECT_EQ(e.describe(), "mass x1.2, CoM offset (0.03, 0.02, 0) m");
 }
 
 // A belt moves what stands on it: the stance feet of a standing robot

@@ -17,7 +17,10 @@ import subprocess
 import sys
 
 NUMBERS = ["nan", "inf", "-inf", "1e308", "-1e308", "0", "-1", "1e-300", "abc", "", "99999999999999999999"]
-LISTS = {"--push": 4, "--slippery": 4}
+LISTS = {"--push": 4, "--slippery": 4, "--sim-com-offset": 3, "--sim-inertia-scale": 3}
+# A value each field of a list takes while another is fuzzed.
+GOOD = {"--push": ["1", "0.1", "10", "0"], "--slippery": ["0", "1", "0", "1"], "--sim-com-offset": ["0", "0", "0"],
+        "--sim-inertia-scale": ["1", "1", "1"]}
 # (--robot, --config-dir: files, see the config fuzz test; --out, --csv, --log-dir: where the outputs go)
 SKIP = {"--help", "--out", "--robot", "--csv", "--config-dir", "--log-dir", "--command", "--args"}
 SWITCHES = {"--measured-latency", "--no-tree-reuse", "--no-cache", "--paper", "--quiet", "--quick", "--miqp",
@@ -41,7 +44,7 @@ def main():
         values = list(NUMBERS)
         if option in LISTS:
             n = LISTS[option]
-            good = ["1", "0.1", "10", "0"] if option == "--push" else ["0", "1", "0", "1"]
+            good = GOOD[option]
             values = []
             for field in range(n):
                 for v in ("nan", "inf", "1e308", "-1e308", "x", ""):
@@ -49,6 +52,8 @@ def main():
                     parts[field] = v
                     values.append(":".join(parts))
             values += ["1:2:3", "1:2:3:4:5", ""]
+            if option.startswith("--sim-"):  # also "x y z", and one number (--sim-inertia-scale: every axis)
+                values += ["0.1 0 0", "1 1 1 1"] + NUMBERS
         if option in ("--gait", "--timing", "--mpc-solver", "--plan-mpc-solver"):
             values += ["nonsense", "MCTS", "trot "]
         for v in values:
