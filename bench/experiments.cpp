@@ -565,7 +565,7 @@ int main(int argc, char** argv) {
                          "plot_gait.py)"));
   cli.add(options::settings_options(es.shared),
           {"hold-gain", "swing-reach", "plan-iterations", "contact-cost", "raibert-gain", "recovery-time", "surprise",
-           "surprise-threshold", "friction-fraction", "reuse-max-error", "timing", "mpc-latency", "plan-latency", "output",
+           "surprise-threshold", "surprise-bias-time", "friction-fraction", "reuse-max-error", "timing", "mpc-latency", "plan-latency", "output",
            "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state",
            "sensors", "sensor-config", "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors",
            "sim-mass-scale", "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",

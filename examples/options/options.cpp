@@ -388,6 +388,10 @@ std::vector<Option> settings_options(Settings& s) {
                     "m/s: --surprise prediction counts the part of the sum beyond this (0: half the robot's surprise "
                     "velocity)",
                     {"ControllerSettings::surprise_threshold"}));
+  t.push_back(value("surprise-bias-time", c.surprise_bias_time,
+                    "s: --surprise prediction learns the MPC's usual miss over this time and counts only what is beyond "
+                    "it (0: every miss counts)",
+                    {"ControllerSettings::surprise_bias_time"}));
   t.push_back(value("touchdown-depth", c.touchdown_depth,
                     "m: a foot late to touch down reaches this far below its touchdown point until it touches (< 0: "
                     "off, the stance force from the scheduled instant)",

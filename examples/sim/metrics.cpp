@@ -36,7 +36,10 @@ void MetricsRecorder::observe(const legged::Measurement& m, const legged::Contro
   ++r.ticks;
   const bool surprised = st.surprise.squaredNorm() > 0;
   if (surprised) ++r.surprise_ticks;
-  if (surprised && !surprised_) ++r.surprises;
+  // One surprise: an onset after half a second without one (a push's
+  // recovery may cross the threshold more than once).
+  if (surprised && !surprised_ && m.time - last_surprised_ > 0.5) ++r.surprises;
+  if (surprised) last_surprised_ = m.time;
   surprised_ = surprised;
   if (st.planned && plans_seen_++ > 0 && !st.plan_stats.reused_tree) ++r.tree_drops;
   if (st.planned) {

@@ -80,7 +80,8 @@ struct RunResult {
   std::uint64_t mpc_failures = 0, plan_failures = 0, events = 0;
   std::vector<std::string> event_log;  // "t: what", the first 100
   // The surprise detector (ControllerStatus::surprise): how often it
-  // started reporting a surprise (a zero surprise turning non-zero), and
+  // started reporting a surprise (a zero surprise turning non-zero after
+  // half a second of none), and
   // the ticks it reported one; plans whose search did not go on from the
   // last plan's tree (a tree drop: a velocity surprise or a mode the tree
   // does not hold), the first plan not counted. Over the whole run.
@@ -122,6 +123,7 @@ class MetricsRecorder {
   double leg_length_ = 0, foot_radius_ = 0;
   std::array<int, legged::max_legs> knee_sign_{};
   bool surprised_ = false;
+  double last_surprised_ = -1e9;
   int plans_seen_ = 0;
 };
 

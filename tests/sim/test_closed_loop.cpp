@@ -193,6 +193,35 @@ TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecondWithModelError) {
   }
 }
 
+// The detector learns walking's own miss (ControllerSettings::
+// surprise_bias_time): the small quadruped's MPC, which ignores its legs'
+// 13 % of the mass, misses every solve alike, and at 2.5 m/s the stride's
+// misses spread wide. Without the learned miss and spread the detector
+// reported a surprise in 24 % of the ticks at 0.5 m/s (37 onsets in 20 s)
+// and in 80 % at 2.5 m/s (tools/surprise_table.sh: now 0 and 1 in 20 s);
+// here, with the tests' small search, at most one in 4 s at 0.5 and
+// 1.5 m/s (while speeding up from standing), and a 150 N push is one.
+TEST(ClosedLoop, TheSurpriseDetectorLearnsWalkingsOwnMissOnASmallRobot) {
+  const auto robot = load("small_quadruped.ini");
+  for (double vx : {0.5, 1.5}) {
+    const auto r = sim::run(robot, mcts_run(vx, 4.0));
+    ASSERT_FALSE(r.fell) << vx << ": " << r.fall_reason;
+    // At most one, while it speeds up from standing and has not learnt the miss yet.
+    EXPECT_LE(r.surprises, 1) << vx << " m/s, undisturbed";
+    EXPECT_LT(static_cast<double>(r.surprise_ticks), 0.02 * static_cast<double>(r.ticks)) << vx << " m/s";
+  }
+  sim::RunSettings off = mcts_run(0.5, 4.0);
+  off.controller.surprise_bias_time = 0;
+  const auto o = sim::run(robot, off);
+  EXPECT_GT(static_cast<double>(o.surprise_ticks), 0.1 * static_cast<double>(o.ticks))
+      << "every miss counted: walking reads as a surprise";
+  sim::RunSettings pushed = mcts_run(0.5, 4.0);
+  pushed.sim.pushes.push_back({2.5, 0.2, Vec3(0, 150, 0)});
+  const auto p = sim::run(robot, pushed);
+  ASSERT_FALSE(p.fell) << p.fall_reason;
+  EXPECT_EQ(p.surprises, 1) << "the push";
+}
+
 // Touchdowns within the leg's workspace: trotting fast, no leg goes
 // straight and no knee passes through zero. Measured without the swing
 // target's reach limit (ControllerSettings::max_swing_reach): the quadruped

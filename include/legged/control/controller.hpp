@@ -168,6 +168,12 @@ struct ControllerSettings {
   enum class SurpriseDetector { prediction, command };
   SurpriseDetector surprise_detector = SurpriseDetector::prediction;  ///< how a surprise is told (see the enum)
   double surprise_threshold = 0;  ///< m/s (0: half the robot's surprise velocity, 0.1 m/s for the paper's robot)
+  /// s: the prediction detector learns what the MPC's predictions miss
+  /// every solve (a model that is not the robot: leg masses, a heavier
+  /// body, an estimate's bias) as a running mean over this time, and sums
+  /// only what is beyond it, so a steady miss is not a surprise while a
+  /// push (over a tenth of a second) still is. 0: off (every miss counts).
+  double surprise_bias_time = 2.0;
 
   void validate() const;  ///< throws SettingsError naming the field
 };

@@ -47,6 +47,7 @@ MpcJob::MpcJob(const RobotModel& robot, const ControllerSettings& settings)
       mpc_(robot, settings.mpc) {
   detect_ = reference_.recovery_time > 0 && settings.surprise_detector == ControllerSettings::SurpriseDetector::prediction;
   threshold_ = settings.surprise_threshold;
+  bias_time_ = settings.surprise_bias_time;
 }
 
 // What the last solution predicted for this start and the state says
@@ -56,7 +57,8 @@ MpcJob::MpcJob(const RobotModel& robot, const ControllerSettings& settings)
 void MpcJob::update_surprise(const BodyState& x, double t) {
   if (!detect_) return;
   const double tau = reference_.recovery_time;
-  surprise_ *= std::exp(-std::max(t - surprise_time_, 0.0) / tau);
+  const double since = std::max(t - surprise_time_, 0.0);
+  surprise_ *= std::exp(-since / tau);
   surprise_time_ = t;
   if (have_last_ && !last_.states.empty()) {
     const double k = (t - last_effect_) / mpc_settings_.dt;
@@ -68,18 +70,36 @@ void MpcJob::update_surprise(const BodyState& x, double t) {
       const Eigen::Vector2d predicted =
           (1 - a) * last_.states[i].velocity.head<2>() + a * last_.states[j].velocity.head<2>();
       const Eigen::Vector2d innovation = x.velocity.head<2>() - predicted;
-      if (innovation.allFinite()) surprise_ += innovation;
+      if (innovation.allFinite()) {
+        if (bias_time_ > 0) {
+          // What is beyond the usual miss is the surprise; the usual miss
+          // then learns this one, slowly (a push moves it by its length
+          // over bias_time_).
+          const Eigen::Vector2d miss = innovation - bias_;
+          surprise_ += miss;
+          const double w = std::min(since / bias_time_, 1.0);
+          bias_ += miss * w;
+          spread_ += (0.5 * miss.squaredNorm() - spread_) * w;
+        } else {
+          surprise_ += innovation;
+        }
+      }
     }
   }
   // At most what the reference can use (its own cap) past the threshold: an
   // absurd measurement is forgotten as fast as a real push.
   double n = std::hypot(surprise_.x(), surprise_.y());
-  const double most = threshold_ + largest_followed_error(reference_.max_foot_offset, reference_.stance_duration);
+  // The threshold: the configured one, or walking's own spread if that is
+  // larger (a sum of misses of spread s per solve, decaying over tau, has a
+  // spread of s sqrt(tau / 2h) per axis; 3 of those).
+  double threshold = threshold_;
+  if (bias_time_ > 0 && since > 0) threshold = std::max(threshold, 3.0 * std::sqrt(spread_ * tau / (2 * since)));
+  const double most = threshold + largest_followed_error(reference_.max_foot_offset, reference_.stance_duration);
   if (n > most) {
     surprise_ *= most / n;
     n = most;
   }
-  if (n > threshold_) reference_.surprise = Eigen::Vector2d(surprise_ * ((n - threshold_) / n));
+  if (n > threshold) reference_.surprise = Eigen::Vector2d(surprise_ * ((n - threshold) / n));
   else reference_.surprise = Eigen::Vector2d::Zero();
 }
 

@@ -89,6 +89,14 @@ class MpcJob {
   double surprise_time_ = 0;
   bool detect_ = false;
   double threshold_ = 0;
+  // The miss every solve makes (world x, y), a running mean over
+  // bias_time_ (ControllerSettings::surprise_bias_time; 0: none).
+  Eigen::Vector2d bias_ = Eigen::Vector2d::Zero();
+  double bias_time_ = 0;
+  // The mean square of the misses beyond the usual one (m^2/s^2 per
+  // solve, over bias_time_): walking's own spread, which the threshold
+  // rises above (3 standard deviations of the decaying sum).
+  double spread_ = 0;
 };
 
 struct PlanInput {
