@@ -4,6 +4,7 @@ from the config the controller is given, and a table of falls and tracking.
 
     tools/model_error_grid.py [--walk build/release/examples/walk] [--duration 6]
         [--speeds 0.5,1.0,1.5,2.0] [--seeds 5] [--gaits mcts,trot] [--cases ...] [--csv runs.csv]
+        [--state truth|estimated]
 
 Each case (--cases, default all: none, mass0.8 and mass1.2 (--sim-mass-scale),
 inertia0.7 and inertia1.3 (--sim-inertia-scale), com (--sim-com-offset
@@ -68,6 +69,8 @@ def main():
     ap.add_argument("--gaits", default="mcts,trot")
     ap.add_argument("--cases", default=",".join(CASES), help="of: " + ", ".join(CASES))
     ap.add_argument("--csv", default="", help="every run's row")
+    ap.add_argument("--state", default="truth", choices=["truth", "estimated"],
+                    help="what the controller is fed (walk --state; estimated: data-sheet sensors, sensor seed = seed)")
     a = ap.parse_args()
     speeds = [float(v) for v in a.speeds.split(",")]
     gaits = a.gaits.split(",")
@@ -81,7 +84,8 @@ def main():
         for gait in gaits:
             for vx in speeds:
                 for seed in range(1, a.seeds + 1):
-                    r = run_walk(a.walk, gait, vx, seed, a.duration, CASES[case], a.robot)
+                    state = ["--state", a.state, "--sensor-seed", str(seed)] if a.state == "estimated" else []
+                    r = run_walk(a.walk, gait, vx, seed, a.duration, CASES[case] + state, a.robot)
                     r.update({"case": case, "gait": gait, "vx": vx, "seed": seed})
                     rows.append(r)
                     print(f"[{len(rows)}/{total}] {case} {gait} vx {vx} seed {seed}: "
