@@ -77,9 +77,13 @@ void MpcJob::update_surprise(const BodyState& x, double t) {
           // over bias_time_).
           const Eigen::Vector2d miss = innovation - bias_;
           surprise_ += miss;
-          const double w = std::min(since / bias_time_, 1.0);
-          bias_ += miss * w;
-          spread_ += (0.5 * miss.squaredNorm() - spread_) * w;
+          // Learnt from walking only: not while a surprise is reported (a
+          // push's own misses would raise the threshold under it).
+          if (!reference_.surprise || reference_.surprise->squaredNorm() == 0) {
+            const double w = std::min(since / bias_time_, 1.0);
+            bias_ += miss * w;
+            spread_ += (0.5 * miss.squaredNorm() - spread_) * w;
+          }
         } else {
           surprise_ += innovation;
         }
