@@ -31,6 +31,14 @@ struct Keys {
     return it->second;
   }
 
+  // The key's value split at white space (names).
+  [[nodiscard]] std::vector<std::string> words(const std::string& key) const {
+    std::istringstream in(text(key));
+    std::vector<std::string> out;
+    for (std::string w; in >> w;) out.push_back(w);
+    return out;
+  }
+
   [[nodiscard]] std::vector<double> numbers(const std::string& key) const {
     const std::string& t = text(key);
     std::istringstream in(t);

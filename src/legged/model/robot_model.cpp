@@ -93,9 +93,7 @@ void read_joint_map(const Keys& k, RobotModel& m) {
     const std::string sec = "leg" + std::to_string(i);
     Leg& leg = m.legs[static_cast<std::size_t>(i)];
     if (k.has(sec + ".joints")) {
-      std::istringstream words(k.text(sec + ".joints"));
-      std::vector<std::string> names;
-      for (std::string w; words >> w;) names.push_back(w);
+      const std::vector<std::string> names = k.words(sec + ".joints");
       if (names.size() != 3)
         throw ConfigError(k.source, sec + ".joints",
                           "expected 3 joint names (ab/adduction, hip flexion, knee), got " + std::to_string(names.size()));
@@ -130,9 +128,7 @@ void read_joint_map(const Keys& k, RobotModel& m) {
     }
   }
   if (!k.has("joints.order")) return;
-  std::istringstream words(k.text("joints.order"));
-  std::vector<std::string> order;
-  for (std::string w; words >> w;) order.push_back(w);
+  const std::vector<std::string> order = k.words("joints.order");
   if (order.size() != static_cast<std::size_t>(3 * n))
     throw ConfigError(k.source, "joints.order",
                       "expected the robot's " + std::to_string(3 * n) + " joint names in its order, got " +
