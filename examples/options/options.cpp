@@ -311,6 +311,10 @@ std::vector<Option> settings_options(Settings& s) {
   t.push_back(value("max-reach", p.max_reach,
                     "m, a stance foot's horizontal reach from its hip (0: from the leg geometry, < 0: no reach rule)",
                     {"PlannerSettings::max_reach"}));
+  t.push_back(value("reach-cost", p.reach_cost,
+                    "the planner's cost per leg and tree step that a stance foot stays beyond --max-reach (where the "
+                    "support rule leaves no other choice; 0: none)",
+                    {"PlannerSettings::reach_cost"}));
   t.push_back(flag("no-tree-reuse", [&p] { p.reuse_tree = false; }, "plan every time from a fresh tree"));
   t.push_back(value("reuse-max-error", p.reuse_max_velocity_error,
                     "m/s: reuse the tree only while the CoM velocity is within this of the last plan's prediction (0: "

@@ -229,6 +229,47 @@ TEST(GaitPlanner, AtLeastTwoLegsCarryTheBody) {
   EXPECT_THROW(GaitPlanner(load("quadruped.ini"), too_many), std::invalid_argument);
 }
 
+// Where the support rule makes the reach rule give way (the body at 2.5 m/s
+// over feet that stood still), a sequence pays reach_cost for each leg and
+// step that a stance foot stays beyond the reach, counted here by replaying
+// the sequence against the reference; where every foot is in reach (at rest)
+// the cost changes no plan.
+TEST(GaitPlanner, AStanceFootBeyondReachPaysEachStep) {
+  const auto robot = load("quadruped.ini");
+  const double reach = robot.reach_limit();
+  for (double speed : {0.0, 2.5}) {
+    PlannerSettings free = small(3, 20, 3), charged = free;
+    free.reach_cost = 0;
+    charged.reach_cost = 1000;
+    BodyState x = standing_state(robot);
+    x.velocity = Vec3(speed, 0, 0);
+    const VelocityCommand cmd{speed, 0, 0};
+    GaitPlanner a(robot, free), b(robot, charged);
+    const auto pa = a.plan(x, SwingClock::standing(4), cmd);
+    const auto pb = b.plan(x, SwingClock::standing(4), cmd);
+    // Every leg down at every step: the feet stay where they stood.
+    const std::vector<ContactMode> stand(3, ContactMode::all_stance(4));
+    const auto ref = make_reference(robot, x, cmd, a.settings().dt, 3);
+    int over = 0;
+    for (std::size_t k = 0; k < stand.size(); ++k)
+      for (int i = 0; i < 4; ++i) {
+        const Vec3 hip = ref.steps[k + 1].position + ref.steps[k + 1].rotation * robot.legs[static_cast<std::size_t>(i)].hip;
+        if ((x.feet.col(i) - hip).head<2>().norm() > reach) ++over;
+      }
+    EXPECT_NEAR(b.evaluate(stand) - a.evaluate(stand), 1000.0 * over, 1e-6 * a.evaluate(stand)) << "speed " << speed;
+    if (speed == 0.0) {
+      EXPECT_EQ(over, 0);
+      EXPECT_EQ(pa.schedule.modes, pb.schedule.modes);
+      EXPECT_DOUBLE_EQ(pa.cost, pb.cost);
+    } else {
+      EXPECT_GT(over, 0) << "0.75 m in 0.3 s: the feet fall behind";
+    }
+  }
+  PlannerSettings bad;
+  bad.reach_cost = -1;
+  EXPECT_THROW(GaitPlanner(robot, bad), SettingsError);
+}
+
 TEST(GaitPlanner, SameSeedSamePlanForAnyThreadCount) {
   const auto robot = load("quadruped.ini");
   BodyState x = standing_state(robot);

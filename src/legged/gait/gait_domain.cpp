@@ -54,11 +54,15 @@ GaitDomain::~GaitDomain() = default;
 GaitDomain::GaitDomain(GaitDomain&&) noexcept = default;
 GaitDomain& GaitDomain::operator=(GaitDomain&&) noexcept = default;
 
-void GaitDomain::set_situation(const BodyState& state, const ReferenceSettings& reference,
+void GaitDomain::set_situation(const BodyState& state, const SwingClock& clock, const ReferenceSettings& reference,
                                const VelocityCommand& command, std::uint32_t root_depth) {
   state_ = state;
   make_reference(robot_, state, command, settings_.dt, settings_.horizon, reference, reference_);
   root_depth_ = root_depth;
+  root_ = State{};
+  root_.depth = root_depth_;
+  root_.clock = clock;
+  for (int i = 0; i < legs_; ++i) root_.feet[static_cast<std::size_t>(i)] = {state.feet(0, i), state.feet(1, i)};
   cache_->clear();
   counters_->reset();
 }
@@ -82,12 +86,16 @@ bool GaitDomain::reachable(const State& s, int leg) const {
   return std::hypot(fx - hip.x(), fy - hip.y()) <= reach_;
 }
 
-GaitDomain::State GaitDomain::root(const BodyState& state, const SwingClock& clock) const {
-  State r;
-  r.depth = root_depth_;
-  r.clock = clock;
-  for (int i = 0; i < legs_; ++i) r.feet[static_cast<std::size_t>(i)] = {state.feet(0, i), state.feet(1, i)};
-  return r;
+int GaitDomain::overreach(const std::vector<ContactMode>& sequence) const {
+  if (!(reach_ > 0)) return 0;
+  int n = 0;
+  State cur = root_;
+  for (const ContactMode& m : sequence) {
+    for (int i = 0; i < legs_; ++i)
+      if (m.stance(i) && !reachable(cur, i)) ++n;
+    cur = apply(cur, m);
+  }
+  return n;
 }
 
 void GaitDomain::actions(const State& s, std::vector<Action>& out) const {
@@ -186,6 +194,7 @@ double GaitDomain::evaluate(const std::vector<ContactMode>& sequence, std::size_
     int air = 0;
     for (const auto& m : sequence) air += legs_ - m.stance_count();
     j = sol.cost + settings_.contact_cost * air;
+    if (settings_.reach_cost > 0) j += settings_.reach_cost * overreach(sequence);
   } else {
     counters.failed_solves.fetch_add(1, std::memory_order_relaxed);
     j = settings_.failed_solve_cost;

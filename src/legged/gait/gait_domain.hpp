@@ -121,8 +121,8 @@ class GaitDomain {
 
   // What a plan solves against: the measured state, its reference, the
   // depth of the search's root (grows with tree reuse). Between searches.
-  void set_situation(const BodyState& state, const ReferenceSettings& reference, const VelocityCommand& command,
-                     std::uint32_t root_depth);
+  void set_situation(const BodyState& state, const SwingClock& clock, const ReferenceSettings& reference,
+                     const VelocityCommand& command, std::uint32_t root_depth);
   [[nodiscard]] std::uint32_t root_depth() const noexcept { return root_depth_; }
   [[nodiscard]] const Reference& reference() const noexcept { return reference_; }
   [[nodiscard]] PlanCounters& counters() const noexcept { return *counters_; }
@@ -144,8 +144,11 @@ class GaitDomain {
   // Whether leg `leg` may be in stance over the next step of `s` (landing
   // now if it is in the air).
   [[nodiscard]] bool reachable(const State& s, int leg) const;
-  // The root of a plan from the measured state and contact clock.
-  [[nodiscard]] State root(const BodyState& state, const SwingClock& clock) const;
+  // The root of the plan: the measured state's feet and contact clock.
+  [[nodiscard]] const State& root() const noexcept { return root_; }
+  // Leg-steps of `sequence` (a full sequence from the root) that keep a
+  // stance foot beyond the reach (the rule gave way to the support rule).
+  [[nodiscard]] int overreach(const std::vector<ContactMode>& sequence) const;
   // The MPC's predicted state one tree step (dt) after the plan's state, for
   // `sequence` (solved with worker 0's MPC). False when that solve failed.
   bool predict_next(const std::vector<ContactMode>& sequence, BodyState& next) const;
@@ -166,6 +169,7 @@ class GaitDomain {
   BodyState state_;
   Reference reference_;
   std::uint32_t root_depth_ = 0;
+  State root_;
   // Full sequence (packed) -> J. Guarded: rollouts run on several threads.
   std::unique_ptr<std::mutex> cache_mutex_;
   std::unique_ptr<SequenceCache> cache_;

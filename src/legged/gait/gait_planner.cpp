@@ -38,6 +38,8 @@ void PlannerSettings::validate() const {
           "must be a finite number > 0");
   require(std::isfinite(max_reach), "PlannerSettings::max_reach",
           "must be a finite number of metres (0: from the leg, negative: no rule)");
+  require(std::isfinite(reach_cost) && reach_cost >= 0 && reach_cost <= 1e9, "PlannerSettings::reach_cost",
+          "must be a number in [0, 1e9] (J per leg and step beyond the reach)");
   // Each rollout is an MPC solve (~50 us): beyond these a plan takes minutes.
   require(search.rollouts_per_node <= 1000, "PlannerSettings::search.rollouts_per_node",
           "must be <= 1000 (each is an MPC solve; got " + std::to_string(search.rollouts_per_node) + ")");
@@ -157,9 +159,9 @@ void GaitPlanner::plan_into(const BodyState& state, const SwingClock& clock, con
   // the last plan's when it does.)
   const bool reuse = settings.reuse_tree && as_planned && !s.last_plan.empty() && clock.mode == s.last_plan.front() &&
                      !s.search.tree().empty() && s.search.advance(s.last_plan.front());
-  domain.set_situation(state, reference, command, reuse ? domain.root_depth() + 1 : 0);
+  domain.set_situation(state, clock, reference, command, reuse ? domain.root_depth() + 1 : 0);
   plan.stats.reused_tree = reuse;
-  const GaitNode root = domain.root(state, clock);
+  const GaitNode& root = domain.root();
 
   // A candidate that random rollouts almost never draw: every leg down as
   // soon as the domain's rules allow (standing still, at 0 m/s).
@@ -228,7 +230,7 @@ EnumerationResult enumerate_optimum(const RobotModel& robot, const PlannerSettin
   s.search.threads = 1;
   s.validate();
   GaitDomain domain(robot, s);
-  domain.set_situation(state, reference, command, 0);
+  domain.set_situation(state, clock, reference, command, 0);
   EnumerationResult best;
   best.cost = std::numeric_limits<double>::infinity();
   std::vector<ContactMode> seq;
@@ -255,7 +257,7 @@ EnumerationResult enumerate_optimum(const RobotModel& robot, const PlannerSettin
       seq.pop_back();
     }
   };
-  dfs(dfs, domain.root(state, clock));
+  dfs(dfs, domain.root());
   best.time = std::chrono::steady_clock::now() - start;
   return best;
 }
