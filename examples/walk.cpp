@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
                   "plan-rollouts", "plan-expansion-batch", "plan-rollouts-per-expansion", "plan-stable", "plan-horizon",
                   "plan-dt", "min-swing", "hold-gain", "timing", "mpc-latency", "plan-latency", "measured-latency",
                   "mpc-solver", "friction-fraction", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
-                  "min-stance-legs", "max-reach", "reach-cost", "raibert-gain", "recovery-time", "surprise", "surprise-threshold", "surprise-bias-time",
+                  "min-stance-legs", "max-reach", "reach-cost", "raibert-gain", "recovery-time", "surprise", "surprise-threshold", "surprise-bias-time", "surprise-on-command-change", "surprise-sigmas",
                   "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "output",
                   "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "sensors", "sensor-config",
                   "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors", "command-every", "command-range", "command-seed"});

@@ -396,6 +396,11 @@ std::vector<Option> settings_options(Settings& s) {
                     "s: --surprise prediction learns the MPC's usual miss over this time and counts only what is beyond "
                     "it (0: every miss counts)",
                     {"ControllerSettings::surprise_bias_time"}));
+  t.push_back(value("surprise-sigmas", c.surprise_sigmas,
+                    "--surprise prediction: the learnt threshold, in standard deviations of walking's own sum of misses",
+                    {"ControllerSettings::surprise_sigmas"}));
+  t.push_back(flag("surprise-on-command-change", [&c] { c.surprise_holds_on_command_change = false; },
+                   "--surprise prediction also counts the misses while the command changes (the shaper's ramp)"));
   t.push_back(value("touchdown-depth", c.touchdown_depth,
                     "m: a foot late to touch down reaches this far below its touchdown point until it touches (< 0: "
                     "off, the stance force from the scheduled instant)",

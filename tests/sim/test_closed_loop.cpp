@@ -222,6 +222,30 @@ TEST(ClosedLoop, TheSurpriseDetectorLearnsWalkingsOwnMissOnASmallRobot) {
   EXPECT_EQ(p.surprises, 1) << "the push";
 }
 
+// A changing command is not a push (ControllerSettings::
+// surprise_holds_on_command_change): the small quadruped under a command
+// drawn anew every 1.5 s counted its surprises 0.2-0.55 s after the changes
+// (5 in 20 s in walk, seed 1). Here 8 s, two seeds: with the hold at most
+// one surprise per run, and fewer than without it over both.
+TEST(ClosedLoop, AChangingCommandIsNotASurprise) {
+  const auto robot = load("small_quadruped.ini");
+  int held = 0, counted = 0;
+  for (std::uint64_t seed : {1u, 2u}) {
+    sim::RunSettings run = mcts_run(0.5, 8.0);
+    run.command_changes.every = 1.5;
+    run.command_changes.seed = seed;
+    const auto a = sim::run(robot, run);
+    ASSERT_FALSE(a.fell) << a.fall_reason;
+    EXPECT_LE(a.surprises, 1) << "seed " << seed;
+    held += a.surprises;
+    run.controller.surprise_holds_on_command_change = false;
+    run.controller.surprise_sigmas = 3;
+    const auto b = sim::run(robot, run);
+    counted += b.surprises;
+  }
+  EXPECT_LT(held, counted) << "the ramps' misses counted, at 3 deviations";
+}
+
 // Touchdowns within the leg's workspace: trotting fast, no leg goes
 // straight and no knee passes through zero. Measured without the swing
 // target's reach limit (ControllerSettings::max_swing_reach): the quadruped

@@ -174,6 +174,24 @@ struct ControllerSettings {
   /// only what is beyond it, so a steady miss is not a surprise while a
   /// push (over a tenth of a second) still is. 0: off (every miss counts).
   double surprise_bias_time = 2.0;
+  /// While the command the MPC tracks changes between solves (the shaper's
+  /// ramp towards a new command), the detector adds no miss and learns
+  /// none: the body is then doing what it was told, not what it was pushed
+  /// to. A push during the ramp is then not followed by the reference (the
+  /// MPC still starts from the measured state). Measured (small quadruped,
+  /// a command every 1.5 s, 20 s, seeds 1-2): every surprise began 0.2-0.55
+  /// s after a command change, 5 and 4 in 20 s; 3 and 1 with the hold.
+  /// False: every miss counts whatever the command does.
+  bool surprise_holds_on_command_change = true;
+  /// The learnt threshold: this many standard deviations of walking's own
+  /// decaying sum of misses (with surprise_bias_time > 0). The detector
+  /// looks at every solve, 500 times in 10 s at 50 Hz: at 3 deviations a
+  /// normal sum crosses 0.27 % of the time, about once per 10 s, at 4 once
+  /// per 30 minutes of independent solves. Measured (walk, small
+  /// quadruped, a command drawn every 1.5 s, 20 s, seeds 1-3): 3 -> 1.5, 0.5
+  /// and 2.5 surprises per 10 s, 4 -> 0, 0 and 0.5; a 150 N push at 0.5 m/s
+  /// still one surprise on every robot in examples/config.
+  double surprise_sigmas = 4.0;
 
   void validate() const;  ///< throws SettingsError naming the field
 };

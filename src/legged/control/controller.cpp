@@ -115,6 +115,8 @@ void ControllerSettings::validate() const {
           "must be a number in [0, 100] 1/s (0: no station keeping)");
   require(std::isfinite(surprise_threshold) && surprise_threshold >= 0 && surprise_threshold <= 10,
           "ControllerSettings::surprise_threshold", "must be a number of m/s in [0, 10] (0: the robot's)");
+  require(std::isfinite(surprise_sigmas) && surprise_sigmas >= 0 && surprise_sigmas <= 100,
+          "ControllerSettings::surprise_sigmas", "must be a number in [0, 100]");
   require(std::isfinite(surprise_bias_time) && surprise_bias_time >= 0 && surprise_bias_time <= 1000,
           "ControllerSettings::surprise_bias_time", "must be a number of seconds in [0, 1000] (0: off)");
   require(surprise_detector == SurpriseDetector::prediction || surprise_detector == SurpriseDetector::command,

@@ -48,19 +48,25 @@ MpcJob::MpcJob(const RobotModel& robot, const ControllerSettings& settings)
   detect_ = reference_.recovery_time > 0 && settings.surprise_detector == ControllerSettings::SurpriseDetector::prediction;
   threshold_ = settings.surprise_threshold;
   bias_time_ = settings.surprise_bias_time;
+  hold_on_command_change_ = settings.surprise_holds_on_command_change;
+  sigmas_ = settings.surprise_sigmas;
 }
 
 // What the last solution predicted for this start and the state says
 // instead: the surprise since the last solve (its own start came from the
 // measurement then, so each part is counted once); the sum decays with the
 // recovery time, and the part beyond the threshold is the reference's.
-void MpcJob::update_surprise(const BodyState& x, double t) {
+void MpcJob::update_surprise(const BodyState& x, double t, const VelocityCommand& command) {
   if (!detect_) return;
   const double tau = reference_.recovery_time;
   const double since = std::max(t - surprise_time_, 0.0);
   surprise_ *= std::exp(-since / tau);
   surprise_time_ = t;
-  if (have_last_ && !last_.states.empty()) {
+  const bool command_changed = hold_on_command_change_ && (command.vx != last_command_.vx ||
+                                                           command.vy != last_command_.vy ||
+                                                           command.yaw_rate != last_command_.yaw_rate);
+  last_command_ = command;
+  if (have_last_ && !last_.states.empty() && !command_changed) {
     const double k = (t - last_effect_) / mpc_settings_.dt;
     const double end = static_cast<double>(last_.states.size() - 1);
     if (k >= -eps && k <= end + eps) {
@@ -97,7 +103,7 @@ void MpcJob::update_surprise(const BodyState& x, double t) {
   // larger (a sum of misses of spread s per solve, decaying over tau, has a
   // spread of s sqrt(tau / 2h) per axis; 3 of those).
   double threshold = threshold_;
-  if (bias_time_ > 0 && since > 0) threshold = std::max(threshold, 3.0 * std::sqrt(spread_ * tau / (2 * since)));
+  if (bias_time_ > 0 && since > 0) threshold = std::max(threshold, sigmas_ * std::sqrt(spread_ * tau / (2 * since)));
   const double most = threshold + largest_followed_error(reference_.max_foot_offset, reference_.stance_duration);
   if (n > most) {
     surprise_ *= most / n;
@@ -121,7 +127,7 @@ void MpcJob::operator()(const MpcInput& in, MpcOutput& out) {
       predict(dynamics_, in.applied, in.t_input, in.t_effect, x, nullptr);
       in.feet.apply(x, robot_.leg_count());
     }
-    update_surprise(x, in.t_effect);
+    update_surprise(x, in.t_effect, in.command);
     // No foot steps within the horizon (standing, a safe stance): the body
     // cannot go where the surprise sends it and keep its feet, so this
     // reference stops it (the sum is kept, decaying, for the plans).

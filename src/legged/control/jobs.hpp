@@ -72,7 +72,7 @@ class MpcJob {
   [[nodiscard]] bool detects_surprise() const noexcept { return detect_; }
 
  private:
-  void update_surprise(const BodyState& x, double t);
+  void update_surprise(const BodyState& x, double t, const VelocityCommand& command);
 
   RobotModel robot_;
   SrbDynamics dynamics_;
@@ -97,6 +97,11 @@ class MpcJob {
   // solve, over bias_time_): walking's own spread, which the threshold
   // rises above (3 standard deviations of the decaying sum).
   double spread_ = 0;
+  // ControllerSettings::surprise_holds_on_command_change, and the command
+  // of the last solve.
+  bool hold_on_command_change_ = true;
+  double sigmas_ = 4.0;
+  VelocityCommand last_command_;
 };
 
 struct PlanInput {
