@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
                   "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",
                   "sim-joint-friction", "sim-motor-max-speed", "plan-iterations",
                   "plan-rollouts", "plan-expansion-batch", "plan-rollouts-per-expansion", "plan-stable", "plan-horizon",
-                  "plan-dt", "min-swing", "hold-gain", "timing", "mpc-latency", "plan-latency", "measured-latency",
+                  "plan-dt", "min-swing", "hold-gain", "trim-time", "trim-max-speed", "timing", "mpc-latency", "plan-latency", "measured-latency",
                   "mpc-solver", "friction-fraction", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
                   "min-stance-legs", "max-reach", "reach-cost", "raibert-gain", "recovery-time", "surprise", "surprise-threshold", "surprise-bias-time", "surprise-on-command-change", "surprise-sigmas",
                   "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "output",

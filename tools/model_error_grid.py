@@ -71,6 +71,8 @@ def main():
     ap.add_argument("--csv", default="", help="every run's row")
     ap.add_argument("--state", default="truth", choices=["truth", "estimated"],
                     help="what the controller is fed (walk --state; estimated: data-sheet sensors, sensor seed = seed)")
+    ap.add_argument("--walk-args", default="",
+                    help="more walk options for every run, one string (e.g. \"--trim-time 2\")")
     a = ap.parse_args()
     speeds = [float(v) for v in a.speeds.split(",")]
     gaits = a.gaits.split(",")
@@ -85,7 +87,7 @@ def main():
             for vx in speeds:
                 for seed in range(1, a.seeds + 1):
                     state = ["--state", a.state, "--sensor-seed", str(seed)] if a.state == "estimated" else []
-                    r = run_walk(a.walk, gait, vx, seed, a.duration, CASES[case] + state, a.robot)
+                    r = run_walk(a.walk, gait, vx, seed, a.duration, CASES[case] + state + a.walk_args.split(), a.robot)
                     r.update({"case": case, "gait": gait, "vx": vx, "seed": seed})
                     rows.append(r)
                     print(f"[{len(rows)}/{total}] {case} {gait} vx {vx} seed {seed}: "

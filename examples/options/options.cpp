@@ -372,6 +372,12 @@ std::vector<Option> settings_options(Settings& s) {
                     "1/s: station keeping while the commanded linear velocity is zero (walk back to where it became "
                     "zero; 0: off)",
                     {"ControllerSettings::hold_gain"}));
+  t.push_back(value("trim-time", c.trim_time,
+                    "s: the jobs track the command minus the velocity error's integral over this time constant, at "
+                    "most --trim-max-speed (0: off)",
+                    {"ControllerSettings::trim_time"}));
+  t.push_back(value("trim-max-speed", c.trim_max_speed, "m/s: the velocity trim's largest correction",
+                    {"ControllerSettings::trim_max_speed"}));
   t.push_back(value("raibert-gain", c.reference.raibert_gain, "s, k of the foothold correction k (v - v_cmd)",
                     {"ReferenceSettings::raibert_gain"}));
   t.push_back(value("recovery-time", c.reference.recovery_time,

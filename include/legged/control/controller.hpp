@@ -149,6 +149,15 @@ struct ControllerSettings {
   /// standing with a foot on ice under a 40 N push, 0.019 m and 0.005 m.
   double hold_gain = 2.0;       ///< 1/s
   double hold_max_speed = 0.3;  ///< m/s
+  /// Velocity trim: the jobs track the command minus the integral of the
+  /// heading-frame velocity error over this time constant (s; 0: off), at
+  /// most trim_max_speed, so that a steady error the model does not
+  /// explain (a CoM offset, a heavier body, the legs' own mass) is walked
+  /// out. Integrated only while the command is steady, no surprise is
+  /// reported and the station keeping is off (a ramp's lag, a push and a
+  /// walk back are not errors to learn).
+  double trim_time = 0;
+  double trim_max_speed = 0.5;  ///< m/s
   /// How a velocity surprise (the part of the velocity error the reference
   /// lets decay, ReferenceSettings::recovery_time) is told from walking's
   /// own velocity swing.

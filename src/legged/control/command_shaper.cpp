@@ -24,7 +24,23 @@ VelocityCommand CommandShaper::ahead(double ahead) const {
   return c;
 }
 
+void CommandShaper::trim(const BodyState& body, double dt, bool hold) {
+  if (!(limits_.trim_time > 0)) return;
+  const bool steady = tracked_.vx == command_.vx && tracked_.vy == command_.vy && tracked_.yaw_rate == command_.yaw_rate;
+  if (!steady || hold || holding_ || !body.finite()) return;
+  const Mat3& r = body.rotation;
+  const double yaw = std::atan2(r(1, 0), r(0, 0)), cy = std::cos(yaw), sy = std::sin(yaw);
+  const Eigen::Vector2d v(cy * body.velocity.x() + sy * body.velocity.y(), -sy * body.velocity.x() + cy * body.velocity.y());
+  trim_ += (v - Eigen::Vector2d(tracked_.vx, tracked_.vy)) * (dt / limits_.trim_time);
+  const double n = trim_.norm();
+  if (n > limits_.trim_max_speed) trim_ *= limits_.trim_max_speed / n;
+}
+
 VelocityCommand CommandShaper::held(VelocityCommand c, const BodyState& body) {
+  if (limits_.trim_time > 0 && !holding_) {
+    c.vx -= trim_.x();
+    c.vy -= trim_.y();
+  }
   if (!(limits_.hold_gain > 0)) return c;
   const bool still = command_.vx == 0 && command_.vy == 0 && tracked_.vx == 0 && tracked_.vy == 0;
   if (!still) {

@@ -17,6 +17,8 @@ class CommandShaper {
     double max_yaw_acceleration = 3.0;  // rad/s^2
     double hold_gain = 2.0;             // 1/s (0: no station keeping)
     double hold_max_speed = 0.3;        // m/s
+    double trim_time = 0;               // s (0: no velocity trim)
+    double trim_max_speed = 0.5;        // m/s
   };
   explicit CommandShaper(const Limits& limits) : limits_(limits) {}
 
@@ -36,6 +38,12 @@ class CommandShaper {
   // velocity zero, dropped at the first call with either non-zero.
   [[nodiscard]] VelocityCommand held(VelocityCommand c, const BodyState& body);
 
+  // One step of dt seconds of the velocity trim's integral of the body's
+  // heading-frame velocity error against the tracked command; not while
+  // the command ramps, `hold` (a surprise) or the station keeping is on.
+  void trim(const BodyState& body, double dt, bool hold);
+  [[nodiscard]] const Eigen::Vector2d& trimmed() const noexcept { return trim_; }
+
   [[nodiscard]] bool holding() const noexcept { return holding_; }
   [[nodiscard]] const Vec3& anchor() const noexcept { return hold_at_; }
 
@@ -44,6 +52,7 @@ class CommandShaper {
   VelocityCommand command_, tracked_;
   bool holding_ = false;
   Vec3 hold_at_ = Vec3::Zero();
+  Eigen::Vector2d trim_ = Eigen::Vector2d::Zero();  // heading frame, m/s
 };
 
 }  // namespace legged::detail

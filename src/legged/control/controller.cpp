@@ -123,6 +123,10 @@ void ControllerSettings::validate() const {
           "ControllerSettings::surprise_detector", "must be prediction or command");
   require(!reference.surprise, "ReferenceSettings::surprise",
           "is what the controller's detector measures, not a setting: leave it unset (see surprise_detector)");
+  require(std::isfinite(trim_time) && trim_time >= 0 && trim_time <= 1000, "ControllerSettings::trim_time",
+          "must be a number of seconds in [0, 1000] (0: off)");
+  require(std::isfinite(trim_max_speed) && trim_max_speed >= 0 && trim_max_speed <= 10,
+          "ControllerSettings::trim_max_speed", "must be a number of m/s in [0, 10]");
   require(std::isfinite(hold_max_speed) && hold_max_speed > 0 && hold_max_speed <= 10, "ControllerSettings::hold_max_speed",
           "must be a number of m/s in (0, 10]");
 }
@@ -237,7 +241,8 @@ struct Controller::Impl {
         settings(resolved(r, (s.validate(), std::move(s)))),
         gait(std::move(g)),
         dt(settings.mpc.dt),
-        shaper({settings.max_acceleration, settings.max_yaw_acceleration, settings.hold_gain, settings.hold_max_speed}),
+        shaper({settings.max_acceleration, settings.max_yaw_acceleration, settings.hold_gain, settings.hold_max_speed,
+              settings.trim_time, settings.trim_max_speed}),
         schedules(robot.leg_count()),
         fallback(settings.max_mpc_failures, settings.safe_stance_time),
         balance(robot, settings.reference.ground_height),
@@ -329,7 +334,10 @@ struct Controller::Impl {
     const bool cycle = t + eps >= static_cast<double>(mpc_cycles) * dt;
     if (cycle) {
       account_clock(t);
-      if (mpc_cycles > 0) shaper.ramp(dt);
+      if (mpc_cycles > 0) {
+        shaper.trim(m.body, dt, surprise.squaredNorm() > 0);
+        shaper.ramp(dt);
+      }
       if (fallback.leave_if_over(t, status.event)) schedules.clear();
     }
     if (plan_runner.due(t)) take_plan(t);
