@@ -94,6 +94,41 @@ TEST(CommandShaper, NoStationKeepingWhileTheTrackedCommandStillMoves) {
   EXPECT_FALSE(shaper.holding());
 }
 
+// The velocity trim: a steady heading-frame error integrates over the trim
+// time into a correction the jobs subtract from the command (facing +y, a
+// body 0.05 m/s fast and 0.02 m/s to its left for 1 s at trim time 2 s:
+// 0.025 and 0.01 m/s), at most the trim speed; nothing is learnt while the
+// command ramps or a surprise is reported.
+TEST(CommandShaper, TheVelocityTrimIntegratesASteadyErrorOnly) {
+  CommandShaper shaper({.max_acceleration = 1.5, .max_yaw_acceleration = 3.0, .hold_gain = 2.0, .hold_max_speed = 0.3,
+                        .trim_time = 2.0, .trim_max_speed = 0.1});
+  BodyState body;
+  body.rotation = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()).toRotationMatrix();  // facing +y
+  shaper.set({1.0, 0, 0});
+  // Ramping up from 0: no integration, whatever the velocity.
+  body.velocity = Vec3(0, 3.0, 0);
+  shaper.trim(body, 0.02, false);
+  shaper.ramp(0.02);
+  EXPECT_EQ(shaper.trimmed().norm(), 0.0);
+  for (int k = 0; k < 100; ++k) shaper.ramp(0.02);
+  ASSERT_EQ(shaper.tracked().vx, 1.0);
+  // Heading frame (1.05, 0.02): world (-0.02, 1.05).
+  body.velocity = Vec3(-0.02, 1.05, 0);
+  for (int k = 0; k < 50; ++k) shaper.trim(body, 0.02, false);
+  EXPECT_NEAR(shaper.trimmed().x(), 0.025, 1e-12);
+  EXPECT_NEAR(shaper.trimmed().y(), 0.01, 1e-12);
+  const VelocityCommand c = shaper.held(shaper.tracked(), body);
+  EXPECT_NEAR(c.vx, 1.0 - 0.025, 1e-12);
+  EXPECT_NEAR(c.vy, -0.01, 1e-12);
+  // A surprise: held.
+  for (int k = 0; k < 50; ++k) shaper.trim(body, 0.02, true);
+  EXPECT_NEAR(shaper.trimmed().x(), 0.025, 1e-12);
+  // Long enough: capped at the trim speed, in the error's direction.
+  for (int k = 0; k < 1000; ++k) shaper.trim(body, 0.02, false);
+  EXPECT_NEAR(shaper.trimmed().norm(), 0.1, 1e-12);
+  EXPECT_NEAR(shaper.trimmed().y() / shaper.trimmed().x(), 0.02 / 0.05, 1e-9);
+}
+
 // ---- job runner -----------------------------------------------------------------
 
 struct In {
