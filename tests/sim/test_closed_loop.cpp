@@ -246,6 +246,20 @@ TEST(ClosedLoop, AChangingCommandIsNotASurprise) {
   EXPECT_LT(held, counted) << "the ramps' misses counted, at 3 deviations";
 }
 
+// The velocity trim moves the command the MPC tracks every solve; the
+// detector's hold on command changes looks at the ramped command only, so a
+// push is still a surprise with the trim on (and the trim learns nothing
+// from it).
+TEST(ClosedLoop, APushIsASurpriseWithTheVelocityTrimOn) {
+  const auto robot = load("quadruped.ini");
+  sim::RunSettings run = walk_run("trot", 0.5, 4.0);
+  run.controller.trim_time = 1.0;
+  run.sim.pushes.push_back({2.5, 0.2, Vec3(0, 150, 0)});
+  const auto r = sim::run(robot, run);
+  ASSERT_FALSE(r.fell) << r.fall_reason;
+  EXPECT_EQ(r.surprises, 1) << "the push";
+}
+
 // Touchdowns within the leg's workspace: trotting fast, no leg goes
 // straight and no knee passes through zero. Measured without the swing
 // target's reach limit (ControllerSettings::max_swing_reach): the quadruped

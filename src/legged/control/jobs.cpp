@@ -127,7 +127,7 @@ void MpcJob::operator()(const MpcInput& in, MpcOutput& out) {
       predict(dynamics_, in.applied, in.t_input, in.t_effect, x, nullptr);
       in.feet.apply(x, robot_.leg_count());
     }
-    update_surprise(x, in.t_effect, in.command);
+    update_surprise(x, in.t_effect, in.tracked);
     // No foot steps within the horizon (standing, a safe stance): the body
     // cannot go where the surprise sends it and keep its feet, so this
     // reference stops it (the sum is kept, decaying, for the plans).

@@ -50,6 +50,9 @@ struct MpcInput {
   BodyState state;                 // measured at t_input
   std::vector<ContactMode> modes;  // from t_effect on
   VelocityCommand command;         // the command the reference follows
+  // The ramped command alone (before station keeping and the velocity
+  // trim): the detector holds while it changes between solves.
+  VelocityCommand tracked;
   AppliedInputs applied;
   FootForecast feet;
 };
