@@ -107,10 +107,11 @@ struct PlannerSettings {
   /// that runs into that corner is then scored, so that the search lifts the
   /// lagging leg earlier instead. Measured (walk, tripod, MCTS, lockstep,
   /// 20 s, a command drawn every 1.5 s in forward 0-1.0 m/s, sideways
-  /// +-0.3 m/s, turning +-0.5 rad/s, seeds 1-10, truth and estimate): 9 falls
-  /// in 20 runs without it (a rear foot kept in stance 0.33 m behind its hip,
-  /// the limit 0.26 m, until the knee flipped), 0 with it; 5 in the 40 runs of
-  /// seeds 11-30 (docs/design-notes.md). 0: no penalty.
+  /// +-0.3 m/s, turning +-0.5 rad/s, seeds 1-30, truth and estimate): 22
+  /// falls in 60 runs without it (a rear foot kept in stance 0.33 m behind its
+  /// hip, the limit 0.26 m, until the knee flipped), 3 with it (4 with the
+  /// surprise detector of the same session; docs/design-notes.md). 0: no
+  /// penalty.
   double reach_cost = 1e3;
   /// Support: at least this many legs in stance at every step. 0: 2 for
   /// robots of 3 or more legs, 1 for a biped; negative: no rule (the
