@@ -185,8 +185,8 @@ struct ControllerSettings {
   double surprise_bias_time = 2.0;
   /// While the command the MPC tracks changes between solves (the shaper's
   /// ramp towards a new command; not the station keeping's or the velocity
-  /// trim's corrections), the detector adds no miss and learns none: the body is then doing what it was told, not what it was pushed
-  /// to. A push during the ramp is then not followed by the reference (the
+  /// trim's corrections), the detector adds no miss and learns none: the
+  /// body is then doing what it was told, not what it was pushed to. A push during the ramp is then not followed by the reference (the
   /// MPC still starts from the measured state). Measured (small quadruped,
   /// a command every 1.5 s, 20 s, seeds 1-2): every surprise began 0.2-0.55
   /// s after a command change, 5 and 4 in 20 s; 3 and 1 with the hold.

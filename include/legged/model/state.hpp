@@ -45,6 +45,8 @@ struct VelocityCommand {
   double vx = 0.0;        ///< forward speed, m/s
   double vy = 0.0;        ///< lateral speed, m/s
   double yaw_rate = 0.0;  ///< rad/s
+  /// Equal in every field.
+  friend bool operator==(const VelocityCommand&, const VelocityCommand&) = default;
 };
 
 /// The robot standing still at its nominal height, feet under the hips.

@@ -3,7 +3,17 @@
 #include <algorithm>
 #include <cmath>
 
+#include "legged/mpc/reference.hpp"
+
 namespace legged::detail {
+
+namespace {
+// (x, y) of the world frame in the body's heading frame (yaw only).
+Eigen::Vector2d in_heading(const Mat3& rotation, double x, double y) {
+  const double yaw = yaw_of(rotation), cy = std::cos(yaw), sy = std::sin(yaw);
+  return {cy * x + sy * y, -sy * x + cy * y};
+}
+}  // namespace
 
 void CommandShaper::ramp(double dt) {
   auto approach = [dt](double& x, double target, double rate) { x += std::clamp(target - x, -rate * dt, rate * dt); };
@@ -26,18 +36,15 @@ VelocityCommand CommandShaper::ahead(double ahead) const {
 
 void CommandShaper::trim(const BodyState& body, double dt, bool hold) {
   if (!(limits_.trim_time > 0)) return;
-  const bool steady = tracked_.vx == command_.vx && tracked_.vy == command_.vy && tracked_.yaw_rate == command_.yaw_rate;
-  if (!steady || hold || holding_ || !body.finite()) return;
-  const Mat3& r = body.rotation;
-  const double yaw = std::atan2(r(1, 0), r(0, 0)), cy = std::cos(yaw), sy = std::sin(yaw);
-  const Eigen::Vector2d v(cy * body.velocity.x() + sy * body.velocity.y(), -sy * body.velocity.x() + cy * body.velocity.y());
+  if (!(tracked_ == command_) || hold || holding_ || !body.finite()) return;
+  const Eigen::Vector2d v = in_heading(body.rotation, body.velocity.x(), body.velocity.y());
   trim_ += (v - Eigen::Vector2d(tracked_.vx, tracked_.vy)) * (dt / limits_.trim_time);
   const double n = trim_.norm();
   if (n > limits_.trim_max_speed) trim_ *= limits_.trim_max_speed / n;
 }
 
 VelocityCommand CommandShaper::held(VelocityCommand c, const BodyState& body) {
-  if (limits_.trim_time > 0 && !holding_) {
+  if (!holding_) {  // (the trim is zero while it is off)
     c.vx -= trim_.x();
     c.vy -= trim_.y();
   }
@@ -51,10 +58,8 @@ VelocityCommand CommandShaper::held(VelocityCommand c, const BodyState& body) {
     holding_ = true;
     hold_at_ = body.position;
   }
-  const Mat3& r = body.rotation;
-  const double yaw = std::atan2(r(1, 0), r(0, 0)), cy = std::cos(yaw), sy = std::sin(yaw);
-  const double ex = hold_at_.x() - body.position.x(), ey = hold_at_.y() - body.position.y();
-  double vx = limits_.hold_gain * (cy * ex + sy * ey), vy = limits_.hold_gain * (-sy * ex + cy * ey);
+  const Eigen::Vector2d e = in_heading(body.rotation, hold_at_.x() - body.position.x(), hold_at_.y() - body.position.y());
+  double vx = limits_.hold_gain * e.x(), vy = limits_.hold_gain * e.y();
   const double speed = std::hypot(vx, vy);
   if (speed > limits_.hold_max_speed) {
     vx *= limits_.hold_max_speed / speed;

@@ -486,8 +486,9 @@ struct Controller::Impl {
     // stand still, not to move the body over feet that cannot step (measured:
     // standing under a 0.5 m/s reference after the planner failed, the
     // robot leaned on and fell within 0.8 s).
-    mpc_in.tracked = scheduled(mpc_in.t_effect) ? shaper.ahead(mpc_latency) : VelocityCommand{};
-    mpc_in.command = scheduled(mpc_in.t_effect) ? shaper.held(mpc_in.tracked, m.body) : VelocityCommand{};
+    const bool moving = scheduled(mpc_in.t_effect);
+    mpc_in.tracked = moving ? shaper.ahead(mpc_latency) : VelocityCommand{};
+    mpc_in.command = moving ? shaper.held(mpc_in.tracked, m.body) : VelocityCommand{};
     fill_applied(mpc_in.applied, mpc_in.t_input, mpc_in.t_effect);
     swings.forecast(m.body, mpc_in.t_effect, mpc_in.feet);
     if (!mpc_runner.start(mpc_in, t)) {

@@ -62,9 +62,7 @@ void MpcJob::update_surprise(const BodyState& x, double t, const VelocityCommand
   const double since = std::max(t - surprise_time_, 0.0);
   surprise_ *= std::exp(-since / tau);
   surprise_time_ = t;
-  const bool command_changed = hold_on_command_change_ && (command.vx != last_command_.vx ||
-                                                           command.vy != last_command_.vy ||
-                                                           command.yaw_rate != last_command_.yaw_rate);
+  const bool command_changed = hold_on_command_change_ && !(command == last_command_);
   last_command_ = command;
   if (have_last_ && !last_.states.empty() && !command_changed) {
     const double k = (t - last_effect_) / mpc_settings_.dt;
@@ -101,7 +99,7 @@ void MpcJob::update_surprise(const BodyState& x, double t, const VelocityCommand
   double n = std::hypot(surprise_.x(), surprise_.y());
   // The threshold: the configured one, or walking's own spread if that is
   // larger (a sum of misses of spread s per solve, decaying over tau, has a
-  // spread of s sqrt(tau / 2h) per axis; 3 of those).
+  // spread of s sqrt(tau / 2h) per axis; sigmas_ of those).
   double threshold = threshold_;
   if (bias_time_ > 0 && since > 0) threshold = std::max(threshold, sigmas_ * std::sqrt(spread_ * tau / (2 * since)));
   const double most = threshold + largest_followed_error(reference_.max_foot_offset, reference_.stance_duration);

@@ -98,7 +98,7 @@ class MpcJob {
   double bias_time_ = 0;
   // The mean square of the misses beyond the usual one (m^2/s^2 per
   // solve, over bias_time_): walking's own spread, which the threshold
-  // rises above (3 standard deviations of the decaying sum).
+  // rises above (sigmas_ standard deviations of the decaying sum).
   double spread_ = 0;
   // ControllerSettings::surprise_holds_on_command_change, and the command
   // of the last solve.
