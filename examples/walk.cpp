@@ -16,12 +16,12 @@ int main(int argc, char** argv) {
   std::string out;
   bool quiet = false;
   options::Parser cli("walk",
-                      "walk: a legged robot walks in ODE on MCTS-planned (or fixed) gaits\n"
+                      "walk: a legged robot walks in ODE or MuJoCo on MCTS-planned (or fixed) gaits\n"
                       "  walk --robot examples/config/tripod.ini --gait mcts --vx 0.5 --duration 5 --out runs/tripod");
   const auto table = options::settings_options(s);
   cli.add(table, {"robot", "gait", "gait-period", "vx", "vy", "yaw-rate", "duration", "seed"});
   cli.add(options::value("out", out, "directory for log.csv and events.txt (none: no files)"));
-  cli.add(table, {"push", "treadmill-left", "treadmill-right", "slippery", "slippery-friction", "sim-mass-scale",
+  cli.add(table, {"engine", "push", "treadmill-left", "treadmill-right", "slippery", "slippery-friction", "sim-mass-scale",
                   "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",
                   "sim-joint-friction", "sim-motor-max-speed", "plan-iterations",
                   "plan-rollouts", "plan-expansion-batch", "plan-rollouts-per-expansion", "plan-stable", "plan-horizon",
@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
     }
     if (!quiet) run.progress = &std::cout;
     std::cout << "walk: " << robot.name << " (" << robot.leg_count() << " legs), gait " << run.gait.name
-              << " (timing " << options::timing_name(run.controller.timing.mode) << ", MPC " << legged::solver_name(run.controller.mpc.solver)
+              << " in " << (run.sim.engine == sim::Engine::mujoco ? "MuJoCo" : "ODE") << " (timing " << options::timing_name(run.controller.timing.mode) << ", MPC " << legged::solver_name(run.controller.mpc.solver)
               << ", rollouts "
               << legged::solver_name(run.gait.planner.mpc_solver) << "), command vx " << run.command.vx << " vy " << run.command.vy << " yaw rate " << run.command.yaw_rate
               << ", " << run.duration << " s, fed " << (run.state == sim::RunSettings::State::truth ? "the truth" : "its estimate")
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     if (!out.empty()) std::cout << "log: " << run.log_path << "\n";
     if (r.estimator.measured) std::cout << sim::estimator_line(r.estimator) << "\n";
     std::cout << sim::surprise_line(r) << "\n";
-    std::cout << sim::summary_line(r);
+    std::cout << sim::summary_line(r) << "  |  engine " << sim::to_string(run.sim.engine);
     if (!run.sim.model_error.none()) std::cout << "  |  model error: " << run.sim.model_error.describe();
     std::cout << std::endl;
     return r.fell ? 1 : 0;

@@ -17,6 +17,8 @@ packages=(
   chromium                                     # tests/tools/replay_test.py: the replay page in a real browser
   liburdfdom-dev                               # RobotModel::from_urdf (URDF import)
   doxygen                                      # the API reference (cmake --build ... --target docs)
+  libmujoco-dev libqhull-dev                   # the MuJoCo engine of examples/sim (walk --engine mujoco);
+                                               # MuJoCo's CMake package needs qhull's headers
 )
 
 missing=()

@@ -58,7 +58,7 @@ walk_case() {  # NAME ARGS...
     echo "exit $rc"
     # The summary without its wall-clock half (after '|'), and the lines before it.
     grep -E '^(fell|lift-offs|plans |event )' "$dir.stdout" | sed -E 's/  MPC solves per plan.*//' || true
-    tail -n 1 "$dir.stdout" | sed -E 's/  plan median.*\|/  |/; s/  \|  tick.*overruns [0-9]+//'
+    tail -n 1 "$dir.stdout" | sed -E 's/  \|  engine [a-z]+$//; s/  plan median.*\|/  |/; s/  \|  tick.*overruns [0-9]+//'
   } > "$out/$name.summary"
   strip_columns "$dir/log.csv" "$out/$name.log.csv" mpc_ms plan_ms tick_us
   tail -n 1 "$out/$name.summary"

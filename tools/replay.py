@@ -308,7 +308,7 @@ function show(k) {
   let event = "";
   for (const [fk, text] of D.events) if (fk <= frame && frame - fk < 0.5 * D.rate) event = text;
   document.getElementById("info").textContent =
-      RUN.robot.name + "  gait " + RUN.gait + "  timing " + RUN.timing + "\nt " + t.toFixed(3) + " s   vx " +
+      RUN.robot.name + "  gait " + RUN.gait + "  timing " + RUN.timing + "  engine " + (RUN.engine || "ode") + "\nt " + t.toFixed(3) + " s   vx " +
       D.vx[frame].toFixed(2) + " m/s   command " + D.cmd_vx[frame].toFixed(2) + " " + D.cmd_vy[frame].toFixed(2) +
       " m/s " + D.cmd_yaw_rate[frame].toFixed(2) + " rad/s" + (event ? "\n" + event : "");
   document.getElementById("time").textContent = t.toFixed(3) + " s";

@@ -187,6 +187,12 @@ std::vector<Option> settings_options(Settings& s) {
   t.push_back(value("vy", run.command.vy, "lateral speed command, m/s", {"RunSettings::command.vx/vy"}));
   t.push_back(value("yaw-rate", run.command.yaw_rate, "turn rate command, rad/s", {"RunSettings::command.yaw_rate"}));
   t.push_back(value("duration", run.duration, "simulated time, s", {"RunSettings::duration"}));
+  t.push_back(custom(
+      "engine", [&world](const std::string& text) { world.engine = sim::engine_named(text); },
+      [&world] { return std::optional<std::string>(sim::to_string(world.engine)); },
+      std::string("the physics engine: ode or mujoco (") +
+          (sim::engine_available(sim::Engine::mujoco) ? "this build has both" : "this build has no MuJoCo") + ")",
+      {"engine"}));
   t.push_back(list(
       "push",
       [&world](const std::string& text) {

@@ -114,7 +114,7 @@ Option list(std::string name, std::function<void(const std::string&)> add, std::
 // The shared options, bound to `s`, in the order they are applied (an
 // option that completes another comes after it: --slippery-friction after
 // --slippery). Each sets part of `s` and nothing else:
-//   robot; gait gait-period; vx vy yaw-rate duration; push treadmill-left
+//   robot; gait gait-period; vx vy yaw-rate duration; engine push treadmill-left
 //   treadmill-right slippery slippery-friction; sim-mass-scale
 //   sim-inertia-scale sim-com-offset sim-link-mass-scale sim-joint-damping
 //   sim-joint-friction sim-motor-max-speed; seed plan-iterations

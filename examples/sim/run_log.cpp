@@ -122,6 +122,8 @@ void write_run_description(const std::string& path, const legged::RobotModel& ro
   }
   out << "]},\n  \"gait\": ";
   text(run.gait.custom ? std::string("custom") : run.gait.name);
+  out << ", \"engine\": ";
+  text(to_string(run.sim.engine));
   out << ", \"timing\": ";
   text(legged::to_string(run.controller.timing.mode));
   out << ", \"output\": ";

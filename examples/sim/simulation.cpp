@@ -1,5 +1,7 @@
 #include "sim/simulation.hpp"
 
+#include "sim/physics.hpp"
+
 #include "legged/model/leg_kinematics.hpp"
 
 #include <ode/ode.h>
@@ -51,9 +53,35 @@ constexpr std::intptr_t knee_tag = -2;
 
 }  // namespace
 
-struct Simulation::Impl {
-  legged::RobotModel robot;
-  SimSettings settings;
+namespace detail {
+namespace {
+
+class OdePhysics final : public Physics {
+ public:
+  using Physics::Physics;
+  // Here, not in a wrapper: a constructor that throws after the world exists
+  // must free it too.
+  ~OdePhysics() override {
+    if (contacts) dJointGroupDestroy(contacts);
+    if (space) dSpaceDestroy(space);
+    if (world) dWorldDestroy(world);
+  }
+
+  void build(double x, double y, double yaw);
+  void place(const Vec3& p, const Mat3& r, const std::array<Vec3, legged::max_legs>& q) override;
+  void step() override;
+  void joint(int leg, int j, double& angle, double& rate) const override {
+    const dJointID hinge = legs[static_cast<std::size_t>(leg)].joint[j];
+    angle = dJointGetHingeAngle(hinge);
+    rate = dJointGetHingeAngleRate(hinge);
+  }
+  void measure_body(legged::Measurement& m) const override;
+  double total_mass() const override;
+
+ private:
+  static void near_callback(void* data, dGeomID a, dGeomID b);
+  void collide(dGeomID robot_geom, dGeomID other);
+
   dWorldID world = nullptr;
   dSpaceID space = nullptr;
   dGeomID ground = nullptr;
@@ -64,40 +92,17 @@ struct Simulation::Impl {
     dJointID joint[3] = {nullptr, nullptr, nullptr};
     dGeomID foot = nullptr, knee = nullptr;
   };
-  std::array<LegParts, legged::max_legs> legs{};
   // The robot's joints (RobotModel::joint_map): each hinge turns about the
   // robot's axis (its sign times the library's), so that ODE's angle is the
-  // robot's encoder reading less its zero offset; the drives take torques in
-  // the robot's order and signs.
-  legged::JointMap map;
-  std::array<double, 3 * legged::max_legs> drive_torques{};  // robot order
-  legged::JointTorques torques{};
+  // robot's encoder reading less its zero offset.
+  std::array<LegParts, legged::max_legs> legs{};
   std::array<bool, legged::max_legs> foot_contact{};
-  double time = 0;
-  bool fallen = false;
-  std::string fall_reason;
   double soft_erp = 0.2, soft_cfm = 1e-5;
   std::array<std::array<dJointID, 3>, legged::max_legs> motors{};  // model_error.motor_max_speed's angular motors
   bool has_com_offset = false;  // settings.model_error.com_offset != 0: the trunk body is not at the frame's origin
-
-  Impl() = default;
-  Impl(const Impl&) = delete;
-  Impl& operator=(const Impl&) = delete;
-  // Here, not in ~Simulation: a constructor that throws after the world
-  // exists must free it too.
-  ~Impl() {
-    if (contacts) dJointGroupDestroy(contacts);
-    if (space) dSpaceDestroy(space);
-    if (world) dWorldDestroy(world);
-  }
-
-  void build(double x, double y, double yaw);
-  void place(const Vec3& p, const Mat3& r, const std::array<Vec3, legged::max_legs>& q);
-  static void near_callback(void* data, dGeomID a, dGeomID b);
-  void collide(dGeomID robot_geom, dGeomID other);
 };
 
-void Simulation::Impl::build(double x, double y, double yaw) {
+void OdePhysics::build(double x, double y, double yaw) {
   const auto& r = robot;
   const int n = r.leg_count();
   has_com_offset = settings.model_error.com_offset != Vec3::Zero();
@@ -212,19 +217,10 @@ void Simulation::Impl::build(double x, double y, double yaw) {
       }
 
   // Standing: feet on the ground under the hips.
-  const Mat3 rot = Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix();
-  const Vec3 p(x, y, r.nominal_height);
-  const legged::LegKinematics kin = legged::LegKinematics::of(r);
-  std::array<Vec3, legged::max_legs> q{};
-  for (int i = 0; i < n; ++i) {
-    const Vec3 foot_center_hip(0, 0, -(r.nominal_height - r.foot_radius));
-    if (!kin.inverse(foot_center_hip, q[static_cast<std::size_t>(i)]))
-      throw SimError("nominal_height: the feet cannot reach the ground");
-  }
-  place(p, rot, q);
+  place(Vec3(x, y, r.nominal_height), Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix(), standing_posture(r));
 }
 
-void Simulation::Impl::place(const Vec3& p, const Mat3& rot, const std::array<Vec3, legged::max_legs>& q) {
+void OdePhysics::place(const Vec3& p, const Mat3& rot, const std::array<Vec3, legged::max_legs>& q) {
   const double l1 = robot.upper_length, l2 = robot.lower_length;
   auto put = [](dBodyID b, const Vec3& at, const Mat3& r) {
     dBodySetPosition(b, at.x(), at.y(), at.z());
@@ -247,14 +243,14 @@ void Simulation::Impl::place(const Vec3& p, const Mat3& rot, const std::array<Ve
   }
 }
 
-void Simulation::Impl::near_callback(void* data, dGeomID a, dGeomID b) {
-  auto* self = static_cast<Impl*>(data);
+void OdePhysics::near_callback(void* data, dGeomID a, dGeomID b) {
+  auto* self = static_cast<OdePhysics*>(data);
   if (a == self->ground) self->collide(b, a);
   else if (b == self->ground) self->collide(a, b);
   // robot-robot pairs are ignored: the legs may pass through each other
 }
 
-void Simulation::Impl::collide(dGeomID part, dGeomID other) {
+void OdePhysics::collide(dGeomID part, dGeomID other) {
   constexpr int max_contacts = 4;
   dContact c[max_contacts];
   const int n = dCollide(part, other, max_contacts, &c[0].geom, sizeof(dContact));
@@ -263,9 +259,8 @@ void Simulation::Impl::collide(dGeomID part, dGeomID other) {
   if (tag > 0) {
     foot_contact[static_cast<std::size_t>(tag - 1)] = true;
   } else if (!fallen) {
-    fallen = true;
-    fall_reason = std::string(tag == trunk_tag ? "the trunk" : "a knee") + " touched the ground at t = " +
-                  std::to_string(time) + " s";
+    fall(std::string(tag == trunk_tag ? "the trunk" : "a knee") + " touched the ground at t = " + std::to_string(time) +
+         " s");
   }
   for (int k = 0; k < n; ++k) {
     auto& s = c[k].surface;
@@ -288,6 +283,9 @@ void Simulation::Impl::collide(dGeomID part, dGeomID other) {
     dJointAttach(j, dGeomGetBody(part), nullptr);
   }
 }
+
+}  // namespace
+}  // namespace detail
 
 bool ModelError::none() const {
   return mass_scale == 1 && inertia_scale == Vec3::Ones() && com_offset == Vec3::Zero() && link_mass_scale == 1 &&
@@ -387,25 +385,125 @@ void SimSettings::validate(const legged::RobotModel& robot) const {
                    "] N m (the smallest max_joint_torque: a stronger friction would lock the joints)");
 }
 
-Simulation::Simulation(const legged::RobotModel& robot, const SimSettings& settings, double x, double y, double yaw)
-    : impl_(std::make_unique<Impl>()) {
+namespace detail {
+namespace {
+
+void OdePhysics::step() {
+  const ModelError& error = settings.model_error;
+  const bool speed_limit = error.motor_max_speed > 0, damping = error.joint_damping > 0;
+  for (int i = 0; i < robot.leg_count(); ++i)
+    for (int j = 0; j < 3; ++j) {
+      const auto k = static_cast<std::size_t>(i);
+      const dJointID joint = legs[k].joint[j];
+      double tau = drive_torques[static_cast<std::size_t>(map.joints[k][static_cast<std::size_t>(j)].index)];
+      if (speed_limit) {
+        // The motor's torque through its constraint (torque-speed line, implicit): driving
+        // towards the no-load speed the way the torque turns, at most the torque commanded.
+        const dJointID motor = motors[k][static_cast<std::size_t>(j)];
+        dJointSetAMotorParam(motor, dParamVel, std::copysign(error.motor_max_speed, tau));
+        dJointSetAMotorParam(motor, dParamFMax, std::abs(tau));
+        tau = 0;
+      }
+      // Viscous friction, in the hinge's own convention (the robot's drive: its torque and rate alike).
+      if (damping) tau -= error.joint_damping * dJointGetHingeAngleRate(joint);
+      if (!speed_limit || damping) dJointAddHingeTorque(joint, tau);
+    }
+  const Vec3 f = push_force();
+  if (!f.isZero()) dBodyAddForce(trunk, f.x(), f.y(), f.z());
+  foot_contact.fill(false);
+  dSpaceCollide(space, this, &OdePhysics::near_callback);
+  dWorldStep(world, settings.dt);
+  dJointGroupEmpty(contacts);
+  time += settings.dt;
+  if (!fallen && rotation_of(trunk)(2, 2) < 0.5)
+    fall("the trunk tipped over 60 degrees at t = " + std::to_string(time) + " s");
+  const Vec3 p = vec(dBodyGetPosition(trunk));
+  if (!fallen && !p.allFinite()) fall("the simulation diverged (NaN) at t = " + std::to_string(time) + " s");
+}
+
+void OdePhysics::measure_body(legged::Measurement& m) const {
+  m.body.position = vec(dBodyGetPosition(trunk));
+  m.body.velocity = vec(dBodyGetLinearVel(trunk));
+  m.body.rotation = rotation_of(trunk);
+  if (has_com_offset) {
+    // The trunk frame's origin (the believed CoM), not the ODE body's (the true CoM).
+    const Vec3 c = m.body.rotation * settings.model_error.com_offset;
+    m.body.position -= c;
+    m.body.velocity -= vec(dBodyGetAngularVel(trunk)).cross(c);
+  }
+  m.body.angular_velocity = m.body.rotation.transpose() * vec(dBodyGetAngularVel(trunk));
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    m.body.feet.col(i) = vec(dGeomGetPosition(legs[k].foot)) - Vec3(0, 0, robot.foot_radius);
+    m.contact[k] = foot_contact[k];
+  }
+  m.has_contact = true;
+}
+
+double OdePhysics::total_mass() const {
+  dMass m;
+  double total = 0;
+  auto add = [&](dBodyID b) {
+    dBodyGetMass(b, &m);
+    total += m.mass;
+  };
+  add(trunk);
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    const auto& leg = legs[static_cast<std::size_t>(i)];
+    add(leg.hip);
+    add(leg.upper);
+    add(leg.lower);
+  }
+  return total;
+}
+
+}  // namespace
+
+std::array<Vec3, legged::max_legs> standing_posture(const legged::RobotModel& r) {
+  const legged::LegKinematics kin = legged::LegKinematics::of(r);
+  std::array<Vec3, legged::max_legs> q{};
+  for (int i = 0; i < r.leg_count(); ++i) {
+    const Vec3 foot_center_hip(0, 0, -(r.nominal_height - r.foot_radius));
+    if (!kin.inverse(foot_center_hip, q[static_cast<std::size_t>(i)]))
+      throw SimError("nominal_height: the feet cannot reach the ground");
+  }
+  return q;
+}
+
+std::unique_ptr<Physics> make_ode(const legged::RobotModel& robot, const SimSettings& settings,
+                                  const legged::JointMap& map, double x, double y, double yaw) {
+  std::call_once(ode_init, [] { dInitODE2(0); });
+  auto ode = std::make_unique<OdePhysics>(robot, settings, map);
+  ode->build(x, y, yaw);
+  return ode;
+}
+
+}  // namespace detail
+
+Engine engine_named(const std::string& name) {
+  if (name == "ode") return Engine::ode;
+  if (name == "mujoco") return Engine::mujoco;
+  throw SimError("engine: must be ode or mujoco, got '" + name + "'");
+}
+
+const char* to_string(Engine e) { return e == Engine::mujoco ? "mujoco" : "ode"; }
+
+Simulation::Simulation(const legged::RobotModel& robot, const SimSettings& settings, double x, double y, double yaw) {
   settings.validate(robot);
   if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(yaw) && std::abs(x) <= 1e4 && std::abs(y) <= 1e4))
     throw SimError("start pose: must be finite, within 10 km of the origin");
-  std::call_once(ode_init, [] { dInitODE2(0); });
-  impl_->robot = robot;
-  impl_->settings = settings;
   // A model built by hand, without a config, has no map: the library's own.
   const int n = robot.leg_count();
-  impl_->map = robot.joint_map.legs == 0 ? legged::JointMap::identity(n) : robot.joint_map;
-  if (impl_->map.legs != n)
-    throw SimError("joint_map: maps " + std::to_string(impl_->map.legs) + " legs, the robot has " + std::to_string(n));
+  const legged::JointMap map = robot.joint_map.legs == 0 ? legged::JointMap::identity(n) : robot.joint_map;
+  if (map.legs != n)
+    throw SimError("joint_map: maps " + std::to_string(map.legs) + " legs, the robot has " + std::to_string(n));
   try {
-    impl_->map.validate();
+    map.validate();
   } catch (const std::exception& e) {
     throw SimError(std::string("joint_map: ") + e.what());
   }
-  impl_->build(x, y, yaw);
+  impl_ = settings.engine == Engine::mujoco ? detail::make_mujoco(robot, settings, map, x, y, yaw)
+                                            : detail::make_ode(robot, settings, map, x, y, yaw);
 }
 
 Simulation::~Simulation() = default;
@@ -445,89 +543,34 @@ void Simulation::read_encoders(std::span<double> q, std::span<double> qdot) cons
     for (int j = 0; j < 3; ++j) {
       const auto& m = s.map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
       const auto r = static_cast<std::size_t>(m.index);
-      dJointID hinge = s.legs[static_cast<std::size_t>(i)].joint[j];
+      double angle = 0, rate = 0;
+      s.joint(i, j, angle, rate);
       // A zero offset is not added: x + 0 would turn an angle of -0 into +0.
-      q[r] = m.offset == 0 ? dJointGetHingeAngle(hinge) : dJointGetHingeAngle(hinge) + m.offset;
-      qdot[r] = dJointGetHingeAngleRate(hinge);
+      q[r] = m.offset == 0 ? angle : angle + m.offset;
+      qdot[r] = rate;
     }
 }
 
-void Simulation::step() {
-  auto& s = *impl_;
-  const ModelError& error = s.settings.model_error;
-  const bool speed_limit = error.motor_max_speed > 0, damping = error.joint_damping > 0;
-  for (int i = 0; i < s.robot.leg_count(); ++i)
-    for (int j = 0; j < 3; ++j) {
-      const auto k = static_cast<std::size_t>(i);
-      const dJointID joint = s.legs[k].joint[j];
-      double tau = s.drive_torques[static_cast<std::size_t>(s.map.joints[k][static_cast<std::size_t>(j)].index)];
-      if (speed_limit) {
-        // The motor's torque through its constraint (torque-speed line, implicit): driving
-        // towards the no-load speed the way the torque turns, at most the torque commanded.
-        const dJointID motor = s.motors[k][static_cast<std::size_t>(j)];
-        dJointSetAMotorParam(motor, dParamVel, std::copysign(error.motor_max_speed, tau));
-        dJointSetAMotorParam(motor, dParamFMax, std::abs(tau));
-        tau = 0;
-      }
-      // Viscous friction, in the hinge's own convention (the robot's drive: its torque and rate alike).
-      if (damping) tau -= error.joint_damping * dJointGetHingeAngleRate(joint);
-      if (!speed_limit || damping) dJointAddHingeTorque(joint, tau);
-    }
-  const Vec3 f = push_force();
-  if (!f.isZero()) dBodyAddForce(s.trunk, f.x(), f.y(), f.z());
-  s.foot_contact.fill(false);
-  dSpaceCollide(s.space, &s, &Impl::near_callback);
-  dWorldStep(s.world, s.settings.dt);
-  dJointGroupEmpty(s.contacts);
-  s.time += s.settings.dt;
-  if (!s.fallen && rotation_of(s.trunk)(2, 2) < 0.5) {
-    s.fallen = true;
-    s.fall_reason = "the trunk tipped over 60 degrees at t = " + std::to_string(s.time) + " s";
-  }
-  const Vec3 p = vec(dBodyGetPosition(s.trunk));
-  if (!s.fallen && !p.allFinite()) {
-    s.fallen = true;
-    s.fall_reason = "the simulation diverged (NaN) at t = " + std::to_string(s.time) + " s";
-  }
-}
+void Simulation::step() { impl_->step(); }
 
 double Simulation::time() const noexcept { return impl_->time; }
 bool Simulation::fallen() const noexcept { return impl_->fallen; }
 const std::string& Simulation::fall_reason() const noexcept { return impl_->fall_reason; }
+Engine Simulation::engine() const noexcept { return impl_->settings.engine; }
 
-Vec3 Simulation::push_force() const {
-  Vec3 f = Vec3::Zero();
-  for (const auto& p : impl_->settings.pushes)
-    if (impl_->time >= p.start && impl_->time < p.start + p.duration) f += p.force;
-  return f;
-}
+Vec3 Simulation::push_force() const { return impl_->push_force(); }
 
 legged::Measurement Simulation::measure() const {
   const auto& s = *impl_;
   legged::Measurement m;
   m.time = s.time;
-  m.body.position = vec(dBodyGetPosition(s.trunk));
-  m.body.velocity = vec(dBodyGetLinearVel(s.trunk));
-  m.body.rotation = rotation_of(s.trunk);
-  if (s.has_com_offset) {
-    // The trunk frame's origin (the believed CoM), not the ODE body's (the true CoM).
-    const Vec3 c = m.body.rotation * s.settings.model_error.com_offset;
-    m.body.position -= c;
-    m.body.velocity -= vec(dBodyGetAngularVel(s.trunk)).cross(c);
-  }
-  m.body.angular_velocity = m.body.rotation.transpose() * vec(dBodyGetAngularVel(s.trunk));
+  s.measure_body(m);
   // The joints as the robot's encoders read them, turned into the
   // library's angles by the robot's map.
   std::array<double, 3 * legged::max_legs> q{}, qdot{};
   const auto joints = static_cast<std::size_t>(3 * s.robot.leg_count());
   read_encoders(std::span(q.data(), joints), std::span(qdot.data(), joints));
   s.map.to_library(std::span<const double>(q.data(), joints), std::span<const double>(qdot.data(), joints), m.q, m.qdot);
-  for (int i = 0; i < s.robot.leg_count(); ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    m.body.feet.col(i) = vec(dGeomGetPosition(s.legs[k].foot)) - Vec3(0, 0, s.robot.foot_radius);
-    m.contact[k] = s.foot_contact[k];
-  }
-  m.has_contact = true;
   return m;
 }
 
@@ -536,21 +579,6 @@ void Simulation::set_posture(const Vec3& trunk_position, const Eigen::Matrix3d& 
   impl_->place(trunk_position, trunk_rotation, q);
 }
 
-double Simulation::total_mass() const {
-  dMass m;
-  double total = 0;
-  auto add = [&](dBodyID b) {
-    dBodyGetMass(b, &m);
-    total += m.mass;
-  };
-  add(impl_->trunk);
-  for (int i = 0; i < impl_->robot.leg_count(); ++i) {
-    const auto& leg = impl_->legs[static_cast<std::size_t>(i)];
-    add(leg.hip);
-    add(leg.upper);
-    add(leg.lower);
-  }
-  return total;
-}
+double Simulation::total_mass() const { return impl_->total_mass(); }
 
 }  // namespace sim

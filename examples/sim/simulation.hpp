@@ -1,8 +1,10 @@
-// The ODE simulation of a legged robot built from a legged::RobotModel: a
-// trunk box, 3-DOF legs (hip ab/adduction, hip flexion, knee) with light
-// links, sphere feet, torque-controlled hinges, and the terrain features of
-// the paper's scenarios (pushes, two treadmills, a slippery patch). This is
-// the only code in the project that knows ODE.
+// The simulation of a legged robot built from a legged::RobotModel: a trunk
+// box, 3-DOF legs (hip ab/adduction, hip flexion, knee) with light links,
+// sphere feet, torque-controlled hinges, and the terrain features of the
+// paper's scenarios (pushes, two treadmills, a slippery patch), in one of two
+// physics engines (SimSettings::engine): ODE (simulation.cpp, the only code
+// that knows ODE) or MuJoCo (mujoco_physics.cpp, the only code that knows
+// MuJoCo). The engine seam is sim/physics.hpp.
 #pragma once
 
 #include <Eigen/Core>
@@ -97,7 +99,19 @@ struct ModelError {
   void validate() const;
 };
 
+// The physics engine a Simulation runs in.
+enum class Engine {
+  ode,     // the Open Dynamics Engine (the default; every figure before issue 24)
+  mujoco,  // MuJoCo (a build that found libmujoco-dev; see docs/mujoco-notes.md)
+};
+// "ode" or "mujoco"; throws SimError naming `engine` for anything else.
+Engine engine_named(const std::string& name);
+const char* to_string(Engine e);
+// This build has the engine (MuJoCo: found at configure time).
+bool engine_available(Engine e);
+
 struct SimSettings {
+  Engine engine = Engine::ode;        // which physics engine steps the robot
   double dt = 0.001;                  // s (1 kHz)
   double link_mass = 0.15;            // kg per thigh and per shank; the trunk gets the rest of the config's mass
   double hip_mass = 0.1;              // kg, the small body between the ab/ad and flexion hinges
@@ -120,6 +134,10 @@ class SimError : public std::invalid_argument {
  public:
   using std::invalid_argument::invalid_argument;
 };
+
+namespace detail {
+class Physics;
+}
 
 class Simulation {
  public:
@@ -159,10 +177,11 @@ class Simulation {
   [[nodiscard]] double total_mass() const;
   // Trunk's applied external force this step (the active pushes), world, N.
   [[nodiscard]] Vec3 push_force() const;
+  // The engine it runs in.
+  [[nodiscard]] Engine engine() const noexcept;
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  std::unique_ptr<detail::Physics> impl_;
 };
 
 }  // namespace sim

@@ -1,5 +1,5 @@
-// The whole framework in ODE: the robots stand, trot, walk on MCTS-planned
-// gaits and recover from a push; the controller's fallbacks answer bad
+// The whole framework in ODE (and, the tests marked Engine, in MuJoCo too):
+// the robots stand, trot, walk on MCTS-planned gaits and recover from a push; the controller's fallbacks answer bad
 // settings and failures. Short runs: the suite must stay fast.
 #include <gtest/gtest.h>
 
@@ -35,17 +35,35 @@ sim::RunSettings mcts_run(double vx, double duration) {
   return run;
 }
 
-TEST(ClosedLoop, StandsThreeSecondsAtItsHeight) {
+// The closed loop on each engine this build has (ODE, MuJoCo): the same
+// bounds hold in both.
+class Engine : public ::testing::TestWithParam<sim::Engine> {
+ protected:
+  [[nodiscard]] sim::RunResult run_on(const RobotModel& robot, sim::RunSettings run) const {
+    run.sim.engine = GetParam();
+    return sim::run(robot, run);
+  }
+};
+
+std::vector<sim::Engine> engines() {
+  std::vector<sim::Engine> e{sim::Engine::ode};
+  if (sim::engine_available(sim::Engine::mujoco)) e.push_back(sim::Engine::mujoco);
+  return e;
+}
+std::string engine_name(const ::testing::TestParamInfo<sim::Engine>& info) { return sim::to_string(info.param); }
+INSTANTIATE_TEST_SUITE_P(ClosedLoop, Engine, ::testing::ValuesIn(engines()), engine_name);
+
+TEST_P(Engine, StandsThreeSecondsAtItsHeight) {
   const auto robot = load("quadruped.ini");
-  const auto r = sim::run(robot, walk_run("stand", 0.0, 3.0));
+  const auto r = run_on(robot, walk_run("stand", 0.0, 3.0));
   ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_LT(r.height_error_max, 0.02);
   EXPECT_LT(r.distance, 0.05);
 }
 
-TEST(ClosedLoop, TrotsAtHalfAMeterPerSecond) {
+TEST_P(Engine, TrotsAtHalfAMeterPerSecond) {
   const auto robot = load("quadruped.ini");
-  const auto r = sim::run(robot, walk_run("trot", 0.5, 3.0));
+  const auto r = run_on(robot, walk_run("trot", 0.5, 3.0));
   ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_NEAR(r.mean_forward_speed, 0.5, 0.1);
   EXPECT_EQ(r.mpc_failures, 0u);
@@ -67,11 +85,11 @@ TEST(ClosedLoop, TrotsAtHalfAMeterPerSecond) {
 // at 1 m/s does not fall, the estimate stays near the truth, and the run is
 // a pure function of its seeds (lockstep: the same sensor seed, the same
 // run to the last digit; another sensor seed, another run).
-TEST(ClosedLoop, TrotsOnItsOwnEstimateRepeatablyForASeed) {
+TEST_P(Engine, TrotsOnItsOwnEstimateRepeatablyForASeed) {
   const auto robot = load("quadruped.ini");
   sim::RunSettings run = walk_run("trot", 1.0, 3.0);
   run.state = sim::RunSettings::State::estimated;
-  const auto a = sim::run(robot, run), b = sim::run(robot, run);
+  const auto a = run_on(robot, run), b = run_on(robot, run);
   ASSERT_FALSE(a.fell) << a.fall_reason;
   ASSERT_TRUE(a.estimator.measured);
   EXPECT_LT(a.estimator.velocity_rmse, 0.03);
@@ -83,11 +101,11 @@ TEST(ClosedLoop, TrotsOnItsOwnEstimateRepeatablyForASeed) {
   EXPECT_EQ(a.mean_mpc_cost, b.mean_mpc_cost);
   EXPECT_EQ(a.estimator.velocity_rmse, b.estimator.velocity_rmse);
   run.sensors.seed = 2;
-  const auto c = sim::run(robot, run);
+  const auto c = run_on(robot, run);
   EXPECT_NE(a.estimator.velocity_rmse, c.estimator.velocity_rmse);
   // Truth-fed, the same run reports no estimator figures.
   run.state = sim::RunSettings::State::truth;
-  EXPECT_FALSE(sim::run(robot, run).estimator.measured);
+  EXPECT_FALSE(run_on(robot, run).estimator.measured);
 }
 
 // A robot whose joints are numbered, signed and zeroed its own way (the
@@ -108,7 +126,7 @@ std::string scrambled_joints(const RobotModel& plain) {
   return ini.str();
 }
 
-TEST(ClosedLoop, ARobotWithItsOwnJointOrderSignsAndZerosWalksAsThePlainOne) {
+TEST_P(Engine, ARobotWithItsOwnJointOrderSignsAndZerosWalksAsThePlainOne) {
   const std::string path = MCTS_GAIT_CONFIG_DIR "/quadruped.ini";
   std::ifstream in(path);
   std::stringstream text;
@@ -118,7 +136,7 @@ TEST(ClosedLoop, ARobotWithItsOwnJointOrderSignsAndZerosWalksAsThePlainOne) {
   ASSERT_NE(mapped.joint_map.joints[0][0].index, plain.joint_map.joints[0][0].index);
   for (const char* gait : {"trot", "mcts"}) {
     const sim::RunSettings run = std::string(gait) == "mcts" ? mcts_run(1.0, 2.0) : walk_run(gait, 1.0, 2.0);
-    const auto a = sim::run(plain, run), b = sim::run(mapped, run);
+    const auto a = run_on(plain, run), b = run_on(mapped, run);
     ASSERT_FALSE(a.fell) << gait << ": " << a.fall_reason;
     ASSERT_FALSE(b.fell) << gait << ": " << b.fall_reason;
     EXPECT_NEAR(b.distance, a.distance, 1e-6) << gait;
@@ -129,9 +147,9 @@ TEST(ClosedLoop, ARobotWithItsOwnJointOrderSignsAndZerosWalksAsThePlainOne) {
   }
 }
 
-TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecond) {
+TEST_P(Engine, WalksOnMctsGaitsAtOneMeterPerSecond) {
   const auto robot = load("quadruped.ini");
-  const auto r = sim::run(robot, mcts_run(1.0, 2.0));
+  const auto r = run_on(robot, mcts_run(1.0, 2.0));
   ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_EQ(r.plan_times.size(), 19u);  // 10 Hz; lockstep: the plan from 1.9 s takes effect after the run
   EXPECT_GT(r.distance, 0.8);
@@ -291,9 +309,9 @@ TEST(ClosedLoop, FastTrotLandsWithinTheLegsReach) {
   }
 }
 
-TEST(ClosedLoop, TripodWalksOnMctsGaits) {
+TEST_P(Engine, TripodWalksOnMctsGaits) {
   const auto robot = load("tripod.ini");
-  const auto r = sim::run(robot, mcts_run(0.5, 2.0));
+  const auto r = run_on(robot, mcts_run(0.5, 2.0));
   ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_GT(r.distance, 0.4);
   for (int i = 0; i < 3; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 1) << "leg " << i;
@@ -366,11 +384,11 @@ TEST(ClosedLoop, TheSurpriseDetectorTellsAPushFromTheStride) {
   EXPECT_GT(flagged[1], 0.0) << "the command rule flags the tripod's swing";
 }
 
-TEST(ClosedLoop, TrotRecoversFromASidewaysPush) {
+TEST_P(Engine, TrotRecoversFromASidewaysPush) {
   const auto robot = load("quadruped.ini");
   sim::RunSettings run = walk_run("trot", 0.5, 4.0);
   run.sim.pushes.push_back({1.5, 0.1, Vec3(0, 80, 0)});  // 8 N s sideways
-  const auto r = sim::run(robot, run);
+  const auto r = run_on(robot, run);
   ASSERT_FALSE(r.fell) << r.fall_reason;
   // Recovered: back at the commanded speed over the run's settled part.
   EXPECT_NEAR(r.mean_forward_speed, 0.5, 0.15);

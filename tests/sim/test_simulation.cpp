@@ -1,7 +1,9 @@
-// The ODE simulation: the robot it builds is the config's (mass, joint
-// conventions shared with legged::LegKinematics), and its terrain features
-// act as physics says (belts carry a standing robot, a frictionless patch
-// lets a pushed robot slide, a push moves it).
+// The simulation, in each engine this build has (ODE, MuJoCo): the robot it
+// builds is the config's (mass, joint conventions shared with
+// legged::LegKinematics), and its terrain features act as physics says
+// (belts carry a standing robot, a frictionless patch lets a pushed robot
+// slide, a push moves it). What depends on the engine's own contact model
+// (ODE's spring-damper) is tested on that engine.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -22,17 +24,35 @@ using legged::Vec3;
 
 RobotModel load(const char* name) { return RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR "/") + name); }
 
-TEST(Simulation, TotalMassIsTheConfigs) {
+// The tests of what every engine must do, run on each engine this build has.
+class Engine : public ::testing::TestWithParam<sim::Engine> {
+ protected:
+  [[nodiscard]] sim::SimSettings base() const {
+    sim::SimSettings s;
+    s.engine = GetParam();
+    return s;
+  }
+};
+using EngineModelError = Engine;
+
+std::vector<sim::Engine> engines() {
+  std::vector<sim::Engine> e{sim::Engine::ode};
+  if (sim::engine_available(sim::Engine::mujoco)) e.push_back(sim::Engine::mujoco);
+  return e;
+}
+std::string engine_name(const ::testing::TestParamInfo<sim::Engine>& info) { return sim::to_string(info.param); }
+
+TEST_P(Engine, TotalMassIsTheConfigs) {
   for (const char* name : {"quadruped.ini", "tripod.ini"}) {
     const auto robot = load(name);
-    sim::Simulation s(robot, {});
+    sim::Simulation s(robot, base());
     EXPECT_NEAR(s.total_mass(), robot.mass, 1e-9) << name;
   }
 }
 
-TEST(Simulation, JointAnglesAndFeetFollowTheKinematicsConventions) {
+TEST_P(Engine, JointAnglesAndFeetFollowTheKinematicsConventions) {
   const auto robot = load("quadruped.ini");
-  sim::Simulation s(robot, {});
+  sim::Simulation s(robot, base());
   const legged::LegKinematics kin = legged::LegKinematics::of(robot);
   std::array<Vec3, legged::max_legs> q{};
   q[0] = Vec3(0.1, 0.4, 0.9);
@@ -55,13 +75,13 @@ TEST(Simulation, JointAnglesAndFeetFollowTheKinematicsConventions) {
   EXPECT_LT((m.body.rotation - r).norm(), 1e-12);
 }
 
-TEST(Simulation, PositiveTorqueTurnsTheJointPositively) {
+TEST_P(Engine, PositiveTorqueTurnsTheJointPositively) {
   // In free fall (no contact), a torque on one joint speeds that joint up in
   // its own direction; the sign convention is the one the torque law uses.
   const auto robot = load("quadruped.ini");
   for (int joint = 0; joint < 3; ++joint)
     for (double sign : {1.0, -1.0}) {
-      sim::Simulation s(robot, {});
+      sim::Simulation s(robot, base());
       std::array<Vec3, legged::max_legs> q{};
       q.fill(Vec3(0, 0.3, 0.6));
       s.set_posture(Vec3(0, 0, 3.0), Eigen::Matrix3d::Identity(), q);
@@ -78,7 +98,7 @@ TEST(Simulation, PositiveTorqueTurnsTheJointPositively) {
 // The robot's own joints (its config's map): the encoders read a posture
 // set in the library's angles in the robot's order, signs and zeros, and a
 // positive drive torque turns the robot's joint its own positive way.
-TEST(Simulation, EncodersAndDrivesAreTheRobotsOwnJoints) {
+TEST_P(Engine, EncodersAndDrivesAreTheRobotsOwnJoints) {
   const std::string extra =
       "\n[joints]\norder = RR_knee RR_hip RR_abad RL_knee RL_hip RL_abad FR_knee FR_hip FR_abad FL_knee FL_hip FL_abad\n"
       "[leg0]\njoint_sign = -1 -1 -1\njoint_offset = 0.2 0.3 -0.4\n[leg3]\njoint_sign = 1 -1 1\n";
@@ -86,7 +106,7 @@ TEST(Simulation, EncodersAndDrivesAreTheRobotsOwnJoints) {
   std::stringstream text;
   text << in.rdbuf();
   const auto robot = RobotModel::from_string(text.str() + extra);
-  sim::Simulation s(robot, {});
+  sim::Simulation s(robot, base());
   std::array<Vec3, legged::max_legs> q{};
   for (int i = 0; i < 4; ++i) q[static_cast<std::size_t>(i)] = Vec3(0.1 * (i + 1), 0.4 - 0.1 * i, 0.9 + 0.05 * i);
   s.set_posture(Vec3(0, 0, 1.5), Eigen::Matrix3d::Identity(), q);
@@ -116,21 +136,79 @@ TEST(Simulation, EncodersAndDrivesAreTheRobotsOwnJoints) {
   EXPECT_THROW(s.set_drive_torques(std::vector<double>(11, 0.0)), sim::SimError);
 }
 
-TEST(Simulation, StandingStartIsOnTheGround) {
+TEST_P(Engine, StandingStartIsOnTheGround) {
   const auto robot = load("quadruped.ini");
-  sim::Simulation s(robot, {}, 1.0, 2.0, 0.5);
+  sim::Simulation s(robot, base(), 1.0, 2.0, 0.5);
   const auto m = s.measure();
   EXPECT_NEAR(m.body.position.z(), robot.nominal_height, 1e-12);
   EXPECT_NEAR(legged::yaw_of(m.body.rotation), 0.5, 1e-12);
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(m.body.feet(2, i), 0.0, 1e-9);
 }
 
-TEST(Simulation, WithoutTorquesTheRobotCollapsesAndThatIsAFall) {
+TEST_P(Engine, WithoutTorquesTheRobotCollapsesAndThatIsAFall) {
   const auto robot = load("quadruped.ini");
-  sim::Simulation s(robot, {});
+  sim::Simulation s(robot, base());
   for (int k = 0; k < 2000 && !s.fallen(); ++k) s.step();
   EXPECT_TRUE(s.fallen());
   EXPECT_NE(s.fall_reason().find("touched the ground"), std::string::npos) << s.fall_reason();
+}
+
+// The measured velocity is the believed frame's rate of change (the
+// controller's frame, not the engine's body): a trunk thrown spinning, its
+// true CoM off the frame's origin, in free fall.
+TEST_P(EngineModelError, TheMeasuredVelocityIsTheFramesRateOfChange) {
+  const auto robot = load("quadruped.ini");
+  sim::SimSettings settings = base();
+  settings.model_error.com_offset = Vec3(0.05, -0.03, 0.02);
+  sim::Simulation s(robot, settings);
+  std::array<Vec3, legged::max_legs> q{};
+  q.fill(Vec3(0.1, 0.5, 0.8));
+  s.set_posture(Vec3(0, 0, 3.0), Eigen::Matrix3d::Identity(), q);
+  legged::JointTorques tau = legged::Measurement::zero_vectors();
+  tau[0] = Vec3(3, 3, 3);  // the legs' reaction sets the trunk turning
+  s.set_torques(tau);
+  for (int k = 0; k < 50; ++k) s.step();
+  s.set_torques(legged::Measurement::zero_vectors());
+  const double dt = sim::SimSettings{}.dt;
+  for (int k = 0; k < 5; ++k) {
+    const auto a = s.measure();
+    s.step();
+    const auto b = s.measure();
+    ASSERT_GT(a.body.angular_velocity.norm(), 0.3);
+    // Central estimates of the rates over one step (semi-implicit Euler: the new velocity moves the frame).
+    const Vec3 v = (b.body.position - a.body.position) / dt;
+    EXPECT_LT((v - b.body.velocity).norm(), 1e-3 * std::max(1.0, v.norm())) << "step " << k;
+    const Eigen::Matrix3d turn = a.body.rotation.transpose() * b.body.rotation;
+    const Eigen::AngleAxisd aa(turn);
+    const Vec3 w = aa.axis() * aa.angle() / dt;  // body frame
+    EXPECT_LT((w - b.body.angular_velocity).norm(), 1e-2 * w.norm()) << "step " << k;
+  }
+}
+
+// An engine this build lacks, or a model error it cannot simulate, is a
+// SimError that names the field.
+TEST(Simulation, AnEngineRefusesWhatItCannotSimulate) {
+  const auto robot = load("quadruped.ini");
+  sim::SimSettings settings;
+  settings.engine = sim::Engine::mujoco;
+  if (!sim::engine_available(sim::Engine::mujoco)) {
+    try {
+      sim::Simulation s(robot, settings);
+      ADD_FAILURE() << "a build without MuJoCo made a MuJoCo simulation";
+    } catch (const sim::SimError& e) {
+      EXPECT_NE(std::string(e.what()).find("libmujoco-dev"), std::string::npos) << e.what();
+    }
+    return;
+  }
+  settings.model_error.motor_max_speed = 10;
+  try {
+    sim::Simulation s(robot, settings);
+    ADD_FAILURE() << "the motors' torque-speed limit was accepted on MuJoCo";
+  } catch (const sim::SimError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("model_error.motor_max_speed:", 0), 0u) << e.what();
+  }
+  EXPECT_EQ(sim::engine_named("mujoco"), sim::Engine::mujoco);
+  EXPECT_THROW(sim::engine_named("bullet"), sim::SimError);
 }
 
 TEST(Simulation, BadSettingsNameTheField) {
@@ -158,11 +236,11 @@ TEST(Simulation, BadSettingsNameTheField) {
 // The model error (sim::ModelError): the simulated robot differs from the
 // config the controller is given, as physics says.
 
-TEST(ModelError, TotalMassIsTheScaledConfigs) {
+TEST_P(EngineModelError, TotalMassIsTheScaledConfigs) {
   const auto robot = load("quadruped.ini");
   for (double scale : {0.8, 1.2})
     for (double links : {1.0, 3.0}) {
-      sim::SimSettings settings;
+      sim::SimSettings settings = base();
       settings.model_error.mass_scale = scale;
       settings.model_error.link_mass_scale = links;
       sim::Simulation s(robot, settings);
@@ -174,11 +252,11 @@ TEST(ModelError, TotalMassIsTheScaledConfigs) {
 // config's trunk frame is: the same pose, the same feet, the same joint
 // angles as without; and in free fall (no torques, no contact) every point
 // falls at g, the reported origin as the trunk body's own CoM.
-TEST(ModelError, ComOffsetReportsTheBelievedFrame) {
+TEST_P(EngineModelError, ComOffsetReportsTheBelievedFrame) {
   const auto robot = load("quadruped.ini");
-  sim::SimSettings offset;
+  sim::SimSettings offset = base();
   offset.model_error.com_offset = Vec3(0.05, -0.03, 0.02);
-  sim::Simulation a(robot, {}, 1.0, 2.0, 0.5), b(robot, offset, 1.0, 2.0, 0.5);
+  sim::Simulation a(robot, base(), 1.0, 2.0, 0.5), b(robot, offset, 1.0, 2.0, 0.5);
   auto same = [](const legged::Measurement& x, const legged::Measurement& y, double tol, const char* what) {
     EXPECT_LT((x.body.position - y.body.position).norm(), tol) << what;
     EXPECT_LT((x.body.velocity - y.body.velocity).norm(), tol) << what;
@@ -244,11 +322,17 @@ TEST(ModelError, ALockedRobotSinksAndTiltsAsItsTrueMassSays) {
 
 // Free fall (no gravity torques at the joints): a torque below the joint
 // friction leaves the joint still, one above it turns the joint.
-TEST(ModelError, JointFrictionHoldsATorqueBelowIt) {
+// ODE's friction is exact (the joint stays still); MuJoCo's friction loss is
+// a soft constraint, under which a joint creeps: there it turns at under a
+// tenth of the rate it has without friction.
+TEST_P(EngineModelError, JointFrictionHoldsATorqueBelowIt) {
   const auto robot = load("quadruped.ini");
-  for (double torque : {1.5, 2.5}) {
-    sim::SimSettings settings;
-    settings.model_error.joint_friction = 2.0;
+  double free_rate = 0;
+  for (double torque : {0.0, 1.5, 2.5}) {
+    const double friction = torque == 0 ? 0.0 : 2.0;
+    if (torque == 0) torque = 1.5;
+    sim::SimSettings settings = base();
+    settings.model_error.joint_friction = friction;
     sim::Simulation s(robot, settings);
     std::array<Vec3, legged::max_legs> q{};
     q.fill(Vec3(0, 0.3, 0.6));
@@ -258,9 +342,14 @@ TEST(ModelError, JointFrictionHoldsATorqueBelowIt) {
     s.set_torques(tau);
     for (int k = 0; k < 100; ++k) s.step();
     const auto m = s.measure();
-    if (torque < 2.0) {
+    if (friction == 0) {
+      free_rate = m.qdot[1].minCoeff();
+      EXPECT_GT(free_rate, 5.0);
+    } else if (torque < 2.0 && GetParam() == sim::Engine::ode) {
       EXPECT_LT((m.q[1] - q[1]).norm(), 1e-6);
       EXPECT_LT(m.qdot[1].norm(), 1e-6);
+    } else if (torque < 2.0) {
+      EXPECT_LT(m.qdot[1].norm(), 0.1 * free_rate);
     } else {
       EXPECT_GT(m.qdot[1].minCoeff(), 0.5);
     }
@@ -270,10 +359,10 @@ TEST(ModelError, JointFrictionHoldsATorqueBelowIt) {
 // A knee spun up in free fall, then left alone: with viscous damping its
 // rate dies away (time constant ~ its inertia / d, 0.05 s here); without,
 // it keeps turning.
-TEST(ModelError, JointDampingSlowsASpinningJoint) {
+TEST_P(EngineModelError, JointDampingSlowsASpinningJoint) {
   const auto robot = load("quadruped.ini");
   auto spin = [&](double damping) {
-    sim::SimSettings settings;
+    sim::SimSettings settings = base();
     settings.model_error.joint_damping = damping;
     sim::Simulation s(robot, settings);
     std::array<Vec3, legged::max_legs> q{};
@@ -331,10 +420,10 @@ TEST(ModelError, MotorsFollowTheirTorqueSpeedLine) {
 
 // A torque on a hip ab/ad joint in free fall rolls the trunk the other way;
 // a trunk of twice the roll inertia rolls about half as fast.
-TEST(ModelError, InertiaScaleSlowsTheTrunksReaction) {
+TEST_P(EngineModelError, InertiaScaleSlowsTheTrunksReaction) {
   const auto robot = load("quadruped.ini");
   auto roll_rate = [&](const Vec3& scale) {
-    sim::SimSettings settings;
+    sim::SimSettings settings = base();
     settings.model_error.inertia_scale = scale;
     sim::Simulation s(robot, settings);
     std::array<Vec3, legged::max_legs> q{};
@@ -394,9 +483,9 @@ TEST(ModelError, BadValuesNameTheField) {
 // A belt moves what stands on it: the stance feet of a standing robot
 // (the stand gait's MPC forces) travel with their belt, each at its own
 // speed, while the controller keeps the trunk still.
-TEST(Simulation, TreadmillBeltsCarryTheFeetOnThem) {
+TEST_P(Engine, TreadmillBeltsCarryTheFeetOnThem) {
   const auto robot = load("quadruped.ini");
-  sim::SimSettings settings;
+  sim::SimSettings settings = base();
   settings.treadmills = sim::Treadmills{0.2, -0.1};
   sim::Simulation s(robot, settings);
   legged::ControllerSettings cs;
@@ -418,23 +507,31 @@ TEST(Simulation, TreadmillBeltsCarryTheFeetOnThem) {
 }
 
 // A sideways push on a standing robot: with friction the feet hold; on a
-// frictionless patch under all feet the robot slides much further.
-TEST(Simulation, SlipperyPatchLetsAPushedRobotSlide) {
+// frictionless patch under all feet the robot slides much further (its legs
+// splay, and it falls). In MuJoCo the fallen robot's flailing legs on the
+// frictionless ground make its state diverge within half a second (MuJoCo
+// resets it, which the simulation reports as a fall): there the slide is
+// measured up to the fall.
+TEST_P(Engine, SlipperyPatchLetsAPushedRobotSlide) {
   const auto robot = load("quadruped.ini");
   auto drift = [&](bool slippery) {
     sim::RunSettings run;
+    run.sim.engine = GetParam();
     run.controller.timing.mode = legged::Timing::instant;  // the patch's physics, not the controller's latency
     run.gait.name = "stand";
     run.duration = 1.5;
     run.sim.pushes.push_back({0.5, 0.2, Vec3(0, 60, 0)});
     if (slippery) run.sim.slippery = sim::Patch{-1, 1, -1, 1, 0.0};
-    run.stop_on_fall = false;
+    run.stop_on_fall = GetParam() == sim::Engine::mujoco;
     const auto r = sim::run(robot, run);
     return r.distance;
   };
   const double held = drift(false), slid = drift(true);
   EXPECT_LT(held, 0.05);
-  EXPECT_GT(slid, 2 * held + 0.03);
+  EXPECT_GT(slid, GetParam() == sim::Engine::mujoco ? held + 0.05 : 2 * held + 0.03);
 }
+
+INSTANTIATE_TEST_SUITE_P(Simulation, Engine, ::testing::ValuesIn(engines()), engine_name);
+INSTANTIATE_TEST_SUITE_P(ModelError, EngineModelError, ::testing::ValuesIn(engines()), engine_name);
 
 }  // namespace
