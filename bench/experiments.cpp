@@ -315,6 +315,7 @@ const Column columns[] = {
     {"max_leg_extension", [](std::ostream& o, const Row& x) { o << x.r.max_leg_extension; }},
     // What the controller was fed, and (fed its estimate) the estimate's errors.
     {"state", [](std::ostream& o, const Row& x) { o << sim::to_string(x.c.run.state); }},
+    {"engine", [](std::ostream& o, const Row& x) { o << sim::to_string(x.c.run.sim.engine); }},
     {"est_velocity_rmse", [](std::ostream& o, const Row& x) { o << x.r.estimator.velocity_rmse; }},
     {"est_height_rmse", [](std::ostream& o, const Row& x) { o << x.r.estimator.height_rmse; }},
     {"est_roll_rms", [](std::ostream& o, const Row& x) { o << x.r.estimator.roll_rms; }},
@@ -569,7 +570,7 @@ int main(int argc, char** argv) {
            "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state",
            "sensors", "sensor-config", "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors",
            "sim-mass-scale", "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",
-           "sim-joint-friction", "sim-motor-max-speed"});
+           "sim-joint-friction", "sim-motor-max-speed", "engine"});
   cli.add(options::value("shard", shard, "k/N: run cases with id % N == k - 1"));
   cli.add(options::value("config-dir", config_dir, "where the robot configs are"));
   cli.add(options::value("csv", csv, "output CSV (run)"));
