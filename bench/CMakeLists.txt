@@ -11,6 +11,10 @@ add_executable(tick_bench tick_bench.cpp)
 target_link_libraries(tick_bench PRIVATE mcts_gait::legged benchmark::benchmark mcts_gait_warnings)
 target_compile_definitions(tick_bench PRIVATE MCTS_GAIT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
 
+add_executable(sim_bench sim_bench.cpp)
+target_link_libraries(sim_bench PRIVATE mcts_gait::sim benchmark::benchmark mcts_gait_warnings)
+target_compile_definitions(sim_bench PRIVATE MCTS_GAIT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
+
 add_executable(plan_bench plan_bench.cpp)
 target_link_libraries(plan_bench PRIVATE mcts_gait_options mcts_gait_warnings)
 if(MCTS_GAIT_BUILD_TESTS)

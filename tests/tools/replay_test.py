@@ -3,7 +3,8 @@
 
     replay_test.py WALK REPLAY_PY CONFIG_DIR WORK_DIR
 
-For a quadruped, the three-legged and the six-legged robot: a short walk,
+For a quadruped, the three-legged and the six-legged robot (and the
+quadruped in MuJoCo, where the build has it): a short walk,
 its page, then Chromium opens the page from disk (no network) and
   - the page says it is ready with no console error (--dump-dom reads its
     status line, which window.onerror and console.error update);
@@ -74,11 +75,15 @@ def main():
         sys.exit(77)
     os.makedirs(work, exist_ok=True)
     # (The tripod on MCTS gaits, a cut budget: a trot does not carry it.)
-    for robot, gait, vx in (("quadruped.ini", "trot", 0.8), ("tripod.ini", "mcts", 0.5), ("hexapod.ini", "walk", 0.5)):
-        name = robot.split(".")[0]
+    # And a MuJoCo run (walk --engine mujoco), where the build has MuJoCo.
+    cases = [("quadruped.ini", "trot", 0.8, "ode"), ("tripod.ini", "mcts", 0.5, "ode"), ("hexapod.ini", "walk", 0.5, "ode")]
+    if "this build has both" in " ".join(run([walk, "--help"]).stdout.split()):
+        cases.append(("quadruped.ini", "trot", 0.8, "mujoco"))
+    for robot, gait, vx, engine in cases:
+        name = robot.split(".")[0] + ("" if engine == "ode" else "-" + engine)
         out = os.path.join(work, name)
         run([walk, "--robot", os.path.join(config_dir, robot), "--gait", gait, "--vx", str(vx), "--duration", "1.5",
-             "--plan-iterations", "10", "--plan-rollouts", "3", "--out", out, "-q"])
+             "--plan-iterations", "10", "--plan-rollouts", "3", "--engine", engine, "--out", out, "-q"])
         page = os.path.join(out, "replay.html")
         run([sys.executable, replay, os.path.join(out, "log.csv"), "-o", page])
         size = os.path.getsize(page)
@@ -91,6 +96,8 @@ def main():
         legs = re.search(r"^count\s*=\s*(\d+)", open(os.path.join(config_dir, robot)).read(), re.M).group(1)
         if "ready=1" not in status or "errors=0" not in status or f"legs={legs}" not in status:
             sys.exit(f"FAIL: {name}: the page's status is '{status}' (want ready=1 errors=0 and its legs)")
+        if f"engine {engine}" not in dom:
+            sys.exit(f"FAIL: {name}: the page does not say the run's engine ({engine})")
         shots = []
         for t in (0.3, 1.4):
             png = os.path.join(work, f"{name}-{t}.png")
