@@ -10,7 +10,7 @@ add_executable(walk walk.cpp)
 target_link_libraries(walk PRIVATE mcts_gait_options mcts_gait_warnings)
 
 add_executable(robot_info robot_info.cpp)
-target_link_libraries(robot_info PRIVATE mcts_gait::legged Boost::program_options mcts_gait_warnings)
+target_link_libraries(robot_info PRIVATE mcts_gait::legged mcts_gait::sim Boost::program_options mcts_gait_warnings)
 target_include_directories(robot_info PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # A robot's main() on the library's robot loop (a stand-in robot: no physics).

@@ -1,4 +1,4 @@
-// Prints the model a robot config gives (an INI, or an INI naming a URDF):
+// Prints the model a robot config gives (an INI, or an INI naming a URDF or an MJCF model):
 // what the planner, the MPC and the simulator will use. For checking an
 // imported URDF before walking it.
 #include <boost/program_options.hpp>
@@ -8,6 +8,7 @@
 
 #include "legged/gait/gait_planner.hpp"
 #include "legged/model/robot_model.hpp"
+#include "sim/simulation.hpp"
 
 #include "cli.hpp"
 
@@ -19,15 +20,16 @@ int main(int argc, char** argv) {
       "Usage: robot_info --robot CONFIG.ini | --urdf ROBOT.urdf --robot REST.ini\nOptions");
   desc.add_options()
       ("help,h", "show this help")
-      ("robot", po::value<std::string>()->required(), "robot config (INI; may name a URDF with `urdf = FILE`)")
+      ("robot", po::value<std::string>()->required(), "robot config (INI; may name a URDF with `urdf = FILE` or an MJCF model with `mjcf = FILE`)")
       ("urdf", po::value<std::string>(), "a URDF to read with --robot as the INI of what it lacks");
   po::variables_map vm;
   if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "robot_info", vm)) return *exit_code;
   legged::RobotModel m;
   try {
+    // sim::load_robot: a config naming an MJCF model reads it through MuJoCo.
     m = vm.count("urdf") ? legged::RobotModel::from_urdf(vm["urdf"].as<std::string>(), vm["robot"].as<std::string>())
-                         : legged::RobotModel::from_file(vm["robot"].as<std::string>());
-  } catch (const legged::ConfigError& e) {
+                         : sim::load_robot(vm["robot"].as<std::string>()).model;
+  } catch (const std::exception& e) {
     std::cerr << "robot_info: " << e.what() << "\n";
     return 2;
   }

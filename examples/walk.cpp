@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
                   "mpc-solver", "friction-fraction", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
                   "min-stance-legs", "max-reach", "reach-cost", "raibert-gain", "recovery-time", "surprise", "surprise-threshold", "surprise-bias-time", "surprise-on-command-change", "surprise-sigmas",
                   "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "output",
-                  "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "sensors", "sensor-config",
+                  "swing-kp", "swing-kd", "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "sensors", "sensor-config",
                   "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors", "command-every", "command-range", "command-seed"});
   auto quiet_option = options::flag("quiet", quiet, "no progress lines");
   quiet_option.short_name = 'q';
@@ -42,7 +42,14 @@ int main(int argc, char** argv) {
     // The library checks the values (one place for each rule), every check
     // the run will make, before it starts; its errors name the field, which
     // the table maps back to the option.
-    robot = legged::RobotModel::from_file(s.robot);
+    // A config naming an MJCF model: the model's robot, simulated in MuJoCo
+    // unless --engine says otherwise (ODE then runs the generated model of it).
+    const sim::LoadedRobot loaded = sim::load_robot(s.robot);
+    robot = loaded.model;
+    if (!loaded.mjcf.empty() && (run.sim.engine == sim::Engine::mujoco || !cli.given("engine"))) {
+      run.sim.engine = sim::Engine::mujoco;
+      run.sim.mjcf = loaded.mjcf;
+    }
     run.validate();
     run.sim.validate(robot);
     run.controller.validate();
@@ -66,6 +73,7 @@ int main(int argc, char** argv) {
               << ", " << run.duration << " s, fed " << (run.state == sim::RunSettings::State::truth ? "the truth" : "its estimate")
               << (run.controller.output == legged::DriveOutput::joint_pd ? ", drives joint_pd" : "") << "\n";
     // A reader of the output must know when the simulated robot was not the config's.
+    if (!run.sim.mjcf.empty()) std::cout << "model: " << run.sim.mjcf << " (MJCF, simulated as written)\n";
     if (!run.sim.model_error.none()) std::cout << "model error: the simulated robot has " << run.sim.model_error.describe() << "\n";
     std::cout << std::flush;
     const sim::RunResult r = sim::run(robot, run);

@@ -441,6 +441,11 @@ std::vector<Option> settings_options(Settings& s) {
       return std::optional<std::string>(text_of(gain[0]) + ":" + text_of(gain[1]) + ":" + text_of(gain[2]));
     };
   };
+  t.push_back(custom("swing-kp", joint_gain(c.gains.kp), show_gain(c.gains.kp),
+                     "the swing law's stiffness on the foot, x:y:z body frame, N/m (heavier legs need more)",
+                     {"ControllerSettings::gains.kp"}));
+  t.push_back(custom("swing-kd", joint_gain(c.gains.kd), show_gain(c.gains.kd),
+                     "the swing law's damping on the foot, x:y:z body frame, N s/m", {"ControllerSettings::gains.kd"}));
   t.push_back(custom("swing-joint-kp", joint_gain(c.joint_gains.swing_kp), show_gain(c.joint_gains.swing_kp),
                      "--output joint_pd: a swing leg's joint stiffness ab/ad:hip:knee, N m/rad (negative: the swing "
                      "law's Cartesian gain mapped to the joint at the nominal posture, diag(J^T K J))",

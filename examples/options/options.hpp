@@ -124,7 +124,7 @@ Option list(std::string name, std::function<void(const std::string&)> add, std::
 //   reuse-max-error no-cache paper; timing mpc-latency plan-latency
 //   measured-latency mpc-solver friction-fraction hold-gain raibert-gain
 //   recovery-time surprise surprise-threshold touchdown-depth swing-reach;
-//   output swing-joint-kp swing-joint-kd stance-joint-kd; state sensors
+//   output swing-kp swing-kd swing-joint-kp swing-joint-kd stance-joint-kd; state sensors
 //   noise-scale sensor-seed imu-rate imu-delay joint-delay no-contact-sensors.
 std::vector<Option> settings_options(Settings& s);
 

@@ -14,5 +14,11 @@ std::unique_ptr<Physics> make_mujoco(const legged::RobotModel&, const SimSetting
                  "again)");
 }
 
+legged::RobotModel robot_from_mjcf(const std::string& mjcf_path, const std::string&, const std::string& source) {
+  throw SimError("mjcf: " + source + " names the MJCF model " + mjcf_path +
+                 ", and this build has no MuJoCo to read it (apt-get install libmujoco-dev libqhull-dev, then configure "
+                 "again)");
+}
+
 }  // namespace detail
 }  // namespace sim

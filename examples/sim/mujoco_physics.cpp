@@ -4,10 +4,12 @@
 // the two share, and where they differ (contact model, the torque-speed
 // limit), is in docs/mujoco-notes.md, "The generated model".
 #include "sim/physics.hpp"
+#include "sim/mujoco_model.hpp"
 
 #include <mujoco/mujoco.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -26,19 +28,6 @@ namespace detail {
 namespace {
 
 using Mat3 = Eigen::Matrix3d;
-
-std::once_flag handlers_installed;
-
-// MuJoCo's default error handler waits for a key and exits; an error there
-// is a bug (a model that loads does not raise one), so say so and abort.
-[[noreturn]] void on_error(const char* message) {
-  std::fprintf(stderr, "MuJoCo error (the simulation cannot go on): %s\n", message);
-  std::abort();
-}
-// Warnings (a full contact buffer, a diverging state) are read from
-// mjData::warning after each step instead; nothing is written to
-// MUJOCO_LOG.TXT in the working directory.
-void on_warning(const char*) {}
 
 // ODE's capsule mass about its centre (dMassSetCapsuleTotal along z: a
 // cylinder of `length` and two hemispheres), so that both engines' links
@@ -63,31 +52,51 @@ class MujocoPhysics final : public Physics {
     if (model) mj_deleteModel(model);
   }
 
-  void build(double x, double y, double yaw);
+  void build(double x, double y, double yaw);       // the generated model
+  void build_user(double x, double y, double yaw);  // the user's (SimSettings::mjcf)
   void place(const Vec3& p, const Mat3& r, const std::array<Vec3, legged::max_legs>& q) override;
   void step() override;
   void joint(int leg, int j, double& angle, double& rate) const override {
-    const int id = joints[static_cast<std::size_t>(leg)][static_cast<std::size_t>(j)];
-    angle = data->qpos[model->jnt_qposadr[id]];
+    const auto i = static_cast<std::size_t>(leg), k = static_cast<std::size_t>(j);
+    const int id = joints[i][k];
+    // The robot's reading less the map's offset (Simulation adds it back):
+    // the user's model's qpos is the robot's reading, the generated model's
+    // hinges have no offset (as ODE's).
+    const double offset = user_model ? map.joints[i][k].offset : 0.0;
+    angle = offset == 0 ? data->qpos[model->jnt_qposadr[id]] : data->qpos[model->jnt_qposadr[id]] - offset;
     rate = data->qvel[model->jnt_dofadr[id]];
   }
   void measure_body(legged::Measurement& m) const override;
   double total_mass() const override {
     double total = 0;
     for (int b = 1; b < model->nbody; ++b)
-      if (b != belt_body[0] && b != belt_body[1]) total += model->body_mass[b];
+      if (in_robot(b)) total += model->body_mass[b];
     return total;
   }
 
  private:
   [[nodiscard]] std::string mjcf() const;
+  void make_data();
   void after_step();  // contacts, falls
+  [[nodiscard]] bool in_robot(int body) const {
+    for (int b = body; b > 0; b = model->body_parentid[b])
+      if (b == trunk) return true;
+    return false;
+  }
 
   mjModel* model = nullptr;
   mjData* data = nullptr;
   int trunk = -1, trunk_geom = -1, free_qpos = 0, free_dof = 0;
+  // The believed CoM (the RobotModel's body frame origin) in the trunk
+  // body's frame: 0 for the generated model (its trunk frame is it), the
+  // robot's CoM in its zero pose for the user's (the URDF import's origin).
+  Vec3 com0 = Vec3::Zero();
+  bool user_model = false;  // SimSettings::mjcf: the file's qpos are the robot's readings
   std::array<std::array<int, 3>, legged::max_legs> joints{};
+  std::array<std::array<int, 3>, legged::max_legs> actuators{};
+  std::array<std::array<double, 3>, legged::max_legs> gears{};
   std::array<int, legged::max_legs> foot_geom{}, knee_geom{};
+  std::vector<char> robot_geom, ground_geom, foot_of;  // per geom
   std::array<int, 2> belt_body{-1, -1}, belt_dof{-1, -1};  // left, right (Treadmills)
   std::array<bool, legged::max_legs> foot_contact{};
 };
@@ -104,14 +113,15 @@ std::string MujocoPhysics::mjcf() const {
   const auto& r = robot;
   const ModelError& error = settings.model_error;
   const int n = r.leg_count();
-  const double link_mass = settings.link_mass * error.link_mass_scale, hip_mass = settings.hip_mass * error.link_mass_scale;
-  const double trunk_mass = error.mass_scale * r.mass - n * (2 * link_mass + hip_mass);
+  const LinkMasses links = link_masses(r, settings);
+  const double hip_mass = links.hip;
+  const double trunk_mass = error.mass_scale * r.mass - n * ((links.upper + links.lower) + hip_mass);
   Mat3 inertia = r.inertia;
   if (error.inertia_scale != Vec3::Ones())
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) inertia(i, j) *= std::sqrt(error.inertia_scale[i] * error.inertia_scale[j]);
   const double l1 = r.upper_length, l2 = r.lower_length, link_radius = 0.015;
-  const Vec3 upper = capsule_inertia(link_mass, link_radius, l1), lower = capsule_inertia(link_mass, link_radius, l2);
+  const Vec3 upper = capsule_inertia(links.upper, link_radius, l1), lower = capsule_inertia(links.lower, link_radius, l2);
   const double hip_inertia = 0.4 * hip_mass * 0.03 * 0.03;  // a sphere of 3 cm, as ODE's
   const std::string friction = num(r.friction) + " 0.005 0.0001";
 
@@ -174,13 +184,13 @@ std::string MujocoPhysics::mjcf() const {
       << num(hip_inertia) << " " << num(hip_inertia) << "\"/>\n"
       << "        <body name=\"" << p << "thigh\" pos=\"0 0 0\">\n          ";
     joint(p + "hip", Vec3(0, mapped[1].sign, 0));
-    x << "          <inertial pos=\"0 0 " << num(-l1 / 2) << "\" mass=\"" << num(link_mass) << "\" diaginertia=\""
+    x << "          <inertial pos=\"0 0 " << num(-l1 / 2) << "\" mass=\"" << num(links.upper) << "\" diaginertia=\""
       << vec(upper) << "\"/>\n"
       << "          <geom name=\"" << p << "knee\" type=\"sphere\" size=\"0.025\" pos=\"0 0 " << num(-l1 / 2)
       << "\" friction=\"" << friction << "\" priority=\"1\" contype=\"" << robot_type << "\" conaffinity=\"" << robot_affinity << "\"/>\n"
       << "          <body name=\"" << p << "shank\" pos=\"0 0 " << num(-l1) << "\">\n            ";
     joint(p + "knee", Vec3(0, mapped[2].sign, 0));
-    x << "            <inertial pos=\"0 0 " << num(-l2 / 2) << "\" mass=\"" << num(link_mass) << "\" diaginertia=\""
+    x << "            <inertial pos=\"0 0 " << num(-l2 / 2) << "\" mass=\"" << num(links.lower) << "\" diaginertia=\""
       << vec(lower) << "\"/>\n"
       // priority 1 (the robot's geoms): theirs is the contact's friction (step() lowers it on the slippery patch).
       << "            <geom name=\"" << p << "foot\" type=\"sphere\" size=\"" << num(r.foot_radius) << "\" pos=\"0 0 "
@@ -203,10 +213,7 @@ std::string MujocoPhysics::mjcf() const {
 }
 
 void MujocoPhysics::build(double px, double py, double yaw) {
-  std::call_once(handlers_installed, [] {
-    mju_user_error = on_error;
-    mju_user_warning = on_warning;
-  });
+  install_handlers();
   if (settings.model_error.motor_max_speed > 0)
     throw SimError("model_error.motor_max_speed: the mujoco engine does not simulate the motors' torque-speed limit "
                    "(the ode engine does)");
@@ -222,8 +229,7 @@ void MujocoPhysics::build(double px, double py, double yaw) {
   model = mj_loadXML(file, vfs.get(), message, sizeof message);
   mj_deleteVFS(vfs.get());
   if (!model) throw SimError(std::string("engine mujoco: the generated model does not load: ") + message);
-  data = mj_makeData(model);
-  if (!data) throw SimError("engine mujoco: out of memory for the model's data");
+  make_data();
 
   auto id = [&](int type, const std::string& name) {
     const int i = mj_name2id(model, type, name.c_str());
@@ -241,7 +247,21 @@ void MujocoPhysics::build(double px, double py, double yaw) {
     for (int j = 0; j < 3; ++j) joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = id(mjOBJ_JOINT, p + kinds[j]);
     foot_geom[static_cast<std::size_t>(i)] = id(mjOBJ_GEOM, p + "foot");
     knee_geom[static_cast<std::size_t>(i)] = id(mjOBJ_GEOM, p + "knee");
+    for (int j = 0; j < 3; ++j) {
+      // The motors are in the robot's drive order.
+      actuators[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] =
+          map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].index;
+      gears[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = 1.0;
+    }
   }
+  robot_geom.assign(static_cast<std::size_t>(model->ngeom), 0);
+  ground_geom.assign(static_cast<std::size_t>(model->ngeom), 0);
+  foot_of.assign(static_cast<std::size_t>(model->ngeom), -1);
+  for (int g = 0; g < model->ngeom; ++g) {
+    robot_geom[static_cast<std::size_t>(g)] = in_robot(model->geom_bodyid[g]);
+    ground_geom[static_cast<std::size_t>(g)] = !robot_geom[static_cast<std::size_t>(g)];
+  }
+  for (int i = 0; i < robot.leg_count(); ++i) foot_of[static_cast<std::size_t>(foot_geom[static_cast<std::size_t>(i)])] = static_cast<char>(i);
   if (settings.treadmills)
     for (int side = 0; side < 2; ++side) {
       const char* name = side == 0 ? "belt_left" : "belt_right";
@@ -256,19 +276,23 @@ void MujocoPhysics::place(const Vec3& p, const Mat3& r, const std::array<Vec3, l
   mj_resetData(model, data);
   const Eigen::Quaterniond quat(r);
   mjtNum* s = data->qpos + free_qpos;
-  s[0] = p.x();
-  s[1] = p.y();
-  s[2] = p.z();
+  const Vec3 origin = p - r * com0;  // the trunk body's frame
+  s[0] = origin.x();
+  s[1] = origin.y();
+  s[2] = origin.z();
   s[3] = quat.w();
   s[4] = quat.x();
   s[5] = quat.y();
   s[6] = quat.z();
-  // The hinge about sign x the library's axis turns by sign x the library's angle.
+  // Each hinge at the library's angle as the robot turns it: the user's
+  // model at the robot's reading (the map's sign and offset), the generated
+  // model's hinges about sign x the library's axis, without the offset.
   for (int i = 0; i < robot.leg_count(); ++i)
     for (int j = 0; j < 3; ++j) {
       const int id = joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
-      data->qpos[model->jnt_qposadr[id]] =
-          map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].sign * q[static_cast<std::size_t>(i)][j];
+      const auto& m = map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+      const double angle = m.sign * q[static_cast<std::size_t>(i)][j];
+      data->qpos[model->jnt_qposadr[id]] = !user_model || m.offset == 0 ? angle : angle + m.offset;
     }
   // The belts keep their speed (step() holds it).
   if (settings.treadmills) {
@@ -281,7 +305,11 @@ void MujocoPhysics::place(const Vec3& p, const Mat3& r, const std::array<Vec3, l
 }
 
 void MujocoPhysics::step() {
-  for (int a = 0; a < 3 * robot.leg_count(); ++a) data->ctrl[a] = drive_torques[static_cast<std::size_t>(a)];
+  for (int i = 0; i < robot.leg_count(); ++i)
+    for (int j = 0; j < 3; ++j) {
+      const auto li = static_cast<std::size_t>(i), lj = static_cast<std::size_t>(j);
+      data->ctrl[actuators[li][lj]] = drive_torques[static_cast<std::size_t>(map.joints[li][lj].index)] / gears[li][lj];
+    }
   const Vec3 f = push_force();
   mjtNum* push = data->xfrc_applied + 6 * trunk;  // world frame, at the (true) CoM
   push[0] = f.x();
@@ -321,12 +349,23 @@ void MujocoPhysics::after_step() {
   foot_contact.fill(false);
   for (int c = 0; c < data->ncon; ++c) {
     const mjContact& k = data->contact[c];
-    for (const int g : {k.geom1, k.geom2}) {
-      if (g == trunk_geom) fall("the trunk touched the ground at t = " + std::to_string(time) + " s");
-      for (int i = 0; i < robot.leg_count(); ++i) {
-        if (g == foot_geom[static_cast<std::size_t>(i)]) foot_contact[static_cast<std::size_t>(i)] = true;
-        if (g == knee_geom[static_cast<std::size_t>(i)]) fall("a knee touched the ground at t = " + std::to_string(time) + " s");
-      }
+    const auto g1 = static_cast<std::size_t>(k.geom1), g2 = static_cast<std::size_t>(k.geom2);
+    // A robot geom on the ground: a foot's is a contact, any other's a fall.
+    std::size_t part;
+    if (robot_geom[g1] && ground_geom[g2]) part = g1;
+    else if (robot_geom[g2] && ground_geom[g1]) part = g2;
+    else continue;
+    if (foot_of[part] >= 0) {
+      foot_contact[static_cast<std::size_t>(foot_of[part])] = true;
+    } else if (!fallen) {
+      const int g = static_cast<int>(part);
+      std::string what;
+      if (g == trunk_geom) what = "the trunk";
+      else if (std::find(knee_geom.begin(), knee_geom.begin() + robot.leg_count(), g) != knee_geom.begin() + robot.leg_count())
+        what = "a knee";
+      else if (const char* body = mj_id2name(model, mjOBJ_BODY, model->geom_bodyid[g])) what = std::string("the body '") + body + "'";
+      else what = "body " + std::to_string(model->geom_bodyid[g]);
+      fall(what + " touched the ground at t = " + std::to_string(time) + " s");
     }
   }
   // MuJoCo resets a state that diverges and goes on; that is a fall here.
@@ -343,14 +382,20 @@ void MujocoPhysics::after_step() {
 
 void MujocoPhysics::measure_body(legged::Measurement& m) const {
   const mjtNum* p = data->xpos + 3 * trunk;
-  m.body.position = Vec3(p[0], p[1], p[2]);
-  // The free joint's velocity: the frame origin's, world frame; the angular one in the body frame.
-  const mjtNum* v = data->qvel + free_dof;
-  m.body.velocity = Vec3(v[0], v[1], v[2]);
-  m.body.angular_velocity = Vec3(v[3], v[4], v[5]);
   const mjtNum* r = data->xmat + 9 * trunk;  // row-major
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) m.body.rotation(i, j) = r[3 * i + j];
+  // The free joint's velocity: the trunk frame origin's, world frame; the angular one in the body frame.
+  const mjtNum* v = data->qvel + free_dof;
+  m.body.angular_velocity = Vec3(v[3], v[4], v[5]);
+  m.body.position = Vec3(p[0], p[1], p[2]);
+  m.body.velocity = Vec3(v[0], v[1], v[2]);
+  if (com0 != Vec3::Zero()) {
+    // The believed CoM's point of the trunk.
+    const Vec3 c = m.body.rotation * com0;
+    m.body.position += c;
+    m.body.velocity += (m.body.rotation * m.body.angular_velocity).cross(c);
+  }
   for (int i = 0; i < robot.leg_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     const mjtNum* f = data->geom_xpos + 3 * foot_geom[k];
@@ -360,12 +405,86 @@ void MujocoPhysics::measure_body(legged::Measurement& m) const {
   m.has_contact = true;
 }
 
+void MujocoPhysics::make_data() {
+  data = mj_makeData(model);
+  if (!data) throw SimError("engine mujoco: out of memory for the model's data");
+}
+
+void MujocoPhysics::build_user(double px, double py, double yaw) {
+  install_handlers();
+  user_model = true;
+  const std::string& path = settings.mjcf;
+  // What the generated model has and the user's does not.
+  if (settings.treadmills) throw SimError("treadmill: the belts are the generated model's; not with an MJCF model (mjcf)");
+  if (settings.slippery) throw SimError("slippery patch: the generated model's; not with an MJCF model (mjcf)");
+  if (!settings.model_error.none())
+    throw SimError("model_error: an MJCF model is the simulated robot as its file says (" +
+                   settings.model_error.describe() + " is for the generated model): edit the file instead");
+  model = load_model_file(path, robot.friction);
+  // One step a tick: the simulation's dt, whatever the file's timestep (its
+  // other options, the integrator, the cone, the solver, stay the file's).
+  model->opt.timestep = settings.dt;
+  make_data();
+  trunk = free_trunk(model, path);
+  free_qpos = model->jnt_qposadr[model->body_jntadr[trunk]];
+  free_dof = model->jnt_dofadr[model->body_jntadr[trunk]];
+  // The robot's CoM in its zero pose (every hinge at 0), trunk frame: the
+  // RobotModel's origin (the URDF import's, which the MJCF import uses).
+  {
+    mjData* zero = mj_makeData(model);
+    if (!zero) throw SimError("engine mujoco: out of memory for the model's data");
+    mjtNum* f = zero->qpos + free_qpos;
+    f[0] = f[1] = f[2] = 0;
+    f[3] = 1;
+    f[4] = f[5] = f[6] = 0;
+    for (int j = 0; j < model->njnt; ++j)
+      if (model->jnt_type[j] == mjJNT_HINGE) zero->qpos[model->jnt_qposadr[j]] = 0;
+    mj_kinematics(model, zero);
+    mj_comPos(model, zero);
+    com0 = Vec3(zero->subtree_com[3 * trunk], zero->subtree_com[3 * trunk + 1], zero->subtree_com[3 * trunk + 2]);
+    mj_deleteData(zero);
+  }
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    const auto li = static_cast<std::size_t>(i);
+    for (int j = 0; j < 3; ++j) {
+      const auto lj = static_cast<std::size_t>(j);
+      const std::string& name = robot.legs[li].joint_names[lj];
+      const int id = mj_name2id(model, mjOBJ_JOINT, name.c_str());
+      if (id < 0 || model->jnt_type[id] != mjJNT_HINGE)
+        throw SimError("mjcf: " + path + " has no hinge joint '" + name + "' (the robot model's leg " +
+                       robot.legs[li].name + ")");
+      joints[li][lj] = id;
+      const Drive d = torque_drive(model, id, path);
+      actuators[li][lj] = d.actuator;
+      gears[li][lj] = d.gear;
+    }
+    const Foot foot = foot_below(model, joints[li][2]);
+    if (foot.geom < 0)
+      throw SimError("mjcf: " + path + ": the leg " + robot.legs[li].name + " has no sphere geom below its knee '" +
+                     robot.legs[li].joint_names[2] + "' (its foot)");
+    foot_geom[li] = foot.geom;
+    knee_geom[li] = -1;
+  }
+  trunk_geom = -1;
+  robot_geom.assign(static_cast<std::size_t>(model->ngeom), 0);
+  ground_geom.assign(static_cast<std::size_t>(model->ngeom), 0);
+  foot_of.assign(static_cast<std::size_t>(model->ngeom), -1);
+  for (int g = 0; g < model->ngeom; ++g) {
+    robot_geom[static_cast<std::size_t>(g)] = in_robot(model->geom_bodyid[g]);
+    ground_geom[static_cast<std::size_t>(g)] = model->geom_bodyid[g] == 0;  // the world's (the floor)
+  }
+  for (int i = 0; i < robot.leg_count(); ++i) foot_of[static_cast<std::size_t>(foot_geom[static_cast<std::size_t>(i)])] = static_cast<char>(i);
+  place(Vec3(px, py, robot.nominal_height), Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix(),
+        standing_posture(robot));
+}
+
 }  // namespace
 
 std::unique_ptr<Physics> make_mujoco(const legged::RobotModel& robot, const SimSettings& settings,
                                      const legged::JointMap& map, double x, double y, double yaw) {
   auto mujoco = std::make_unique<MujocoPhysics>(robot, settings, map);
-  mujoco->build(x, y, yaw);
+  if (settings.mjcf.empty()) mujoco->build(x, y, yaw);
+  else mujoco->build_user(x, y, yaw);
   return mujoco;
 }
 

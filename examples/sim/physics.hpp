@@ -68,6 +68,14 @@ class Physics {
   std::string fall_reason;
 };
 
+// The simulated legs' masses (kg): the robot's (RobotModel::link_masses)
+// where it gives them (at least 10 g each), else SimSettings::hip_mass and
+// link_mass; times model_error.link_mass_scale.
+struct LinkMasses {
+  double hip = 0, upper = 0, lower = 0;
+};
+LinkMasses link_masses(const legged::RobotModel& robot, const SimSettings& settings);
+
 // The library's joint angles of the robot standing on its feet under the
 // hips at its nominal height; throws SimError if the legs cannot reach.
 std::array<Vec3, legged::max_legs> standing_posture(const legged::RobotModel& robot);
@@ -77,5 +85,10 @@ std::unique_ptr<Physics> make_ode(const legged::RobotModel& robot, const SimSett
                                   const legged::JointMap& map, double x, double y, double yaw);
 std::unique_ptr<Physics> make_mujoco(const legged::RobotModel& robot, const SimSettings& settings,
                                      const legged::JointMap& map, double x, double y, double yaw);
+// The MJCF import (mjcf_import.cpp): the RobotModel of the MJCF file at
+// `mjcf_path` and the config text `ini_text` (without its mjcf key).
+// Throws ConfigError or SimError naming what is wrong; in a build without
+// MuJoCo, SimError saying what to install.
+legged::RobotModel robot_from_mjcf(const std::string& mjcf_path, const std::string& ini_text, const std::string& source);
 
 }  // namespace sim::detail

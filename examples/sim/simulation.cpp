@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <fstream>
 #include <mutex>
 #include <sstream>
 
@@ -118,8 +119,9 @@ void OdePhysics::build(double x, double y, double yaw) {
 
   // The model error (SimSettings::validate has checked the masses add up).
   const ModelError& error = settings.model_error;
-  const double link_mass = settings.link_mass * error.link_mass_scale, hip_mass = settings.hip_mass * error.link_mass_scale;
-  const double trunk_mass = error.mass_scale * r.mass - n * (2 * link_mass + hip_mass);
+  const LinkMasses links = link_masses(r, settings);
+  const double hip_mass = links.hip;
+  const double trunk_mass = error.mass_scale * r.mass - n * ((links.upper + links.lower) + hip_mass);
   Mat3 inertia = r.inertia;
   if (error.inertia_scale != Vec3::Ones())
     for (int i = 0; i < 3; ++i)
@@ -151,11 +153,11 @@ void OdePhysics::build(double x, double y, double yaw) {
     dBodySetMass(leg.hip, &m);
     dBodySetPosition(leg.hip, hip.x(), hip.y(), hip.z());
     leg.upper = dBodyCreate(world);
-    dMassSetCapsuleTotal(&m, link_mass, 3, link_radius, l1);
+    dMassSetCapsuleTotal(&m, links.upper, 3, link_radius, l1);
     dBodySetMass(leg.upper, &m);
     dBodySetPosition(leg.upper, hip.x(), hip.y(), hip.z() - l1 / 2);
     leg.lower = dBodyCreate(world);
-    dMassSetCapsuleTotal(&m, link_mass, 3, link_radius, l2);
+    dMassSetCapsuleTotal(&m, links.lower, 3, link_radius, l2);
     dBodySetMass(leg.lower, &m);
     dBodySetPosition(leg.lower, hip.x(), hip.y(), hip.z() - l1 - l2 / 2);
 
@@ -362,7 +364,8 @@ void SimSettings::validate(const legged::RobotModel& robot) const {
   const ModelError& e = settings.model_error;
   e.validate();
   const double total = e.mass_scale * robot.mass;
-  const double legs = robot.leg_count() * (2 * settings.link_mass + settings.hip_mass) * e.link_mass_scale;
+  const detail::LinkMasses links = detail::link_masses(robot, settings);
+  const double legs = robot.leg_count() * ((links.upper + links.lower) + links.hip);
   if (!(total - legs > 0.2 * total))
     throw SimError(std::string(e.link_mass_scale != 1 ? "model_error.link_mass_scale"
                                : e.mass_scale != 1  ? "model_error.mass_scale"
@@ -374,7 +377,7 @@ void SimSettings::validate(const legged::RobotModel& robot) const {
                    ", |y| <= " + num(half_box.y()) + ", |z| <= " + num(half_box.z()) + " m");
   // Explicit damping: d dt over the smallest joint inertia (the shank's about
   // the knee, a rod's m l^2 / 3) at most 1/2.
-  const double shank = settings.link_mass * e.link_mass_scale * robot.lower_length * robot.lower_length / 3;
+  const double shank = links.lower * robot.lower_length * robot.lower_length / 3;
   const double max_damping = 0.5 * shank / settings.dt;
   if (!(e.joint_damping <= max_damping))
     throw SimError("model_error.joint_damping: must be in [0, " + num(max_damping) +
@@ -459,11 +462,21 @@ double OdePhysics::total_mass() const {
 
 }  // namespace
 
+LinkMasses link_masses(const legged::RobotModel& robot, const SimSettings& settings) {
+  const double s = settings.model_error.link_mass_scale;
+  if (robot.link_masses == Vec3::Zero()) return {settings.hip_mass * s, settings.link_mass * s, settings.link_mass * s};
+  const Vec3 m = robot.link_masses.cwiseMax(0.01) * s;
+  return {m.x(), m.y(), m.z()};
+}
+
 std::array<Vec3, legged::max_legs> standing_posture(const legged::RobotModel& r) {
   const legged::LegKinematics kin = legged::LegKinematics::of(r);
   std::array<Vec3, legged::max_legs> q{};
   for (int i = 0; i < r.leg_count(); ++i) {
-    const Vec3 foot_center_hip(0, 0, -(r.nominal_height - r.foot_radius));
+    // The foot's centre a radius above the ground, under the hip (which sits
+    // hip.z above the CoM: an imported robot's legs carry its CoM below them).
+    const double hip_height = r.nominal_height + r.legs[static_cast<std::size_t>(i)].hip.z();
+    const Vec3 foot_center_hip(0, 0, -(hip_height - r.foot_radius));
     if (!kin.inverse(foot_center_hip, q[static_cast<std::size_t>(i)]))
       throw SimError("nominal_height: the feet cannot reach the ground");
   }
@@ -479,6 +492,35 @@ std::unique_ptr<Physics> make_ode(const legged::RobotModel& robot, const SimSett
 }
 
 }  // namespace detail
+
+LoadedRobot load_robot(const std::string& config_path) {
+  std::ifstream in(config_path);
+  if (!in) throw legged::ConfigError(config_path, "<file>", "cannot be opened");
+  std::string line, rest, mjcf;
+  bool top = true;  // before the first [section]: where the file's own keys are
+  while (std::getline(in, line)) {
+    const auto first = line.find_first_not_of(" \t");
+    if (first != std::string::npos && line[first] == '[') top = false;
+    if (top && first != std::string::npos && line.compare(first, 4, "mjcf") == 0) {
+      const auto eq = line.find('=', first + 4);
+      if (eq != std::string::npos && line.find_first_not_of(" \t", first + 4) == eq) {
+        std::string value = line.substr(eq + 1);
+        if (const auto hash = value.find('#'); hash != std::string::npos) value.resize(hash);
+        const auto b = value.find_first_not_of(" \t\r"), e = value.find_last_not_of(" \t\r");
+        value = b == std::string::npos ? std::string() : value.substr(b, e - b + 1);
+        if (value.empty()) throw legged::ConfigError(config_path, "mjcf", "empty (expected the path of an MJCF file)");
+        if (!mjcf.empty()) throw legged::ConfigError(config_path, "mjcf", "given more than once");
+        const auto slash = config_path.find_last_of('/');
+        mjcf = value.front() == '/' || slash == std::string::npos ? value : config_path.substr(0, slash + 1) + value;
+        rest += "\n";  // the line numbers stay
+        continue;
+      }
+    }
+    rest += line + "\n";
+  }
+  if (mjcf.empty()) return {legged::RobotModel::from_file(config_path), {}};
+  return {detail::robot_from_mjcf(mjcf, rest, config_path), mjcf};
+}
 
 Engine engine_named(const std::string& name) {
   if (name == "ode") return Engine::ode;

@@ -112,6 +112,11 @@ bool engine_available(Engine e);
 
 struct SimSettings {
   Engine engine = Engine::ode;        // which physics engine steps the robot
+  // The user's own MJCF model (engine mujoco): MuJoCo simulates that file
+  // (its masses, joints, limits, damping, armature, friction loss, contacts)
+  // instead of the model generated from the RobotModel, which must be the
+  // one load_robot read from it. Empty: the generated model.
+  std::string mjcf;
   double dt = 0.001;                  // s (1 kHz)
   double link_mass = 0.15;            // kg per thigh and per shank; the trunk gets the rest of the config's mass
   double hip_mass = 0.1;              // kg, the small body between the ab/ad and flexion hinges
@@ -128,6 +133,20 @@ struct SimSettings {
   // model error's ranges, ...).
   void validate(const legged::RobotModel& robot) const;
 };
+
+// A robot config as the simulator reads it. One that names an MJCF model
+// (`mjcf = robot.xml`, relative to the config's directory) is read through
+// MuJoCo: the RobotModel from the model (mass, inertia, hips, links, torque
+// limits, joint names, signs and zeros: mjcf_import.cpp), the config for
+// the rest (body.nominal_height, legs.friction, legs.max_normal_force, ...),
+// and `mjcf` names the file for SimSettings::mjcf. Any other config:
+// legged::RobotModel::from_file, `mjcf` empty. Throws legged::ConfigError
+// or SimError naming the key, file, body, joint or actuator at fault.
+struct LoadedRobot {
+  legged::RobotModel model;
+  std::string mjcf;  // the MJCF file, or empty
+};
+LoadedRobot load_robot(const std::string& config_path);
 
 // Thrown for settings the simulation cannot run (names the field).
 class SimError : public std::invalid_argument {

@@ -84,6 +84,13 @@ Vec3 stance_torques(const LegKinematics& leg, const Vec3& q, const Mat3& body_ro
 Vec3 swing_torques(const LegKinematics& leg, const Vec3& q, const Vec3& qdot, const Vec3& foot_target_body,
                    const Vec3& foot_velocity_target_body, const LegGains& gains, const Vec3& limit);
 
+/// The joint torques that hold a leg's own links against gravity
+/// (RobotModel::link_masses, each at its link's middle): -sum_i J_i^T m_i
+/// g_body, J_i the Jacobian of link i's middle; g_body is gravity in the body
+/// frame (R^T (0, 0, -g)). Zero for zero masses.
+Vec3 leg_gravity_torques(const LegKinematics& leg, const Vec3& link_masses, const Vec3& q, const Mat3& body_rotation,
+                         double gravity);
+
 /// J(q)^-1 v: the joint rates that move the foot at v (hip frame). False,
 /// with qd zero, where J(q) is singular (|det J| below 5% of l1 l2 (l1 + l2):
 /// a knee within a few degrees of straight, or the foot on the ab/ad axis).

@@ -100,6 +100,13 @@ struct RobotModel {
   double friction = 0;                      ///< Coulomb coefficient mu
   double max_normal_force = 0;              ///< per foot, N
   Eigen::Vector3d max_joint_torque;         ///< hip ab/ad, hip flexion, knee, N m
+  /// kg, one leg's links: the hip (between the ab/ad and hip flexion
+  /// joints), the thigh and the shank (with the foot), each taken at its
+  /// link's middle (legs.link_masses; the MJCF import sets it). Zero (the
+  /// default): the legs' own weight is not modelled, and the torque law does
+  /// not compensate it (right for light legs). Part of `mass`: the MPC still
+  /// treats the whole robot as one rigid body.
+  Eigen::Vector3d link_masses = Eigen::Vector3d::Zero();
   double gravity = 9.81;                    ///< m/s^2
   GaitTiming timing;                        ///< as the config sets it; 0: derived (gait_timing())
   /// The robot's joint order, signs and zeros against the library's (the

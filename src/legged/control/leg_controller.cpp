@@ -56,6 +56,19 @@ Vec3 swing_torques(const LegKinematics& leg, const Vec3& q, const Vec3& qdot, co
   return clamp(j.transpose() * force, limit);
 }
 
+Vec3 leg_gravity_torques(const LegKinematics& leg, const Vec3& link_masses, const Vec3& q, const Mat3& body_rotation,
+                         double gravity) {
+  // The knee is the foot of a leg without a shank; the thigh's middle moves
+  // at half the knee's Jacobian, the shank's at the mean of the knee's and
+  // the foot's. The hip link turns about the ab/ad axis only, through its
+  // middle (no torque).
+  const LegKinematics thigh{leg.upper_length, 0.0, leg.abduction_offset};
+  const Eigen::Matrix3d j_knee = thigh.jacobian(q), j_foot = leg.jacobian(q);
+  const Vec3 g = body_rotation.transpose() * Vec3(0, 0, -gravity);
+  return -(0.5 * link_masses.y()) * (j_knee.transpose() * g) -
+         (0.5 * link_masses.z()) * ((j_knee + j_foot).transpose() * g);
+}
+
 JointPdGains nominal_joint_gains(const RobotModel& robot, const LegGains& gains) {
   const LegKinematics leg = LegKinematics::of(robot);
   double hip_z = 0;

@@ -33,11 +33,16 @@ void TorqueLaw::operator()(const Measurement& m, double t, const ContactMode& ex
     const bool stance = executing.stance(i);
     if (stance && swings[i].landed) {
       torques[k] = stance_torques(leg_, m.q[k], rot, forces.col(i), robot.max_joint_torque);
-      continue;
+    } else {
+      Vec3 target_hip, v_body;
+      foot_target(m, t, stance, i, swings, target_hip, v_body);
+      torques[k] = swing_torques(leg_, m.q[k], m.qdot[k], target_hip, v_body, gains_, robot.max_joint_torque);
     }
-    Vec3 target_hip, v_body;
-    foot_target(m, t, stance, i, swings, target_hip, v_body);
-    torques[k] = swing_torques(leg_, m.q[k], m.qdot[k], target_hip, v_body, gains_, robot.max_joint_torque);
+    // Heavy legs (RobotModel::link_masses): their own weight, held by the joints.
+    if (heavy_legs_)
+      torques[k] = (torques[k] + leg_gravity_torques(leg_, robot.link_masses, m.q[k], rot, robot.gravity))
+                       .cwiseMax(-robot.max_joint_torque)
+                       .cwiseMin(robot.max_joint_torque);
   }
   for (int i = robot.leg_count(); i < max_legs; ++i) torques[static_cast<std::size_t>(i)].setZero();
 }
@@ -54,11 +59,12 @@ void TorqueLaw::commands(const Measurement& m, double t, const ContactMode& exec
       Vec3 at_rest;
       standing_joint_rates(leg_, robot.legs[k].hip, robot.foot_radius, m.q[k], m.body, at_rest);
       out[k] = stance_command(leg_, m.q[k], rot, forces.col(i), robot.max_joint_torque, at_rest, joint_.stance_kd);
-      continue;
+    } else {
+      Vec3 target_hip, v_body;
+      foot_target(m, t, stance, i, swings, target_hip, v_body);
+      out[k] = swing_command(leg_, target_hip, v_body, joint_.swing_kp, joint_.swing_kd);
     }
-    Vec3 target_hip, v_body;
-    foot_target(m, t, stance, i, swings, target_hip, v_body);
-    out[k] = swing_command(leg_, target_hip, v_body, joint_.swing_kp, joint_.swing_kd);
+    if (heavy_legs_) out[k].tau_ff += leg_gravity_torques(leg_, robot.link_masses, m.q[k], rot, robot.gravity);
   }
   for (int i = robot.leg_count(); i < max_legs; ++i) out[static_cast<std::size_t>(i)] = JointCommand{};
 }

@@ -4,7 +4,9 @@
 // force keeps its direction); a swing leg tracks its swing with a PD law on
 // the foot; a stance leg whose foot has not touched yet (a late touchdown)
 // reaches, at rest, touchdown_depth below its touchdown point. Legs past the
-// robot's count get zero.
+// robot's count get zero. A robot with heavy legs (RobotModel::link_masses)
+// adds, in either phase, the torques that hold its links against gravity
+// (leg_gravity_torques), clamped to the limits.
 //
 // The same law as drive commands (DriveOutput::joint_pd, commands()): a
 // landed stance leg's feed-forward is its stance torque, with the stance
@@ -29,7 +31,12 @@ class TorqueLaw {
       : TorqueLaw(robot, gains, touchdown_depth, nominal_joint_gains(robot, gains)) {}
   // `joint`: resolved gains (no negative component).
   TorqueLaw(const RobotModel& robot, const LegGains& gains, double touchdown_depth, const JointPdGains& joint)
-      : robot_(&robot), leg_(LegKinematics::of(robot)), gains_(gains), joint_(joint), touchdown_depth_(touchdown_depth) {}
+      : robot_(&robot),
+        leg_(LegKinematics::of(robot)),
+        gains_(gains),
+        joint_(joint),
+        touchdown_depth_(touchdown_depth),
+        heavy_legs_(robot.link_masses != Vec3::Zero()) {}
 
   // The torques at controller time t for the measurement, the mode being
   // executed, the stance forces (world, N) and the swings.
@@ -52,6 +59,7 @@ class TorqueLaw {
   LegGains gains_;
   JointPdGains joint_;
   double touchdown_depth_;
+  bool heavy_legs_;  // RobotModel::link_masses set: their weight is compensated
 };
 
 }  // namespace legged::detail

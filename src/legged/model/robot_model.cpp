@@ -19,9 +19,9 @@ using detail::Keys;
 po::options_description schema() {
   po::options_description d;
   auto add = [&](const std::string& key) { d.add_options()(key.c_str(), po::value<std::string>()); };
-  for (const char* k : {"name", "urdf", "body.mass", "body.inertia", "body.size", "body.nominal_height", "legs.count",
+  for (const char* k : {"name", "urdf", "mjcf", "body.mass", "body.inertia", "body.size", "body.nominal_height", "legs.count",
                         "legs.upper_length", "legs.lower_length", "legs.foot_radius", "legs.friction",
-                        "legs.max_normal_force", "legs.max_joint_torque", "world.gravity", "gait.tree_step",
+                        "legs.max_normal_force", "legs.max_joint_torque", "legs.link_masses", "world.gravity", "gait.tree_step",
                         "gait.min_swing", "gait.period", "gait.stance_duration", "gait.swing_height",
                         "gait.max_foot_offset", "gait.recovery_time", "gait.surprise_velocity", "joints.order"})
     add(k);
@@ -211,6 +211,7 @@ RobotModel build(const Keys& k) {
   if (!(m.max_joint_torque.minCoeff() > 0)) throw ConfigError(k.source, "legs.max_joint_torque", "every limit must be > 0");
   for (int a = 0; a < 3; ++a) in_range(k, "legs.max_joint_torque", m.max_joint_torque[a], 1e-3, 1e5, "N m");
 
+
   const double count = k.number("legs.count");
   if (count != std::floor(count) || count < min_legs || count > max_legs)
     throw ConfigError(k.source, "legs.count",
@@ -238,6 +239,16 @@ RobotModel build(const Keys& k) {
     m.legs.push_back(leg);
   }
   read_joint_map(k, m);
+  if (k.has("legs.link_masses")) {
+    m.link_masses = k.vec3("legs.link_masses");
+    for (int a = 0; a < 3; ++a) in_range(k, "legs.link_masses", m.link_masses[a], 0, 1e4, "kg");
+    const double legs = m.link_masses.sum() * static_cast<double>(m.legs.size());
+    if (!(legs <= 0.8 * m.mass)) {
+      std::ostringstream why;
+      why << "the legs would weigh " << legs << " kg of the robot's " << m.mass << " kg: at most 80 %";
+      throw ConfigError(k.source, "legs.link_masses", why.str());
+    }
+  }
   // The gait's scales the config sets (the rest derive, gait_timing()).
   const double leg = m.upper_length + m.lower_length;
   auto timing = [&](const char* key, double& field, double lo, double hi, const char* unit) {
@@ -322,9 +333,24 @@ GaitTiming RobotModel::gait_timing(double grid) const noexcept {
   return t;
 }
 
+namespace {
+
+// An MJCF model is read through MuJoCo, which the library does not link: the
+// simulator's import does (examples/sim, sim::load_robot).
+void refuse_mjcf(const Keys& k) {
+  if (k.has("mjcf"))
+    throw ConfigError(k.source, "mjcf",
+                      "names an MJCF model (" + k.text("mjcf") +
+                          "): MuJoCo reads it, through the simulator's import (sim::load_robot; walk and experiments "
+                          "use it), not RobotModel");
+}
+
+}  // namespace
+
 RobotModel RobotModel::from_string(const std::string& text, const std::string& source) {
   std::istringstream in(text);
   Keys k = read_keys(in, source);
+  refuse_mjcf(k);
   if (k.has("urdf")) detail::add_urdf_keys(k, urdf_beside(k, ""));
   return build_checked(k);
 }
@@ -333,6 +359,7 @@ RobotModel RobotModel::from_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw ConfigError(path, "<file>", "cannot be opened");
   Keys k = read_keys(in, path);
+  refuse_mjcf(k);
   if (k.has("urdf")) detail::add_urdf_keys(k, urdf_beside(k, path));
   return build_checked(k);
 }
@@ -343,6 +370,7 @@ RobotModel RobotModel::from_urdf(const std::string& urdf_path, const std::string
   Keys k = read_keys(in, ini_path);
   if (k.has("urdf"))
     throw ConfigError(ini_path, "urdf", "names a URDF, and from_urdf was given one too (" + urdf_path + "): give one");
+  refuse_mjcf(k);
   detail::add_urdf_keys(k, urdf_path);
   return build_checked(k);
 }
@@ -351,6 +379,7 @@ RobotModel RobotModel::from_urdf_xml(const std::string& urdf_xml, const std::str
   std::istringstream in(ini_text);
   Keys k = read_keys(in, source);
   if (k.has("urdf")) throw ConfigError(source, "urdf", "names a URDF, and from_urdf_xml was given one too: give one");
+  refuse_mjcf(k);
   detail::add_urdf_keys_from_xml(k, urdf_xml, source + " (URDF text)");
   return build_checked(k);
 }

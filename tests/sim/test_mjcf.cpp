@@ -1,0 +1,191 @@
+// The MJCF import and the user's own model in MuJoCo (sim::load_robot,
+// SimSettings::mjcf): the hand-written quadruped (examples/config/
+// mujoco_quadruped.xml) reads as the robot its file describes, stands on the
+// ground MuJoCo adds, walks; and a model this library cannot drive is
+// refused naming what to change. Skipped in a build without MuJoCo, where a
+// config naming an MJCF model is refused saying what to install.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <vector>
+#include <unistd.h>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+#include "sim/run.hpp"
+
+namespace {
+
+using legged::Vec3;
+
+const std::string config = MCTS_GAIT_CONFIG_DIR "/mujoco_quadruped.ini";
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A variant of the hand-written model (its XML edited by `edit`) with the
+// same INI, in a fresh directory; returns the INI's path.
+std::string variant(const std::string& name, const std::function<std::string(std::string)>& edit) {
+  const auto dir = std::filesystem::temp_directory_path() / ("mcts_gait_mjcf_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "robot.xml") << edit(read(MCTS_GAIT_CONFIG_DIR "/mujoco_quadruped.xml"));
+  std::string ini = read(config);
+  ini = std::regex_replace(ini, std::regex("mjcf = mujoco_quadruped.xml"), "mjcf = robot.xml");
+  std::ofstream(dir / "robot.ini") << ini;
+  return (dir / "robot.ini").string();
+}
+
+// The error's text, or "" if it loaded.
+std::string refusal(const std::string& ini) {
+  try {
+    (void)sim::load_robot(ini);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Mjcf, TheHandWrittenModelReadsAsItsFileDescribesIt) {
+  if (!sim::engine_available(sim::Engine::mujoco)) {
+    EXPECT_NE(refusal(config).find("libmujoco-dev"), std::string::npos) << refusal(config);
+    GTEST_SKIP() << "no MuJoCo in this build";
+  }
+  const sim::LoadedRobot r = sim::load_robot(config);
+  EXPECT_EQ(r.mjcf, MCTS_GAIT_CONFIG_DIR "/mujoco_quadruped.xml");
+  const legged::RobotModel& m = r.model;
+  EXPECT_EQ(m.name, "handwritten quadruped");
+  // 10 kg trunk, per leg 0.5 + 0.8 + 0.18 + 0.02 kg.
+  EXPECT_NEAR(m.mass, 16.0, 1e-9);
+  EXPECT_NEAR(m.link_masses.x(), 0.5, 1e-9);
+  EXPECT_NEAR(m.link_masses.y(), 0.8, 1e-9);
+  EXPECT_NEAR(m.link_masses.z(), 0.2, 1e-9);
+  ASSERT_EQ(m.leg_count(), 4);
+  EXPECT_EQ(m.legs[0].name, "front_left");
+  EXPECT_EQ(m.legs[3].name, "rear_right");
+  EXPECT_NEAR(m.upper_length, 0.2, 1e-9);
+  EXPECT_NEAR(m.lower_length, 0.2, 1e-9);
+  EXPECT_NEAR(m.foot_radius, 0.02, 1e-12);
+  // Gear 10 times the control ranges.
+  EXPECT_NEAR(m.max_joint_torque.x(), 25, 1e-9);
+  EXPECT_NEAR(m.max_joint_torque.y(), 30, 1e-9);
+  EXPECT_NEAR(m.max_joint_torque.z(), 35, 1e-9);
+  // The hips in the foot's plane (the thigh 6 cm beside the ab/ad axis),
+  // relative to the CoM, which the legs pull below the trunk's centre by
+  // 6 kg x 10 cm... (the legs' own CoMs) over 16 kg.
+  EXPECT_NEAR(m.legs[0].hip.x(), 0.24, 1e-9);
+  EXPECT_NEAR(m.legs[0].hip.y(), 0.14, 1e-9);
+  EXPECT_GT(m.legs[0].hip.z(), 0.02);
+  // The mirrored ab/ad axes and the knees about -y are the map's signs.
+  EXPECT_EQ(m.joint_map.joints[0][0].sign, 1.0);
+  EXPECT_EQ(m.joint_map.joints[1][0].sign, -1.0);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(m.joint_map.joints[static_cast<std::size_t>(i)][2].sign, -1.0);
+  EXPECT_EQ(m.legs[1].joint_names[0], "front_right_abduction");
+}
+
+// MuJoCo simulates the file: its masses (the simulation's total is the
+// file's), the robot standing on the floor MuJoCo adds (the file has none),
+// the controller's frame at the believed CoM.
+TEST(Mjcf, TheUsersModelStandsOnTheFloorTheSimulatorAdds) {
+  if (!sim::engine_available(sim::Engine::mujoco)) GTEST_SKIP() << "no MuJoCo in this build";
+  const sim::LoadedRobot r = sim::load_robot(config);
+  sim::SimSettings settings;
+  settings.engine = sim::Engine::mujoco;
+  settings.mjcf = r.mjcf;
+  sim::Simulation s(r.model, settings, 1.0, -0.5, 0.3);
+  EXPECT_NEAR(s.total_mass(), 16.0, 1e-9);
+  const auto m = s.measure();
+  EXPECT_NEAR(m.body.position.z(), r.model.nominal_height, 1e-9);
+  EXPECT_NEAR(m.body.position.x(), 1.0, 1e-9);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(m.body.feet(2, i), 0.0, 1e-6) << "leg " << i;
+  // Unpowered, it sinks onto the floor and folds: a fall, not a plunge through it.
+  for (int k = 0; k < 1500 && !s.fallen(); ++k) s.step();
+  EXPECT_TRUE(s.fallen());
+  EXPECT_GT(s.measure().body.position.z(), 0.02);
+  // What only the generated model has is refused naming the field.
+  settings.treadmills = sim::Treadmills{0.2, 0.2};
+  EXPECT_THROW(sim::Simulation(r.model, settings), sim::SimError);
+}
+
+// It walks on its own model in MuJoCo (heavy capsule legs, damping,
+// armature, friction loss, limits), on the trot and on MCTS gaits.
+TEST(Mjcf, TheHandWrittenModelWalks) {
+  if (!sim::engine_available(sim::Engine::mujoco)) GTEST_SKIP() << "no MuJoCo in this build";
+  const sim::LoadedRobot r = sim::load_robot(config);
+  for (const char* gait : {"trot", "mcts"}) {
+    sim::RunSettings run;
+    run.gait.name = gait;
+    run.gait.planner.budget.max_iterations = 50;
+    run.gait.planner.search.rollouts_per_node = 1;
+    run.command.vx = 0.5;
+    run.duration = 3.0;
+    run.sim.engine = sim::Engine::mujoco;
+    run.sim.mjcf = r.mjcf;
+    const auto result = sim::run(r.model, run);
+    ASSERT_FALSE(result.fell) << gait << ": " << result.fall_reason;
+    EXPECT_GT(result.distance, 0.8) << gait;
+  }
+}
+
+TEST(Mjcf, AModelTheLibraryCannotDriveIsRefusedNamingWhatToChange) {
+  if (!sim::engine_available(sim::Engine::mujoco)) GTEST_SKIP() << "no MuJoCo in this build";
+  struct Case {
+    const char* name;
+    std::function<std::string(std::string)> edit;
+    std::vector<std::string> says;
+  };
+  auto replace = [](const std::string& from, const std::string& to) {
+    return [from, to](std::string x) { return std::regex_replace(x, std::regex(from), to); };
+  };
+  const std::vector<Case> cases{
+      {"servo", replace("<motor name=\"m_fl_knee\" joint=\"front_left_knee\" ctrlrange=\"-3.5 3.5\"/>",
+                        "<position name=\"m_fl_knee\" joint=\"front_left_knee\" kp=\"50\" ctrlrange=\"-3 3\"/>"),
+       {"m_fl_knee", "front_left_knee", "position servo", "<motor"}},
+      {"no_actuator", replace("<motor name=\"m_rr_hip\" joint=\"rear_right_hip\" ctrlrange=\"-3 3\"/>", ""),
+       {"rear_right_hip", "has no actuator"}},
+      {"no_limit", replace("<motor name=\"m_rl_abd\" joint=\"rear_left_abduction\" ctrlrange=\"-2.5 2.5\"/>",
+                           "<motor name=\"m_rl_abd\" joint=\"rear_left_abduction\" ctrllimited=\"false\"/>"),
+       {"m_rl_abd", "no torque limit"}},
+      {"no_float", replace("<freejoint name=\"floating_base\"/>", ""), {"freejoint"}},
+      {"two_joints", replace("<joint name=\"front_left_knee\" class=\"knee\"/>",
+                             "<joint name=\"front_left_knee\" class=\"knee\"/><joint name=\"front_left_twist\" axis=\"0 0 1\" range=\"-10 10\"/>"),
+       {"front_left_lower", "2 joints"}},
+      {"slide", replace("<joint name=\"rear_left_knee\" class=\"knee\"/>",
+                        "<joint name=\"rear_left_knee\" type=\"slide\" axis=\"0 0 1\" range=\"-0.1 0\"/>"),
+       {"rear_left_knee", "not a hinge"}},
+      {"two_link_leg",
+       [&](std::string x) {
+         x = replace("<joint name=\"rear_right_knee\" class=\"knee\"/>", "")(x);
+         return replace("<motor name=\"m_rr_knee\" joint=\"rear_right_knee\" ctrlrange=\"-3.5 3.5\"/>", "")(x);
+       },
+       {"rear_right_abduction", "a leg has 3"}},
+      {"no_foot", replace("<geom name=\"front_right_toe\" type=\"sphere\" pos=\"0 0 -0.2\" size=\"0.02\" mass=\"0.02\"/>",
+                          "<geom name=\"front_right_toe\" type=\"box\" pos=\"0 0 -0.2\" size=\"0.02 0.02 0.02\" mass=\"0.02\"/>"),
+       {"front_right_knee", "foot"}},
+      {"bad_xml", replace("</worldbody>", ""), {"MuJoCo does not load it"}},
+  };
+  for (const auto& c : cases) {
+    const std::string ini = variant(c.name, c.edit);
+    const std::string why = refusal(ini);
+    std::filesystem::remove_all(std::filesystem::path(ini).parent_path());
+    ASSERT_FALSE(why.empty()) << c.name << ": loaded";
+    for (const auto& s : c.says) EXPECT_NE(why.find(s), std::string::npos) << c.name << ": " << why;
+  }
+  // The library itself does not read MJCF, and says so.
+  try {
+    (void)legged::RobotModel::from_file(config);
+    ADD_FAILURE() << "RobotModel read an MJCF config";
+  } catch (const legged::ConfigError& e) {
+    EXPECT_EQ(e.key(), "mjcf");
+  }
+}
+
+}  // namespace
