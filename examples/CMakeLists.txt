@@ -40,6 +40,11 @@ if(MCTS_GAIT_BUILD_TESTS)
   # The quadruped from its URDF: the paper's 19 kg and its hips.
   add_test(NAME examples.robot_info.urdf COMMAND robot_info --robot ${CMAKE_CURRENT_SOURCE_DIR}/config/quadruped_urdf.ini)
   set_tests_properties(examples.robot_info.urdf PROPERTIES PASS_REGULAR_EXPRESSION "mass: 19 kg.*FL +0.3 0.1 ")
+  if(MCTS_GAIT_HAS_MUJOCO)
+    # The hand-written MJCF quadruped, read through MuJoCo: 16 kg, the right legs' mirrored ab/ad axes.
+    add_test(NAME examples.robot_info.mjcf COMMAND robot_info --robot ${CMAKE_CURRENT_SOURCE_DIR}/config/mujoco_quadruped.ini)
+    set_tests_properties(examples.robot_info.mjcf PROPERTIES PASS_REGULAR_EXPRESSION "mass: 16 kg.*front_right abad +3  front_right_abduction -1")
+  endif()
   add_test(NAME examples.robot_info.bad_urdf COMMAND robot_info --urdf /nonexistent.urdf
     --robot ${CMAKE_CURRENT_SOURCE_DIR}/config/quadruped_urdf.ini)
   set_tests_properties(examples.robot_info.bad_urdf PROPERTIES WILL_FAIL TRUE)

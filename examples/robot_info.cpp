@@ -1,6 +1,7 @@
 // Prints the model a robot config gives (an INI, or an INI naming a URDF or an MJCF model):
 // what the planner, the MPC and the simulator will use. For checking an
 // imported URDF before walking it.
+#include <algorithm>
 #include <boost/program_options.hpp>
 #include <cmath>
 #include <iomanip>
@@ -47,13 +48,18 @@ int main(int argc, char** argv) {
             << "joint torque limits (ab/ad, hip, knee): " << m.max_joint_torque.transpose().format(row) << " N m\n"
             << "gravity: " << m.gravity << " m/s^2\n"
             << m.leg_count() << " legs (hips relative to the CoM, body frame, m):\n";
-  for (const auto& leg : m.legs) std::cout << "  " << std::setw(8) << std::left << leg.name << clean(leg.hip.transpose()).format(row) << "\n";
+  // Columns as wide as the longest leg name (an imported robot's may be long).
+  std::size_t width = 7;
+  for (const auto& leg : m.legs) width = std::max(width, leg.name.size());
+  const int name_width = static_cast<int>(width) + 1;
+  for (const auto& leg : m.legs)
+    std::cout << "  " << std::setw(name_width) << std::left << leg.name << clean(leg.hip.transpose()).format(row) << "\n";
   // The joint map: each library joint's robot index, name, sign and offset.
   std::cout << "joints (the robot's index, name, sign, zero offset in rad; q_robot = sign q + offset):\n";
   for (int i = 0; i < m.leg_count(); ++i)
     for (int j = 0; j < 3; ++j) {
       const auto& mj = m.joint_map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
-      std::cout << "  " << std::setw(8) << std::left << m.legs[static_cast<std::size_t>(i)].name << std::setw(6)
+      std::cout << "  " << std::setw(name_width) << std::left << m.legs[static_cast<std::size_t>(i)].name << std::setw(6)
                 << (j == 0 ? "abad" : j == 1 ? "hip" : "knee") << std::right << std::setw(3) << mj.index << "  "
                 << std::left << std::setw(20) << m.legs[static_cast<std::size_t>(i)].joint_names[static_cast<std::size_t>(j)]
                 << std::right << (mj.sign > 0 ? " +1" : " -1") << "  " << mj.offset << "\n";
