@@ -175,7 +175,7 @@ std::vector<Option> settings_options(Settings& s) {
   auto& p = g.planner;
   auto& world = run.sim;
   std::vector<Option> t;
-  t.push_back(value("robot", s.robot, "robot config (INI)"));
+  t.push_back(value("robot", s.robot, "robot config (INI; it may name a URDF, urdf = FILE, or an MJCF model, mjcf = FILE, which walk simulates in MuJoCo)"));
 
   // What drives the controller.
   t.push_back(value("gait", g.name, gait_names(), {"GaitChoice::name"}));
