@@ -13,9 +13,9 @@
 #include <vector>
 #include <unistd.h>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "sim/run.hpp"
 
@@ -32,6 +32,13 @@ std::string read(const std::string& path) {
   return s.str();
 }
 
+// `text` with every `from` replaced by `to` (literally).
+std::string replace_all(std::string text, const std::string& from, const std::string& to) {
+  for (std::size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size()))
+    text.replace(at, from.size(), to);
+  return text;
+}
+
 // A variant of the hand-written model (its XML edited by `edit`) with the
 // same INI, in a fresh directory; returns the INI's path.
 std::string variant(const std::string& name, const std::function<std::string(std::string)>& edit) {
@@ -39,7 +46,7 @@ std::string variant(const std::string& name, const std::function<std::string(std
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "robot.xml") << edit(read(MCTS_GAIT_CONFIG_DIR "/mujoco_quadruped.xml"));
   std::string ini = read(config);
-  ini = std::regex_replace(ini, std::regex("mjcf = mujoco_quadruped.xml"), "mjcf = robot.xml");
+  ini = replace_all(ini, "mjcf = mujoco_quadruped.xml", "mjcf = robot.xml");
   std::ofstream(dir / "robot.ini") << ini;
   return (dir / "robot.ini").string();
 }
@@ -143,7 +150,7 @@ TEST(Mjcf, AModelTheLibraryCannotDriveIsRefusedNamingWhatToChange) {
     std::vector<std::string> says;
   };
   auto replace = [](const std::string& from, const std::string& to) {
-    return [from, to](std::string x) { return std::regex_replace(x, std::regex(from), to); };
+    return [from, to](std::string x) { return replace_all(std::move(x), from, to); };
   };
   const std::vector<Case> cases{
       {"servo", replace("<motor name=\"m_fl_knee\" joint=\"front_left_knee\" ctrlrange=\"-3.5 3.5\"/>",
