@@ -115,11 +115,9 @@ std::string MujocoPhysics::mjcf() const {
   const int n = r.leg_count();
   const LinkMasses links = link_masses(r, settings);
   const double hip_mass = links.hip;
-  const double trunk_mass = error.mass_scale * r.mass - n * ((links.upper + links.lower) + hip_mass);
-  Mat3 inertia = r.inertia;
-  if (error.inertia_scale != Vec3::Ones())
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) inertia(i, j) *= std::sqrt(error.inertia_scale[i] * error.inertia_scale[j]);
+  const TrunkMass trunk_body = simulated_trunk(r, settings, links);
+  const double trunk_mass = trunk_body.mass;
+  const Mat3& inertia = trunk_body.inertia;
   const double l1 = r.upper_length, l2 = r.lower_length, link_radius = 0.015;
   const Vec3 upper = capsule_inertia(links.upper, link_radius, l1), lower = capsule_inertia(links.lower, link_radius, l2);
   const double hip_inertia = 0.4 * hip_mass * 0.03 * 0.03;  // a sphere of 3 cm, as ODE's

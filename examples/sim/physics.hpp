@@ -76,6 +76,15 @@ struct LinkMasses {
 };
 LinkMasses link_masses(const legged::RobotModel& robot, const SimSettings& settings);
 
+// The simulated trunk: the robot's mass times model_error.mass_scale less the
+// legs' (link_masses), and the config's inertia scaled per body axis by
+// model_error.inertia_scale (I_ij x sqrt(s_i s_j)). Both engines build it.
+struct TrunkMass {
+  double mass = 0;
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+};
+TrunkMass simulated_trunk(const legged::RobotModel& robot, const SimSettings& settings, const LinkMasses& links);
+
 // The library's joint angles of the robot standing on its feet under the
 // hips at its nominal height; throws SimError if the legs cannot reach.
 std::array<Vec3, legged::max_legs> standing_posture(const legged::RobotModel& robot);

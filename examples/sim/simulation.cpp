@@ -121,11 +121,9 @@ void OdePhysics::build(double x, double y, double yaw) {
   const ModelError& error = settings.model_error;
   const LinkMasses links = link_masses(r, settings);
   const double hip_mass = links.hip;
-  const double trunk_mass = error.mass_scale * r.mass - n * ((links.upper + links.lower) + hip_mass);
-  Mat3 inertia = r.inertia;
-  if (error.inertia_scale != Vec3::Ones())
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) inertia(i, j) *= std::sqrt(error.inertia_scale[i] * error.inertia_scale[j]);
+  const TrunkMass trunk_body = detail::simulated_trunk(r, settings, links);
+  const double trunk_mass = trunk_body.mass;
+  const Mat3& inertia = trunk_body.inertia;
 
   // Build at q = 0 (legs straight down) high above the ground, so that every
   // hinge's zero angle is the straight leg; then place the standing posture.
@@ -467,6 +465,17 @@ LinkMasses link_masses(const legged::RobotModel& robot, const SimSettings& setti
   if (robot.link_masses == Vec3::Zero()) return {settings.hip_mass * s, settings.link_mass * s, settings.link_mass * s};
   const Vec3 m = robot.link_masses.cwiseMax(0.01) * s;
   return {m.x(), m.y(), m.z()};
+}
+
+TrunkMass simulated_trunk(const legged::RobotModel& robot, const SimSettings& settings, const LinkMasses& links) {
+  const ModelError& error = settings.model_error;
+  TrunkMass t;
+  t.mass = error.mass_scale * robot.mass - robot.leg_count() * ((links.upper + links.lower) + links.hip);
+  t.inertia = robot.inertia;
+  if (error.inertia_scale != Vec3::Ones())
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) t.inertia(i, j) *= std::sqrt(error.inertia_scale[i] * error.inertia_scale[j]);
+  return t;
 }
 
 std::array<Vec3, legged::max_legs> standing_posture(const legged::RobotModel& r) {
