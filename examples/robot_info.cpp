@@ -62,7 +62,9 @@ int main(int argc, char** argv) {
       std::cout << "  " << std::setw(name_width) << std::left << m.legs[static_cast<std::size_t>(i)].name << std::setw(6)
                 << (j == 0 ? "abad" : j == 1 ? "hip" : "knee") << std::right << std::setw(3) << mj.index << "  "
                 << std::left << std::setw(20) << m.legs[static_cast<std::size_t>(i)].joint_names[static_cast<std::size_t>(j)]
-                << std::right << (mj.sign > 0 ? " +1" : " -1") << "  " << mj.offset << "\n";
+                << std::right << (mj.sign > 0 ? " +1" : " -1") << "  " << mj.offset;
+      if (j == 2) std::cout << (m.legs[static_cast<std::size_t>(i)].knee_direction < 0 ? "  (bends q <= 0)" : "  (bends q >= 0)");
+      std::cout << "\n";
     }
   // The gait's scales: set in [gait], or derived (RobotModel::gait_timing()).
   const legged::GaitTiming t = m.gait_timing();

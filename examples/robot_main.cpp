@@ -34,9 +34,9 @@ class Hardware {
   explicit Hardware(const legged::RobotModel& robot)
       : start_(legged::standing_state(robot)), map_(robot.joint_map), joints_(static_cast<std::size_t>(3 * robot.leg_count())) {
     // The joint angles of that stance (the stand-in's encoders).
-    const auto leg = legged::LegKinematics::of(robot);
     for (int i = 0; i < robot.leg_count(); ++i) {
       const auto k = static_cast<std::size_t>(i);
+      const auto leg = legged::LegKinematics::of(robot, i);
       const legged::Vec3 center = start_.feet.col(i) + legged::Vec3(0, 0, robot.foot_radius);
       const legged::Vec3 in_hip = start_.rotation.transpose() * (center - start_.position) - robot.legs[k].hip;
       if (!leg.inverse(in_hip, q_[k])) throw std::runtime_error("the standing foot of leg " + robot.legs[k].name +

@@ -2,7 +2,11 @@
      by its generator): capsule legs carrying 37.5 % of the mass, joint
      damping, armature, friction loss and limits, its own joint names (the
      right legs' ab/adduction axes mirrored, the knees turning about -y),
-     ranges in degrees (MJCF's default), motors with a gear. No floor: the
+     ranges in degrees (MJCF's default), motors with a gear. Each thigh
+     carries its knee motor at the hip (a 0.5 kg cylinder) and a 0.3 kg
+     capsule, as Go1, A1 and the Mini Cheetah put the knee's actuator at the
+     hip; a thigh whose 0.8 kg spread along its length swung too much mass
+     for the controller (docs/design-notes.md). No floor: the
      simulator adds one when the world has none. Walked by
      examples/config/mujoco_quadruped.ini. -->
 <mujoco model="handwritten quadruped">
@@ -29,7 +33,8 @@
         <geom type="cylinder" size="0.035 0.025" euler="90 0 0" mass="0.5"/>
         <body name="front_left_upper" pos="0 0.06 0">
           <joint name="front_left_hip" class="hip"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.025" mass="0.8"/>
+          <geom type="cylinder" size="0.04 0.03" euler="90 0 0" mass="0.5"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.02" mass="0.3"/>
           <body name="front_left_lower" pos="0 0 -0.2">
             <joint name="front_left_knee" class="knee"/>
             <geom type="capsule" fromto="0 0 0 0 0 -0.16" size="0.015" mass="0.18"/>
@@ -43,7 +48,8 @@
         <geom type="cylinder" size="0.035 0.025" euler="90 0 0" mass="0.5"/>
         <body name="front_right_upper" pos="0 -0.06 0">
           <joint name="front_right_hip" class="hip"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.025" mass="0.8"/>
+          <geom type="cylinder" size="0.04 0.03" euler="90 0 0" mass="0.5"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.02" mass="0.3"/>
           <body name="front_right_lower" pos="0 0 -0.2">
             <joint name="front_right_knee" class="knee"/>
             <geom type="capsule" fromto="0 0 0 0 0 -0.16" size="0.015" mass="0.18"/>
@@ -57,7 +63,8 @@
         <geom type="cylinder" size="0.035 0.025" euler="90 0 0" mass="0.5"/>
         <body name="rear_left_upper" pos="0 0.06 0">
           <joint name="rear_left_hip" class="hip"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.025" mass="0.8"/>
+          <geom type="cylinder" size="0.04 0.03" euler="90 0 0" mass="0.5"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.02" mass="0.3"/>
           <body name="rear_left_lower" pos="0 0 -0.2">
             <joint name="rear_left_knee" class="knee"/>
             <geom type="capsule" fromto="0 0 0 0 0 -0.16" size="0.015" mass="0.18"/>
@@ -71,7 +78,8 @@
         <geom type="cylinder" size="0.035 0.025" euler="90 0 0" mass="0.5"/>
         <body name="rear_right_upper" pos="0 -0.06 0">
           <joint name="rear_right_hip" class="hip"/>
-          <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.025" mass="0.8"/>
+          <geom type="cylinder" size="0.04 0.03" euler="90 0 0" mass="0.5"/>
+          <geom type="capsule" fromto="0 0 0 0 0 -0.2" size="0.02" mass="0.3"/>
           <body name="rear_right_lower" pos="0 0 -0.2">
             <joint name="rear_right_knee" class="knee"/>
             <geom type="capsule" fromto="0 0 0 0 0 -0.16" size="0.015" mass="0.18"/>

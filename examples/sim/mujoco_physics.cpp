@@ -97,6 +97,9 @@ class MujocoPhysics final : public Physics {
   std::array<std::array<double, 3>, legged::max_legs> gears{};
   std::array<int, legged::max_legs> foot_geom{}, knee_geom{};
   std::vector<char> robot_geom, ground_geom, foot_of;  // per geom
+  // Per geom: the leg whose foot sphere shares its body (a user's model may
+  // put the foot in the shank's body, with the shank's capsules), else -1.
+  std::vector<char> beside_foot;
   std::array<int, 2> belt_body{-1, -1}, belt_dof{-1, -1};  // left, right (Treadmills)
   std::array<bool, legged::max_legs> foot_contact{};
 };
@@ -255,6 +258,7 @@ void MujocoPhysics::build(double px, double py, double yaw) {
   robot_geom.assign(static_cast<std::size_t>(model->ngeom), 0);
   ground_geom.assign(static_cast<std::size_t>(model->ngeom), 0);
   foot_of.assign(static_cast<std::size_t>(model->ngeom), -1);
+  beside_foot.assign(static_cast<std::size_t>(model->ngeom), -1);  // the generated feet have bodies of their own
   for (int g = 0; g < model->ngeom; ++g) {
     robot_geom[static_cast<std::size_t>(g)] = in_robot(model->geom_bodyid[g]);
     ground_geom[static_cast<std::size_t>(g)] = !robot_geom[static_cast<std::size_t>(g)];
@@ -355,7 +359,21 @@ void MujocoPhysics::after_step() {
     else continue;
     if (foot_of[part] >= 0) {
       foot_contact[static_cast<std::size_t>(foot_of[part])] = true;
-    } else if (!fallen) {
+      continue;
+    }
+    if (k.dist > 0) continue;  // within a geom's margin, not touching
+    if (const int leg = beside_foot[part]; leg >= 0) {
+      // The shank's own geom at its end, as a soft foot sinks (Menagerie's
+      // Go1 foot, solimp width 3 cm, lets its calf's capsule down): the
+      // foot's contact; farther up the shank a fall.
+      const int f = foot_geom[static_cast<std::size_t>(leg)];
+      const Vec3 centre(data->geom_xpos[3 * f], data->geom_xpos[3 * f + 1], data->geom_xpos[3 * f + 2]);
+      if ((Vec3(k.pos[0], k.pos[1], k.pos[2]) - centre).norm() <= model->geom_size[3 * f] + 0.25 * robot.lower_length) {
+        foot_contact[static_cast<std::size_t>(leg)] = true;
+        continue;
+      }
+    }
+    if (!fallen) {
       const int g = static_cast<int>(part);
       std::string what;
       if (g == trunk_geom) what = "the trunk";
@@ -472,6 +490,12 @@ void MujocoPhysics::build_user(double px, double py, double yaw) {
     ground_geom[static_cast<std::size_t>(g)] = model->geom_bodyid[g] == 0;  // the world's (the floor)
   }
   for (int i = 0; i < robot.leg_count(); ++i) foot_of[static_cast<std::size_t>(foot_geom[static_cast<std::size_t>(i)])] = static_cast<char>(i);
+  beside_foot.assign(static_cast<std::size_t>(model->ngeom), -1);
+  for (int g = 0; g < model->ngeom; ++g)
+    for (int i = 0; i < robot.leg_count(); ++i)
+      if (g != foot_geom[static_cast<std::size_t>(i)] &&
+          model->geom_bodyid[g] == model->geom_bodyid[foot_geom[static_cast<std::size_t>(i)]])
+        beside_foot[static_cast<std::size_t>(g)] = static_cast<char>(i);
   place(Vec3(px, py, robot.nominal_height), Eigen::AngleAxisd(yaw, Vec3::UnitZ()).toRotationMatrix(),
         standing_posture(robot));
 }

@@ -479,9 +479,9 @@ TrunkMass simulated_trunk(const legged::RobotModel& robot, const SimSettings& se
 }
 
 std::array<Vec3, legged::max_legs> standing_posture(const legged::RobotModel& r) {
-  const legged::LegKinematics kin = legged::LegKinematics::of(r);
   std::array<Vec3, legged::max_legs> q{};
   for (int i = 0; i < r.leg_count(); ++i) {
+    const legged::LegKinematics kin = legged::LegKinematics::of(r, i);  // its knee bent its way
     // The foot's centre a radius above the ground, under the hip (which sits
     // hip.z above the CoM: an imported robot's legs carry its CoM below them).
     const double hip_height = r.nominal_height + r.legs[static_cast<std::size_t>(i)].hip.z();

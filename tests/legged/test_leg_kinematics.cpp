@@ -58,6 +58,29 @@ TEST(LegKinematics, InverseOfForwardIsIdentity) {
   }
 }
 
+// A knee that bends the other way (knee_direction -1) reaches the same foot
+// with the mirrored posture: q2 negated, the hip turned the other side of
+// the foot's line, and the forward kinematics agreeing to 1e-9.
+TEST(LegKinematics, KneeDirectionMirrorsTheKnee) {
+  for (double offset : {0.0, 0.08}) {
+    const LegKinematics back_knee{0.22, 0.2, offset, 1}, front_knee{0.22, 0.2, offset, -1};
+    for (const auto& q : workspace()) {
+      const Eigen::Vector3d p = back_knee.foot(q);
+      Eigen::Vector3d qa, qb;
+      ASSERT_TRUE(back_knee.inverse(p, qa));
+      ASSERT_TRUE(front_knee.inverse(p, qb)) << q.transpose();
+      EXPECT_LE(qb[2], 0.0) << q.transpose();
+      EXPECT_NEAR(qb[2], -qa[2], 1e-9);
+      EXPECT_NEAR(qb[0], qa[0], 1e-9);  // the leg plane does not depend on the knee
+      EXPECT_LT((front_knee.foot(qb) - p).norm(), 1e-9) << q.transpose();
+      // The foot's line from the hip bisects the two postures' thighs.
+      if (std::abs(qa[2]) > 1e-6) {
+        EXPECT_GT(qb[1] - qa[1], 0.0) << q.transpose();
+      }
+    }
+  }
+}
+
 TEST(LegKinematics, UnreachableTargetIsReported) {
   const LegKinematics leg{0.22, 0.22, 0.0};
   Eigen::Vector3d q;

@@ -37,6 +37,7 @@ struct LegSpec {
   bool effort = true;
   bool fourth_joint = false;
   int joints = 3;
+  std::string knee_range = "";  // "lower upper" (rad) for the knee's limit; empty: -1 1
 };
 
 std::string urdf(const std::vector<LegSpec>& legs, const std::string& body_inertial =
@@ -56,8 +57,16 @@ std::string urdf(const std::vector<LegSpec>& legs, const std::string& body_inert
     const std::string parents[3] = {"body", links[0], links[1]};
     for (int i = 0; i < l.joints; ++i) {
       u << "<joint name=\"" << joints[i] << "\" type=\"" << (l.effort ? l.types[i] : std::string("continuous")) << "\">" << origins[i] << "<parent link=\""
-        << parents[i] << "\"/><child link=\"" << links[i] << "\"/><axis xyz=\"" << l.axes[i] << "\"/>" << limit
-        << "</joint>\n";
+        << parents[i] << "\"/><child link=\"" << links[i] << "\"/><axis xyz=\"" << l.axes[i] << "\"/>";
+      if (i == 2 && l.effort && !l.knee_range.empty()) {
+        std::istringstream range(l.knee_range);
+        std::string lo, hi;
+        range >> lo >> hi;
+        u << "<limit effort=\"30\" lower=\"" << lo << "\" upper=\"" << hi << "\" velocity=\"10\"/>";
+      } else {
+        u << limit;
+      }
+      u << "</joint>\n";
       u << "<link name=\"" << links[i] << "\">";
       if (i == 1 && l.thigh_mass > 0)
         u << "<inertial><origin xyz=\"0 0 -0.1\"/><mass value=\"" << l.thigh_mass
@@ -231,6 +240,34 @@ TEST(UrdfImport, TheJointMapTakesTheUrdfsAxesAndZeros) {
     const Eigen::Vector3d foot = r_thigh * Eigen::Vector3d(0.1, 0, -0.17320508075688773) + r_shank * Eigen::Vector3d(0, 0, -0.2);
     EXPECT_LT((foot - kin.foot(q[static_cast<std::size_t>(i)])).norm(), 1e-9) << "leg " << i << ": " << foot.transpose();
   }
+}
+
+// A knee whose limits lie below the library's zero (as Go1's [-2.8, -0.9])
+// bends the other way: knee_direction -1, and the standing posture's inverse
+// kinematics lands inside the limits. Through a flipped axis the same range
+// is the library's default direction; the config's key wins over the guess.
+TEST(UrdfImport, TheKneesDirectionComesFromItsLimits) {
+  auto legs = two_legs();
+  for (auto& l : legs) l.knee_range = "-2.8 -0.9";
+  const auto m = RobotModel::from_urdf_xml(urdf(legs), ini);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(m.legs[static_cast<std::size_t>(i)].knee_direction, -1) << i;
+    Eigen::Vector3d q;
+    ASSERT_TRUE(legged::LegKinematics::of(m, i).inverse(Eigen::Vector3d(0.02, 0, -0.3), q));
+    const double reading = m.joint_map.joints[static_cast<std::size_t>(i)][2].sign * q[2] +
+                           m.joint_map.joints[static_cast<std::size_t>(i)][2].offset;
+    EXPECT_GE(reading, -2.8);
+    EXPECT_LE(reading, -0.9);
+  }
+  for (auto& l : legs) l.axes[2] = "0 -1 0";
+  EXPECT_EQ(RobotModel::from_urdf_xml(urdf(legs), ini).legs[0].knee_direction, 1);
+  for (auto& l : legs) l.axes[2] = "0 1 0";
+  const auto told = RobotModel::from_urdf_xml(urdf(legs), std::string(ini) + "[leg0]\nknee_direction = 1\n");
+  EXPECT_EQ(told.legs[0].knee_direction, 1);
+  EXPECT_EQ(told.legs[1].knee_direction, -1);
+  const auto e = refusal([&] { (void)RobotModel::from_urdf_xml(urdf(legs), std::string(ini) + "[leg1]\nknee_direction = 0.5\n"); });
+  EXPECT_EQ(e.key(), "leg1.knee_direction");
+  EXPECT_NE(std::string(e.what()).find("must be 1"), std::string::npos) << e.what();
 }
 
 TEST(UrdfImport, LinksAreJointToJointDistancesWhateverTheirBendOrZero) {

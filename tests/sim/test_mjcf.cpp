@@ -123,23 +123,25 @@ TEST(Mjcf, TheUsersModelStandsOnTheFloorTheSimulatorAdds) {
 }
 
 // It walks on its own model in MuJoCo (heavy capsule legs, damping,
-// armature, friction loss, limits), on the trot and on MCTS gaits.
+// armature, friction loss, limits), on the trot and on MCTS gaits, at both
+// ends of the speeds the issue asks for (0.5 and 1.5 m/s).
 TEST(Mjcf, TheHandWrittenModelWalks) {
   if (!sim::engine_available(sim::Engine::mujoco)) GTEST_SKIP() << "no MuJoCo in this build";
   const sim::LoadedRobot r = sim::load_robot(config);
-  for (const char* gait : {"trot", "mcts"}) {
-    sim::RunSettings run;
-    run.gait.name = gait;
-    run.gait.planner.budget.max_iterations = 50;
-    run.gait.planner.search.rollouts_per_node = 1;
-    run.command.vx = 0.5;
-    run.duration = 3.0;
-    run.sim.engine = sim::Engine::mujoco;
-    run.sim.mjcf = r.mjcf;
-    const auto result = sim::run(r.model, run);
-    ASSERT_FALSE(result.fell) << gait << ": " << result.fall_reason;
-    EXPECT_GT(result.distance, 0.8) << gait;
-  }
+  for (const double vx : {0.5, 1.5})
+    for (const char* gait : {"trot", "mcts"}) {
+      sim::RunSettings run;
+      run.gait.name = gait;
+      run.gait.planner.budget.max_iterations = 50;
+      run.gait.planner.search.rollouts_per_node = 1;
+      run.command.vx = vx;
+      run.duration = 3.0;
+      run.sim.engine = sim::Engine::mujoco;
+      run.sim.mjcf = r.mjcf;
+      const auto result = sim::run(r.model, run);
+      ASSERT_FALSE(result.fell) << gait << " at " << vx << " m/s: " << result.fall_reason;
+      EXPECT_GT(result.distance, 0.55 * vx * run.duration) << gait << " at " << vx << " m/s";
+    }
 }
 
 TEST(Mjcf, AModelTheLibraryCannotDriveIsRefusedNamingWhatToChange) {

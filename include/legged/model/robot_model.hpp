@@ -42,6 +42,11 @@ struct Leg {
   /// The robot's names of the leg's joints (ab/ad, hip flexion, knee): the
   /// URDF's, the config's leg<i>.joints, else name + "_abad", "_hip", "_knee".
   std::array<std::string, 3> joint_names;
+  /// +1: the knee bends with q2 >= 0 (the foot moves back as it flexes, the
+  /// library's default); -1: the other way (q2 <= 0), for a robot whose knee
+  /// limits allow only that (leg<i>.knee_direction; the URDF and MJCF imports
+  /// read it from the knee's limits). Only the inverse kinematics uses it.
+  int knee_direction = 1;
 };
 
 /// The gait's time and length scales. A config may set each ([gait]

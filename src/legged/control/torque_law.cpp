@@ -62,7 +62,9 @@ void TorqueLaw::commands(const Measurement& m, double t, const ContactMode& exec
     } else {
       Vec3 target_hip, v_body;
       foot_target(m, t, stance, i, swings, target_hip, v_body);
-      out[k] = swing_command(leg_, target_hip, v_body, joint_.swing_kp, joint_.swing_kd);
+      LegKinematics leg = leg_;  // the inverse kinematics bends the knee the leg's way
+      leg.knee_direction = robot.legs[k].knee_direction;
+      out[k] = swing_command(leg, target_hip, v_body, joint_.swing_kp, joint_.swing_kd);
     }
     if (heavy_legs_) out[k].tau_ff += leg_gravity_torques(leg_, robot.link_masses, m.q[k], rot, robot.gravity);
   }

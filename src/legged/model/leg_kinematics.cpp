@@ -51,7 +51,7 @@ bool LegKinematics::inverse(const Eigen::Vector3d& p, Eigen::Vector3d& q) const 
     ok = false;
     c2 = std::clamp(c2, -1.0, 1.0);
   }
-  q[2] = std::acos(c2);
+  q[2] = knee_direction < 0 ? -std::acos(c2) : std::acos(c2);
   q[1] = std::atan2(-x, -zp) - std::atan2(l2 * std::sin(q[2]), l1 + l2 * std::cos(q[2]));
   return ok;
 }

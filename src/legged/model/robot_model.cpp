@@ -31,6 +31,7 @@ po::options_description schema() {
     add("leg" + std::to_string(i) + ".joints");
     add("leg" + std::to_string(i) + ".joint_sign");
     add("leg" + std::to_string(i) + ".joint_offset");
+    add("leg" + std::to_string(i) + ".knee_direction");
   }
   return d;
 }
@@ -221,13 +222,21 @@ RobotModel build(const Keys& k) {
   for (int i = 0; i < max_legs; ++i) {
     const std::string sec = "leg" + std::to_string(i);
     if (i >= n) {
-      for (const char* f : {".hip", ".name", ".joints", ".joint_sign", ".joint_offset"})
+      for (const char* f : {".hip", ".name", ".joints", ".joint_sign", ".joint_offset", ".knee_direction"})
         if (k.has(sec + f)) throw ConfigError(k.source, sec + f, "legs.count is " + std::to_string(n) + ", so there is no " + sec);
       continue;
     }
     Leg leg;
     leg.name = k.has(sec + ".name") ? k.text(sec + ".name") : sec;
     leg.hip = k.vec3(sec + ".hip");
+    if (k.has(sec + ".knee_direction")) {
+      const double dir = k.number(sec + ".knee_direction");
+      if (dir != 1.0 && dir != -1.0)
+        throw ConfigError(k.source, sec + ".knee_direction",
+                          "must be 1 (the knee bends with the library's q2 >= 0, the foot moving back as it flexes) or "
+                          "-1 (the other way); got " + k.text(sec + ".knee_direction"));
+      leg.knee_direction = static_cast<int>(dir);
+    }
     // Within the trunk's reach: no farther from the CoM than half the
     // trunk's diagonal plus a stretched leg.
     if (!(leg.hip.norm() <= reach))

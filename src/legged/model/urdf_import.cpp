@@ -35,6 +35,7 @@
 #include <memory>
 #include <numbers>
 #include <optional>
+#include <utility>
 #include <tuple>
 #include <sstream>
 #include <console_bridge/console.h>
@@ -138,6 +139,11 @@ struct LegShape {
   // library angle negated.
   Vec3 sign = Vec3::Ones();
   Vec3 offset = Vec3::Zero();
+  // The knee's position limits (URDF reading, rad), where it has them.
+  std::optional<std::pair<double, double>> knee_limits;
+  // +1 or -1 (Leg::knee_direction): -1 where the knee's limits, in the
+  // library's angles, lie more below zero than above.
+  int knee_direction = 1;
 };
 
 constexpr double axis_tolerance = 0.9998;  // cos(~1.1 deg)
@@ -161,6 +167,8 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
     joint_at[i] = pose.translation();
     leg.joints[i] = j->name;
     leg.torque[static_cast<int>(i)] = j->limits ? j->limits->effort : 0.0;
+    if (i == 2 && j->type == urdf::Joint::REVOLUTE && j->limits && j->limits->upper > j->limits->lower)
+      leg.knee_limits = std::make_pair(j->limits->lower, j->limits->upper);
     const Vec3 a(j->axis.x, j->axis.y, j->axis.z);
     if (!(a.norm() > 0)) throw ConfigError(src, "joint " + j->name, "has a zero axis");
     const Vec3 axis = pose.linear() * a.normalized();
@@ -248,6 +256,15 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
   const double thigh_angle = std::atan2(-thigh.x(), -thigh.z()), shank_angle = std::atan2(-shank.x(), -shank.z());
   const Vec3 zero_pose(0, thigh_angle, shank_angle - thigh_angle);
   for (int a = 0; a < 3; ++a) leg.offset[a] = zero_pose[a] == 0 ? 0.0 : -leg.sign[a] * zero_pose[a];
+  // The knee's direction from its limits: the library's angle is
+  // sign x (reading - offset); a knee whose range lies mostly below the
+  // library's zero (Go1's and A1's, [-2.8, -0.9] rad) bends the
+  // other way, and the inverse kinematics must put it there.
+  if (leg.knee_limits) {
+    const double a = leg.sign[2] * (leg.knee_limits->first - leg.offset[2]),
+                 b = leg.sign[2] * (leg.knee_limits->second - leg.offset[2]);
+    if (a + b < 0) leg.knee_direction = -1;
+  }
   // Name: the joints' common prefix, without trailing separators.
   std::string prefix = leg.joints[0];
   for (const auto& name : leg.joints)
@@ -395,6 +412,9 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
     set(sec + ".joints", legs[i].joints[0] + " " + legs[i].joints[1] + " " + legs[i].joints[2]);
     set(sec + ".joint_sign", vec(legs[i].sign));
     set(sec + ".joint_offset", vec(legs[i].offset));
+    // The config may say otherwise (its knee_direction wins over the limits' guess).
+    if (legs[i].knee_direction != 1 && !keys.has(sec + ".knee_direction"))
+      set(sec + ".knee_direction", std::to_string(legs[i].knee_direction));
   }
 }
 
