@@ -2,7 +2,8 @@
      by its generator): capsule legs carrying 37.5 % of the mass, joint
      damping, armature, friction loss and limits, its own joint names (the
      right legs' ab/adduction axes mirrored, the knees turning about -y),
-     ranges in degrees (MJCF's default), motors with a gear. Each thigh
+     ranges in degrees (MJCF's default), motors with a gear, an IMU (a gyro
+     and an accelerometer on a trunk site). Each thigh
      carries its knee motor at the hip (a 0.5 kg cylinder) and a 0.3 kg
      capsule, as Go1, A1 and the Mini Cheetah put the knee's actuator at the
      hip; a thigh whose 0.8 kg spread along its length swung too much mass
@@ -27,6 +28,10 @@
       <freejoint name="floating_base"/>
       <inertial pos="0 0 0" mass="10" diaginertia="0.07 0.22 0.26"/>
       <geom name="torso_box" type="box" size="0.25 0.12 0.06"/>
+      <!-- The IMU: off the centre and turned half a turn about z (its x
+           axis points back), as a board may be mounted; the simulator reads
+           these two sensors as the robot's IMU. -->
+      <site name="imu" pos="-0.06 0.03 0.04" euler="0 0 180" size="0.01"/>
 
       <body name="front_left_shoulder" pos="0.24 0.08 0">
         <joint name="front_left_abduction" class="abduction"/>
@@ -104,4 +109,8 @@
     <motor name="m_rr_hip" joint="rear_right_hip" ctrlrange="-3 3"/>
     <motor name="m_rr_knee" joint="rear_right_knee" ctrlrange="-3.5 3.5"/>
   </actuator>
+  <sensor>
+    <gyro name="imu_gyro" site="imu"/>
+    <accelerometer name="imu_accel" site="imu"/>
+  </sensor>
 </mujoco>

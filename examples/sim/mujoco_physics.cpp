@@ -67,6 +67,20 @@ class MujocoPhysics final : public Physics {
     rate = data->qvel[model->jnt_dofadr[id]];
   }
   void measure_body(legged::Measurement& m) const override;
+  bool imu(ModelImu& out) const override {
+    if (imu_site < 0) return false;
+    out.site = mj_id2name(model, mjOBJ_SITE, imu_site) ? mj_id2name(model, mjOBJ_SITE, imu_site) : "";
+    out.mount = imu_mount;
+    return true;
+  }
+  bool read_imu(Vec3& gyro, Vec3& accel) const override {
+    if (imu_site < 0) return false;
+    for (int c = 0; c < 3; ++c) {
+      gyro[c] = data->sensordata[gyro_adr + c];
+      accel[c] = data->sensordata[accel_adr + c];
+    }
+    return true;
+  }
   double total_mass() const override {
     double total = 0;
     for (int b = 1; b < model->nbody; ++b)
@@ -102,6 +116,11 @@ class MujocoPhysics final : public Physics {
   std::vector<char> beside_foot;
   std::array<int, 2> belt_body{-1, -1}, belt_dof{-1, -1};  // left, right (Treadmills)
   std::array<bool, legged::max_legs> foot_contact{};
+  // The user's model's IMU: a site of the trunk carrying a gyro and an
+  // accelerometer (their sensordata addresses), -1 where it has none.
+  int imu_site = -1, gyro_adr = 0, accel_adr = 0;
+  legged::ImuMount imu_mount;
+  void find_imu();
 };
 
 // The number as MJCF text, exact (17 significant digits).
@@ -301,8 +320,11 @@ void MujocoPhysics::place(const Vec3& p, const Mat3& r, const std::array<Vec3, l
     data->qvel[belt_dof[0]] = settings.treadmills->left_speed;
     data->qvel[belt_dof[1]] = settings.treadmills->right_speed;
   }
-  // Positions, velocities and contacts of this state (mj_step2 continues from here).
-  mj_step1(model, data);
+  // Positions, velocities and contacts of this state (mj_step2 continues
+  // from here); with a model's IMU also the accelerations its accelerometer
+  // reads (mj_forward: step1's work and the acceleration sensors').
+  if (imu_site >= 0) mj_forward(model, data);
+  else mj_step1(model, data);
   after_step();
 }
 
@@ -421,6 +443,29 @@ void MujocoPhysics::measure_body(legged::Measurement& m) const {
   m.has_contact = true;
 }
 
+void MujocoPhysics::find_imu() {
+  // The first site of the trunk body with both a gyro and an accelerometer.
+  for (int s = 0; s < model->nsensor && imu_site < 0; ++s) {
+    if (model->sensor_type[s] != mjSENS_GYRO || model->sensor_objtype[s] != mjOBJ_SITE) continue;
+    const int site = model->sensor_objid[s];
+    if (model->site_bodyid[site] != trunk) continue;
+    for (int a = 0; a < model->nsensor; ++a)
+      if (model->sensor_type[a] == mjSENS_ACCELEROMETER && model->sensor_objtype[a] == mjOBJ_SITE &&
+          model->sensor_objid[a] == site) {
+        imu_site = site;
+        gyro_adr = model->sensor_adr[s];
+        accel_adr = model->sensor_adr[a];
+        break;
+      }
+  }
+  if (imu_site < 0) return;
+  // The controller's body frame is the trunk body's, its origin moved to the believed CoM.
+  imu_mount.position = Vec3(model->site_pos[3 * imu_site], model->site_pos[3 * imu_site + 1],
+                            model->site_pos[3 * imu_site + 2]) - com0;
+  const mjtNum* q = model->site_quat + 4 * imu_site;  // w x y z
+  imu_mount.rotation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
+}
+
 void MujocoPhysics::make_data() {
   data = mj_makeData(model);
   if (!data) throw SimError("engine mujoco: out of memory for the model's data");
@@ -490,6 +535,7 @@ void MujocoPhysics::build_user(double px, double py, double yaw) {
     ground_geom[static_cast<std::size_t>(g)] = model->geom_bodyid[g] == 0;  // the world's (the floor)
   }
   for (int i = 0; i < robot.leg_count(); ++i) foot_of[static_cast<std::size_t>(foot_geom[static_cast<std::size_t>(i)])] = static_cast<char>(i);
+  find_imu();
   beside_foot.assign(static_cast<std::size_t>(model->ngeom), -1);
   for (int g = 0; g < model->ngeom; ++g)
     for (int i = 0; i < robot.leg_count(); ++i)

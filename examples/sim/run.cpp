@@ -87,10 +87,15 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   // Fed its estimate: the sensors read the truth, the controller's own
   // estimator (told where the IMU sits) starts from the true initial state.
   std::optional<SimulatedSensors> sensors;
+  // A user's MuJoCo model with its own IMU (a gyro and an accelerometer on
+  // a trunk site): the sensors read it, and the estimator is told its mount.
+  const std::optional<ModelImu> model_imu = estimated ? sim.imu() : std::nullopt;
   if (estimated) {
-    sensors.emplace(robot, settings.sensors);
+    SensorSettings sensor_settings = settings.sensors;
+    if (model_imu) sensor_settings.imu.mount = model_imu->mount;
+    sensors.emplace(robot, sensor_settings);
     legged::LegKinematicEstimatorSettings es = settings.estimator;
-    es.imu = settings.sensors.imu.mount;
+    es.imu = sensor_settings.imu.mount;
     controller.set_estimator(std::make_unique<legged::LegKinematicEstimator>(robot, es));
     controller.reset_estimate(truth.body, truth.time);
   }
@@ -158,7 +163,13 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
           controller,
           [&](legged::SensorReadings& in) {
             truth = sim.measure();
-            sensors->read(truth, in);
+            if (model_imu) {
+              Vec3 gyro, accel;
+              sim.read_imu(gyro, accel);
+              sensors->read(truth, in, &gyro, &accel);
+            } else {
+              sensors->read(truth, in);
+            }
           },
           out, ticks);
     } else {
@@ -179,7 +190,10 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   r.fell = fell;
   r.fall_reason = fall_reason;
   r.overruns = overruns;
-  if (estimated) estimator_errors.finish(r.estimator);
+  if (estimated) {
+    estimator_errors.finish(r.estimator);
+    if (model_imu) r.estimator.imu_site = model_imu->site;
+  }
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.realtime = r.sim_time / std::max(r.wall_time, 1e-9);
   return r;

@@ -123,7 +123,8 @@ Vec3 SimulatedSensors::noisy(const Vec3& v, const ChannelNoise& n, Vec3& bias, d
   return out;
 }
 
-void SimulatedSensors::read(const legged::Measurement& truth, legged::SensorReadings& out) {
+void SimulatedSensors::read(const legged::Measurement& truth, legged::SensorReadings& out, const Vec3* model_gyro,
+                            const Vec3* model_accel) {
   const double t = truth.time;
   const double dt = started_ ? t - last_time_ : 0.0;
   const legged::BodyState& b = truth.body;
@@ -150,8 +151,10 @@ void SimulatedSensors::read(const legged::Measurement& truth, legged::SensorRead
                         w.cross(w.cross(r));
     legged::ImuReading s;
     s.time = t;
-    s.gyro = noisy(is.mount.rotation.transpose() * w, is.gyro, gyro_bias_, is.rate, 1.0 / is.rate);
-    s.accel = noisy(is.mount.rotation.transpose() * f_body, is.accel, accel_bias_, is.rate, 1.0 / is.rate);
+    const bool model = model_gyro != nullptr && model_accel != nullptr;
+    s.gyro = noisy(model ? *model_gyro : Vec3(is.mount.rotation.transpose() * w), is.gyro, gyro_bias_, is.rate, 1.0 / is.rate);
+    s.accel = noisy(model ? *model_accel : Vec3(is.mount.rotation.transpose() * f_body), is.accel, accel_bias_, is.rate,
+                    1.0 / is.rate);
     imu_.push(s);
   }
   const EncoderSensorSettings& js = settings_.joints;

@@ -89,7 +89,12 @@ class SimulatedSensors {
   // The readings available at truth.time, given the simulator's true state
   // then (its trunk acceleration is taken from the change of its velocity
   // since the last call). Call once a tick, with time going forward.
-  void read(const legged::Measurement& truth, legged::SensorReadings& out);
+  // `model_gyro`/`model_accel` (both or neither): the engine's own IMU's
+  // noise-free reading in the IMU's axes (Simulation::imu(), with the
+  // settings' mount set to the model's), in place of the one derived from
+  // the true state; the noise, rate and delay are the settings' still.
+  void read(const legged::Measurement& truth, legged::SensorReadings& out, const legged::Vec3* model_gyro = nullptr,
+            const legged::Vec3* model_accel = nullptr);
 
   [[nodiscard]] const SensorSettings& settings() const noexcept { return settings_; }
 

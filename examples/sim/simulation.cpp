@@ -608,6 +608,12 @@ double Simulation::time() const noexcept { return impl_->time; }
 bool Simulation::fallen() const noexcept { return impl_->fallen; }
 const std::string& Simulation::fall_reason() const noexcept { return impl_->fall_reason; }
 Engine Simulation::engine() const noexcept { return impl_->settings.engine; }
+std::optional<ModelImu> Simulation::imu() const {
+  ModelImu out;
+  if (!impl_->imu(out)) return std::nullopt;
+  return out;
+}
+bool Simulation::read_imu(Vec3& gyro, Vec3& accel) const { return impl_->read_imu(gyro, accel); }
 
 Vec3 Simulation::push_force() const { return impl_->push_force(); }
 

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "legged/control/io.hpp"
+#include "legged/estimation/sensors.hpp"
 #include "legged/model/robot_model.hpp"
 
 namespace sim {
@@ -158,6 +159,13 @@ namespace detail {
 class Physics;
 }
 
+// A model's own IMU: a MuJoCo model's gyro and accelerometer on one site of
+// the trunk, and where it sits.
+struct ModelImu {
+  std::string site;        // the site's name
+  legged::ImuMount mount;  // in the controller's body frame (from the believed CoM)
+};
+
 class Simulation {
  public:
   // The robot standing at (x, y) with heading `yaw`, trunk at its nominal
@@ -198,6 +206,14 @@ class Simulation {
   [[nodiscard]] Vec3 push_force() const;
   // The engine it runs in.
   [[nodiscard]] Engine engine() const noexcept;
+  // The model's own IMU, where it has one (a user's MJCF with a <gyro> and
+  // an <accelerometer> on one site of the trunk body); else nullopt, and
+  // simulated sensors derive the IMU from the true state.
+  [[nodiscard]] std::optional<ModelImu> imu() const;
+  // That IMU's reading now, noise-free, in its own axes: angular velocity
+  // (rad/s) and specific force (m/s^2, +g up at rest); false where the model
+  // has none. Allocates nothing.
+  bool read_imu(Vec3& gyro, Vec3& accel) const;
 
  private:
   std::unique_ptr<detail::Physics> impl_;

@@ -122,6 +122,50 @@ TEST(Mjcf, TheUsersModelStandsOnTheFloorTheSimulatorAdds) {
   EXPECT_THROW(sim::Simulation(r.model, settings), sim::SimError);
 }
 
+// The model's own IMU (a gyro and an accelerometer on the trunk site "imu",
+// turned half a turn about z): found with its mount, it reads the trunk's
+// angular velocity in its own axes, and in free fall no specific force
+// (standing, g up). A model without the sensors has none.
+TEST(Mjcf, TheModelsImuIsReadInItsOwnAxes) {
+  if (!sim::engine_available(sim::Engine::mujoco)) GTEST_SKIP() << "no MuJoCo in this build";
+  const sim::LoadedRobot r = sim::load_robot(config);
+  sim::SimSettings settings;
+  settings.engine = sim::Engine::mujoco;
+  settings.mjcf = r.mjcf;
+  sim::Simulation s(r.model, settings);
+  const auto standing = s.measure().q;  // the standing posture's joint angles
+  const auto imu = s.imu();
+  ASSERT_TRUE(imu.has_value());
+  EXPECT_EQ(imu->site, "imu");
+  const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(3.14159265358979323846, Vec3::UnitZ()).toRotationMatrix();
+  EXPECT_LT((imu->mount.rotation - half_turn).norm(), 1e-9);
+  Vec3 gyro, accel;
+  // Unpowered it folds and turns: the gyro is the trunk's rate in the IMU's axes.
+  for (int k = 0; k < 200; ++k) s.step();
+  ASSERT_TRUE(s.read_imu(gyro, accel));
+  const Vec3 w = s.measure().body.angular_velocity;
+  EXPECT_GT(w.norm(), 1e-3);
+  EXPECT_LT((gyro - imu->mount.rotation.transpose() * w).norm(), 1e-9) << gyro.transpose() << " vs " << w.transpose();
+  // Come to rest on the floor, however it lies: g up, in the IMU's axes.
+  for (int k = 0; k < 3000; ++k) s.step();
+  ASSERT_TRUE(s.read_imu(gyro, accel));
+  const Vec3 up = imu->mount.rotation.transpose() * s.measure().body.rotation.transpose() * Vec3(0, 0, 9.81);
+  EXPECT_LT((accel - up).norm(), 0.3) << accel.transpose() << " vs " << up.transpose();
+  // Dropped from 3 m, level and at rest: free fall, no specific force.
+  s.set_posture(Vec3(0, 0, 3), Eigen::Matrix3d::Identity(), standing);
+  for (int k = 0; k < 20; ++k) s.step();
+  ASSERT_TRUE(s.read_imu(gyro, accel));
+  EXPECT_LT(accel.norm(), 0.05) << accel.transpose();
+  // Without the sensors: no IMU, and the sensors derive it from the true state.
+  const auto bare = sim::load_robot(variant("no_imu", [](std::string x) {
+    return replace_all(x, "<accelerometer name=\"imu_accel\" site=\"imu\"/>", "");
+  }));
+  settings.mjcf = bare.mjcf;
+  sim::Simulation without(bare.model, settings);
+  EXPECT_FALSE(without.imu().has_value());
+  EXPECT_FALSE(without.read_imu(gyro, accel));
+}
+
 // It walks on its own model in MuJoCo (heavy capsule legs, damping,
 // armature, friction loss, limits), on the trot and on MCTS gaits, at both
 // ends of the speeds the issue asks for (0.5 and 1.5 m/s).
