@@ -296,6 +296,56 @@ std::string urdf_of(const mjModel* m, int trunk, const std::string& path) {
   return u.str();
 }
 
+Vec3 zero_pose_com(const mjModel* m, int trunk) {
+  mjData* d = mj_makeData(m);
+  if (!d) throw SimError("engine mujoco: out of memory for the model's data");
+  mjtNum* f = d->qpos + m->jnt_qposadr[m->body_jntadr[trunk]];
+  f[0] = f[1] = f[2] = 0;
+  f[3] = 1;
+  f[4] = f[5] = f[6] = 0;
+  for (int j = 0; j < m->njnt; ++j)
+    if (m->jnt_type[j] == mjJNT_HINGE) d->qpos[m->jnt_qposadr[j]] = 0;
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  const Vec3 c(d->subtree_com[3 * trunk], d->subtree_com[3 * trunk + 1], d->subtree_com[3 * trunk + 2]);
+  mj_deleteData(d);
+  return c;
+}
+
+MassAtPose standing_mass(const mjModel* m, int trunk, const legged::RobotModel& robot) {
+  const auto q = standing_posture(robot);
+  mjData* d = mj_makeData(m);
+  if (!d) throw SimError("engine mujoco: out of memory for the model's data");
+  mjtNum* f = d->qpos + m->jnt_qposadr[m->body_jntadr[trunk]];
+  f[0] = f[1] = f[2] = 0;
+  f[3] = 1;
+  f[4] = f[5] = f[6] = 0;
+  for (int i = 0; i < robot.leg_count(); ++i)
+    for (int j = 0; j < 3; ++j) {
+      const auto li = static_cast<std::size_t>(i), lj = static_cast<std::size_t>(j);
+      const int id = mj_name2id(m, mjOBJ_JOINT, robot.legs[li].joint_names[lj].c_str());
+      if (id < 0) continue;  // checked where the engine is built
+      const auto& map = robot.joint_map.joints[li][lj];
+      d->qpos[m->jnt_qposadr[id]] = map.sign * q[li][j] + map.offset;
+    }
+  mj_kinematics(m, d);
+  mj_comPos(m, d);
+  MassAtPose out;
+  out.com = Vec3(d->subtree_com[3 * trunk], d->subtree_com[3 * trunk + 1], d->subtree_com[3 * trunk + 2]);
+  for (int b = 1; b < m->nbody; ++b) {
+    if (m->body_rootid[b] != trunk) continue;
+    Mat3 r;
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 3; ++c) r(a, c) = d->ximat[9 * b + 3 * a + c];
+    const Vec3 diag(m->body_inertia[3 * b], m->body_inertia[3 * b + 1], m->body_inertia[3 * b + 2]);
+    const Vec3 p = Vec3(d->xipos[3 * b], d->xipos[3 * b + 1], d->xipos[3 * b + 2]) - out.com;
+    out.inertia += r * diag.asDiagonal() * r.transpose() +
+                   m->body_mass[b] * (p.squaredNorm() * Mat3::Identity() - p * p.transpose());
+  }
+  mj_deleteData(d);
+  return out;
+}
+
 legged::RobotModel robot_from_mjcf(const std::string& mjcf_path, const std::string& ini_text, const std::string& source) {
   install_handlers();
   mjModel* m = load(mjcf_path, nullptr, mjcf_path);  // as written (no floor: the robot is what is read)
@@ -322,6 +372,20 @@ legged::RobotModel robot_from_mjcf(const std::string& mjcf_path, const std::stri
       links += Vec3(carried[0] - carried[1], carried[1] - carried[2], carried[2]);
     }
     robot.link_masses = links / static_cast<double>(robot.legs.size());
+    // The controller's CoM and inertia where the robot stands, not where the
+    // zero pose (the import's) has them: the hips move by the CoM's shift,
+    // the posture with them (a few fixed-point steps; the shift's change is
+    // second order).
+    const int trunk = free_trunk(m, mjcf_path);
+    const legged::RobotModel zero_pose = robot;
+    const Vec3 c0 = zero_pose_com(m, trunk);  // the RobotModel's origin so far
+    Vec3 shift = Vec3::Zero();                // the standing CoM less c0, trunk frame
+    for (int it = 0; it < 6; ++it) {
+      for (std::size_t i = 0; i < robot.legs.size(); ++i) robot.legs[i].hip = zero_pose.legs[i].hip - shift;
+      shift = standing_mass(m, trunk, robot).com - c0;
+    }
+    for (std::size_t i = 0; i < robot.legs.size(); ++i) robot.legs[i].hip = zero_pose.legs[i].hip - shift;
+    robot.inertia = standing_mass(m, trunk, robot).inertia;
   } catch (...) {
     mj_deleteModel(m);
     throw;

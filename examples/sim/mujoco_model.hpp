@@ -5,7 +5,10 @@
 
 #include <mujoco/mujoco.h>
 
+#include <Eigen/Core>
 #include <string>
+
+#include "legged/model/robot_model.hpp"
 
 namespace sim::detail {
 
@@ -49,5 +52,19 @@ Foot foot_below(const mjModel* m, int knee_joint);
 // a body or joint the URDF form cannot carry (a slide or ball joint, two
 // joints in a body, a hinge without a name or with a nonzero ref).
 std::string urdf_of(const mjModel* m, int trunk, const std::string& path);
+
+// The robot's CoM and its composite inertia about it, in the trunk body's
+// frame, with the trunk at the origin and the legs in the simulator's
+// standing posture for `robot` (standing_posture(), through its joint map).
+// Heavy legs folded under the trunk move the CoM from where the zero pose
+// (legs straight down) puts it: Go1's by 1 cm back and 1 cm up.
+struct MassAtPose {
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+};
+MassAtPose standing_mass(const mjModel* m, int trunk, const legged::RobotModel& robot);
+// The robot's CoM in the trunk body's frame in the model's zero pose (every
+// hinge at 0): the origin the URDF form of the model gives the RobotModel.
+Eigen::Vector3d zero_pose_com(const mjModel* m, int trunk);
 
 }  // namespace sim::detail

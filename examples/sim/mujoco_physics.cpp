@@ -81,6 +81,9 @@ class MujocoPhysics final : public Physics {
     }
     return true;
   }
+  Vec3 center_of_mass() const override {
+    return Vec3(data->subtree_com[3 * trunk], data->subtree_com[3 * trunk + 1], data->subtree_com[3 * trunk + 2]);
+  }
   double total_mass() const override {
     double total = 0;
     for (int b = 1; b < model->nbody; ++b)
@@ -489,22 +492,9 @@ void MujocoPhysics::build_user(double px, double py, double yaw) {
   trunk = free_trunk(model, path);
   free_qpos = model->jnt_qposadr[model->body_jntadr[trunk]];
   free_dof = model->jnt_dofadr[model->body_jntadr[trunk]];
-  // The robot's CoM in its zero pose (every hinge at 0), trunk frame: the
-  // RobotModel's origin (the URDF import's, which the MJCF import uses).
-  {
-    mjData* zero = mj_makeData(model);
-    if (!zero) throw SimError("engine mujoco: out of memory for the model's data");
-    mjtNum* f = zero->qpos + free_qpos;
-    f[0] = f[1] = f[2] = 0;
-    f[3] = 1;
-    f[4] = f[5] = f[6] = 0;
-    for (int j = 0; j < model->njnt; ++j)
-      if (model->jnt_type[j] == mjJNT_HINGE) zero->qpos[model->jnt_qposadr[j]] = 0;
-    mj_kinematics(model, zero);
-    mj_comPos(model, zero);
-    com0 = Vec3(zero->subtree_com[3 * trunk], zero->subtree_com[3 * trunk + 1], zero->subtree_com[3 * trunk + 2]);
-    mj_deleteData(zero);
-  }
+  // The robot's CoM standing (its legs in the standing posture), trunk
+  // frame: the RobotModel's origin (the MJCF import's, standing_mass()).
+  com0 = standing_mass(model, trunk, robot).com;
   for (int i = 0; i < robot.leg_count(); ++i) {
     const auto li = static_cast<std::size_t>(i);
     for (int j = 0; j < 3; ++j) {

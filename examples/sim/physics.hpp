@@ -43,6 +43,8 @@ class Physics {
   // Trunk frame at p with rotation r, the library's joint angles q per leg, at rest.
   virtual void place(const Vec3& p, const Eigen::Matrix3d& r, const std::array<Vec3, legged::max_legs>& q) = 0;
   virtual double total_mass() const = 0;
+  // The whole robot's centre of mass (world, m).
+  virtual Vec3 center_of_mass() const = 0;
   // The model's own IMU (Simulation::imu(), read_imu()); false where it has none.
   virtual bool imu(ModelImu& /*out*/) const { return false; }
   virtual bool read_imu(Vec3& /*gyro*/, Vec3& /*accel*/) const { return false; }

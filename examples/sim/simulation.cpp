@@ -78,6 +78,7 @@ class OdePhysics final : public Physics {
   }
   void measure_body(legged::Measurement& m) const override;
   double total_mass() const override;
+  Vec3 center_of_mass() const override;
 
  private:
   static void near_callback(void* data, dGeomID a, dGeomID b);
@@ -441,6 +442,26 @@ void OdePhysics::measure_body(legged::Measurement& m) const {
   m.has_contact = true;
 }
 
+Vec3 OdePhysics::center_of_mass() const {
+  dMass m;
+  double total = 0;
+  Vec3 moment = Vec3::Zero();
+  auto add = [&](dBodyID b) {  // an ODE body's position is its centre of mass
+    dBodyGetMass(b, &m);
+    const dReal* p = dBodyGetPosition(b);
+    total += m.mass;
+    moment += m.mass * Vec3(p[0], p[1], p[2]);
+  };
+  add(trunk);
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    const auto& leg = legs[static_cast<std::size_t>(i)];
+    add(leg.hip);
+    add(leg.upper);
+    add(leg.lower);
+  }
+  return moment / total;
+}
+
 double OdePhysics::total_mass() const {
   dMass m;
   double total = 0;
@@ -637,5 +658,6 @@ void Simulation::set_posture(const Vec3& trunk_position, const Eigen::Matrix3d& 
 }
 
 double Simulation::total_mass() const { return impl_->total_mass(); }
+Vec3 Simulation::center_of_mass() const { return impl_->center_of_mass(); }
 
 }  // namespace sim

@@ -202,6 +202,8 @@ class Simulation {
                    const std::array<Vec3, legged::max_legs>& q);
   // Mass of all bodies (trunk + links), kg: the config's mass x model_error.mass_scale.
   [[nodiscard]] double total_mass() const;
+  // The whole robot's centre of mass now (world, m): trunk and links.
+  [[nodiscard]] Vec3 center_of_mass() const;
   // Trunk's applied external force this step (the active pushes), world, N.
   [[nodiscard]] Vec3 push_force() const;
   // The engine it runs in.

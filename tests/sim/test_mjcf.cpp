@@ -88,9 +88,12 @@ TEST(Mjcf, TheHandWrittenModelReadsAsItsFileDescribesIt) {
   // The hips in the foot's plane (the thigh 6 cm beside the ab/ad axis),
   // relative to the CoM, which the legs pull below the trunk's centre by
   // 6 kg x 10 cm... (the legs' own CoMs) over 16 kg.
-  EXPECT_NEAR(m.legs[0].hip.x(), 0.24, 1e-9);
-  EXPECT_NEAR(m.legs[0].hip.y(), 0.14, 1e-9);
-  EXPECT_GT(m.legs[0].hip.z(), 0.02);
+  // The hips as the file places them (0.48 m apart front to back, 0.28 m
+  // side to side, above the CoM), relative to the standing robot's CoM (the
+  // next test checks where that is).
+  EXPECT_NEAR(m.legs[0].hip.x() - m.legs[2].hip.x(), 0.48, 1e-9);
+  EXPECT_NEAR(m.legs[0].hip.y() - m.legs[1].hip.y(), 0.28, 1e-9);
+  EXPECT_GT(m.legs[0].hip.z(), 0.01);
   // The mirrored ab/ad axes and the knees about -y are the map's signs.
   EXPECT_EQ(m.joint_map.joints[0][0].sign, 1.0);
   EXPECT_EQ(m.joint_map.joints[1][0].sign, -1.0);
@@ -112,6 +115,9 @@ TEST(Mjcf, TheUsersModelStandsOnTheFloorTheSimulatorAdds) {
   const auto m = s.measure();
   EXPECT_NEAR(m.body.position.z(), r.model.nominal_height, 1e-9);
   EXPECT_NEAR(m.body.position.x(), 1.0, 1e-9);
+  // The controller's body frame sits at the standing robot's centre of mass
+  // (not the zero pose's: heavy legs folded under the trunk move it).
+  EXPECT_LT((s.center_of_mass() - m.body.position).norm(), 1e-6) << s.center_of_mass().transpose();
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(m.body.feet(2, i), 0.0, 1e-6) << "leg " << i;
   // Unpowered, it sinks onto the floor and folds: a fall, not a plunge through it.
   for (int k = 0; k < 1500 && !s.fallen(); ++k) s.step();
