@@ -154,10 +154,14 @@ def plot_pushes(rows, out):
             forces = sorted(k[2] for k in runs if k[0] == v and k[1] == gait)
             frac = [runs[(v, gait, f)][0] / runs[(v, gait, f)][1] for f in forces]
             lo_hi = [wilson(*runs[(v, gait, f)]) for f in forces]
-            err = [[p - lo for p, (lo, _) in zip(frac, lo_hi)], [hi - p for p, (_, hi) in zip(frac, lo_hi)]]
+            # (clamped at 0: at k = n the interval's upper end rounds to just below 1)
+            err = [[max(0.0, p - lo) for p, (lo, _) in zip(frac, lo_hi)], [max(0.0, hi - p) for p, (_, hi) in zip(frac, lo_hi)]]
             ax.errorbar(forces, frac, yerr=err, marker="o", capsize=3, label=gait, lw=2.5 if gait == "mcts" else 1.2)
         n = runs[next(k for k in runs if k[0] == v)][1]
-        ax.set_title(f"{v} m/s, {n} runs per point (95 % Wilson intervals)")
+        # Which engine ran and what the controller was fed, where the CSV says.
+        said = [", ".join(sorted({r[c] for r in rows if r.get(c)})) for c in ("engine", "state")]
+        said = "".join(f", {x}" for x in said if x)
+        ax.set_title(f"{v} m/s, {n} runs per point{said} (95 % Wilson intervals)")
         ax.set_xlabel("push force (N), three pushes of 0.2 s")
         ax.set_ylabel("fraction of runs that fell")
         ax.set_ylim(-0.05, 1.05)
