@@ -52,8 +52,11 @@ int main(int argc, char** argv) {
   std::size_t width = 7;
   for (const auto& leg : m.legs) width = std::max(width, leg.name.size());
   const int name_width = static_cast<int>(width) + 1;
-  for (const auto& leg : m.legs)
-    std::cout << "  " << std::setw(name_width) << std::left << leg.name << clean(leg.hip.transpose()).format(row) << "\n";
+  for (const auto& leg : m.legs) {
+    std::cout << "  " << std::setw(name_width) << std::left << leg.name << clean(leg.hip.transpose()).format(row);
+    if (leg.abduction_offset != 0) std::cout << "  (the leg's plane " << leg.abduction_offset << " m from its ab/ad axis along y)";
+    std::cout << "\n";
+  }
   // The joint map: each library joint's robot index, name, sign and offset.
   std::cout << "joints (the robot's index, name, sign, zero offset in rad; q_robot = sign q + offset):\n";
   for (int i = 0; i < m.leg_count(); ++i)

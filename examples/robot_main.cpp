@@ -38,7 +38,7 @@ class Hardware {
       const auto k = static_cast<std::size_t>(i);
       const auto leg = legged::LegKinematics::of(robot, i);
       const legged::Vec3 center = start_.feet.col(i) + legged::Vec3(0, 0, robot.foot_radius);
-      const legged::Vec3 in_hip = start_.rotation.transpose() * (center - start_.position) - robot.legs[k].hip;
+      const legged::Vec3 in_hip = start_.rotation.transpose() * (center - start_.position) - robot.legs[k].abad_axis();
       if (!leg.inverse(in_hip, q_[k])) throw std::runtime_error("the standing foot of leg " + robot.legs[k].name +
                                                                 " is out of its reach");
     }

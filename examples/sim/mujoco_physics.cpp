@@ -201,11 +201,14 @@ std::string MujocoPhysics::mjcf() const {
     const std::string p = "leg" + std::to_string(i) + "_";
     // Each hinge turns about the robot's axis (its sign times the
     // library's), so that its angle is the robot's encoder less the offset.
-    x << "      <body name=\"" << p << "hip\" pos=\"" << vec(leg.hip) << "\">\n        ";
+    // The ab/ad hinge on its axis (Leg::abad_axis()), the thigh's joint at
+    // the hip, the leg's plane, beside it by the leg's ab/ad offset.
+    const std::string offset = vec(Vec3(0, leg.abduction_offset, 0));
+    x << "      <body name=\"" << p << "hip\" pos=\"" << vec(leg.abad_axis()) << "\">\n        ";
     joint(p + "abad", Vec3(mapped[0].sign, 0, 0));
-    x << "        <inertial pos=\"0 0 0\" mass=\"" << num(hip_mass) << "\" diaginertia=\"" << num(hip_inertia) << " "
+    x << "        <inertial pos=\"" << offset << "\" mass=\"" << num(hip_mass) << "\" diaginertia=\"" << num(hip_inertia) << " "
       << num(hip_inertia) << " " << num(hip_inertia) << "\"/>\n"
-      << "        <body name=\"" << p << "thigh\" pos=\"0 0 0\">\n          ";
+      << "        <body name=\"" << p << "thigh\" pos=\"" << offset << "\">\n          ";
     joint(p + "hip", Vec3(0, mapped[1].sign, 0));
     x << "          <inertial pos=\"0 0 " << num(-l1 / 2) << "\" mass=\"" << num(links.upper) << "\" diaginertia=\""
       << vec(upper) << "\"/>\n"

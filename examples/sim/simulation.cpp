@@ -147,6 +147,7 @@ void OdePhysics::build(double x, double y, double yaw) {
   for (int i = 0; i < n; ++i) {
     auto& leg = legs[static_cast<std::size_t>(i)];
     const Vec3 hip = p0 + r.legs[static_cast<std::size_t>(i)].hip;
+    const Vec3 abad = p0 + r.legs[static_cast<std::size_t>(i)].abad_axis();  // the hip itself without an ab/ad offset
     leg.hip = dBodyCreate(world);
     dMassSetSphereTotal(&m, hip_mass, 0.03);
     dBodySetMass(leg.hip, &m);
@@ -167,7 +168,7 @@ void OdePhysics::build(double x, double y, double yaw) {
     const auto& mapped = map.joints[static_cast<std::size_t>(i)];
     leg.joint[0] = dJointCreateHinge(world, nullptr);
     dJointAttach(leg.joint[0], leg.hip, trunk);
-    dJointSetHingeAnchor(leg.joint[0], hip.x(), hip.y(), hip.z());
+    dJointSetHingeAnchor(leg.joint[0], abad.x(), abad.y(), abad.z());
     dJointSetHingeAxis(leg.joint[0], mapped[0].sign, 0, 0);
     leg.joint[1] = dJointCreateHinge(world, nullptr);
     dJointAttach(leg.joint[1], leg.upper, leg.hip);
@@ -233,8 +234,12 @@ void OdePhysics::place(const Vec3& p, const Mat3& rot, const std::array<Vec3, le
   for (int i = 0; i < robot.leg_count(); ++i) {
     const auto& leg = legs[static_cast<std::size_t>(i)];
     const Vec3& qi = q[static_cast<std::size_t>(i)];
-    const Vec3 hip = p + rot * robot.legs[static_cast<std::size_t>(i)].hip;
+    const legged::Leg& model_leg = robot.legs[static_cast<std::size_t>(i)];
     const Mat3 r_hip = rot * rot_x(qi[0]);
+    // The hip flexion joint: on the ab/ad axis' circle, the offset turned with q0.
+    const Vec3 hip = model_leg.abduction_offset == 0
+                         ? Vec3(p + rot * model_leg.hip)
+                         : Vec3(p + rot * model_leg.abad_axis() + r_hip * Vec3(0, model_leg.abduction_offset, 0));
     const Mat3 r_upper = r_hip * rot_y(qi[1]);
     const Mat3 r_lower = r_hip * rot_y(qi[1] + qi[2]);
     const Vec3 knee = hip + r_upper * Vec3(0, 0, -l1);
@@ -506,7 +511,7 @@ std::array<Vec3, legged::max_legs> standing_posture(const legged::RobotModel& r)
     // The foot's centre a radius above the ground, under the hip (which sits
     // hip.z above the CoM: an imported robot's legs carry its CoM below them).
     const double hip_height = r.nominal_height + r.legs[static_cast<std::size_t>(i)].hip.z();
-    const Vec3 foot_center_hip(0, 0, -(hip_height - r.foot_radius));
+    const Vec3 foot_center_hip(0, kin.abduction_offset, -(hip_height - r.foot_radius));  // from the ab/ad axis
     if (!kin.inverse(foot_center_hip, q[static_cast<std::size_t>(i)]))
       throw SimError("nominal_height: the feet cannot reach the ground");
   }

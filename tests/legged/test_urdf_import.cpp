@@ -128,6 +128,11 @@ TEST(UrdfImport, ThePapersQuadrupedFromItsUrdfIsQuadrupedIni) {
     const auto& b = ref.legs[static_cast<std::size_t>(i)];
     EXPECT_EQ(a.name, b.name);
     EXPECT_LT((a.hip - b.hip).norm(), 1e-9) << a.name << ": " << a.hip.transpose();
+    // The one difference: the URDF's ab/ad axes sit 0.025 m inboard of the
+    // thigh joints (quadruped.ini's run through its hips), outboard +y on
+    // the left.
+    EXPECT_NEAR(a.abduction_offset, a.hip.y() > 0 ? 0.025 : -0.025, 1e-12) << a.name;
+    EXPECT_EQ(b.abduction_offset, 0.0);
   }
   // The same through from_urdf and from_urdf_xml (an INI without `urdf`).
   const std::string rest = "[body]\nnominal_height = 0.32\n[legs]\nfriction = 0.7\nmax_normal_force = 250\n";

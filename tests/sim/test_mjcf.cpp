@@ -17,6 +17,7 @@
 #include <string>
 #include <utility>
 
+#include "legged/model/leg_kinematics.hpp"
 #include "sim/run.hpp"
 
 namespace {
@@ -170,6 +171,34 @@ TEST(Mjcf, TheModelsImuIsReadInItsOwnAxes) {
   sim::Simulation without(bare.model, settings);
   EXPECT_FALSE(without.imu().has_value());
   EXPECT_FALSE(without.read_imu(gyro, accel));
+}
+
+// The legs' kinematics are the file's: the thigh joints sit 6 cm beside the
+// ab/ad axes (Leg::abduction_offset), and with the legs abducted the feet
+// MuJoCo reports are where the library's kinematics put them, turned about
+// the true axis.
+TEST(Mjcf, TheFeetAreWhereTheKinematicsPutThem) {
+  if (!sim::engine_available(sim::Engine::mujoco)) GTEST_SKIP() << "no MuJoCo in this build";
+  const sim::LoadedRobot r = sim::load_robot(config);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(std::abs(r.model.legs[static_cast<std::size_t>(i)].abduction_offset), 0.06, 1e-9) << i;
+  EXPECT_GT(r.model.legs[0].abduction_offset, 0.0);  // left legs' planes outboard, +y
+  EXPECT_LT(r.model.legs[1].abduction_offset, 0.0);
+  sim::SimSettings settings;
+  settings.engine = sim::Engine::mujoco;
+  settings.mjcf = r.mjcf;
+  sim::Simulation s(r.model, settings);
+  auto q = s.measure().q;
+  for (int i = 0; i < 4; ++i) q[static_cast<std::size_t>(i)].x() += (i % 2 ? -0.3 : 0.3);  // abducted 0.3 rad
+  s.set_posture(Vec3(0, 0, 1.0), Eigen::Matrix3d::Identity(), q);
+  const auto m = s.measure();
+  for (int i = 0; i < 4; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const Vec3 predicted = m.body.position + m.body.rotation * (r.model.legs[k].abad_axis() +
+                                                                legged::LegKinematics::of(r.model, i).foot(m.q[k]));
+    const Vec3 measured = m.body.feet.col(i) + Vec3(0, 0, r.model.foot_radius);
+    EXPECT_LT((predicted - measured).norm(), 1e-6) << "leg " << i << ": " << predicted.transpose() << " vs "
+                                                  << measured.transpose();
+  }
 }
 
 // It walks on its own model in MuJoCo (heavy capsule legs, damping,

@@ -51,9 +51,20 @@ TEST_P(Engine, TotalMassIsTheConfigs) {
 }
 
 TEST_P(Engine, JointAnglesAndFeetFollowTheKinematicsConventions) {
-  const auto robot = load("quadruped.ini");
+  // And the quadruped with its ab/ad axes 3 cm inboard of its hips
+  // (Leg::abduction_offset, as quadruped.urdf's): the generated model turns
+  // each leg about its true axis, as the kinematics do.
+  std::ifstream file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
+  std::string offset_ini((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  for (int i = 0; i < 4; ++i)
+    offset_ini += "\n[leg" + std::to_string(i) + "]\nabduction_offset = " + (i % 2 ? "-0.03" : "0.03") + "\n";
+  for (int variant = 0; variant < 2; ++variant) {
+  SCOPED_TRACE(variant ? "ab/ad offset 0.03 m" : "quadruped.ini");
+  const auto robot = variant ? RobotModel::from_string(offset_ini) : load("quadruped.ini");
+  if (variant) {
+    ASSERT_EQ(robot.legs[1].abduction_offset, -0.03);
+  }
   sim::Simulation s(robot, base());
-  const legged::LegKinematics kin = legged::LegKinematics::of(robot);
   std::array<Vec3, legged::max_legs> q{};
   q[0] = Vec3(0.1, 0.4, 0.9);
   q[1] = Vec3(-0.2, -0.3, 1.2);
@@ -67,12 +78,14 @@ TEST_P(Engine, JointAnglesAndFeetFollowTheKinematicsConventions) {
   for (int i = 0; i < 4; ++i) {
     const auto k = static_cast<std::size_t>(i);
     EXPECT_LT((m.q[k] - q[k]).norm(), 1e-9) << "leg " << i;
-    // The foot contact point: hip + R FK(q) - r z.
-    const Vec3 expected = p + r * (robot.legs[k].hip + kin.foot(q[k])) - Vec3(0, 0, robot.foot_radius);
+    // The foot contact point: the ab/ad axis + R FK(q) - r z.
+    const legged::LegKinematics kin = legged::LegKinematics::of(robot, i);
+    const Vec3 expected = p + r * (robot.legs[k].abad_axis() + kin.foot(q[k])) - Vec3(0, 0, robot.foot_radius);
     EXPECT_LT((m.body.feet.col(i) - expected).norm(), 1e-9) << "leg " << i;
   }
   EXPECT_LT((m.body.position - p).norm(), 1e-12);
   EXPECT_LT((m.body.rotation - r).norm(), 1e-12);
+  }
 }
 
 TEST_P(Engine, PositiveTorqueTurnsTheJointPositively) {

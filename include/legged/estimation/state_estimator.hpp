@@ -132,7 +132,7 @@ class LegKinematicEstimator final : public StateEstimator {
 
   RobotModel robot_;
   LegKinematicEstimatorSettings settings_;
-  LegKinematics leg_;
+  std::array<LegKinematics, max_legs> legs_{};  // each leg's own (ab/ad offset, knee direction)
   int n_ = 0;  // states: p (3), v (3), feet (3 each)
   StateVector x_;
   Covariance P_;

@@ -24,11 +24,14 @@ struct LegKinematics {
   double abduction_offset = 0;  ///< m along the ab/ad axis' y to the leg plane (0: the plane holds the ab/ad axis)
   int knee_direction = 1;       ///< +1: inverse() bends the knee to q2 >= 0; -1: to q2 <= 0 (Leg::knee_direction)
 
-  /// The legs of `robot`: their link lengths, no ab/ad offset, the default knee direction.
+  /// The legs of `robot`: their link lengths, no ab/ad offset, the default
+  /// knee direction (of(robot, i) is leg i's own).
   static LegKinematics of(const RobotModel& robot) { return {robot.upper_length, robot.lower_length, 0.0, 1}; }
-  /// Leg `i` of `robot`: of(robot) with the leg's knee direction.
+  /// Leg `i` of `robot`: its link lengths, ab/ad offset and knee direction,
+  /// in the frame at Leg::abad_axis() (body axes).
   static LegKinematics of(const RobotModel& robot, int i) {
-    return {robot.upper_length, robot.lower_length, 0.0, robot.legs.at(static_cast<std::size_t>(i)).knee_direction};
+    const Leg& leg = robot.legs.at(static_cast<std::size_t>(i));
+    return {robot.upper_length, robot.lower_length, leg.abduction_offset, leg.knee_direction};
   }
 
   /// Foot position in the hip frame.

@@ -47,6 +47,17 @@ struct Leg {
   /// limits allow only that (leg<i>.knee_direction; the URDF and MJCF imports
   /// read it from the knee's limits). Only the inverse kinematics uses it.
   int knee_direction = 1;
+  /// m, along the body's y: where the leg's plane (the foot's, through
+  /// `hip`) lies from the ab/ad axis (leg<i>.abduction_offset; the URDF and
+  /// MJCF imports read it from the thigh joint's sideways offset, Go1's 8
+  /// cm). 0: the ab/ad axis runs through `hip`. The leg kinematics turn the
+  /// foot about the true axis, abad_axis().
+  double abduction_offset = 0;
+  /// A point of the ab/ad axis, body frame: `hip` less the abduction offset
+  /// along y (the leg kinematics' origin).
+  [[nodiscard]] Eigen::Vector3d abad_axis() const {
+    return abduction_offset == 0 ? hip : Eigen::Vector3d(hip.x(), hip.y() - abduction_offset, hip.z());
+  }
 };
 
 /// The gait's time and length scales. A config may set each ([gait]

@@ -70,12 +70,13 @@ Vec3 leg_gravity_torques(const LegKinematics& leg, const Vec3& link_masses, cons
 }
 
 JointPdGains nominal_joint_gains(const RobotModel& robot, const LegGains& gains) {
-  const LegKinematics leg = LegKinematics::of(robot);
+  const LegKinematics leg = robot.legs.empty() ? LegKinematics::of(robot) : LegKinematics::of(robot, 0);
   double hip_z = 0;
   for (const Leg& l : robot.legs) hip_z += l.hip.z();
   if (!robot.legs.empty()) hip_z /= static_cast<double>(robot.legs.size());
-  // The foot's centre straight below the hip, the CoM at the nominal height.
-  const Vec3 foot(0, 0, robot.foot_radius - robot.nominal_height - hip_z);
+  // The foot's centre straight below the hip (in the leg's plane, off the
+  // ab/ad axis by its offset), the CoM at the nominal height.
+  const Vec3 foot(0, leg.abduction_offset, robot.foot_radius - robot.nominal_height - hip_z);
   Vec3 q;
   leg.inverse(foot, q);  // out of reach: the nearest posture (a straight leg) still maps the gains
   const Eigen::Matrix3d j = leg.jacobian(q);

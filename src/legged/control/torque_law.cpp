@@ -20,7 +20,7 @@ void TorqueLaw::foot_target(const Measurement& m, double t, bool stance, int i, 
   }
   const Vec3 omega_world = rot * m.body.angular_velocity;
   const Vec3 rel = center - m.body.position;
-  target_hip = rot.transpose() * rel - robot.legs[k].hip;
+  target_hip = rot.transpose() * rel - robot.legs[k].abad_axis();
   v_body = rot.transpose() * (v - m.body.velocity - omega_world.cross(rel));
 }
 
@@ -31,16 +31,17 @@ void TorqueLaw::operator()(const Measurement& m, double t, const ContactMode& ex
   for (int i = 0; i < robot.leg_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     const bool stance = executing.stance(i);
+    const LegKinematics& leg = legs_[k];
     if (stance && swings[i].landed) {
-      torques[k] = stance_torques(leg_, m.q[k], rot, forces.col(i), robot.max_joint_torque);
+      torques[k] = stance_torques(leg, m.q[k], rot, forces.col(i), robot.max_joint_torque);
     } else {
       Vec3 target_hip, v_body;
       foot_target(m, t, stance, i, swings, target_hip, v_body);
-      torques[k] = swing_torques(leg_, m.q[k], m.qdot[k], target_hip, v_body, gains_, robot.max_joint_torque);
+      torques[k] = swing_torques(leg, m.q[k], m.qdot[k], target_hip, v_body, gains_, robot.max_joint_torque);
     }
     // Heavy legs (RobotModel::link_masses): their own weight, held by the joints.
     if (heavy_legs_)
-      torques[k] = (torques[k] + leg_gravity_torques(leg_, robot.link_masses, m.q[k], rot, robot.gravity))
+      torques[k] = (torques[k] + leg_gravity_torques(leg, robot.link_masses, m.q[k], rot, robot.gravity))
                        .cwiseMax(-robot.max_joint_torque)
                        .cwiseMin(robot.max_joint_torque);
   }
@@ -54,19 +55,18 @@ void TorqueLaw::commands(const Measurement& m, double t, const ContactMode& exec
   for (int i = 0; i < robot.leg_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     const bool stance = executing.stance(i);
+    const LegKinematics& leg = legs_[k];
     if (stance && swings[i].landed) {
       // The rates of the foot (where the joints put it) standing still, rolling on the ground.
       Vec3 at_rest;
-      standing_joint_rates(leg_, robot.legs[k].hip, robot.foot_radius, m.q[k], m.body, at_rest);
-      out[k] = stance_command(leg_, m.q[k], rot, forces.col(i), robot.max_joint_torque, at_rest, joint_.stance_kd);
+      standing_joint_rates(leg, robot.legs[k].abad_axis(), robot.foot_radius, m.q[k], m.body, at_rest);
+      out[k] = stance_command(leg, m.q[k], rot, forces.col(i), robot.max_joint_torque, at_rest, joint_.stance_kd);
     } else {
       Vec3 target_hip, v_body;
       foot_target(m, t, stance, i, swings, target_hip, v_body);
-      LegKinematics leg = leg_;  // the inverse kinematics bends the knee the leg's way
-      leg.knee_direction = robot.legs[k].knee_direction;
       out[k] = swing_command(leg, target_hip, v_body, joint_.swing_kp, joint_.swing_kd);
     }
-    if (heavy_legs_) out[k].tau_ff += leg_gravity_torques(leg_, robot.link_masses, m.q[k], rot, robot.gravity);
+    if (heavy_legs_) out[k].tau_ff += leg_gravity_torques(leg, robot.link_masses, m.q[k], rot, robot.gravity);
   }
   for (int i = robot.leg_count(); i < max_legs; ++i) out[static_cast<std::size_t>(i)] = JointCommand{};
 }

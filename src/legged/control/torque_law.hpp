@@ -15,6 +15,8 @@
 // with the joint gains.
 #pragma once
 
+#include <array>
+
 #include "legged/control/io.hpp"
 #include "legged/control/leg_controller.hpp"
 #include "legged/model/contact.hpp"
@@ -36,7 +38,9 @@ class TorqueLaw {
         gains_(gains),
         joint_(joint),
         touchdown_depth_(touchdown_depth),
-        heavy_legs_(robot.link_masses != Vec3::Zero()) {}
+        heavy_legs_(robot.link_masses != Vec3::Zero()) {
+    for (int i = 0; i < robot.leg_count(); ++i) legs_[static_cast<std::size_t>(i)] = LegKinematics::of(robot, i);
+  }
 
   // The torques at controller time t for the measurement, the mode being
   // executed, the stance forces (world, N) and the swings.
@@ -56,6 +60,7 @@ class TorqueLaw {
 
   const RobotModel* robot_;
   LegKinematics leg_;
+  std::array<LegKinematics, max_legs> legs_{};  // each leg's own (ab/ad offset, knee direction)
   LegGains gains_;
   JointPdGains joint_;
   double touchdown_depth_;

@@ -68,7 +68,8 @@ void LegKinematicEstimatorSettings::validate() const {
 }
 
 LegKinematicEstimator::LegKinematicEstimator(const RobotModel& robot, const LegKinematicEstimatorSettings& settings)
-    : robot_(robot), settings_((settings.validate(), settings)), leg_(LegKinematics::of(robot)) {
+    : robot_(robot), settings_((settings.validate(), settings)) {
+  for (int i = 0; i < robot_.leg_count(); ++i) legs_[static_cast<std::size_t>(i)] = LegKinematics::of(robot_, i);
   reset(standing_state(robot_), 0.0);
 }
 
@@ -243,9 +244,9 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
   const Vec3 omega_world = rotation_ * omega_;
   for (int i = 0; legs_ok && i < legs; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const Vec3 r_body = robot_.legs[k].hip + leg_.foot(q_[k]);
+    const Vec3 r_body = robot_.legs[k].abad_axis() + legs_[k].foot(q_[k]);
     rel[k] = rotation_ * r_body - Vec3(0, 0, robot_.foot_radius);
-    const Vec3 rel_rate = omega_world.cross(rotation_ * r_body) + rotation_ * (leg_.jacobian(q_[k]) * qdot_[k]);
+    const Vec3 rel_rate = omega_world.cross(rotation_ * r_body) + rotation_ * (legs_[k].jacobian(q_[k]) * qdot_[k]);
     // A round foot rolls with its shank: its centre moves at w_shank x (r z)
     // over a contact point at rest (measured in ODE: taking the centre for
     // still under-read the trunk's speed by ~0.04 m/s at 0.5 m/s, 6 % of the

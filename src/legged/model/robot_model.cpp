@@ -32,6 +32,7 @@ po::options_description schema() {
     add("leg" + std::to_string(i) + ".joint_sign");
     add("leg" + std::to_string(i) + ".joint_offset");
     add("leg" + std::to_string(i) + ".knee_direction");
+    add("leg" + std::to_string(i) + ".abduction_offset");
   }
   return d;
 }
@@ -222,7 +223,7 @@ RobotModel build(const Keys& k) {
   for (int i = 0; i < max_legs; ++i) {
     const std::string sec = "leg" + std::to_string(i);
     if (i >= n) {
-      for (const char* f : {".hip", ".name", ".joints", ".joint_sign", ".joint_offset", ".knee_direction"})
+      for (const char* f : {".hip", ".name", ".joints", ".joint_sign", ".joint_offset", ".knee_direction", ".abduction_offset"})
         if (k.has(sec + f)) throw ConfigError(k.source, sec + f, "legs.count is " + std::to_string(n) + ", so there is no " + sec);
       continue;
     }
@@ -236,6 +237,13 @@ RobotModel build(const Keys& k) {
                           "must be 1 (the knee bends with the library's q2 >= 0, the foot moving back as it flexes) or "
                           "-1 (the other way); got " + k.text(sec + ".knee_direction"));
       leg.knee_direction = static_cast<int>(dir);
+    }
+    if (k.has(sec + ".abduction_offset")) {
+      leg.abduction_offset = k.number(sec + ".abduction_offset");
+      if (!(std::abs(leg.abduction_offset) <= m.upper_length))
+        throw ConfigError(k.source, sec + ".abduction_offset",
+                          "must be within +-legs.upper_length (" + std::to_string(m.upper_length) +
+                              " m): the leg's plane from its ab/ad axis along the body's y, m");
     }
     // Within the trunk's reach: no farther from the CoM than half the
     // trunk's diagonal plus a stretched leg.

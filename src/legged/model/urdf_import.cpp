@@ -14,9 +14,10 @@
 // - hips: the hip-flexion joint's position relative to that centre of mass
 //   moved sideways into the foot's plane: the sideways offsets of most
 //   commercial legs (a thigh joint beside the ab/ad axis, a shank beside the
-//   thigh) are folded in, so the model's ab/ad axis passes through the hip,
-//   exact in the zero pose and off by the offset times (1 - cos q0) when
-//   the leg abducts;
+//   thigh) move the hip into the foot's plane, and the ab/ad axis stays
+//   where the URDF has it: the sideways distance from it to that plane is
+//   the leg's abduction_offset (the kinematics turn the foot about the true
+//   axis); offsets along the axis or below it are folded into the hip;
 // - link lengths: hip-flexion joint to knee, knee to the foot's centre, in
 //   the leg's x-z plane; the legs must agree within 1 % (the model has one
 //   pair of lengths);
@@ -144,6 +145,8 @@ struct LegShape {
   // +1 or -1 (Leg::knee_direction): -1 where the knee's limits, in the
   // library's angles, lie more below zero than above.
   int knee_direction = 1;
+  // m: the leg's plane (the foot's y) from the ab/ad joint, along the body's y.
+  double abduction_offset = 0;
 };
 
 constexpr double axis_tolerance = 0.9998;  // cos(~1.1 deg)
@@ -241,6 +244,9 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
   const Vec3 thigh = sagittal(joint_at[2] - joint_at[1]), shank = sagittal(*foot - joint_at[2]);
   leg.hip = Vec3(joint_at[1].x(), foot->y(), joint_at[1].z());
   const Vec3 abad = leg.hip - joint_at[0];
+  // The sideways part turns with the ab/ad joint (Leg::abduction_offset);
+  // the rest, along the ab/ad axis or below it, stays folded into the hip.
+  if (std::abs(abad.y()) > 1e-9) leg.abduction_offset = abad.y();
   if (!(abad.norm() <= thigh.norm()))
     throw ConfigError(src, "joint " + leg.joints[1],
                       "the leg's plane (its foot's y) and its thigh joint are " + num(abad.norm()) +
@@ -415,6 +421,8 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
     // The config may say otherwise (its knee_direction wins over the limits' guess).
     if (legs[i].knee_direction != 1 && !keys.has(sec + ".knee_direction"))
       set(sec + ".knee_direction", std::to_string(legs[i].knee_direction));
+    if (legs[i].abduction_offset != 0 && !keys.has(sec + ".abduction_offset"))
+      set(sec + ".abduction_offset", num(legs[i].abduction_offset));
   }
 }
 
