@@ -12,7 +12,10 @@
      examples/config/mujoco_quadruped.ini. -->
 <mujoco model="handwritten quadruped">
   <compiler angle="degree" autolimits="true"/>
-  <option timestep="0.002"/>
+  <!-- Elliptic friction cones with impratio 100, as MuJoCo Menagerie's
+       legged robots have them (and the simulator's generated model): MuJoCo's
+       default pyramidal cone lets a loaded foot slide a little. -->
+  <option timestep="0.002" cone="elliptic" impratio="100"/>
   <default>
     <joint type="hinge" damping="0.1" armature="0.01" frictionloss="0.05" limited="true"/>
     <!-- The robot's geoms touch the floor, never each other. -->

@@ -259,6 +259,12 @@ TEST(Mjcf, AModelTheLibraryCannotDriveIsRefusedNamingWhatToChange) {
                           "<geom name=\"front_right_toe\" type=\"box\" pos=\"0 0 -0.2\" size=\"0.02 0.02 0.02\" mass=\"0.02\"/>"),
        {"front_right_knee", "foot"}},
       {"bad_xml", replace("</worldbody>", ""), {"MuJoCo does not load it"}},
+      // A moving body without mass (every leg's shank and toe): MuJoCo's own refusal, naming the body.
+      {"massless", [](std::string x) {
+         x = replace_all(std::move(x), "size=\"0.015\" mass=\"0.18\"", "size=\"0.015\" mass=\"0\"");
+         return replace_all(std::move(x), "size=\"0.02\" mass=\"0.02\"", "size=\"0.02\" mass=\"0\"");
+       },
+       {"MuJoCo does not load it", "mass", "_lower"}},
   };
   for (const auto& c : cases) {
     const std::string ini = variant(c.name, c.edit);
