@@ -332,7 +332,8 @@ TEST(UrdfImport, TheConfigGivesOnlyWhatTheUrdfLacks) {
   // A key both give: refused, naming it.
   auto e = refusal([&] { (void)RobotModel::from_urdf_xml(u, std::string(ini) + "[body]\nmass = 12\n"); });
   EXPECT_EQ(e.key(), "body.mass") << e.what();
-  EXPECT_NE(std::string(e.what()).find("given by the URDF"), std::string::npos) << e.what();
+  // (URDF text: the source names it, the message says "the model"; a URDF file is named by its path.)
+  EXPECT_NE(std::string(e.what()).find("is given by the model (12"), std::string::npos) << e.what();
   // A key only the config can give: missing, named.
   e = refusal([&] { (void)RobotModel::from_urdf_xml(u, "[legs]\nfriction = 0.8\nmax_normal_force = 300\n"); });
   EXPECT_EQ(e.key(), "body.nominal_height") << e.what();

@@ -67,6 +67,23 @@ std::string num(double v) {
 
 std::string vec(const Vec3& v) { return num(v.x()) + " " + num(v.y()) + " " + num(v.z()); }
 
+// A number for a message: 4 significant digits (num() is for keys, exact).
+std::string shown(double v) {
+  std::ostringstream s;
+  s << std::setprecision(4) << v;
+  return s.str();
+}
+std::string shown(const Vec3& v) { return shown(v.x()) + " " + shown(v.y()) + " " + shown(v.z()); }
+
+// What a message calls the robot's file: the URDF's path, or, for URDF text
+// (from_urdf_xml: the config's source already names it), "the model".
+std::string model_named(const std::string& src) {
+  const std::string text = " (URDF text)";
+  return src.size() >= text.size() && src.compare(src.size() - text.size(), text.size(), text) == 0
+             ? std::string("the model")
+             : "the URDF " + src;
+}
+
 bool movable(const urdf::Joint& j) { return j.type != urdf::Joint::FIXED; }
 
 // A link's collision (or visual) elements: urdfdom keeps them in an array
@@ -179,7 +196,7 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
     leg.sign[static_cast<int>(i)] = axis.dot(want) > 0 ? 1.0 : -1.0;
     if (!(std::abs(axis.dot(want)) >= axis_tolerance))
       throw ConfigError(src, "joint " + j->name,
-                        "turns about (" + vec(axis) + ") in the body frame; a leg's " +
+                        "turns about (" + shown(axis) + ") in the body frame; a leg's " +
                             (i == 0 ? std::string("first joint (ab/adduction) must turn about the body's x axis")
                                     : std::string("second and third joints (hip flexion, knee) must turn about the "
                                                   "body's y axis")));
@@ -249,7 +266,7 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
   if (std::abs(abad.y()) > 1e-9) leg.abduction_offset = abad.y();
   if (!(abad.norm() <= thigh.norm()))
     throw ConfigError(src, "joint " + leg.joints[1],
-                      "the leg's plane (its foot's y) and its thigh joint are " + num(abad.norm()) +
+                      "the leg's plane (its foot's y) and its thigh joint are " + shown(abad.norm()) +
                           " m from the ab/adduction joint " + leg.joints[0] +
                           ": more than the thigh's length; not a leg shape this library supports");
   leg.upper = thigh.norm();
@@ -348,13 +365,13 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
          {std::tuple{l.upper, first.upper, "thigh", l.joints[2]}, std::tuple{l.lower, first.lower, "shank", l.joints[2]}})
       if (std::abs(len - ref) > 0.01 * ref)
         throw ConfigError(src, "joint " + joint,
-                          std::string("the leg's ") + what + " is " + num(len) + " m, the first leg's (" + first.name +
-                              ") " + num(ref) + " m: legs of different lengths are not supported");
+                          std::string("the leg's ") + what + " is " + shown(len) + " m, the first leg's (" + first.name +
+                              ") " + shown(ref) + " m: legs of different lengths are not supported");
   }
   auto set = [&](const std::string& key, const std::string& value) {
     if (keys.has(key))
       throw ConfigError(keys.source, key,
-                        "is given by the URDF " + src + " (" + value + "): remove it from the config");
+                        "is given by " + model_named(src) + " (" + value + "): remove it from the config");
     keys.values[key] = value;
     keys.from_urdf.insert(key);
   };
@@ -378,8 +395,11 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
     set("body.size", vec(*box));
   } else if (!keys.has("body.size")) {
     throw ConfigError(keys.source, "body.size",
-                      "missing: the URDF " + src + " has no box for the body " +
-                          (box ? "as long as half its hips' span (its largest: " + vec(*box) + " m)" : std::string("(meshes only)")) +
+                      "missing: " + model_named(src) + " has no box for the body " +
+                          (box ? "at least half as long as its hips' spread along x (" + shown(span_x) +
+                                     " m) and a quarter as wide as along y (" + shown(span_y) + " m; its largest box: " +
+                                     shown(*box) + " m)"
+                               : std::string("(meshes only)")) +
                           "; give body.size = length width height (m) in the config");
   }
   double upper = 0, lower = 0;
@@ -405,7 +425,7 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
   if (torque) set("legs.max_joint_torque", vec(limit));
   else if (!keys.has("legs.max_joint_torque"))
     throw ConfigError(keys.source, "legs.max_joint_torque",
-                      "a joint of the URDF " + src + " has no effort limit: give the limits in the config");
+                      "a joint of " + model_named(src) + " has no effort limit: give the limits in the config");
   for (std::size_t i = 0; i < legs.size(); ++i) {
     const std::string sec = "leg" + std::to_string(i);
     bool repeated = false;
