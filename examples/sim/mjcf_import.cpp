@@ -296,13 +296,22 @@ std::string urdf_of(const mjModel* m, int trunk, const std::string& path) {
   return u.str();
 }
 
-Vec3 zero_pose_com(const mjModel* m, int trunk) {
+namespace {
+// New data for m, its trunk's free joint at the origin and unrotated (the
+// rest at qpos0); the caller deletes it.
+mjData* trunk_at_origin(const mjModel* m, int trunk) {
   mjData* d = mj_makeData(m);
   if (!d) throw SimError("engine mujoco: out of memory for the model's data");
   mjtNum* f = d->qpos + m->jnt_qposadr[m->body_jntadr[trunk]];
   f[0] = f[1] = f[2] = 0;
   f[3] = 1;
   f[4] = f[5] = f[6] = 0;
+  return d;
+}
+}  // namespace
+
+Vec3 zero_pose_com(const mjModel* m, int trunk) {
+  mjData* d = trunk_at_origin(m, trunk);
   for (int j = 0; j < m->njnt; ++j)
     if (m->jnt_type[j] == mjJNT_HINGE) d->qpos[m->jnt_qposadr[j]] = 0;
   mj_kinematics(m, d);
@@ -314,12 +323,7 @@ Vec3 zero_pose_com(const mjModel* m, int trunk) {
 
 MassAtPose standing_mass(const mjModel* m, int trunk, const legged::RobotModel& robot) {
   const auto q = standing_posture(robot);
-  mjData* d = mj_makeData(m);
-  if (!d) throw SimError("engine mujoco: out of memory for the model's data");
-  mjtNum* f = d->qpos + m->jnt_qposadr[m->body_jntadr[trunk]];
-  f[0] = f[1] = f[2] = 0;
-  f[3] = 1;
-  f[4] = f[5] = f[6] = 0;
+  mjData* d = trunk_at_origin(m, trunk);
   for (int i = 0; i < robot.leg_count(); ++i)
     for (int j = 0; j < 3; ++j) {
       const auto li = static_cast<std::size_t>(i), lj = static_cast<std::size_t>(j);

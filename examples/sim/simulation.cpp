@@ -81,6 +81,9 @@ class OdePhysics final : public Physics {
   Vec3 center_of_mass() const override;
 
  private:
+  // f(body) for the trunk and every leg's hip, thigh and shank.
+  template <class F>
+  void each_body(F&& f) const;
   static void near_callback(void* data, dGeomID a, dGeomID b);
   void collide(dGeomID robot_geom, dGeomID other);
 
@@ -447,40 +450,37 @@ void OdePhysics::measure_body(legged::Measurement& m) const {
   m.has_contact = true;
 }
 
+template <class F>
+void OdePhysics::each_body(F&& f) const {
+  f(trunk);
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    const auto& leg = legs[static_cast<std::size_t>(i)];
+    f(leg.hip);
+    f(leg.upper);
+    f(leg.lower);
+  }
+}
+
 Vec3 OdePhysics::center_of_mass() const {
   dMass m;
   double total = 0;
   Vec3 moment = Vec3::Zero();
-  auto add = [&](dBodyID b) {  // an ODE body's position is its centre of mass
+  each_body([&](dBodyID b) {  // an ODE body's position is its centre of mass
     dBodyGetMass(b, &m);
     const dReal* p = dBodyGetPosition(b);
     total += m.mass;
     moment += m.mass * Vec3(p[0], p[1], p[2]);
-  };
-  add(trunk);
-  for (int i = 0; i < robot.leg_count(); ++i) {
-    const auto& leg = legs[static_cast<std::size_t>(i)];
-    add(leg.hip);
-    add(leg.upper);
-    add(leg.lower);
-  }
+  });
   return moment / total;
 }
 
 double OdePhysics::total_mass() const {
   dMass m;
   double total = 0;
-  auto add = [&](dBodyID b) {
+  each_body([&](dBodyID b) {
     dBodyGetMass(b, &m);
     total += m.mass;
-  };
-  add(trunk);
-  for (int i = 0; i < robot.leg_count(); ++i) {
-    const auto& leg = legs[static_cast<std::size_t>(i)];
-    add(leg.hip);
-    add(leg.upper);
-    add(leg.lower);
-  }
+  });
   return total;
 }
 
