@@ -105,7 +105,7 @@ JointCommand swing_command(const LegKinematics& leg, const Vec3& foot_target_bod
                            const Vec3& kp, const Vec3& kd);
 /// The joint rates at angles q that keep a standing foot still while the
 /// trunk moves as `body` says (its velocity, rotation and angular velocity;
-/// the leg's hip at `hip`, body frame): the foot, a ball of radius
+/// the leg kinematics' origin, Leg::abad_axis(), at `hip`, body frame): the foot, a ball of radius
 /// `foot_radius` fixed to the shank, rolls without slipping on the point
 /// below its centre, so its centre moves at w_shank x (r z) (r = 0: a point
 /// foot, the centre at rest). Solves (J + r [z_body]x S) qd = R^T (r w x z -
