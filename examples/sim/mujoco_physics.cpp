@@ -69,7 +69,8 @@ class MujocoPhysics final : public Physics {
   void measure_body(legged::Measurement& m) const override;
   bool imu(ModelImu& out) const override {
     if (imu_site < 0) return false;
-    out.site = mj_id2name(model, mjOBJ_SITE, imu_site) ? mj_id2name(model, mjOBJ_SITE, imu_site) : "";
+    const char* name = mj_id2name(model, mjOBJ_SITE, imu_site);
+    out.site = name ? name : "";
     out.mount = imu_mount;
     return true;
   }

@@ -34,7 +34,6 @@ class TorqueLaw {
   // `joint`: resolved gains (no negative component).
   TorqueLaw(const RobotModel& robot, const LegGains& gains, double touchdown_depth, const JointPdGains& joint)
       : robot_(&robot),
-        leg_(LegKinematics::of(robot)),
         gains_(gains),
         joint_(joint),
         touchdown_depth_(touchdown_depth),
@@ -50,7 +49,8 @@ class TorqueLaw {
   void commands(const Measurement& m, double t, const ContactMode& executing, const Feet& forces,
                 const SwingPlanner& swings, DriveCommands& out) const;
 
-  [[nodiscard]] const LegKinematics& kinematics() const noexcept { return leg_; }
+  // Leg i's kinematics, as the law uses them (its ab/ad offset and knee direction).
+  [[nodiscard]] const LegKinematics& kinematics(int i = 0) const noexcept { return legs_[static_cast<std::size_t>(i)]; }
 
  private:
   // Where a swinging (or late-touchdown) leg i's foot PD pulls to and at
@@ -59,7 +59,6 @@ class TorqueLaw {
                    Vec3& v_body) const;
 
   const RobotModel* robot_;
-  LegKinematics leg_;
   std::array<LegKinematics, max_legs> legs_{};  // each leg's own (ab/ad offset, knee direction)
   LegGains gains_;
   JointPdGains joint_;
