@@ -44,6 +44,12 @@ class ActiveSetQp {
   QpStatus solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eigen::Ref<const Eigen::VectorXd>& g,
                  const std::vector<QpConstraint>& constraints, Eigen::Ref<Eigen::VectorXd> x, int max_iterations = -1);
 
+  /// Whether x satisfies every constraint to the solver's tolerance (a
+  /// slack of -1e-10 x the largest |bound|, at least 1): where the
+  /// unconstrained minimum does, it is the optimum. False for a non-finite x.
+  [[nodiscard]] static bool satisfies(const std::vector<QpConstraint>& constraints,
+                                      const Eigen::Ref<const Eigen::VectorXd>& x);
+
   /// Steps of the last solve.
   [[nodiscard]] int iterations() const noexcept { return iterations_; }
   /// Constraints active at the end of the last solve.
@@ -58,6 +64,7 @@ class ActiveSetQp {
     return s;
   }
   void drop(int l, int n);
+  [[nodiscard]] static double tolerance(const std::vector<QpConstraint>& constraints);
 
   Eigen::MatrixXd Q_, R_, Us_;
   Eigen::VectorXd w_, v_, z_, d1_, r_, u_, scale_;

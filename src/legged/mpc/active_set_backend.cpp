@@ -23,6 +23,14 @@ class ActiveSetBackend final : public MpcBackend {
   MpcStatus solve(const CondensedProblem& problem, const WarmStart&, Eigen::VectorXd& u, int& iterations,
                   std::string& message) override {
     auto ua = u.head(problem.variables());
+    // Where the unconstrained minimum (the Riccati feedback, O(N)) violates
+    // no row, it is the optimum, and the factor's blocks off the diagonal
+    // are not formed.
+    problem.unconstrained_minimum(ua);
+    if (ActiveSetQp::satisfies(problem.constraints(), ua)) {
+      iterations = 0;
+      return MpcStatus::ok;
+    }
     const QpStatus st = qp_.solve(problem.factor(), problem.gradient(), problem.constraints(), ua,
                                   settings_.max_iterations);
     iterations = qp_.iterations();

@@ -39,6 +39,23 @@ void ActiveSetQp::reserve(int variables, int constraints) {
   if (is_active_.size() < static_cast<std::size_t>(constraints)) is_active_.resize(static_cast<std::size_t>(constraints));
 }
 
+double ActiveSetQp::tolerance(const std::vector<QpConstraint>& constraints) {
+  double scale = 1.0;
+  for (const auto& c : constraints) scale = std::max(scale, std::abs(c.bound));
+  return 1e-10 * scale;
+}
+
+bool ActiveSetQp::satisfies(const std::vector<QpConstraint>& constraints, const Eigen::Ref<const Eigen::VectorXd>& x) {
+  if (!x.allFinite()) return false;
+  const double tol = tolerance(constraints);
+  for (const auto& c : constraints) {
+    double s = c.coefficient[0] * x[c.index[0]];
+    if (c.index[1] >= 0) s += c.coefficient[1] * x[c.index[1]];
+    if (s - c.bound < -tol) return false;
+  }
+  return true;
+}
+
 double ActiveSetQp::multiplier(int i) const {
   for (int j = 0; j < q_; ++j)
     if (active_[static_cast<std::size_t>(j)] == i) return u_[j];
@@ -117,9 +134,7 @@ QpStatus ActiveSetQp::solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Ei
   const std::vector<QpConstraint>& cs = scaled_;
 
   // Scale of the slack test: the largest bound.
-  double scale = 1.0;
-  for (const auto& c : constraints) scale = std::max(scale, std::abs(c.bound));
-  const double tol = 1e-10 * scale;
+  const double tol = tolerance(constraints);
   auto finish = [&](QpStatus st) {
     x.array() *= D.array();
     return st;

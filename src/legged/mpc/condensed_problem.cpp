@@ -48,8 +48,6 @@ struct CondensedProblem::Impl {
 
   std::vector<LinearStep> steps;
   std::vector<Mat3> rotation_op;
-  Eigen::MatrixXd G, G_next;
-  Eigen::VectorXd h, h_next, x0_vec;
   std::vector<ContactMode> modes;
   BodyState x0;
 
@@ -57,15 +55,37 @@ struct CondensedProblem::Impl {
   int active = 0;                     // active inputs this build
   std::vector<InputBlock> blocks;     // per (k, i)
   std::vector<int> active_column;     // u column -> column of the full input vector
-  std::vector<int> step_active_end;   // per step: end of its inputs in u
+  std::vector<int> step_count;        // per step: its active inputs
+  std::vector<int> step_offset;       // per step: where its inputs start in u
   std::vector<Eigen::Vector2d> velocity_reference;  // per step
-  Eigen::MatrixXd H, Lt, dense;
-  Eigen::VectorXd dense_m;
-  std::vector<int> foot_nz;           // nonzero columns of one foot row of G
+  // Forward pass: the free trajectory h, per state x_k its weighed error and
+  // the weights; per input its weight and linear term.
+  Eigen::VectorXd h, h_next, x0_vec;
+  std::vector<Eigen::VectorXd> error, weight;
+  Eigen::VectorXd input_weight, input_linear;
+  // Riccati workspace, of fixed capacity (nx <= 30, a step's inputs <= 30):
+  // no heap, and Eigen's small-product kernels.
+  static constexpr int max_nx = 12 + 3 * max_legs, max_step = 5 * max_legs;
+  using SmallMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_nx, max_nx>;
+  using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, max_nx, 1>;
+  SmallMat Ph_, Y_, PB_, M_, K_;
+  Eigen::Matrix<double, 9, Eigen::Dynamic, 0, 9, max_nx> E_;         // A - I, rows of p, xi, omega
+  Eigen::Matrix<double, 12, Eigen::Dynamic, 0, 12, max_step> Bb_;    // B_k's body rows
+  SmallVec sh_, s_;
+  Eigen::MatrixXd Kt;                 // per input (row of u): K_k's row
+  // B's structure (SrbDynamics::linearize): a force moves the body only; a
+  // foot velocity moves its own foot only, one entry (its foot_row, of
+  // value foot_coef), which stays in G_k as A is the identity in the feet.
+  std::vector<int> foot_row;          // per u column: that row of x, or -1 (a force)
+  std::vector<double> foot_coef;      // per u column: B's entry there
+  Eigen::MatrixXd G, T_;              // body rows of the deviation of x_k per input; scratch
+  Eigen::MatrixXd Lt;
   Eigen::VectorXd q, g;
   double cost_offset = 0;             // J = ||Lt u + q||^2 + cost_offset
+  double cost_at_zero = 0;            // J(0)
+  bool factor_ready = false;          // Lt off the diagonal and g formed (form_factor())
   std::vector<QpConstraint> constraints;
-  mutable Eigen::VectorXd residual, full_u, x_scratch, xn_scratch;
+  mutable Eigen::VectorXd full_u, x_scratch, xn_scratch;
 
   Impl(const RobotModel& r, int n_steps, double step_dt, const MpcProblemSettings& s, ActiveInputs a)
       : robot(r), settings(s), inputs(a), dynamics(r), layout(dynamics.layout()) {
@@ -80,25 +100,35 @@ struct CondensedProblem::Impl {
     nx = layout.nx();
     nu = layout.nu();
     capacity = N * (a == ActiveInputs::all ? 5 : 3) * L;
+    const int per_step = 5 * L;
     blocks.assign(static_cast<std::size_t>(N * L), InputBlock{});
     active_column.reserve(static_cast<std::size_t>(capacity));
-    step_active_end.assign(static_cast<std::size_t>(N), 0);
+    step_count.assign(static_cast<std::size_t>(N), 0);
+    step_offset.assign(static_cast<std::size_t>(N), 0);
     velocity_reference.assign(static_cast<std::size_t>(N), Eigen::Vector2d::Zero());
-    dense.setZero(12, capacity);
-    dense_m.setZero(12);
-    foot_nz.reserve(static_cast<std::size_t>(capacity));
-    H.setZero(capacity, capacity);
-    Lt.setZero(capacity, capacity);
+    error.assign(static_cast<std::size_t>(N + 1), Eigen::VectorXd::Zero(nx));
+    weight.assign(static_cast<std::size_t>(N + 1), Eigen::VectorXd::Zero(nx));
+    input_weight.setZero(capacity);
+    input_linear.setZero(capacity);
+    require(nx <= max_nx && per_step <= max_step, "RobotModel::legs", "at most " + std::to_string(max_legs) + " legs");
+    Ph_.setZero(nx, nx);
+    Y_.setZero(nx, nx);
+    E_.setZero(9, nx);
+    sh_.setZero(nx);
+    s_.setZero(nx);
+    Kt.setZero(capacity, nx);
+    foot_row.assign(static_cast<std::size_t>(capacity), -1);
+    foot_coef.assign(static_cast<std::size_t>(capacity), 0.0);
+    G.setZero(12, capacity);
+    T_.setZero(9, capacity);
+    Lt.setZero(capacity, capacity);  // its strictly lower part is never written
     q.setZero(capacity);
     g.setZero(capacity);
-    residual.setZero(capacity);
     full_u.setZero(N * nu);
     x_scratch.setZero(nx);
     xn_scratch.setZero(nx);
     steps.resize(static_cast<std::size_t>(N));
     rotation_op.resize(static_cast<std::size_t>(N + 1));
-    G.setZero(nx, capacity);
-    G_next.setZero(nx, capacity);
     h.setZero(nx);
     h_next.setZero(nx);
     x0_vec.setZero(nx);
@@ -106,48 +136,79 @@ struct CondensedProblem::Impl {
     constraints.reserve(static_cast<std::size_t>(N * L * 9));
   }
 
-  // Which inputs vary, in step order; per leg its force (3) before its foot
-  // velocity (2).
+  // Which inputs vary. u holds the steps last first (step N-1's inputs at
+  // the front, step 0's at the back), per step leg by leg, a leg's force (3)
+  // before its foot velocity (2): in that order the Cholesky factor of the
+  // condensed Hessian is what a Riccati recursion gives (condense()).
   void select_active() {
-    active_column.clear();
+    active = 0;
     for (int k = 0; k < N; ++k) {
       const ContactMode& mode = modes[static_cast<std::size_t>(k)];
+      int count = 0;
+      for (int i = 0; i < L; ++i) {
+        const bool force = inputs == ActiveInputs::all || mode.stance(i);
+        const bool velocity = inputs == ActiveInputs::all || !mode.stance(i);
+        count += (force ? 3 : 0) + (velocity ? 2 : 0);
+      }
+      step_count[static_cast<std::size_t>(k)] = count;
+      active += count;
+    }
+    active_column.resize(static_cast<std::size_t>(active));
+    int offset = active;
+    for (int k = 0; k < N; ++k) {
+      offset -= step_count[static_cast<std::size_t>(k)];
+      step_offset[static_cast<std::size_t>(k)] = offset;
+      const ContactMode& mode = modes[static_cast<std::size_t>(k)];
+      int c = offset;
       for (int i = 0; i < L; ++i) {
         InputBlock& b = blocks[static_cast<std::size_t>(k * L + i)];
         const bool force = inputs == ActiveInputs::all || mode.stance(i);
         const bool velocity = inputs == ActiveInputs::all || !mode.stance(i);
         b = {};
         if (force) {
-          b.force = static_cast<int>(active_column.size());
-          for (int c = 0; c < 3; ++c) active_column.push_back(k * nu + layout.force(i) + c);
+          b.force = c;
+          for (int a = 0; a < 3; ++a) {
+            foot_row[static_cast<std::size_t>(c)] = -1;
+            active_column[static_cast<std::size_t>(c++)] = k * nu + layout.force(i) + a;
+          }
         }
         if (velocity) {
-          b.velocity = static_cast<int>(active_column.size());
-          for (int c = 0; c < 2; ++c) active_column.push_back(k * nu + layout.foot_velocity(i) + c);
+          b.velocity = c;
+          for (int a = 0; a < 2; ++a) {
+            foot_row[static_cast<std::size_t>(c)] = layout.foot(i) + a;
+            active_column[static_cast<std::size_t>(c++)] = k * nu + layout.foot_velocity(i) + a;
+          }
         }
       }
-      step_active_end[static_cast<std::size_t>(k)] = static_cast<int>(active_column.size());
     }
-    active = static_cast<int>(active_column.size());
   }
 
-  // Condense the horizon into the cost ||Lt u + q||^2 + cost_offset.
-  //  - the states are affine in the inputs: x_k = G_k u + h_k (G_k has
-  //    columns only for inputs before step k);
-  //  - the residuals of step k are the weighted errors of x_{k+1} (body and
-  //    feet) and of u_k (forces, foot velocities: one input each, so they
-  //    only add to the diagonal);
-  //  - H = sum of those rows' outer products (the body rows dense, the feet
-  //    rows sparse) + diagonal, = Lt^T Lt.
+  // Condense the horizon into the cost ||Lt u + q||^2 + cost_offset, Lt
+  // upper triangular, by a Riccati recursion (the structure-exploiting
+  // condensing of Frison's thesis, DTU 2015, and HPIPM):
+  //  - forwards, the linearisation x_{k+1} = A_k x_k + B_k u_k + d_k about
+  //    the reference, the free trajectory h_k (all u = 0) and the errors
+  //    e_{k+1} = h_{k+1} - r_{k+1} the cost weighs (W_{k+1}, diagonal);
+  //  - backwards, the cost-to-go of a deviation dx_k from h_k, dx' P_k dx +
+  //    2 s_k' dx. Step k's terms in u_k (its inputs' own diagonal R_k, rho_k
+  //    and what they do to x_{k+1}, weighed by Ph = W_{k+1} + P_{k+1}) are
+  //    the square ||Lambda_k' u_k + K_k dx_k + q_k||^2 less a quadratic in
+  //    dx_k, with Lambda_k Lambda_k' = R_k + B_k' Ph B_k, K_k = Lambda_k^-1
+  //    B_k' Ph A_k and q_k = Lambda_k^-1 (B_k' sh + rho_k);
+  //  - forwards again, dx_k = G_k u (the inputs before step k), so step k's
+  //    rows of Lt are [Lambda_k', K_k G_k]: upper triangular because u holds
+  //    the later steps first.
+  // That is the Cholesky factor of H = Lt' Lt, block by block, in O(N)
+  // small products (and the N^2 / 2 blocks K_k G_k) instead of H's O(N^2)
+  // outer products and its O(N^3) factorisation.
   bool condense(const Reference& ref) {
     const double mg = robot.weight();
     const MpcWeights& w = settings.weights;
-    // Square roots of the body rows' weights (p, v, xi, omega) and the feet's.
-    Eigen::Matrix<double, 12, 1> sq_body, ref_body;
-    sq_body << w.position.cwiseSqrt(), w.velocity.cwiseSqrt(), w.orientation.cwiseSqrt(), w.angular_velocity.cwiseSqrt();
-    const Eigen::Vector2d sq_foot = w.foot.head<2>().cwiseSqrt();
-    const Eigen::Vector2d sq_fv = w.foot_velocity.cwiseSqrt();
-    const Vec3 sq_f = w.force.cwiseSqrt();
+    // The body rows' weights (p, v, xi, omega) and the feet's.
+    Eigen::Matrix<double, 12, 1> w_body, ref_body;
+    w_body << w.position, w.velocity, w.orientation, w.angular_velocity;
+    const Vec3& w_f = w.force;
+    const Eigen::Vector2d& w_fv = w.foot_velocity;
 
     select_active();
     // Operating points: the reference pose and turn rate, feet where they are
@@ -158,11 +219,7 @@ struct CondensedProblem::Impl {
     OperatingPoint op;
     dynamics.to_vector(x0, rotation_op[0], x0_vec);
     h = x0_vec;
-    auto Hs = H.topLeftCorner(active, active);
-    Hs.setZero();
-    g.head(active).setZero();
-    double mm = 0;  // m^T m
-    int past = 0;   // active inputs before step k
+    double mm = 0;  // the cost at u = 0
     for (int k = 0; k < N; ++k) {
       const auto ku = static_cast<std::size_t>(k);
       const StepReference& rk = ref.steps[ku];
@@ -182,45 +239,20 @@ struct CondensedProblem::Impl {
       if (settings.linearization == Linearization::fixed) linearize_fixed(dynamics, rk, op.rotation, dt, lin);
       else dynamics.linearize(op, mode, dt, lin);
       rotation_op[ku + 1] = rotation_op[ku] * so3::exp(dt * op.angular_velocity);
-
-      // x_{k+1} = A x_k + B u_k + d.
-      const int now = step_active_end[ku];
-      {
-        // A is the identity in the velocity and feet rows and sparse in the
-        // position and orientation rows (SrbDynamics::linearize): 93 instead
-        // of 576 flops per column for a quadruped (the dense product was
-        // 11 % of a rollout solve).
-        auto Gn = G_next.leftCols(past);
-        const auto Gc = G.leftCols(past);
-        Gn = Gc;
-        Gn.middleRows<3>(StateLayout::p).noalias() =
-            lin.A.block<3, 6>(StateLayout::p, StateLayout::p) * Gc.middleRows<6>(StateLayout::p);
-        Gn.middleRows<3>(StateLayout::xi).noalias() =
-            lin.A.block<3, 6>(StateLayout::xi, StateLayout::xi) * Gc.middleRows<6>(StateLayout::xi);
-        Gn.middleRows<3>(StateLayout::omega).noalias() = lin.A.middleRows<3>(StateLayout::omega) * Gc;
-      }
-      for (int c = past; c < now; ++c) G_next.col(c) = lin.B.col(active_column[static_cast<std::size_t>(c)] - k * nu);
       h_next.noalias() = lin.A * h;
       h_next += lin.d;
+      h.swap(h_next);
 
-      // Dense rows: p, v, xi, omega of x_{k+1} against the reference at
-      // t_{k+1}, and the feet (x, y) against their foothold references.
+      // The weighed rows of x_{k+1}: p, v, xi, omega against the reference
+      // at t_{k+1}, and the feet (x, y) against their foothold references.
+      Eigen::VectorXd& e = error[ku + 1];
+      Eigen::VectorXd& wk = weight[ku + 1];
       ref_body << rn.position, rn.velocity, Vec3::Zero(), rn.angular_velocity;
-      // The body rows are dense; a foot row of G has entries only in that
-      // foot's own velocity columns (its x, y integrate its swing velocity),
-      // so its outer product is added entry by entry: 12 instead of 20
-      // rows in the dense update for a quadruped.
-      auto Md = dense.topLeftCorner(12, now);
-      auto md = dense_m.head(12);
-      Md = sq_body.asDiagonal() * G_next.topRows(12).leftCols(now);
-      md = sq_body.cwiseProduct(h_next.head<12>() - ref_body);
-      H.topLeftCorner(now, now).selfadjointView<Eigen::Lower>().rankUpdate(Md.transpose());
-      g.head(now).noalias() += Md.transpose() * md;
-      mm += md.squaredNorm();
-      for (int i = 0; i < L; ++i)
+      e.head<12>() = h.head<12>() - ref_body;
+      wk.head<12>() = w_body;
+      for (int i = 0; i < L; ++i) {
+        const int xr = layout.foot(i);
         for (int a = 0; a < 2; ++a) {
-          const int xr = layout.foot(i) + a;
-          const double sw = sq_foot[a];
           // A foot that swings in step k is held to its foothold at t_{k+1}
           // (the touchdown row included); one that stands, to the point
           // under its hip. Against the foothold in stance too, the stance
@@ -229,61 +261,217 @@ struct CondensedProblem::Impl {
           // for an offset of 0.06, and the leg straight (knee through zero)
           // from 1.5 m/s (docs/design-notes.md).
           const double foot_ref = rn.feet(a, i) - (mode.stance(i) ? rn.foot_offset[a] : 0.0);
-          const double m_row = sw * (h_next[xr] - foot_ref);
-          mm += m_row * m_row;
-          foot_nz.clear();
-          for (int c = 0; c < now; ++c)
-            if (G_next(xr, c) != 0.0) foot_nz.push_back(c);
-          for (std::size_t u = 0; u < foot_nz.size(); ++u) {
-            const int cu = foot_nz[u];
-            const double gu = sw * G_next(xr, cu);
-            g[cu] += gu * m_row;
-            for (std::size_t v = 0; v <= u; ++v) H(cu, foot_nz[v]) += gu * sw * G_next(xr, foot_nz[v]);  // lower: cu >= cv
-          }
+          e[xr + a] = h[xr + a] - foot_ref;
+          wk[xr + a] = w.foot[a];
         }
+        e[xr + 2] = 0.0;  // the foot's height is not weighed
+        wk[xr + 2] = 0.0;
+      }
+      mm += e.dot(wk.cwiseProduct(e));
 
-      // Diagonal rows: forces against mg / N_leg (all legs, as the paper's
-      // cost: a leg without a force input pays the constant), and foot
+      // Step k's own inputs: forces against mg / N_leg (all legs, as the
+      // paper's cost: a leg without a force input pays the constant), foot
       // velocities against the reference CoM velocity at t_k. (Against the
       // predicted CoM velocity, as the paper's text can be read, the term
       // pulls the body towards its fast swing feet: 1.13 m/s planned for a
-      // 1 m/s command in a trot. See docs/design-notes.md.)
+      // 1 m/s command in a trot. See docs/design-notes.md.) One input each:
+      // r_c (u_c - target)^2 = r_c u_c^2 + 2 rho_c u_c + r_c target^2.
       for (int i = 0; i < L; ++i) {
         const InputBlock& b = blocks[static_cast<std::size_t>(k * L + i)];
         for (int a = 0; a < 3; ++a) {
           const double target = a == 2 ? mg / L : 0.0;
-          const double mr = -sq_f[a] * target;
-          mm += mr * mr;
+          mm += w_f[a] * target * target;
           if (b.force >= 0) {
-            H(b.force + a, b.force + a) += sq_f[a] * sq_f[a];
-            g[b.force + a] += sq_f[a] * mr;
+            input_weight[b.force + a] = w_f[a];
+            input_linear[b.force + a] = -w_f[a] * target;
           }
         }
-        if (b.velocity >= 0) {
+        if (b.velocity >= 0)
           for (int a = 0; a < 2; ++a) {
-            const double mr = -sq_fv[a] * rk.velocity[a];
-            mm += mr * mr;
-            H(b.velocity + a, b.velocity + a) += sq_fv[a] * sq_fv[a];
-            g[b.velocity + a] += sq_fv[a] * mr;
+            mm += w_fv[a] * rk.velocity[a] * rk.velocity[a];
+            input_weight[b.velocity + a] = w_fv[a];
+            input_linear[b.velocity + a] = -w_fv[a] * rk.velocity[a];
           }
-        }
       }
-      G.swap(G_next);
-      h.swap(h_next);
-      past = now;
     }
-    // H = L L^T (in place, lower), Lt = L^T, q = L^-1 g. A NaN or inf
-    // anywhere in the lower triangle reaches the diagonal of L (every L(i,i)
-    // is a square root of H(i,i) less the squares of row i), so the diagonal
-    // and q are checked.
-    auto F = H.topLeftCorner(active, active);
-    if (detail::cholesky_lower_in_place(F) != -1 || !F.diagonal().allFinite()) return false;
-    Lt.topLeftCorner(active, active) = Hs.triangularView<Eigen::Lower>().transpose();
-    q.head(active) = g.head(active);
-    Hs.triangularView<Eigen::Lower>().solveInPlace(q.head(active));
-    if (!q.head(active).allFinite()) return false;
-    cost_offset = mm - q.head(active).squaredNorm();
+
+    // Backwards: the cost-to-go and, step by step, the factor's diagonal
+    // blocks, K_k and q_k. A = I + E with E nonzero only in the rows of p,
+    // xi and omega (SrbDynamics::linearize), so Ph A = Ph + Ph E and A' Y =
+    // Y + E' Y take 9 of nx rows; B_k takes its 12 body rows and one foot
+    // entry per foot velocity.
+    constexpr int xi = StateLayout::xi;
+    Ph_.setZero(nx, nx);
+    Ph_.diagonal() = weight[static_cast<std::size_t>(N)];
+    sh_ = weight[static_cast<std::size_t>(N)].cwiseProduct(error[static_cast<std::size_t>(N)]);
+    auto Lt_active = Lt.topLeftCorner(active, active);
+    for (int k = N - 1; k >= 0; --k) {
+      const auto ku = static_cast<std::size_t>(k);
+      const LinearStep& lin = steps[ku];
+      const int m = step_count[ku], o = step_offset[ku];
+      E_.topRows<3>() = lin.A.middleRows<3>(StateLayout::p);
+      E_.bottomRows<6>() = lin.A.middleRows<6>(xi);
+      E_.block<3, 3>(0, StateLayout::p).diagonal().array() -= 1.0;
+      E_.block<6, 6>(3, xi).diagonal().array() -= 1.0;
+      Bb_.resize(12, m);
+      for (int c = 0; c < m; ++c) {
+        const auto uc = static_cast<std::size_t>(o + c);
+        const int col = active_column[uc] - k * nu;
+        Bb_.col(c) = lin.B.col(col).head<12>();
+        foot_coef[uc] = foot_row[uc] >= 0 ? lin.B(foot_row[uc], col) : 0.0;
+      }
+      // PB = Ph B_k; M = R_k + B_k' Ph B_k = Lambda Lambda'.
+      PB_.resize(nx, m);
+      PB_.noalias() = Ph_.leftCols<12>() * Bb_;
+      for (int c = 0; c < m; ++c) {
+        const auto uc = static_cast<std::size_t>(o + c);
+        if (foot_row[uc] < 0) continue;
+        PB_.col(c) += foot_coef[uc] * Ph_.col(foot_row[uc]);
+      }
+      M_.resize(m, m);
+      M_.noalias() = Bb_.transpose() * PB_.topRows<12>();
+      for (int c = 0; c < m; ++c) {
+        const auto uc = static_cast<std::size_t>(o + c);
+        if (foot_row[uc] < 0) continue;
+        M_.row(c) += foot_coef[uc] * PB_.row(foot_row[uc]);
+      }
+      M_.diagonal() += input_weight.segment(o, m);
+      if (detail::cholesky_lower_unblocked(M_) != -1) return false;
+      const auto Lambda = M_.triangularView<Eigen::Lower>();
+      // K = Lambda^-1 PB' A = Lambda^-1 (PB' + PB9' E); q_k = Lambda^-1 (B_k' sh + rho_k).
+      K_ = PB_.transpose();
+      K_.noalias() += PB_.topRows<3>().transpose() * E_.topRows<3>();
+      K_.noalias() += PB_.middleRows<6>(xi).transpose() * E_.bottomRows<6>();
+      Lambda.solveInPlace(K_);
+      auto qk = q.segment(o, m);
+      qk.noalias() = Bb_.transpose() * sh_.head<12>();
+      for (int c = 0; c < m; ++c) {
+        const auto uc = static_cast<std::size_t>(o + c);
+        if (foot_row[uc] >= 0) qk[c] += foot_coef[uc] * sh_[foot_row[uc]];
+      }
+      qk += input_linear.segment(o, m);
+      Lambda.solveInPlace(qk);
+      // Lt's diagonal block (upper; its lower part stays zero) and K's rows.
+      Lt_active.block(o, o, m, m).triangularView<Eigen::Upper>() = M_.transpose();
+      Kt.middleRows(o, m) = K_;
+      if (k == 0) break;
+      // Ph_k = W_k + A' Ph A - K' K, sh_k = W_k e_k + A' sh - K' q_k.
+      Y_ = Ph_;
+      Y_.noalias() += Ph_.leftCols<3>() * E_.topRows<3>();
+      Y_.noalias() += Ph_.middleCols<6>(xi) * E_.bottomRows<6>();
+      s_ = sh_;
+      s_.noalias() += E_.topRows<3>().transpose() * sh_.head<3>();
+      s_.noalias() += E_.bottomRows<6>().transpose() * sh_.segment<6>(xi);
+      s_.noalias() -= K_.transpose() * qk;
+      Ph_ = Y_;
+      Ph_.noalias() += E_.topRows<3>().transpose() * Y_.topRows<3>();
+      Ph_.noalias() += E_.bottomRows<6>().transpose() * Y_.middleRows<6>(xi);
+      Ph_.noalias() -= K_.transpose() * K_;
+      Ph_.diagonal() += weight[ku];
+      sh_ = s_ + weight[ku].cwiseProduct(error[ku]);
+    }
+
+    // q and the cost's constant; Lt's blocks off the diagonal and g wait
+    // until a solver asks for them (form_factor()).
+    const auto qa = q.head(active);
+    if (!qa.allFinite()) return false;
+    cost_at_zero = mm;
+    cost_offset = mm - qa.squaredNorm();
+    factor_ready = false;
     return std::isfinite(cost_offset);
+  }
+
+  // Lt's blocks off the diagonal, K_k G_k, and g. The unconstrained
+  // minimum does not need them (unconstrained_minimum() runs the Riccati
+  // feedback forwards): the exact QP forms them only when a constraint is
+  // violated there.
+  void form_factor() {
+    if (factor_ready) return;
+    factor_ready = true;
+    constexpr int om = StateLayout::omega, xi = StateLayout::xi;
+    auto Lt_active = Lt.topLeftCorner(active, active);
+    // Forwards again: G_k, the body rows of x_k's deviation per input before
+    // step k (their columns at the back of u; a foot velocity's foot entry
+    // is its foot_coef), and step k's rows K_k G_k.
+    auto Gb = G.leftCols(active);
+    int past = 0;  // inputs before step k: the last `past` columns of u
+    for (int k = 0; k < N; ++k) {
+      const auto ku = static_cast<std::size_t>(k);
+      const int m = step_count[ku], o = step_offset[ku];
+      const LinearStep& lin = steps[ku];
+      if (past > 0) {
+        const int first = active - past;
+        auto Gc = Gb.rightCols(past);
+        const auto Kk = Kt.middleRows(o, m);
+        auto Ub = Lt_active.block(o, first, m, past);
+        Ub.noalias() = Kk.leftCols<12>() * Gc;
+        auto T = T_.topLeftCorner(9, past);
+        T.topRows<3>().noalias() = lin.A.block<3, 6>(StateLayout::p, StateLayout::p) * Gc.middleRows<6>(StateLayout::p);
+        T.middleRows<3>(3).noalias() = lin.A.block<3, 6>(xi, xi) * Gc.middleRows<6>(xi);
+        T.bottomRows<3>().noalias() = lin.A.block<3, 12>(om, 0) * Gc;
+        for (int c = 0; c < past; ++c) {
+          const auto uc = static_cast<std::size_t>(first + c);
+          const int fr = foot_row[uc];
+          if (fr < 0) continue;
+          Ub.col(c) += foot_coef[uc] * Kk.col(fr);
+          T.col(c).tail<3>() += foot_coef[uc] * lin.A.block<3, 1>(om, fr);
+        }
+        Gc.middleRows<3>(StateLayout::p) = T.topRows<3>();
+        Gc.middleRows<6>(xi) = T.bottomRows<6>();
+      }
+      for (int c = 0; c < m; ++c) {
+        const auto uc = static_cast<std::size_t>(o + c);
+        Gb.col(o + c) = lin.B.col(active_column[uc] - k * nu).head<12>();
+      }
+      past += m;
+    }
+    // g = Lt' q (J = u'Hu + 2 g'u + ...).
+    g.head(active).noalias() = Lt_active.triangularView<Eigen::Upper>().transpose() * q.head(active);
+  }
+
+  // u = argmin J without the constraint rows: the Riccati feedback, forwards
+  // (Lambda_k' u_k = -(K_k dx_k + q_k), dx_{k+1} = A_k dx_k + B_k u_k).
+  void unconstrained_minimum(Eigen::Ref<Eigen::VectorXd> u) const {
+    Eigen::VectorXd& dx = x_scratch;
+    Eigen::VectorXd& dn = xn_scratch;
+    dx.setZero();
+    for (int k = 0; k < N; ++k) {
+      const auto ku = static_cast<std::size_t>(k);
+      const int m = step_count[ku], o = step_offset[ku];
+      auto uk = u.segment(o, m);
+      uk = -q.segment(o, m);
+      uk.noalias() -= Kt.middleRows(o, m) * dx;
+      Lt.block(o, o, m, m).triangularView<Eigen::Upper>().solveInPlace(uk);
+      advance(k, u, dx, dn);
+    }
+  }
+
+  // dx <- A_k dx + B_k u_k.
+  void advance(int k, const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::VectorXd& dx, Eigen::VectorXd& dn) const {
+    const auto ku = static_cast<std::size_t>(k);
+    const LinearStep& lin = steps[ku];
+    const int m = step_count[ku], o = step_offset[ku];
+    dn.noalias() = lin.A * dx;
+    for (int c = 0; c < m; ++c) dn += lin.B.col(active_column[static_cast<std::size_t>(o + c)] - k * nu) * u[o + c];
+    dx.swap(dn);
+  }
+
+  // J(u) from the prediction: J(0) plus what u changes (dx_k, the deviation
+  // from the free trajectory, against W_k and e_k; the inputs' own terms).
+  double cost(const Eigen::Ref<const Eigen::VectorXd>& u) const {
+    Eigen::VectorXd& dx = x_scratch;
+    Eigen::VectorXd& dn = xn_scratch;
+    dx.setZero();
+    double J = cost_at_zero;
+    for (int k = 0; k < N; ++k) {
+      const auto ku = static_cast<std::size_t>(k);
+      advance(k, u, dx, dn);
+      J += (weight[ku + 1].cwiseProduct(2.0 * error[ku + 1] + dx)).dot(dx);
+      const int m = step_count[ku], o = step_offset[ku];
+      const auto uk = u.segment(o, m);
+      J += (input_weight.segment(o, m).cwiseProduct(uk) + 2.0 * input_linear.segment(o, m)).dot(uk);
+    }
+    return J;
   }
 
   void build_constraints() {
@@ -307,12 +495,6 @@ struct CondensedProblem::Impl {
     }
   }
 
-  double cost(const Eigen::Ref<const Eigen::VectorXd>& u) const {
-    auto r = residual.head(active);
-    r.noalias() = Lt.topLeftCorner(active, active).triangularView<Eigen::Upper>() * u.head(active);
-    r += q.head(active);
-    return r.squaredNorm() + cost_offset;
-  }
 };
 
 CondensedProblem::CondensedProblem(const RobotModel& robot, int steps, double dt, const MpcProblemSettings& settings,
@@ -372,10 +554,12 @@ const std::vector<ContactMode>& CondensedProblem::modes() const noexcept { retur
 int CondensedProblem::variables() const noexcept { return impl_->active; }
 int CondensedProblem::max_variables() const noexcept { return impl_->capacity; }
 Eigen::Block<const Eigen::MatrixXd> CondensedProblem::factor() const {
+  impl_->form_factor();
   const Impl& s = *impl_;
   return std::as_const(s.Lt).topLeftCorner(s.active, s.active);
 }
 Eigen::VectorBlock<const Eigen::VectorXd> CondensedProblem::gradient() const {
+  impl_->form_factor();
   return std::as_const(impl_->g).head(impl_->active);
 }
 Eigen::VectorBlock<const Eigen::VectorXd> CondensedProblem::residual_offset() const {
@@ -396,10 +580,7 @@ double CondensedProblem::zero_velocity_cost(int step) const {
 double CondensedProblem::cost(const Eigen::Ref<const Eigen::VectorXd>& u) const { return impl_->cost(u); }
 
 void CondensedProblem::unconstrained_minimum(Eigen::Ref<Eigen::VectorXd> u) const {
-  const Impl& s = *impl_;
-  auto ua = u.head(s.active);
-  ua = -s.q.head(s.active);
-  s.Lt.topLeftCorner(s.active, s.active).triangularView<Eigen::Upper>().solveInPlace(ua);
+  impl_->unconstrained_minimum(u.head(impl_->active));
 }
 
 void CondensedProblem::extract(const Eigen::Ref<const Eigen::VectorXd>& u, MpcSolution& out) const {
