@@ -104,3 +104,9 @@ if(MCTS_GAIT_BUILD_TESTS)
         $<TARGET_FILE:experiments> $<TARGET_FILE:plan_bench>)
   endif()
 endif()
+
+# Recorded MPC problems and their optima, re-solved by this build (a solver
+# change keeps its answers: docs/results.md, "The MPC's structure").
+add_executable(mpc_exactness mpc_exactness.cpp)
+target_link_libraries(mpc_exactness PRIVATE mcts_gait::legged mcts_gait_warnings)
+target_compile_definitions(mpc_exactness PRIVATE MCTS_GAIT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")

@@ -69,7 +69,7 @@ struct CondensedProblem::Impl {
   using SmallMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_nx, max_nx>;
   using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, max_nx, 1>;
   SmallMat Ph_, Y_, PB_, M_, K_;
-  Eigen::Matrix<double, 9, Eigen::Dynamic, 0, 9, max_nx> E_;         // A - I, rows of p, xi, omega
+  Eigen::Matrix<double, 12, Eigen::Dynamic, 0, 12, max_nx> E_;       // A - I, the body's rows
   Eigen::Matrix<double, 12, Eigen::Dynamic, 0, 12, max_step> Bb_;    // B_k's body rows
   SmallVec sh_, s_;
   Eigen::MatrixXd Kt;                 // per input (row of u): K_k's row
@@ -113,14 +113,14 @@ struct CondensedProblem::Impl {
     require(nx <= max_nx && per_step <= max_step, "RobotModel::legs", "at most " + std::to_string(max_legs) + " legs");
     Ph_.setZero(nx, nx);
     Y_.setZero(nx, nx);
-    E_.setZero(9, nx);
+    E_.setZero(12, nx);
     sh_.setZero(nx);
     s_.setZero(nx);
     Kt.setZero(capacity, nx);
     foot_row.assign(static_cast<std::size_t>(capacity), -1);
     foot_coef.assign(static_cast<std::size_t>(capacity), 0.0);
     G.setZero(12, capacity);
-    T_.setZero(9, capacity);
+    T_.setZero(12, capacity);
     Lt.setZero(capacity, capacity);  // its strictly lower part is never written
     q.setZero(capacity);
     g.setZero(capacity);
@@ -296,11 +296,11 @@ struct CondensedProblem::Impl {
     }
 
     // Backwards: the cost-to-go and, step by step, the factor's diagonal
-    // blocks, K_k and q_k. A = I + E with E nonzero only in the rows of p,
-    // xi and omega (SrbDynamics::linearize), so Ph A = Ph + Ph E and A' Y =
-    // Y + E' Y take 9 of nx rows; B_k takes its 12 body rows and one foot
-    // entry per foot velocity.
-    constexpr int xi = StateLayout::xi;
+    // blocks, K_k and q_k. A = I + E with E nonzero only in the body's 12
+    // rows (SrbDynamics::linearize: the identity in the feet), so Ph A = Ph
+    // + Ph E and A' Y = Y + E' Y take 12 of nx rows (one product each; the
+    // 9 rows E has were two, slower); B_k takes its 12 body rows and one
+    // foot entry per foot velocity.
     Ph_.setZero(nx, nx);
     Ph_.diagonal() = weight[static_cast<std::size_t>(N)];
     sh_ = weight[static_cast<std::size_t>(N)].cwiseProduct(error[static_cast<std::size_t>(N)]);
@@ -309,10 +309,8 @@ struct CondensedProblem::Impl {
       const auto ku = static_cast<std::size_t>(k);
       const LinearStep& lin = steps[ku];
       const int m = step_count[ku], o = step_offset[ku];
-      E_.topRows<3>() = lin.A.middleRows<3>(StateLayout::p);
-      E_.bottomRows<6>() = lin.A.middleRows<6>(xi);
-      E_.block<3, 3>(0, StateLayout::p).diagonal().array() -= 1.0;
-      E_.block<6, 6>(3, xi).diagonal().array() -= 1.0;
+      E_ = lin.A.topRows<12>();
+      E_.leftCols<12>().diagonal().array() -= 1.0;
       Bb_.resize(12, m);
       for (int c = 0; c < m; ++c) {
         const auto uc = static_cast<std::size_t>(o + c);
@@ -340,8 +338,7 @@ struct CondensedProblem::Impl {
       const auto Lambda = M_.triangularView<Eigen::Lower>();
       // K = Lambda^-1 PB' A = Lambda^-1 (PB' + PB9' E); q_k = Lambda^-1 (B_k' sh + rho_k).
       K_ = PB_.transpose();
-      K_.noalias() += PB_.topRows<3>().transpose() * E_.topRows<3>();
-      K_.noalias() += PB_.middleRows<6>(xi).transpose() * E_.bottomRows<6>();
+      K_.noalias() += PB_.topRows<12>().transpose() * E_;
       Lambda.solveInPlace(K_);
       auto qk = q.segment(o, m);
       qk.noalias() = Bb_.transpose() * sh_.head<12>();
@@ -357,15 +354,12 @@ struct CondensedProblem::Impl {
       if (k == 0) break;
       // Ph_k = W_k + A' Ph A - K' K, sh_k = W_k e_k + A' sh - K' q_k.
       Y_ = Ph_;
-      Y_.noalias() += Ph_.leftCols<3>() * E_.topRows<3>();
-      Y_.noalias() += Ph_.middleCols<6>(xi) * E_.bottomRows<6>();
+      Y_.noalias() += Ph_.leftCols<12>() * E_;
       s_ = sh_;
-      s_.noalias() += E_.topRows<3>().transpose() * sh_.head<3>();
-      s_.noalias() += E_.bottomRows<6>().transpose() * sh_.segment<6>(xi);
+      s_.noalias() += E_.transpose() * sh_.head<12>();
       s_.noalias() -= K_.transpose() * qk;
       Ph_ = Y_;
-      Ph_.noalias() += E_.topRows<3>().transpose() * Y_.topRows<3>();
-      Ph_.noalias() += E_.bottomRows<6>().transpose() * Y_.middleRows<6>(xi);
+      Ph_.noalias() += E_.transpose() * Y_.topRows<12>();
       Ph_.noalias() -= K_.transpose() * K_;
       Ph_.diagonal() += weight[ku];
       sh_ = s_ + weight[ku].cwiseProduct(error[ku]);
@@ -388,7 +382,7 @@ struct CondensedProblem::Impl {
   void form_factor() {
     if (factor_ready) return;
     factor_ready = true;
-    constexpr int om = StateLayout::omega, xi = StateLayout::xi;
+    constexpr int om = StateLayout::omega;
     auto Lt_active = Lt.topLeftCorner(active, active);
     // Forwards again: G_k, the body rows of x_k's deviation per input before
     // step k (their columns at the back of u; a foot velocity's foot entry
@@ -405,19 +399,18 @@ struct CondensedProblem::Impl {
         const auto Kk = Kt.middleRows(o, m);
         auto Ub = Lt_active.block(o, first, m, past);
         Ub.noalias() = Kk.leftCols<12>() * Gc;
-        auto T = T_.topLeftCorner(9, past);
-        T.topRows<3>().noalias() = lin.A.block<3, 6>(StateLayout::p, StateLayout::p) * Gc.middleRows<6>(StateLayout::p);
-        T.middleRows<3>(3).noalias() = lin.A.block<3, 6>(xi, xi) * Gc.middleRows<6>(xi);
-        T.bottomRows<3>().noalias() = lin.A.block<3, 12>(om, 0) * Gc;
+        // G_{k+1} = A G_k: the body rows from the body's and the feet's
+        // (one product; three by row group were slower).
+        auto T = T_.topLeftCorner(12, past);
+        T.noalias() = lin.A.topLeftCorner<12, 12>() * Gc;
         for (int c = 0; c < past; ++c) {
           const auto uc = static_cast<std::size_t>(first + c);
           const int fr = foot_row[uc];
           if (fr < 0) continue;
           Ub.col(c) += foot_coef[uc] * Kk.col(fr);
-          T.col(c).tail<3>() += foot_coef[uc] * lin.A.block<3, 1>(om, fr);
+          T.col(c).segment<3>(om) += foot_coef[uc] * lin.A.block<3, 1>(om, fr);
         }
-        Gc.middleRows<3>(StateLayout::p) = T.topRows<3>();
-        Gc.middleRows<6>(xi) = T.bottomRows<6>();
+        Gc = T;
       }
       for (int c = 0; c < m; ++c) {
         const auto uc = static_cast<std::size_t>(o + c);
