@@ -2,8 +2,14 @@
 // planner on their own threads (Timing::threaded), warm, paced at 1 kHz of
 // wall time so that the jobs keep up as on a robot: what a robot waits for
 // each millisecond. Manual time: only update() is timed. Counters: the
-// tick's p50, p99, p99.9 and max (us) over the run, and the MPC solutions
-// and plans taken up.
+// tick's p50, p99, p99.9 and max (us) over the run, of its wall time and of
+// its thread CPU time (cpu_*: CLOCK_THREAD_CPUTIME_ID, the controller's own
+// cost, with one read of that clock: cpu_clock_*), and the MPC solutions
+// and plans taken up. Between ticks the thread
+// busy-waits as a steal probe (a loop doing nothing but read the clock, on
+// the tick's CPU, in the same run): probe_* count its gaps of 10 us, 100 us
+// and 1 ms or more and give the longest, the machine's hiccups beside the
+// tick's figures.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -17,6 +23,7 @@
 #endif
 
 #include "legged/control/controller.hpp"
+#include "legged/control/robot_loop.hpp"
 
 #ifndef MCTS_GAIT_CONFIG_DIR
 #error "MCTS_GAIT_CONFIG_DIR must name examples/config"
@@ -48,35 +55,73 @@ void tick(benchmark::State& state, bool mcts) {
   m.body = standing_state(robot);
   const Feet feet = m.body.feet;
   JointTorques tau{};
-  std::vector<double> times;
+  std::vector<double> times, cpu_times;
   times.reserve(100000);
+  cpu_times.reserve(100000);
+  LatencyHistogram gaps;
+  double watched = 0;
+  bool probing = false;
   long k = 0;
   auto start = std::chrono::steady_clock::now();
   auto one = [&] {
-    std::this_thread::sleep_until(start + std::chrono::milliseconds(k));
+    // The probe: spin to the tick's instant, timing each pass.
+    const auto due = start + std::chrono::milliseconds(k);
+    auto t = std::chrono::steady_clock::now();
+    const auto from = t;
+    while (t < due) {
+      const auto before = t;
+      t = std::chrono::steady_clock::now();
+      if (probing && t - before >= std::chrono::microseconds(1)) gaps.add(std::chrono::duration<double>(t - before).count());
+    }
+    if (probing) watched += std::chrono::duration<double>(t - from).count();
     m.time = 0.001 * static_cast<double>(k);
     m.body.position.x() = 0.5 * m.time;
     m.body.feet = feet;
     m.body.feet.row(0).array() += 0.5 * m.time;
     m.body.velocity.x() = 0.5;
+    const double cpu0 = thread_cpu_time();
     const auto t0 = std::chrono::steady_clock::now();
     c.update(m, tau);
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    cpu_times.push_back((thread_cpu_time() - cpu0) * 1e6);
     ++k;
     return dt;
   };
   for (int w = 0; w < 1000; ++w) one();  // warm: 1 s, the planner's tables grown
+  cpu_times.clear();
+  probing = true;
   for (auto _ : state) {
     const double dt = one();
     state.SetIterationTime(dt);
     times.push_back(dt * 1e6);
   }
-  std::sort(times.begin(), times.end());
-  auto q = [&](double p) { return times[std::min(times.size() - 1, static_cast<std::size_t>(p * static_cast<double>(times.size())))]; };
-  state.counters["p50_us"] = q(0.5);
-  state.counters["p99_us"] = q(0.99);
-  state.counters["p999_us"] = q(0.999);
-  state.counters["max_us"] = times.back();
+  auto quantiles = [&](std::vector<double>& v, const std::string& prefix) {
+    std::sort(v.begin(), v.end());
+    auto q = [&](double p) { return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))]; };
+    state.counters[prefix + "p50_us"] = q(0.5);
+    state.counters[prefix + "p99_us"] = q(0.99);
+    state.counters[prefix + "p999_us"] = q(0.999);
+    state.counters[prefix + "max_us"] = v.back();
+  };
+  quantiles(times, "");
+  quantiles(cpu_times, "cpu_");
+  // What reading the CPU clock costs (it is in each cpu_ figure once, and
+  // on a virtual machine its tail can be the figure's): back-to-back reads,
+  // as many as ticks.
+  std::vector<double> reads(times.size());
+  for (auto& r : reads) {
+    const double a = thread_cpu_time();
+    r = (thread_cpu_time() - a) * 1e6;
+  }
+  std::sort(reads.begin(), reads.end());
+  state.counters["cpu_clock_p50_us"] = reads[reads.size() / 2];
+  state.counters["cpu_clock_p999_us"] = reads[std::min(reads.size() - 1, reads.size() * 999 / 1000)];
+  state.counters["cpu_clock_max_us"] = reads.back();
+  state.counters["probe_s"] = watched;
+  state.counters["probe_gaps_10us"] = static_cast<double>(gaps.count_at_least(10e-6));
+  state.counters["probe_gaps_100us"] = static_cast<double>(gaps.count_at_least(100e-6));
+  state.counters["probe_gaps_1ms"] = static_cast<double>(gaps.count_at_least(1e-3));
+  state.counters["probe_max_us"] = gaps.max() * 1e6;
   state.counters["mpc_taken"] = static_cast<double>(c.status().mpc_solves);
   state.counters["plans_taken"] = static_cast<double>(c.status().plans);
   state.counters["late_mpc"] = static_cast<double>(c.status().late_mpc);

@@ -95,6 +95,7 @@ int main(int argc, char** argv) {
     if (!out.empty()) std::cout << "log: " << run.log_path << "\n";
     if (r.estimator.measured) std::cout << sim::estimator_line(r.estimator) << "\n";
     std::cout << sim::surprise_line(r) << "\n";
+    if (r.wall_clock) std::cout << sim::tick_line(r) << "\n";
     std::cout << sim::summary_line(r) << "  |  engine " << sim::to_string(run.sim.engine);
     if (!run.sim.model_error.none()) std::cout << "  |  model error: " << run.sim.model_error.describe();
     std::cout << std::endl;

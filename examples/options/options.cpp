@@ -355,6 +355,9 @@ std::vector<Option> settings_options(Settings& s) {
       "wall (Timing::threaded): the simulation on the wall clock, the MPC and the planner on their own threads; "
       "instant: computation is free (the paper's idealisation)",
       {}));
+  t.push_back(flag("no-probe", [&run] { run.probe = false; },
+                   "with --timing wall: sleep between ticks (the robot loop's default) instead of busy-waiting as a "
+                   "steal probe that counts the gaps the machine takes from the loop's CPU"));
   t.push_back(latency("mpc-latency", c.timing.mpc_latency,
                       "ms from an MPC input to its effect (< 0: one MPC period, 20 ms; --timing instant: none)",
                       "TimingSettings::mpc_latency"));

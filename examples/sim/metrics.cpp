@@ -161,6 +161,30 @@ std::string summary_line(const RunResult& r) {
   return buf;
 }
 
+std::string tick_line(const RunResult& r) {
+  const legged::LoopStats& s = r.loop;
+  auto us = [](const legged::LatencyHistogram& h, double q) { return (q >= 1.0 ? h.max() : h.quantile(q)) * 1e6; };
+  char buf[512];
+  int n = std::snprintf(buf, sizeof buf, "tick wall p50/p99/p99.9/max %.0f/%.0f/%.0f/%.0f us", us(s.update, 0.5),
+                        us(s.update, 0.99), us(s.update, 0.999), us(s.update, 1.0));
+  if (s.update_cpu.count() > 0)
+    n += std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n),
+                       "  thread CPU p50/p99/p99.9/max %.0f/%.0f/%.0f/%.0f us", us(s.update_cpu, 0.5),
+                       us(s.update_cpu, 0.99), us(s.update_cpu, 0.999), us(s.update_cpu, 1.0));
+  if (r.wall_clock && s.probe_time > 0) {
+    const auto& g = s.probe_gaps;
+    n += std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n),
+                       "  |  steal probe (the loop's wait, %.1f s): gaps >= 10 us %llu, >= 100 us %llu, >= 1 ms %llu,"
+                       " max %.0f us",
+                       s.probe_time, static_cast<unsigned long long>(g.count_at_least(10e-6)),
+                       static_cast<unsigned long long>(g.count_at_least(100e-6)),
+                       static_cast<unsigned long long>(g.count_at_least(1e-3)), g.max() * 1e6);
+  } else if (r.wall_clock) {
+    std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), "  |  steal probe off");
+  }
+  return buf;
+}
+
 legged::Vec3 roll_pitch_yaw(const Eigen::Matrix3d& r) {
   return {std::atan2(r(2, 1), r(2, 2)), std::asin(std::clamp(-r(2, 0), -1.0, 1.0)), std::atan2(r(1, 0), r(0, 0))};
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "legged/control/robot_loop.hpp"
 #include "legged/control/controller.hpp"
 #include "legged/control/io.hpp"
 
@@ -91,7 +92,14 @@ struct RunResult {
   int tree_drops = 0;
   std::vector<legged::ContactMode> modes;  // the mode executed at each MPC solve (every 0.02 s)
   EstimatorErrors estimator;               // a run fed its estimate
+  // The robot loop's own figures: the ticks' thread CPU time beside their
+  // wall time, and (wall clock, RunSettings::probe) the steal probe's gaps.
+  legged::LoopStats loop;
+  bool wall_clock = false;                 // the run was paced by the wall clock (Timing::threaded)
 };
+
+// The ticks' wall and thread CPU times and the steal probe's gaps, one line.
+std::string tick_line(const RunResult& r);
 
 // Takes a run's figures: observe() once per tick (the measurement the
 // controller was given and its status after the tick), finish() at the end.

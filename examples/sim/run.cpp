@@ -111,6 +111,7 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   if (wall) {
     loop_settings.loop = {settings.loop_cpu, settings.loop_priority};
     loop_settings.lock_memory = settings.loop_priority > 0;
+    loop_settings.probe = settings.probe;
   }
   legged::RobotLoop loop(loop_settings);
   // A changing command (RunSettings::command_changes): drawn between ticks.
@@ -190,6 +191,8 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   r.fell = fell;
   r.fall_reason = fall_reason;
   r.overruns = overruns;
+  r.loop = loop.stats();
+  r.wall_clock = wall;
   if (estimated) {
     estimator_errors.finish(r.estimator);
     if (model_imu) r.estimator.imu_site = model_imu->site;

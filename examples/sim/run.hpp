@@ -57,6 +57,10 @@ struct RunSettings {
   // scheduler), and its memory locked (mlockall), so that neither other
   // processes nor page faults delay a tick. Best effort (needs privilege).
   int loop_priority = 0;
+  // Timing::threaded: the loop busy-waits between ticks and counts the gaps
+  // of that do-nothing loop (RobotLoopSettings::probe): the machine's
+  // hiccups beside the ticks' wall and CPU times (RunResult::loop).
+  bool probe = true;
   // Start of the window the means are taken over (s); negative: min(1 s, T/2).
   double measure_from = -1;
   // What the controller is fed: the simulator's true state (truth), or its

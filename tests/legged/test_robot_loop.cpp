@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <string>
+#include <thread>
 
 #include "legged/control/robot_loop.hpp"
 #include "legged/model/settings_error.hpp"
@@ -91,6 +93,51 @@ TEST(RobotLoop, PacesTicksAtItsRate) {
   EXPECT_GE(st.lateness.quantile(0.0), 0.0);
 }
 
+// The probe busy-waits the whole wait between ticks and watches it; the
+// ticks' CPU time is counted beside their wall time and cannot exceed the
+// window it is read over by more than the clock's own reads.
+TEST(RobotLoop, TheProbeWatchesTheWaitsAndEveryTickHasItsCpuTime) {
+  Standing r;
+  Controller c = r.standing_controller();
+  RobotLoopSettings s = at_rate(500);
+  s.probe = true;
+  RobotLoop loop(s);
+  const LoopStats& st =
+      loop.run(c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) { ++r.ticks; }, 26);
+  // 25 waits of 2 ms less the ticks' own time (slow under a sanitizer),
+  // all watched, and no more than the 50 ms they span.
+  EXPECT_GT(st.probe_time, 0.020);
+  EXPECT_LT(st.probe_time, 0.055);
+  EXPECT_EQ(st.update.count(), 26u);
+#ifdef __linux__
+  EXPECT_EQ(st.update_cpu.count(), 26u);
+  EXPECT_GT(st.update_cpu.max(), 0.0);
+#endif
+  // Without the probe nothing is watched.
+  RobotLoop quiet(at_rate(500));
+  EXPECT_EQ(quiet.run(c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) {}, 3).probe_time, 0.0);
+}
+
+TEST(ThreadCpuTime, AdvancesWithWorkAndNotWithSleep) {
+#ifdef __linux__
+  const double c0 = thread_cpu_time();
+  // 20 ms of sleep: (almost) no CPU time.
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  const double slept = thread_cpu_time() - c0;
+  EXPECT_LT(slept, 0.010);
+  // 20 ms of spinning: about that much (less where the machine takes some).
+  const double c1 = thread_cpu_time();
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(20);
+  while (std::chrono::steady_clock::now() < until) {
+  }
+  const double spun = thread_cpu_time() - c1;
+  EXPECT_GT(spun, 0.002);
+  EXPECT_LT(spun, 0.030);
+#else
+  EXPECT_TRUE(std::isnan(thread_cpu_time()));
+#endif
+}
+
 TEST(RobotLoop, BadSettingsNameTheirField) {
   try {
     RobotLoop loop(at_rate(-1));
@@ -125,7 +172,11 @@ TEST(LatencyHistogram, QuantilesToTheMicrosecondAndAnExactMaximum) {
   EXPECT_NEAR(h.quantile(0.99), 99e-6, 1e-12);
   EXPECT_NEAR(h.max(), 99.5e-6, 1e-15);
   EXPECT_NEAR(h.quantile(1.0), 99.5e-6, 1e-15);  // the top bin's edge is past the maximum: the maximum
+  EXPECT_EQ(h.count_at_least(0.0), 100u);
+  EXPECT_EQ(h.count_at_least(50e-6), 50u);  // 50.5 .. 99.5 us
+  EXPECT_EQ(h.count_at_least(1.0), 0u);
   h.add(1.0);  // beyond the last bin: counted there, the maximum exact
+  EXPECT_EQ(h.count_at_least(1.0), 1u);
   EXPECT_EQ(h.max(), 1.0);
   EXPECT_EQ(h.quantile(1.0), 1.0);
 }

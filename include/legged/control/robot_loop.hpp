@@ -18,6 +18,7 @@
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <stop_token>
 #include <thread>
@@ -54,6 +55,9 @@ class LatencyHistogram {
   [[nodiscard]] std::uint64_t count() const noexcept { return count_; }
   /// The latency below which a fraction q of them lie (s; the bin's upper edge), 0 when empty.
   [[nodiscard]] double quantile(double q) const noexcept;
+  /// How many lasted `seconds` or longer (to the bin: a bin counts whole
+  /// when its lower edge is at or above `seconds`, rounded down to the us).
+  [[nodiscard]] std::uint64_t count_at_least(double seconds) const noexcept;
   /// The longest one counted (s), exactly.
   [[nodiscard]] double max() const noexcept { return max_; }
 
@@ -69,10 +73,25 @@ struct LoopStats {
   /// Ticks that began more than one period after their instant (the loop fell behind).
   std::uint64_t overruns = 0;
   LatencyHistogram update;     ///< the controller's update() of each tick (wall time): what the robot waits for
+  /// The same update()'s CPU time on the loop thread (CLOCK_THREAD_CPUTIME_ID):
+  /// the controller's own cost, without the time the thread was not running
+  /// (preempted, or its virtual CPU descheduled, where the kernel accounts
+  /// steal time apart). Empty where the clock is missing.
+  LatencyHistogram update_cpu;
   LatencyHistogram lateness;   ///< how long after its instant each tick began (wall time)
+  /// With RobotLoopSettings::probe: the gaps of at least 1 us between two
+  /// reads of the clock in the busy wait between ticks, a loop that does
+  /// nothing else: time the machine took from the loop's thread, not the
+  /// controller.
+  LatencyHistogram probe_gaps;
+  double probe_time = 0;       ///< s the probe watched (the waits between ticks)
   bool placed = true;          ///< the loop thread's placement was granted
   bool memory_locked = false;  ///< mlockall was asked for and granted
 };
+
+/// The calling thread's CPU time (s, CLOCK_THREAD_CPUTIME_ID); NaN where
+/// the platform has no such clock.
+double thread_cpu_time() noexcept;
 
 /// How the robot loop paces and places its thread.
 struct RobotLoopSettings {
@@ -84,6 +103,11 @@ struct RobotLoopSettings {
   /// Of each wait for a tick's instant, the last `spin` seconds are a busy
   /// wait (the scheduler's wake-up is coarser than that).
   double spin = 200e-6;
+  /// Busy-wait the whole wait between ticks (no sleep) and count its gaps
+  /// (LoopStats::probe_gaps): a steal probe on the loop's own CPU, in the
+  /// same run, so that a tick's wall time can be told from the machine's
+  /// hiccups. Costs the CPU's idle time; for measurement.
+  bool probe = false;
   /// Throws SettingsError naming the field.
   void validate() const;
 };
@@ -119,18 +143,24 @@ class RobotLoop {
     begin();
     for (std::uint64_t k = 0; (ticks == 0 || k < ticks) && !stop.stop_requested(); ++k) {
       wait_for(k);
-      std::chrono::steady_clock::time_point t0;
+      std::chrono::steady_clock::time_point t0, t1;
+      double cpu0 = 0;
       if constexpr (std::is_invocable_v<Read&, SensorReadings&>) {
         read(readings_);
+        cpu0 = thread_cpu_time();
         t0 = std::chrono::steady_clock::now();
         controller.update(readings_, out);  // the estimator inside the tick
       } else {
         read(measurement_);
+        cpu0 = thread_cpu_time();
         t0 = std::chrono::steady_clock::now();
         controller.update(measurement_, out);
       }
-      const double update = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      t1 = std::chrono::steady_clock::now();
+      const double cpu = thread_cpu_time() - cpu0;
+      const double update = std::chrono::duration<double>(t1 - t0).count();
       stats_.update.add(update);
+      if (!std::isnan(cpu)) stats_.update_cpu.add(cpu);
       ++stats_.ticks;
       if constexpr (std::is_same_v<decltype(write(out, update)), bool>) {
         if (!write(out, update)) break;

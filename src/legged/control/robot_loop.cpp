@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "legged/model/settings_error.hpp"
 
@@ -9,6 +10,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
+#include <time.h>
 #endif
 
 namespace legged {
@@ -50,12 +52,27 @@ bool lock_memory() {
 #endif
 }
 
+double thread_cpu_time() noexcept {
+#ifdef __linux__
+  timespec ts{};
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+#endif
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 void LatencyHistogram::add(double seconds) noexcept {
   const double us = std::isfinite(seconds) ? std::max(seconds, 0.0) * 1e6 : 1e300;
   const auto bin = static_cast<std::size_t>(std::min(us, static_cast<double>(bins - 1)));
   ++counts_[bin];
   ++count_;
   max_ = std::max(max_, std::isfinite(seconds) ? seconds : max_);
+}
+
+std::uint64_t LatencyHistogram::count_at_least(double seconds) const noexcept {
+  const double us = std::isfinite(seconds) ? std::max(seconds, 0.0) * 1e6 : static_cast<double>(bins - 1);
+  std::uint64_t n = 0;
+  for (auto b = static_cast<std::size_t>(std::min(us, static_cast<double>(bins - 1))); b < counts_.size(); ++b) n += counts_[b];
+  return n;
 }
 
 double LatencyHistogram::quantile(double q) const noexcept {
@@ -99,10 +116,24 @@ void RobotLoop::wait_for(std::uint64_t k) {
   if (now > due + period_) ++stats_.overruns;
   const auto spin = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(settings_.spin));
-  // Sleep most of the way, spin the last part.
-  if (due - now > spin + std::chrono::microseconds(100)) std::this_thread::sleep_until(due - spin);
   auto t = std::chrono::steady_clock::now();
-  while (t < due) t = std::chrono::steady_clock::now();
+  if (settings_.probe) {
+    // The probe: spin all the way, timing each pass of a loop that does
+    // nothing else.
+    const auto from = t;
+    constexpr auto threshold = std::chrono::microseconds(1);
+    while (t < due) {
+      const auto before = t;
+      t = std::chrono::steady_clock::now();
+      if (t - before >= threshold) stats_.probe_gaps.add(std::chrono::duration<double>(t - before).count());
+    }
+    stats_.probe_time += std::chrono::duration<double>(t - from).count();
+  } else {
+    // Sleep most of the way, spin the last part.
+    if (due - now > spin + std::chrono::microseconds(100)) std::this_thread::sleep_until(due - spin);
+    t = std::chrono::steady_clock::now();
+    while (t < due) t = std::chrono::steady_clock::now();
+  }
   stats_.lateness.add(std::chrono::duration<double>(t - due).count());
 }
 
