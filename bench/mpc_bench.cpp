@@ -145,9 +145,9 @@ BENCHMARK(BM_RolloutSolveRandomCold)->Unit(benchmark::kMicrosecond);
 
 // Closed-loop-like: trot at 1 m/s; each cycle starts from the previous plan's
 // next state plus noise, the schedule advanced by one 0.02 s step.
-void control_solves(benchmark::State& state, Solver solver) {
-  const auto& robot = quadruped();
+void control_solves(benchmark::State& state, Solver solver, const RobotModel& robot = quadruped(), int steps = 20) {
   MpcSettings settings = MpcSettings::control();
+  settings.steps = steps;
   if (solver == Solver::ceres) settings.solver = CeresSettings{};
   Mpc mpc(robot, settings);
   const auto gait = FixedGait::named("trot", robot, 0.4);
@@ -160,8 +160,8 @@ void control_solves(benchmark::State& state, Solver solver) {
   double t = 0, iterations = 0, cost = 0, worst = -1e300, solves = 0, failed = 0;
   bool have = false;
   for (auto _ : state) {
-    make_reference(robot, x, cmd, 0.02, 20, {}, ref);
-    const auto modes = gait.schedule(t, 0.02, 20).modes;
+    make_reference(robot, x, cmd, 0.02, steps, {}, ref);
+    const auto modes = gait.schedule(t, 0.02, static_cast<std::size_t>(steps)).modes;
     mpc.solve(x, modes, ref, {have ? &sol : nullptr, 1}, sol);
     iterations += sol.iterations;
     cost += sol.cost;
@@ -186,6 +186,53 @@ void BM_ControlSolveTrotWarm(benchmark::State& s) { control_solves(s, Solver::ce
 void BM_ControlSolveTrotActiveSet(benchmark::State& s) { control_solves(s, Solver::active_set); }
 BENCHMARK(BM_ControlSolveTrotWarm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ControlSolveTrotActiveSet)->Unit(benchmark::kMicrosecond);
+
+// Scaling: the control solve (exact QP) against the horizon (steps of
+// 0.02 s) and the legs (3: tripod.ini, 4: quadruped.ini, 6: hexapod.ini):
+// 32 cases cycled, each a trot at a random phase, 0.5-2 m/s, from a
+// disturbed state (not chained: a short horizon's closed loop need not be
+// stable). Args: legs, steps.
+void BM_ControlSolveScaling(benchmark::State& state) {
+  static const RobotModel tripod = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/tripod.ini");
+  static const RobotModel hexapod = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/hexapod.ini");
+  const auto legs = state.range(0);
+  const RobotModel& robot = legs == 3 ? tripod : legs == 6 ? hexapod : quadruped();
+  const int steps = static_cast<int>(state.range(1));
+  MpcSettings settings = MpcSettings::control();
+  settings.steps = steps;
+  Mpc mpc(robot, settings);
+  const auto gait = FixedGait::named("trot", robot);
+  mcts::Rng rng(99);
+  std::vector<Case> cases;
+  for (int c = 0; c < 32; ++c) {
+    Case k;
+    const double speed = 0.5 + 1.5 * rng.uniform01();
+    k.x0 = standing_state(robot);
+    k.x0.velocity = Vec3(speed + 0.3 * (rng.uniform01() - 0.5), 0.3 * (rng.uniform01() - 0.5), 0.0);
+    k.x0.angular_velocity = Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), 0.2 * (rng.uniform01() - 0.5));
+    k.ref = make_reference(robot, k.x0, {speed, 0.0, 0.0}, 0.02, steps);
+    k.child = gait.schedule(gait.period * rng.uniform01(), 0.02, static_cast<std::size_t>(steps)).modes;
+    cases.push_back(std::move(k));
+  }
+  MpcSolution out;
+  std::size_t c = 0;
+  double iterations = 0, solves = 0, failed = 0;
+  for (auto _ : state) {
+    const Case& k = cases[c];
+    mpc.solve(k.x0, k.child, k.ref, {}, out);
+    iterations += out.iterations;
+    solves += 1;
+    failed += out.usable() ? 0 : 1;
+    c = (c + 1) % cases.size();
+  }
+  state.counters["iters"] = iterations / solves;
+  state.counters["failed"] = failed;
+  state.counters["variables"] = mpc.problem().variables();
+}
+BENCHMARK(BM_ControlSolveScaling)
+    ->ArgsProduct({{3, 4, 6}, {10, 20, 40}})
+    ->ArgNames({"legs", "steps"})
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

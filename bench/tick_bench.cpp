@@ -4,7 +4,8 @@
 // each millisecond. Manual time: only update() is timed. Counters: the
 // tick's p50, p99, p99.9 and max (us) over the run, of its wall time and of
 // its thread CPU time (cpu_*: CLOCK_THREAD_CPUTIME_ID, the controller's own
-// cost, with one read of that clock: cpu_clock_*), and the MPC solutions
+// cost, at most the wall time: the clock's window holds its own reads,
+// whose cost cpu_clock_* gives), and the MPC solutions
 // and plans taken up. Between ticks the thread
 // busy-waits as a steal probe (a loop doing nothing but read the clock, on
 // the tick's CPU, in the same run): probe_* count its gaps of 10 us, 100 us
@@ -83,7 +84,9 @@ void tick(benchmark::State& state, bool mcts) {
     const auto t0 = std::chrono::steady_clock::now();
     c.update(m, tau);
     const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    cpu_times.push_back((thread_cpu_time() - cpu0) * 1e6);
+    // Bounded by the wall time: the CPU clock's window holds its own reads
+    // (LoopStats::update_cpu).
+    cpu_times.push_back(std::min(thread_cpu_time() - cpu0, dt) * 1e6);
     ++k;
     return dt;
   };

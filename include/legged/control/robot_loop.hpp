@@ -16,6 +16,7 @@
 /// placed by TimingSettings (mpc_cpu, mpc_priority, plan_cpu, plan_priority).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -76,7 +77,11 @@ struct LoopStats {
   /// The same update()'s CPU time on the loop thread (CLOCK_THREAD_CPUTIME_ID):
   /// the controller's own cost, without the time the thread was not running
   /// (preempted, or its virtual CPU descheduled, where the kernel accounts
-  /// steal time apart). Empty where the clock is missing.
+  /// steal time apart). The clock's window holds its own two reads, which
+  /// on a virtual machine can take tens of us (measured: p99.9 20 us, max
+  /// 39 us back to back): each tick counts min(CPU time, wall time), a
+  /// bound of update()'s own CPU time tighter than either. Empty where the
+  /// clock is missing.
   LatencyHistogram update_cpu;
   LatencyHistogram lateness;   ///< how long after its instant each tick began (wall time)
   /// With RobotLoopSettings::probe: the gaps of at least 1 us between two
@@ -160,7 +165,7 @@ class RobotLoop {
       const double cpu = thread_cpu_time() - cpu0;
       const double update = std::chrono::duration<double>(t1 - t0).count();
       stats_.update.add(update);
-      if (!std::isnan(cpu)) stats_.update_cpu.add(cpu);
+      if (!std::isnan(cpu)) stats_.update_cpu.add(std::min(cpu, update));
       ++stats_.ticks;
       if constexpr (std::is_same_v<decltype(write(out, update)), bool>) {
         if (!write(out, update)) break;

@@ -6,7 +6,7 @@
 ///   min 1/2 x' H x + g' x   s.t.   c_i' x >= b_i,  i = 1..m,
 /// @endcode
 ///
-/// with H = U' U given by its upper Cholesky factor U (the MPC has it at hand)
+/// with H = U' U given by its upper Cholesky factor U (the MPC forms it by a Riccati recursion)
 /// and each constraint touching at most two variables (a friction-pyramid
 /// face, a force or speed bound), stored sparsely. It starts from the
 /// unconstrained minimum and adds violated constraints one at a time, keeping

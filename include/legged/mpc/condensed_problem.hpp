@@ -11,7 +11,11 @@
 /// @endcode
 ///
 /// with the friction pyramid, the normal force limit and the foot speed box
-/// as linear rows c^T u >= b. The exact QP and Ceres backends of legged::Mpc
+/// as linear rows c^T u >= b. u holds the last step's inputs first (block()
+/// says where each is): in that order U is what a Riccati recursion over the
+/// horizon gives, step by step, instead of H's O(N^2) sums and O(N^3)
+/// factorisation (docs/design-notes.md, "The condensed factor by a Riccati
+/// recursion"). The exact QP and Ceres backends of legged::Mpc
 /// solve it; the MIQP baseline (bench/miqp) builds its objective from it with
 /// every input active (ActiveInputs::all), so the baselines and the MPC cannot
 /// drift apart. See docs/design-notes.md, "The MPC".
@@ -119,9 +123,12 @@ class CondensedProblem {
   /// The last build's quadratic over its active inputs u (variables() of them).
   [[nodiscard]] int variables() const noexcept;
   [[nodiscard]] int max_variables() const noexcept;  ///< the most any build of this size has
-  /// U (upper triangular, variables() square), H = U^T U.
+  /// U (upper triangular, variables() square), H = U^T U. Its blocks off
+  /// the diagonal are formed at the first call after a build (the
+  /// unconstrained minimum does not need them); like cost(), not for
+  /// concurrent calls on one problem.
   [[nodiscard]] Eigen::Block<const Eigen::MatrixXd> factor() const;
-  /// g = U^T q: J(u) = u^T H u + 2 g^T u + ||q||^2 + constant().
+  /// g = U^T q: J(u) = u^T H u + 2 g^T u + ||q||^2 + constant(). Formed with factor().
   [[nodiscard]] Eigen::VectorBlock<const Eigen::VectorXd> gradient() const;
   [[nodiscard]] Eigen::VectorBlock<const Eigen::VectorXd> residual_offset() const;  ///< q
   /// The constant of J: J(u) = ||U u + q||^2 + constant().
@@ -138,9 +145,10 @@ class CondensedProblem {
   /// stance foot nothing for it; a MIQP subtracts it per contact binary).
   [[nodiscard]] double zero_velocity_cost(int step) const;
 
-  /// J(u). Not for concurrent calls on one problem (it uses scratch).
+  /// J(u), from the prediction u makes. Not for concurrent calls on one problem (it uses scratch).
   [[nodiscard]] double cost(const Eigen::Ref<const Eigen::VectorXd>& u) const;
-  /// u = argmin J without the constraint rows (one triangular solve pair).
+  /// u = argmin J without the constraint rows: the Riccati feedback run
+  /// forwards, O(N) (the factor's blocks off the diagonal are not needed).
   void unconstrained_minimum(Eigen::Ref<Eigen::VectorXd> u) const;
   /// The solution u stands for: cost, predicted states, all inputs, modes.
   /// Leaves status, message, iterations and solve_time to the caller.
