@@ -5,6 +5,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <utility>
 
 #include "../../src/legged/mpc/cholesky.hpp"
 #include "legged/gait/fixed_gait.hpp"
@@ -68,11 +69,13 @@ Case turning_trot(const RobotModel& robot, int steps, double dt) {
 TEST(CondensedProblem, CostOfAnyInputEqualsTheDirectCostOfItsPrediction) {
   for (const char* name : {"quadruped.ini", "tripod.ini"}) {
     const auto robot = load(name);
+    // The rollout's grid and the controller's (the Riccati factor over 20 steps).
+    for (const auto& [steps, dt] : {std::pair{6, 0.1}, std::pair{20, 0.02}})
     for (auto lin : {Linearization::per_mode, Linearization::fixed}) {
       MpcProblemSettings ps;
       ps.linearization = lin;
-      CondensedProblem problem(robot, 6, 0.1, ps);
-      const Case s = turning_trot(robot, 6, 0.1);
+      CondensedProblem problem(robot, steps, dt, ps);
+      const Case s = turning_trot(robot, steps, dt);
       std::string why;
       ASSERT_EQ(problem.build(s.x0, s.modes, s.ref, why), MpcStatus::ok) << why;
       // Inputs near the optimum, disturbed: forces off by up to 10 N, foot
@@ -80,7 +83,7 @@ TEST(CondensedProblem, CostOfAnyInputEqualsTheDirectCostOfItsPrediction) {
       mcts::Rng rng(3);
       Eigen::VectorXd u(problem.variables());
       problem.unconstrained_minimum(u);
-      for (int k = 0; k < 6; ++k)
+      for (int k = 0; k < steps; ++k)
         for (int i = 0; i < robot.leg_count(); ++i) {
           const InputBlock b = problem.block(k, i);
           for (int a = 0; a < 3 && b.force >= 0; ++a) u[b.force + a] += 20.0 * (rng.uniform01() - 0.5);
@@ -98,7 +101,7 @@ TEST(CondensedProblem, CostOfAnyInputEqualsTheDirectCostOfItsPrediction) {
       EXPECT_NEAR(quadratic, direct, 1e-8 * direct) << name;
       // Inactive inputs are zero in the solution: swing legs carry nothing,
       // stance feet do not move.
-      for (int k = 0; k < 6; ++k)
+      for (int k = 0; k < steps; ++k)
         for (int i = 0; i < robot.leg_count(); ++i) {
           const InputBlock b = problem.block(k, i);
           EXPECT_EQ(b.force >= 0, s.modes[static_cast<std::size_t>(k)].stance(i));
@@ -162,38 +165,57 @@ TEST(CondensedProblem, BadInputIsAStatusWithItsReason) {
   s = turning_trot(robot, 6, 0.1);
   s.x0.velocity.x() = 1e200;
   EXPECT_EQ(problem.build(s.x0, s.modes, s.ref, why), MpcStatus::solver_failed);
+  // A failed build leaves no problem: no variables, an empty factor, a cost
+  // that is not a number, nothing written by the unconstrained minimum.
+  EXPECT_EQ(problem.variables(), 0);
+  EXPECT_EQ(problem.factor().size(), 0);
+  EXPECT_EQ(problem.gradient().size(), 0);
+  Eigen::VectorXd u = Eigen::VectorXd::Constant(problem.max_variables(), 7.0);
+  problem.unconstrained_minimum(u);
+  EXPECT_EQ(u, Eigen::VectorXd::Constant(problem.max_variables(), 7.0));
+  EXPECT_TRUE(std::isnan(problem.cost(u)));
+  // And the next good build is whole again.
+  s = turning_trot(robot, 6, 0.1);
+  ASSERT_EQ(problem.build(s.x0, s.modes, s.ref, why), MpcStatus::ok) << why;
+  EXPECT_GT(problem.variables(), 0);
+  problem.unconstrained_minimum(u);
+  EXPECT_TRUE(std::isfinite(problem.cost(u)));
   EXPECT_THROW(CondensedProblem(robot, 0, 0.1, MpcProblemSettings{}), SettingsError);
   MpcProblemSettings negative;
   negative.weights.force.x() = -1;
   EXPECT_THROW(CondensedProblem(robot, 6, 0.1, negative), SettingsError);
 }
 
-// The blocked factor is Eigen::LLT's, to the last bit, on the sizes the MPC
-// has (rollout grid up to 72 variables, control grid up to 240), and says
-// where a matrix is not positive definite.
+// Both factorisations are Eigen::LLT's, to the last bit, on the sizes the
+// MPC has (the Riccati pass's steps up to 30 variables, unblocked; the
+// dense condensing's short horizons up to 126, blocked), and say where a
+// matrix is not positive definite.
 TEST(Cholesky, EqualsEigensFactorBitForBitAndFindsTheFailingPivot) {
   mcts::Rng rng(5);
-  for (int n : {7, 31, 32, 72, 150, 240}) {
-    Eigen::MatrixXd a(n, n);
-    for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) a(i, j) = rng.uniform01() - 0.5;
-    const Eigen::MatrixXd h = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
-    Eigen::MatrixXd ours = h;
-    auto block = ours.topLeftCorner(n, n);
-    ASSERT_EQ(detail::cholesky_lower_in_place(block), -1) << n;
-    const Eigen::LLT<Eigen::MatrixXd> llt(h);
-    const Eigen::MatrixXd theirs = llt.matrixL();
-    const Eigen::MatrixXd mine = ours.triangularView<Eigen::Lower>();
-    EXPECT_EQ((mine - theirs).cwiseAbs().maxCoeff(), 0.0) << n;
-    Eigen::MatrixXd bad = h;
-    bad(n / 2, n / 2) = -1.0;
-    auto bb = bad.topLeftCorner(n, n);
-    EXPECT_EQ(detail::cholesky_lower_in_place(bb), n / 2) << n;
-    Eigen::MatrixXd nan = h;
-    nan(n - 1, n - 1) = std::nan("");
-    auto nb = nan.topLeftCorner(n, n);
-    EXPECT_EQ(detail::cholesky_lower_in_place(nb), n - 1) << n;
-  }
+  for (int n : {2, 7, 20, 30, 31, 32, 72, 126, 240})
+    for (bool blocked : {false, true}) {
+      if (!blocked && n >= 32) continue;  // Eigen blocks from 32 on
+      Eigen::MatrixXd a(n, n);
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) a(i, j) = rng.uniform01() - 0.5;
+      const Eigen::MatrixXd h = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+      auto factor = [&](Eigen::MatrixXd& m) {
+        auto block = m.topLeftCorner(n, n);
+        return blocked ? detail::cholesky_lower_in_place(block) : detail::cholesky_lower_unblocked(block);
+      };
+      Eigen::MatrixXd ours = h;
+      ASSERT_EQ(factor(ours), -1) << n;
+      const Eigen::LLT<Eigen::MatrixXd> llt(h);
+      const Eigen::MatrixXd theirs = llt.matrixL();
+      const Eigen::MatrixXd mine = ours.triangularView<Eigen::Lower>();
+      EXPECT_EQ((mine - theirs).cwiseAbs().maxCoeff(), 0.0) << n;
+      Eigen::MatrixXd bad = h;
+      bad(n / 2, n / 2) = -1.0;
+      EXPECT_EQ(factor(bad), n / 2) << n;
+      Eigen::MatrixXd nan = h;
+      nan(n - 1, n - 1) = std::nan("");
+      EXPECT_EQ(factor(nan), n - 1) << n;
+    }
 }
 
 // Ceres, selected through the settings, solves the same problem: its plan

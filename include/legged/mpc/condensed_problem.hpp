@@ -11,11 +11,12 @@
 /// @endcode
 ///
 /// with the friction pyramid, the normal force limit and the foot speed box
-/// as linear rows c^T u >= b. u holds the last step's inputs first (block()
-/// says where each is): in that order U is what a Riccati recursion over the
-/// horizon gives, step by step, instead of H's O(N^2) sums and O(N^3)
-/// factorisation (docs/design-notes.md, "The condensed factor by a Riccati
-/// recursion"). The exact QP and Ceres backends of legged::Mpc
+/// as linear rows c^T u >= b. Over more than 7 steps u holds the last
+/// step's inputs first (block() says where each is): in that order U is what
+/// a Riccati recursion over the horizon gives, step by step, instead of H's
+/// O(N^2) sums and O(N^3) factorisation; shorter horizons, where those cost
+/// less, are condensed densely in time order (docs/design-notes.md, "The
+/// condensed factor by a Riccati recursion"). The exact QP and Ceres backends of legged::Mpc
 /// solve it; the MIQP baseline (bench/miqp) builds its objective from it with
 /// every input active (ActiveInputs::all), so the baselines and the MPC cannot
 /// drift apart. See docs/design-notes.md, "The MPC".
@@ -128,6 +129,10 @@ class CondensedProblem {
   /// unconstrained minimum does not need them); like cost(), not for
   /// concurrent calls on one problem.
   [[nodiscard]] Eigen::Block<const Eigen::MatrixXd> factor() const;
+  /// Whether factor() is at hand without more work: short horizons are
+  /// condensed densely, the whole factor at once; the Riccati factor's
+  /// blocks off the diagonal wait for the first factor() call.
+  [[nodiscard]] bool factored() const noexcept;
   /// g = U^T q: J(u) = u^T H u + 2 g^T u + ||q||^2 + constant(). Formed with factor().
   [[nodiscard]] Eigen::VectorBlock<const Eigen::VectorXd> gradient() const;
   [[nodiscard]] Eigen::VectorBlock<const Eigen::VectorXd> residual_offset() const;  ///< q

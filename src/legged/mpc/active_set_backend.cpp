@@ -25,11 +25,13 @@ class ActiveSetBackend final : public MpcBackend {
     auto ua = u.head(problem.variables());
     // Where the unconstrained minimum (the Riccati feedback, O(N)) violates
     // no row, it is the optimum, and the factor's blocks off the diagonal
-    // are not formed.
-    problem.unconstrained_minimum(ua);
-    if (ActiveSetQp::satisfies(problem.constraints(), ua)) {
-      iterations = 0;
-      return MpcStatus::ok;
+    // are not formed. (A factor already whole: the QP starts there anyway.)
+    if (!problem.factored()) {
+      problem.unconstrained_minimum(ua);
+      if (ActiveSetQp::satisfies(problem.constraints(), ua)) {
+        iterations = 0;
+        return MpcStatus::ok;
+      }
     }
     const QpStatus st = qp_.solve(problem.factor(), problem.gradient(), problem.constraints(), ua,
                                   settings_.max_iterations);

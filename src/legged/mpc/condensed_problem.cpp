@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include "cholesky.hpp"
@@ -84,8 +85,15 @@ struct CondensedProblem::Impl {
   double cost_offset = 0;             // J = ||Lt u + q||^2 + cost_offset
   double cost_at_zero = 0;            // J(0)
   bool factor_ready = false;          // Lt off the diagonal and g formed (form_factor())
+  // The dense condensing for short horizons: H's sums and its Cholesky
+  // factor cost less than the Riccati pass there (measured: plan_bench,
+  // tree horizons 3-7 faster dense, 8 and longer faster by Riccati).
+  static constexpr int dense_max_steps = 7;
+  bool riccati = true;                // the factor by the Riccati recursion (else dense)
+  Eigen::MatrixXd H, dense;           // dense condensing: H (lower), the weighed body rows
+  std::vector<std::vector<int>> foot_columns;  // dense: per foot row of x, the u columns moving it
   std::vector<QpConstraint> constraints;
-  mutable Eigen::VectorXd full_u, x_scratch, xn_scratch;
+  mutable Eigen::VectorXd full_u, x_scratch, xn_scratch, residual;
 
   Impl(const RobotModel& r, int n_steps, double step_dt, const MpcProblemSettings& s, ActiveInputs a)
       : robot(r), settings(s), inputs(a), dynamics(r), layout(dynamics.layout()) {
@@ -111,6 +119,13 @@ struct CondensedProblem::Impl {
     input_weight.setZero(capacity);
     input_linear.setZero(capacity);
     require(nx <= max_nx && per_step <= max_step, "RobotModel::legs", "at most " + std::to_string(max_legs) + " legs");
+    riccati = N > dense_max_steps;
+    if (!riccati) {
+      H.setZero(capacity, capacity);
+      dense.setZero(12, capacity);
+      foot_columns.assign(static_cast<std::size_t>(3 * L), {});
+      for (auto& cols : foot_columns) cols.reserve(static_cast<std::size_t>(2 * N));
+    }
     Ph_.setZero(nx, nx);
     Y_.setZero(nx, nx);
     E_.setZero(12, nx);
@@ -126,6 +141,7 @@ struct CondensedProblem::Impl {
     g.setZero(capacity);
     full_u.setZero(N * nu);
     x_scratch.setZero(nx);
+    residual.setZero(capacity);
     xn_scratch.setZero(nx);
     steps.resize(static_cast<std::size_t>(N));
     rotation_op.resize(static_cast<std::size_t>(N + 1));
@@ -136,10 +152,11 @@ struct CondensedProblem::Impl {
     constraints.reserve(static_cast<std::size_t>(N * L * 9));
   }
 
-  // Which inputs vary. u holds the steps last first (step N-1's inputs at
-  // the front, step 0's at the back), per step leg by leg, a leg's force (3)
-  // before its foot velocity (2): in that order the Cholesky factor of the
-  // condensed Hessian is what a Riccati recursion gives (condense()).
+  // Which inputs vary. With the Riccati factor u holds the steps last first
+  // (step N-1's inputs at the front, step 0's at the back): in that order
+  // the Cholesky factor of the condensed Hessian is what a Riccati
+  // recursion gives (condense()); with the dense condensing, in time order.
+  // Per step leg by leg, a leg's force (3) before its foot velocity (2).
   void select_active() {
     active = 0;
     for (int k = 0; k < N; ++k) {
@@ -154,12 +171,13 @@ struct CondensedProblem::Impl {
       active += count;
     }
     active_column.resize(static_cast<std::size_t>(active));
-    int offset = active;
+    int offset = riccati ? active : 0;
     for (int k = 0; k < N; ++k) {
-      offset -= step_count[static_cast<std::size_t>(k)];
+      if (riccati) offset -= step_count[static_cast<std::size_t>(k)];
       step_offset[static_cast<std::size_t>(k)] = offset;
+      if (!riccati) offset += step_count[static_cast<std::size_t>(k)];
       const ContactMode& mode = modes[static_cast<std::size_t>(k)];
-      int c = offset;
+      int c = step_offset[static_cast<std::size_t>(k)];
       for (int i = 0; i < L; ++i) {
         InputBlock& b = blocks[static_cast<std::size_t>(k * L + i)];
         const bool force = inputs == ActiveInputs::all || mode.stance(i);
@@ -295,6 +313,8 @@ struct CondensedProblem::Impl {
       }
     }
 
+    if (!riccati) return condense_dense(mm);
+
     // Backwards: the cost-to-go and, step by step, the factor's diagonal
     // blocks, K_k and q_k. A = I + E with E nonzero only in the body's 12
     // rows (SrbDynamics::linearize: the identity in the feet), so Ph A = Ph
@@ -375,12 +395,89 @@ struct CondensedProblem::Impl {
     return std::isfinite(cost_offset);
   }
 
+  // The dense condensing (short horizons, u in time order): H = sum over
+  // steps of the weighed rows' outer products, x_{k+1}'s deviation G_{k+1}
+  // u (its body rows dense, a foot row one entry per velocity input of that
+  // foot, foot_coef), plus the inputs' own diagonal; g alike; then H = L L',
+  // Lt = L', q = L^-1 g. The steps' linearisations, errors and weights are
+  // condense()'s first pass.
+  bool condense_dense(double mm) {
+    for (auto& cols : foot_columns) cols.clear();
+    auto Hs = H.topLeftCorner(active, active);
+    Hs.setZero();
+    auto ga = g.head(active);
+    ga.setZero();
+    auto Gb = G.leftCols(active);
+    constexpr int om = StateLayout::omega;
+    for (int k = 0; k < N; ++k) {
+      const auto ku = static_cast<std::size_t>(k);
+      const int m = step_count[ku], o = step_offset[ku], now = o + m;
+      const LinearStep& lin = steps[ku];
+      if (o > 0) {
+        // G_{k+1} = A G_k on the inputs before step k (the first o columns).
+        auto Gc = Gb.leftCols(o);
+        auto T = T_.topLeftCorner(12, o);
+        T.noalias() = lin.A.topLeftCorner<12, 12>() * Gc;
+        for (int c = 0; c < o; ++c) {
+          const int fr = foot_row[static_cast<std::size_t>(c)];
+          if (fr >= 0) T.col(c).segment<3>(om) += foot_coef[static_cast<std::size_t>(c)] * lin.A.block<3, 1>(om, fr);
+        }
+        Gc = T;
+      }
+      for (int c = o; c < now; ++c) {
+        const auto uc = static_cast<std::size_t>(c);
+        const int col = active_column[uc] - k * nu;
+        Gb.col(c) = lin.B.col(col).head<12>();
+        foot_coef[uc] = foot_row[uc] >= 0 ? lin.B(foot_row[uc], col) : 0.0;
+        if (foot_row[uc] >= 0) foot_columns[static_cast<std::size_t>(foot_row[uc] - StateLayout::feet)].push_back(c);
+      }
+      const Eigen::VectorXd& e = error[ku + 1];
+      const Eigen::VectorXd& w = weight[ku + 1];
+      // The body rows of x_{k+1}.
+      const Eigen::Matrix<double, 12, 1> sw = w.head<12>().cwiseSqrt();
+      auto Md = dense.leftCols(now);
+      Md = sw.asDiagonal() * Gb.leftCols(now);
+      H.topLeftCorner(now, now).selfadjointView<Eigen::Lower>().rankUpdate(Md.transpose());
+      ga.head(now).noalias() += Md.transpose() * sw.cwiseProduct(e.head<12>());
+      // The feet rows: a foot row of G_{k+1} is foot_coef on the velocity
+      // inputs of that foot and axis up to step k (foot_columns, ascending).
+      for (std::size_t fr = 0; fr < foot_columns.size(); ++fr) {
+        const int r = StateLayout::feet + static_cast<int>(fr);
+        if (w[r] == 0.0) continue;
+        const auto& cols = foot_columns[fr];
+        for (std::size_t i1 = 0; i1 < cols.size(); ++i1) {
+          const int c1 = cols[i1];
+          const double a1 = w[r] * foot_coef[static_cast<std::size_t>(c1)];
+          ga[c1] += a1 * e[r];
+          for (std::size_t i2 = 0; i2 <= i1; ++i2) H(c1, cols[i2]) += a1 * foot_coef[static_cast<std::size_t>(cols[i2])];
+        }
+      }
+      // Step k's inputs: their own weights.
+      for (int c = o; c < now; ++c) {
+        H(c, c) += input_weight[c];
+        ga[c] += input_linear[c];
+      }
+    }
+    // H = L L' (in place, lower), Lt = L', q = L^-1 g. A NaN or inf
+    // anywhere in the lower triangle reaches L's diagonal.
+    if (detail::cholesky_lower_in_place(Hs) != -1 || !Hs.diagonal().allFinite()) return false;
+    Lt.topLeftCorner(active, active) = Hs.triangularView<Eigen::Lower>().transpose();
+    auto qa = q.head(active);
+    qa = ga;
+    Hs.triangularView<Eigen::Lower>().solveInPlace(qa);
+    if (!qa.allFinite()) return false;
+    cost_at_zero = mm;
+    cost_offset = mm - qa.squaredNorm();
+    factor_ready = true;
+    return std::isfinite(cost_offset);
+  }
+
   // Lt's blocks off the diagonal, K_k G_k, and g. The unconstrained
   // minimum does not need them (unconstrained_minimum() runs the Riccati
   // feedback forwards): the exact QP forms them only when a constraint is
   // violated there.
   void form_factor() {
-    if (factor_ready) return;
+    if (factor_ready || active == 0 || !riccati) return;  // formed (dense: at build), or no problem built
     factor_ready = true;
     constexpr int om = StateLayout::omega;
     auto Lt_active = Lt.topLeftCorner(active, active);
@@ -425,6 +522,13 @@ struct CondensedProblem::Impl {
   // u = argmin J without the constraint rows: the Riccati feedback, forwards
   // (Lambda_k' u_k = -(K_k dx_k + q_k), dx_{k+1} = A_k dx_k + B_k u_k).
   void unconstrained_minimum(Eigen::Ref<Eigen::VectorXd> u) const {
+    if (active == 0) return;  // no problem built
+    if (!riccati) {
+      // Dense: one triangular solve, Lt u = -q.
+      u = -q.head(active);
+      Lt.topLeftCorner(active, active).triangularView<Eigen::Upper>().solveInPlace(u);
+      return;
+    }
     Eigen::VectorXd& dx = x_scratch;
     Eigen::VectorXd& dn = xn_scratch;
     dx.setZero();
@@ -452,6 +556,14 @@ struct CondensedProblem::Impl {
   // J(u) from the prediction: J(0) plus what u changes (dx_k, the deviation
   // from the free trajectory, against W_k and e_k; the inputs' own terms).
   double cost(const Eigen::Ref<const Eigen::VectorXd>& u) const {
+    if (active == 0) return std::numeric_limits<double>::quiet_NaN();  // no problem built
+    if (!riccati) {
+      // Dense: the factor is at hand, ||Lt u + q||^2 + constant (n^2 / 2).
+      auto r = residual.head(active);
+      r.noalias() = Lt.topLeftCorner(active, active).triangularView<Eigen::Upper>() * u.head(active);
+      r += q.head(active);
+      return r.squaredNorm() + cost_offset;
+    }
     Eigen::VectorXd& dx = x_scratch;
     Eigen::VectorXd& dn = xn_scratch;
     dx.setZero();
@@ -546,6 +658,7 @@ ActiveInputs CondensedProblem::active_inputs() const noexcept { return impl_->in
 const std::vector<ContactMode>& CondensedProblem::modes() const noexcept { return impl_->modes; }
 int CondensedProblem::variables() const noexcept { return impl_->active; }
 int CondensedProblem::max_variables() const noexcept { return impl_->capacity; }
+bool CondensedProblem::factored() const noexcept { return impl_->factor_ready; }
 Eigen::Block<const Eigen::MatrixXd> CondensedProblem::factor() const {
   impl_->form_factor();
   const Impl& s = *impl_;
