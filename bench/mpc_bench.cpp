@@ -60,6 +60,19 @@ struct Case {
   std::vector<ContactMode> parent, child;
 };
 
+// A start at 0.5..2 m/s with a push-like velocity disturbance, and its
+// reference over `steps` steps of `dt` (the speed, then the disturbances,
+// drawn in that order).
+Case disturbed_start(mcts::Rng& rng, const RobotModel& robot, double dt, int steps) {
+  Case k;
+  const double speed = 0.5 + 1.5 * rng.uniform01();
+  k.x0 = standing_state(robot);
+  k.x0.velocity = Vec3(speed + 0.3 * (rng.uniform01() - 0.5), 0.3 * (rng.uniform01() - 0.5), 0.0);
+  k.x0.angular_velocity = Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), 0.2 * (rng.uniform01() - 0.5));
+  k.ref = make_reference(robot, k.x0, {speed, 0.0, 0.0}, dt, steps);
+  return k;
+}
+
 // Speeds 0.5..2 m/s, a push-like velocity disturbance, a parent sequence and a
 // child that differs in the last two steps.
 std::vector<Case> rollout_cases(bool trot) {
@@ -68,12 +81,7 @@ std::vector<Case> rollout_cases(bool trot) {
   std::vector<Case> cases;
   const auto trot_modes = FixedGait::named("trot", robot, 0.4).schedule(0.0, 0.1, 6).modes;
   for (int c = 0; c < 32; ++c) {
-    Case k;
-    const double speed = 0.5 + 1.5 * rng.uniform01();
-    k.x0 = standing_state(robot);
-    k.x0.velocity = Vec3(speed + 0.3 * (rng.uniform01() - 0.5), 0.3 * (rng.uniform01() - 0.5), 0.0);
-    k.x0.angular_velocity = Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), 0.2 * (rng.uniform01() - 0.5));
-    k.ref = make_reference(robot, k.x0, {speed, 0.0, 0.0}, 0.1, 6);
+    Case k = disturbed_start(rng, robot, 0.1, 6);
     k.parent = trot ? trot_modes : random_sequence(rng, 6, 0.1);
     k.child = k.parent;
     if (!trot) {
@@ -205,12 +213,7 @@ void BM_ControlSolveScaling(benchmark::State& state) {
   mcts::Rng rng(99);
   std::vector<Case> cases;
   for (int c = 0; c < 32; ++c) {
-    Case k;
-    const double speed = 0.5 + 1.5 * rng.uniform01();
-    k.x0 = standing_state(robot);
-    k.x0.velocity = Vec3(speed + 0.3 * (rng.uniform01() - 0.5), 0.3 * (rng.uniform01() - 0.5), 0.0);
-    k.x0.angular_velocity = Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), 0.2 * (rng.uniform01() - 0.5));
-    k.ref = make_reference(robot, k.x0, {speed, 0.0, 0.0}, 0.02, steps);
+    Case k = disturbed_start(rng, robot, 0.02, steps);
     k.child = gait.schedule(gait.period * rng.uniform01(), 0.02, static_cast<std::size_t>(steps)).modes;
     cases.push_back(std::move(k));
   }

@@ -395,6 +395,22 @@ struct CondensedProblem::Impl {
     return std::isfinite(cost_offset);
   }
 
+  // G_{k+1} = A_k G_k on the u columns [first, first + count): the body rows
+  // from the body's and, for a foot velocity, its foot's one entry (A is the
+  // identity in the feet, so that entry stays foot_coef). One product; three
+  // by row group were slower.
+  void propagate(const LinearStep& lin, int first, int count) {
+    constexpr int om = StateLayout::omega;
+    auto Gc = G.middleCols(first, count);
+    auto T = T_.topLeftCorner(12, count);
+    T.noalias() = lin.A.topLeftCorner<12, 12>() * Gc;
+    for (int c = 0; c < count; ++c) {
+      const auto uc = static_cast<std::size_t>(first + c);
+      if (foot_row[uc] >= 0) T.col(c).segment<3>(om) += foot_coef[uc] * lin.A.block<3, 1>(om, foot_row[uc]);
+    }
+    Gc = T;
+  }
+
   // The dense condensing (short horizons, u in time order): H = sum over
   // steps of the weighed rows' outer products, x_{k+1}'s deviation G_{k+1}
   // u (its body rows dense, a foot row one entry per velocity input of that
@@ -408,22 +424,11 @@ struct CondensedProblem::Impl {
     auto ga = g.head(active);
     ga.setZero();
     auto Gb = G.leftCols(active);
-    constexpr int om = StateLayout::omega;
     for (int k = 0; k < N; ++k) {
       const auto ku = static_cast<std::size_t>(k);
       const int m = step_count[ku], o = step_offset[ku], now = o + m;
       const LinearStep& lin = steps[ku];
-      if (o > 0) {
-        // G_{k+1} = A G_k on the inputs before step k (the first o columns).
-        auto Gc = Gb.leftCols(o);
-        auto T = T_.topLeftCorner(12, o);
-        T.noalias() = lin.A.topLeftCorner<12, 12>() * Gc;
-        for (int c = 0; c < o; ++c) {
-          const int fr = foot_row[static_cast<std::size_t>(c)];
-          if (fr >= 0) T.col(c).segment<3>(om) += foot_coef[static_cast<std::size_t>(c)] * lin.A.block<3, 1>(om, fr);
-        }
-        Gc = T;
-      }
+      if (o > 0) propagate(lin, 0, o);  // the inputs before step k: the first o columns
       for (int c = o; c < now; ++c) {
         const auto uc = static_cast<std::size_t>(c);
         const int col = active_column[uc] - k * nu;
@@ -479,7 +484,6 @@ struct CondensedProblem::Impl {
   void form_factor() {
     if (factor_ready || active == 0 || !riccati) return;  // formed (dense: at build), or no problem built
     factor_ready = true;
-    constexpr int om = StateLayout::omega;
     auto Lt_active = Lt.topLeftCorner(active, active);
     // Forwards again: G_k, the body rows of x_k's deviation per input before
     // step k (their columns at the back of u; a foot velocity's foot entry
@@ -496,18 +500,11 @@ struct CondensedProblem::Impl {
         const auto Kk = Kt.middleRows(o, m);
         auto Ub = Lt_active.block(o, first, m, past);
         Ub.noalias() = Kk.leftCols<12>() * Gc;
-        // G_{k+1} = A G_k: the body rows from the body's and the feet's
-        // (one product; three by row group were slower).
-        auto T = T_.topLeftCorner(12, past);
-        T.noalias() = lin.A.topLeftCorner<12, 12>() * Gc;
         for (int c = 0; c < past; ++c) {
           const auto uc = static_cast<std::size_t>(first + c);
-          const int fr = foot_row[uc];
-          if (fr < 0) continue;
-          Ub.col(c) += foot_coef[uc] * Kk.col(fr);
-          T.col(c).segment<3>(om) += foot_coef[uc] * lin.A.block<3, 1>(om, fr);
+          if (foot_row[uc] >= 0) Ub.col(c) += foot_coef[uc] * Kk.col(foot_row[uc]);
         }
-        Gc = T;
+        propagate(lin, first, past);
       }
       for (int c = 0; c < m; ++c) {
         const auto uc = static_cast<std::size_t>(o + c);
