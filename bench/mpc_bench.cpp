@@ -144,7 +144,32 @@ void BM_RolloutSolveTrotActiveSet(benchmark::State& s) {
 void BM_RolloutSolveRandomActiveSet(benchmark::State& s) {
   run_rollouts(s, false, false, FrictionParameterization::smooth, Solver::active_set);
 }
+// The rollout problem's build alone (linearise and condense, no solve): the
+// share of a solve the QP does not take.
+void rollout_builds(benchmark::State& state, bool trot) {
+  const auto& robot = quadruped();
+  const auto cases = rollout_cases(trot);
+  const MpcSettings settings = MpcSettings::rollout();
+  CondensedProblem problem(robot, settings.steps, settings.dt, settings.problem);
+  std::string why;
+  std::size_t c = 0;
+  double builds = 0, failed = 0, variables = 0;
+  for (auto _ : state) {
+    const Case& k = cases[c];
+    failed += problem.build(k.x0, k.child, k.ref, why) == MpcStatus::ok ? 0 : 1;
+    variables += problem.variables();
+    builds += 1;
+    c = (c + 1) % cases.size();
+  }
+  state.counters["builds/s"] = benchmark::Counter(builds, benchmark::Counter::kIsRate);
+  state.counters["variables"] = variables / builds;
+  state.counters["failed"] = failed;
+}
+void BM_RolloutBuildTrot(benchmark::State& s) { rollout_builds(s, true); }
+void BM_RolloutBuildRandom(benchmark::State& s) { rollout_builds(s, false); }
 BENCHMARK(BM_RolloutSolveTrotActiveSet)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RolloutBuildTrot)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RolloutBuildRandom)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutSolveRandomActiveSet)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutSolveTrotWarm)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutSolveRandomWarmBoxBounds)->Unit(benchmark::kMicrosecond);

@@ -130,9 +130,19 @@ TEST(ActiveSetQp, FrictionPyramidsOnRandomProblemsMeetKkt) {
       cs.push_back(one(v, -1, -2));
     }
     Eigen::VectorXd x(n);
-    ASSERT_EQ(qp.solve(upper_factor(H), g, cs, x), QpStatus::optimal) << "trial " << trial;
+    const Eigen::MatrixXd U = upper_factor(H);
+    ASSERT_EQ(qp.solve(U, g, cs, x), QpStatus::optimal) << "trial " << trial;
     expect_kkt(H, g, cs, qp, x, 1e-7);
     EXPECT_GT(qp.active_count(), 0);
+    // The square-root form of the same problem, ||U x + q||^2 with q =
+    // U^-T g, has the same optimum and the same active set.
+    const int active = qp.active_count();
+    const Eigen::VectorXd q = U.triangularView<Eigen::Upper>().transpose().solve(g);
+    Eigen::VectorXd y(n);
+    ASSERT_EQ(qp.solve_least_squares(U, q, cs, y), QpStatus::optimal) << "trial " << trial;
+    expect_kkt(H, g, cs, qp, y, 1e-7);
+    EXPECT_EQ(qp.active_count(), active) << "trial " << trial;
+    EXPECT_LE((y - x).lpNorm<Eigen::Infinity>(), 1e-8 * (1 + x.lpNorm<Eigen::Infinity>())) << "trial " << trial;
   }
 }
 

@@ -186,29 +186,42 @@ TEST(CondensedProblem, BadInputIsAStatusWithItsReason) {
   EXPECT_THROW(CondensedProblem(robot, 6, 0.1, negative), SettingsError);
 }
 
-// Both factorisations are Eigen::LLT's, to the last bit, on the sizes the
-// MPC has (the Riccati pass's steps up to 30 variables, unblocked; the
-// dense condensing's short horizons up to 126, blocked), and say where a
-// matrix is not positive definite.
+// Both factorisations are Eigen's, to the last bit, on the sizes the MPC has
+// (the Riccati pass's steps up to 30 variables; the dense condensing's short
+// horizons up to 210): the unblocked one Eigen's unblocked kernel, the
+// blocked one Eigen::LLT; cholesky_lower_in_place takes the first below 150
+// variables. Each says where a matrix is not positive definite.
 TEST(Cholesky, EqualsEigensFactorBitForBitAndFindsTheFailingPivot) {
   mcts::Rng rng(5);
-  for (int n : {2, 7, 20, 30, 31, 32, 72, 126, 240})
-    for (bool blocked : {false, true}) {
-      if (!blocked && n >= 32) continue;  // Eigen blocks from 32 on
+  enum class Path { unblocked, blocked, chosen };
+  for (int n : {2, 7, 20, 30, 31, 32, 72, 126, 149, 150, 240})
+    for (Path path : {Path::unblocked, Path::blocked, Path::chosen}) {
       Eigen::MatrixXd a(n, n);
       for (int i = 0; i < n; ++i)
         for (int j = 0; j < n; ++j) a(i, j) = rng.uniform01() - 0.5;
       const Eigen::MatrixXd h = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
       auto factor = [&](Eigen::MatrixXd& m) {
         auto block = m.topLeftCorner(n, n);
-        return blocked ? detail::cholesky_lower_in_place(block) : detail::cholesky_lower_unblocked(block);
+        switch (path) {
+          case Path::unblocked: return detail::cholesky_lower_unblocked(block);
+          case Path::blocked: return detail::cholesky_lower_blocked(block);
+          case Path::chosen: break;
+        }
+        return detail::cholesky_lower_in_place(block);
       };
       Eigen::MatrixXd ours = h;
       ASSERT_EQ(factor(ours), -1) << n;
-      const Eigen::LLT<Eigen::MatrixXd> llt(h);
-      const Eigen::MatrixXd theirs = llt.matrixL();
+      const bool unblocked = path == Path::unblocked || (path == Path::chosen && n < 150);
+      Eigen::MatrixXd theirs = h;
+      if (unblocked) {
+        using Kernel = Eigen::internal::llt_inplace<double, Eigen::Lower>;
+        ASSERT_EQ(Kernel::unblocked(theirs), -1) << n;
+      } else {
+        theirs = Eigen::LLT<Eigen::MatrixXd>(h).matrixL();
+      }
       const Eigen::MatrixXd mine = ours.triangularView<Eigen::Lower>();
-      EXPECT_EQ((mine - theirs).cwiseAbs().maxCoeff(), 0.0) << n;
+      const Eigen::MatrixXd expected = theirs.triangularView<Eigen::Lower>();
+      EXPECT_EQ((mine - expected).cwiseAbs().maxCoeff(), 0.0) << n;
       Eigen::MatrixXd bad = h;
       bad(n / 2, n / 2) = -1.0;
       EXPECT_EQ(factor(bad), n / 2) << n;

@@ -134,6 +134,48 @@ TEST(Mpc, WarmAndFreshSolvesAgree) {
   EXPECT_LE(c.iterations, a.iterations);
 }
 
+// solve_cost answers what solve does, cost and status, without the
+// prediction: on random sequences from disturbed states, both grids, and a
+// bad input.
+TEST(Mpc, CostOnlySolveAgreesWithTheWholeSolve) {
+  const auto robot = load("quadruped.ini");
+  mcts::Rng rng(21);
+  for (const MpcSettings& settings : {MpcSettings::rollout(), MpcSettings::control()}) {
+    Mpc mpc(robot, settings);
+    const MinSwingRule rule{0.2};
+    for (int trial = 0; trial < 20; ++trial) {
+      BodyState x0 = standing_state(robot);
+      x0.velocity = Vec3(2.0 * rng.uniform01(), rng.uniform01() - 0.5, 0.0);
+      x0.angular_velocity = Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), rng.uniform01() - 0.5);
+      const auto ref = make_reference(robot, x0, {1.0, 0.0, 0.3}, settings.dt, settings.steps);
+      SwingClock clock = SwingClock::standing(4);
+      std::vector<ContactMode> modes, options;
+      for (int k = 0; k < settings.steps; ++k) {
+        options.clear();
+        rule.feasible(clock, options);
+        modes.push_back(options[rng.uniform_index(options.size())]);
+        clock = clock.after(modes.back(), settings.dt);
+      }
+      MpcSolution whole, cost;
+      mpc.solve(x0, modes, ref, {}, whole);
+      mpc.solve_cost(x0, modes, ref, {}, cost);
+      ASSERT_EQ(whole.status, cost.status) << whole.message;
+      ASSERT_TRUE(whole.usable());
+      EXPECT_EQ(whole.cost, cost.cost);
+      EXPECT_EQ(whole.iterations, cost.iterations);
+      EXPECT_TRUE(cost.states.empty() && cost.inputs.empty() && cost.modes.empty());
+      EXPECT_EQ(whole.states.size(), static_cast<std::size_t>(settings.steps + 1));
+    }
+    MpcSolution bad;
+    BodyState x0 = standing_state(robot);
+    x0.position.z() = std::nan("");
+    mpc.solve_cost(x0, std::vector<ContactMode>(static_cast<std::size_t>(settings.steps), ContactMode::all_stance(4)),
+                   make_reference(robot, standing_state(robot), {}, settings.dt, settings.steps), {}, bad);
+    EXPECT_EQ(bad.status, MpcStatus::invalid_input);
+    EXPECT_NE(bad.message.find("not finite"), std::string::npos);
+  }
+}
+
 TEST(Mpc, SteppingIsPreferredWhenFeetFallBehind) {
   // At 1.5 m/s with footholds moving with the body, standing still on four
   // feet costs more than a trot whose swing feet follow.

@@ -43,6 +43,12 @@ class ActiveSetQp {
   /// x: in/out (out: the optimum). U: n x n upper triangular with H = U'U.
   QpStatus solve(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eigen::Ref<const Eigen::VectorXd>& g,
                  const std::vector<QpConstraint>& constraints, Eigen::Ref<Eigen::VectorXd> x, int max_iterations = -1);
+  /// The same problem in square-root form, min ||U x + q||^2 over the
+  /// constraints (g = U'q): what the MPC's condensing gives. One triangular
+  /// solve fewer than solve() (the unconstrained minimum is -U^-1 q).
+  QpStatus solve_least_squares(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eigen::Ref<const Eigen::VectorXd>& q,
+                               const std::vector<QpConstraint>& constraints, Eigen::Ref<Eigen::VectorXd> x,
+                               int max_iterations = -1);
 
   /// Whether x satisfies every constraint to the solver's tolerance (a
   /// slack of -1e-10 x the largest |bound|, at least 1): where the
@@ -64,6 +70,8 @@ class ActiveSetQp {
     return s;
   }
   void drop(int l, int n);
+  QpStatus run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eigen::Ref<const Eigen::VectorXd>& linear, bool square_root,
+               const std::vector<QpConstraint>& constraints, Eigen::Ref<Eigen::VectorXd> x, int max_iterations);
   [[nodiscard]] static double tolerance(const std::vector<QpConstraint>& constraints);
 
   Eigen::MatrixXd Q_, R_, Us_;

@@ -133,7 +133,7 @@ class CondensedProblem {
   /// condensed densely, the whole factor at once; the Riccati factor's
   /// blocks off the diagonal wait for the first factor() call.
   [[nodiscard]] bool factored() const noexcept;
-  /// g = U^T q: J(u) = u^T H u + 2 g^T u + ||q||^2 + constant(). Formed with factor().
+  /// g = U^T q: J(u) = u^T H u + 2 g^T u + ||q||^2 + constant(). Formed (with the factor) at its first call after a build; the exact QP takes q instead.
   [[nodiscard]] Eigen::VectorBlock<const Eigen::VectorXd> gradient() const;
   [[nodiscard]] Eigen::VectorBlock<const Eigen::VectorXd> residual_offset() const;  ///< q
   /// The constant of J: J(u) = ||U u + q||^2 + constant().

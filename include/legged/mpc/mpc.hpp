@@ -57,7 +57,13 @@ class Mpc {
   /// for bad numbers: they come back as a status. Allocates nothing once warm.
   void solve(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
              const WarmStart& warm, MpcSolution& out);
-  /// The same, returning a new solution.
+  /// The same solve answering only status, message, cost, iterations and
+  /// solve_time (states, inputs and modes come back empty): what a search
+  /// that scores sequences needs, without the prediction's states (their
+  /// rotations) and inputs. The gait planner's rollouts.
+  void solve_cost(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
+                  const WarmStart& warm, MpcSolution& out);
+  /// The same as solve(), returning a new solution.
   MpcSolution solve(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
                     const WarmStart& warm = {});
 

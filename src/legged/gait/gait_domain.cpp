@@ -186,8 +186,9 @@ double GaitDomain::evaluate(const std::vector<ContactMode>& sequence, std::size_
   MpcSolution& sol = workers_->solution[worker];
   // No warm start (the QP needs none): the value of a sequence then does
   // not depend on which worker or what solved before, so caching and
-  // threads leave the search deterministic.
-  mpc.solve(state_, sequence, reference_, {}, sol);
+  // threads leave the search deterministic. The cost alone: the search
+  // needs no states.
+  mpc.solve_cost(state_, sequence, reference_, {}, sol);
   counters.solves.fetch_add(1, std::memory_order_relaxed);
   double j;
   if (sol.usable()) {

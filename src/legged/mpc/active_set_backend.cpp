@@ -33,8 +33,8 @@ class ActiveSetBackend final : public MpcBackend {
         return MpcStatus::ok;
       }
     }
-    const QpStatus st = qp_.solve(problem.factor(), problem.gradient(), problem.constraints(), ua,
-                                  settings_.max_iterations);
+    const QpStatus st = qp_.solve_least_squares(problem.factor(), problem.residual_offset(), problem.constraints(), ua,
+                                                settings_.max_iterations);
     iterations = qp_.iterations();
     switch (st) {
       case QpStatus::optimal: return MpcStatus::ok;

@@ -1,9 +1,9 @@
-// In-place Cholesky factorisation H = L L^T of the lower triangle, blocked,
-// written with Eigen's public API only. The steps are those of Eigen 3.4's
-// own blocked factorisation (the same block sizes, the same kernels: a
-// matrix factored here is bit-identical to Eigen::LLT's factor), without what
-// Eigen::LLT adds around it: the L1 norm of H for an rcond() nobody asks
-// for, 8 % of the MPC's condensing (perf on plan_bench).
+// In-place Cholesky factorisation H = L L^T of the lower triangle, written
+// with Eigen's public API only: the steps of Eigen 3.4's own factorisation
+// (unblocked, or blocked with its block sizes and kernels: a matrix factored
+// by either is bit-identical to what that path of Eigen::LLT gives), without
+// what Eigen::LLT adds around it: the L1 norm of H for an rcond() nobody
+// asks for, 8 % of the MPC's condensing (perf on plan_bench).
 #pragma once
 
 #include <Eigen/Core>
@@ -37,7 +37,7 @@ Eigen::Index cholesky_lower_unblocked(M& m) {
 // Blocked: factor a diagonal block, solve the panel below it, update the
 // trailing matrix (the rank update is where the time goes).
 template <class M>
-Eigen::Index cholesky_lower_in_place(M& m) {
+Eigen::Index cholesky_lower_blocked(M& m) {
   const Eigen::Index size = m.rows();
   if (size < 32) return cholesky_lower_unblocked(m);
   Eigen::Index block = size / 8;
@@ -55,6 +55,16 @@ Eigen::Index cholesky_lower_in_place(M& m) {
     if (rs > 0) a22.template selfadjointView<Eigen::Lower>().rankUpdate(a21, -1.0);
   }
   return -1;
+}
+
+// The faster of the two for the size. Eigen blocks from 32 on; measured
+// here (-O3 -march=native, one core, the MPC's sizes), unblocked is faster
+// up to ~150: 4.7 vs 6.3 us at 60, 13.0 vs 16.4 at 90, 32.5 vs 34.6 at 130,
+// 78 vs 63 at 170.
+template <class M>
+Eigen::Index cholesky_lower_in_place(M& m) {
+  constexpr Eigen::Index unblocked_below = 150;
+  return m.rows() < unblocked_below ? cholesky_lower_unblocked(m) : cholesky_lower_blocked(m);
 }
 
 }  // namespace legged::detail

@@ -1,6 +1,7 @@
 #include "legged/mpc/condensed_problem.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -79,19 +80,24 @@ struct CondensedProblem::Impl {
   // value foot_coef), which stays in G_k as A is the identity in the feet.
   std::vector<int> foot_row;          // per u column: that row of x, or -1 (a force)
   std::vector<double> foot_coef;      // per u column: B's entry there
-  Eigen::MatrixXd G, T_;              // body rows of the deviation of x_k per input; scratch
+  Eigen::MatrixXd G;                  // body rows of the deviation of x_k per input
   Eigen::MatrixXd Lt;
   Eigen::VectorXd q, g;
   double cost_offset = 0;             // J = ||Lt u + q||^2 + cost_offset
   double cost_at_zero = 0;            // J(0)
-  bool factor_ready = false;          // Lt off the diagonal and g formed (form_factor())
+  bool factor_ready = false;          // Lt off the diagonal formed (form_factor())
+  bool gradient_ready = false;        // g formed (form_gradient())
   // The dense condensing for short horizons: H's sums and its Cholesky
   // factor cost less than the Riccati pass there (measured: plan_bench,
   // tree horizons 3-7 faster dense, 8 and longer faster by Riccati).
   static constexpr int dense_max_steps = 7;
   bool riccati = true;                // the factor by the Riccati recursion (else dense)
-  Eigen::MatrixXd H, dense;           // dense condensing: H (lower), the weighed body rows
+  Eigen::MatrixXd H, dense;           // dense condensing: H (lower); the weighed xi, omega rows, transposed
   std::vector<std::vector<int>> foot_columns;  // dense: per foot row of x, the u columns moving it
+  // Dense: the translational rows' share of H and g by step (see
+  // condense_dense()): per axis a, S_a(j1, j2) and t(j, a).
+  std::array<Eigen::MatrixXd, 3> trans_h;
+  Eigen::MatrixXd trans_g;
   std::vector<QpConstraint> constraints;
   mutable Eigen::VectorXd full_u, x_scratch, xn_scratch, residual;
 
@@ -122,9 +128,11 @@ struct CondensedProblem::Impl {
     riccati = N > dense_max_steps;
     if (!riccati) {
       H.setZero(capacity, capacity);
-      dense.setZero(12, capacity);
+      dense.setZero(capacity, 6);
       foot_columns.assign(static_cast<std::size_t>(3 * L), {});
       for (auto& cols : foot_columns) cols.reserve(static_cast<std::size_t>(2 * N));
+      for (auto& t : trans_h) t.setZero(N, N);
+      trans_g.setZero(N, 3);
     }
     Ph_.setZero(nx, nx);
     Y_.setZero(nx, nx);
@@ -135,7 +143,6 @@ struct CondensedProblem::Impl {
     foot_row.assign(static_cast<std::size_t>(capacity), -1);
     foot_coef.assign(static_cast<std::size_t>(capacity), 0.0);
     G.setZero(12, capacity);
-    T_.setZero(12, capacity);
     Lt.setZero(capacity, capacity);  // its strictly lower part is never written
     q.setZero(capacity);
     g.setZero(capacity);
@@ -392,38 +399,86 @@ struct CondensedProblem::Impl {
     cost_at_zero = mm;
     cost_offset = mm - qa.squaredNorm();
     factor_ready = false;
+    gradient_ready = false;
     return std::isfinite(cost_offset);
   }
 
   // G_{k+1} = A_k G_k on the u columns [first, first + count): the body rows
   // from the body's and, for a foot velocity, its foot's one entry (A is the
-  // identity in the feet, so that entry stays foot_coef). One product; three
-  // by row group were slower.
+  // identity in the feet, so that entry stays foot_coef). Column by column
+  // in A's 3 x 3 blocks (SrbDynamics::linearize): p' = p + dt v, v' = v, xi'
+  // from xi and omega, omega' from p, xi, omega and the moving foot: 48 of
+  // the 12 x 12 product's 144 multiplications, measured 2.6x faster than
+  // that product (mpc_bench BM_RolloutBuild*).
   void propagate(const LinearStep& lin, int first, int count) {
-    constexpr int om = StateLayout::omega;
-    auto Gc = G.middleCols(first, count);
-    auto T = T_.topLeftCorner(12, count);
-    T.noalias() = lin.A.topLeftCorner<12, 12>() * Gc;
+    constexpr int p = StateLayout::p, v = StateLayout::v, xi = StateLayout::xi, om = StateLayout::omega;
+    const auto& A = lin.A;
+    const Vec3 dt_pv = A.block<3, 3>(p, v).diagonal();
+    const Mat3 a_xx = A.block<3, 3>(xi, xi), a_xo = A.block<3, 3>(xi, om);
+    const Mat3 a_op = A.block<3, 3>(om, p), a_ox = A.block<3, 3>(om, xi), a_oo = A.block<3, 3>(om, om);
     for (int c = 0; c < count; ++c) {
       const auto uc = static_cast<std::size_t>(first + c);
-      if (foot_row[uc] >= 0) T.col(c).segment<3>(om) += foot_coef[uc] * lin.A.block<3, 1>(om, foot_row[uc]);
+      double* g = G.col(first + c).data();
+      Eigen::Map<Vec3> gp(g + p), gx(g + xi), go(g + om);
+      const Eigen::Map<const Vec3> gv(g + v);
+      Vec3 o = a_op * gp + a_ox * gx + a_oo * go;
+      if (foot_row[uc] >= 0) o += foot_coef[uc] * A.block<3, 1>(om, foot_row[uc]);
+      const Vec3 x = a_xx * gx + a_xo * go;
+      gx = x;
+      go = o;
+      gp += dt_pv.cwiseProduct(gv);
     }
-    Gc = T;
+  }
+
+  // H's lower triangle, its first n rows and columns, += D' D for the n x 6
+  // rows D of `dense` (H(i, c) += sum_r D(i, r) D(c, r)), column by column:
+  // measured 2x faster than Eigen's rankUpdate at the rollout's sizes (a
+  // rank-6 update of 10 to 60 columns), whose panel packing costs more than
+  // the products there.
+  void rank6_update(int n) {
+    const double* d[6];
+    for (int r = 0; r < 6; ++r) d[r] = dense.col(r).data();
+    for (int c = 0; c < n; ++c) {
+      double* h = H.col(c).data();
+      const double a0 = d[0][c], a1 = d[1][c], a2 = d[2][c], a3 = d[3][c], a4 = d[4][c], a5 = d[5][c];
+      for (int i = c; i < n; ++i) h[i] += a0 * d[0][i] + a1 * d[1][i] + a2 * d[2][i] + a3 * d[3][i] + a4 * d[4][i] + a5 * d[5][i];
+    }
   }
 
   // The dense condensing (short horizons, u in time order): H = sum over
   // steps of the weighed rows' outer products, x_{k+1}'s deviation G_{k+1}
-  // u (its body rows dense, a foot row one entry per velocity input of that
-  // foot, foot_coef), plus the inputs' own diagonal; g alike; then H = L L',
-  // Lt = L', q = L^-1 g. The steps' linearisations, errors and weights are
-  // condense()'s first pass.
+  // u, plus the inputs' own diagonal; g alike; then H = L L', Lt = L', q =
+  // L^-1 g. The steps' linearisations, errors and weights are condense()'s
+  // first pass. By row group of x_{k+1} (SrbDynamics::linearize):
+  //  - xi and omega: dense in u, one rank-6 update of H per step;
+  //  - p and v: a force moves them through v' = v + dt/m f (the same for
+  //    every leg, axis by axis) and p' = p + dt v, a foot velocity not at
+  //    all, so their rows of G_{k+1} are, per axis a, one number per step j
+  //    for all of step j's forces along a (gamma_a(j), read off any of them).
+  //    Their share of H is S_a(j1, j2) = sum_k w gamma gamma' on the
+  //    same-axis force pairs, formed per pair of steps and spread at the end
+  //    (half the rank-12 update's work: mpc_bench BM_RolloutBuild*);
+  //  - the feet: one entry foot_coef per velocity input of that foot and axis
+  //    up to step k (foot_columns).
   bool condense_dense(double mm) {
+    constexpr int p = StateLayout::p, v = StateLayout::v, xi = StateLayout::xi;
     for (auto& cols : foot_columns) cols.clear();
+    for (auto& t : trans_h) t.setZero();
+    trans_g.setZero();
     auto Hs = H.topLeftCorner(active, active);
     Hs.setZero();
     auto ga = g.head(active);
     ga.setZero();
     auto Gb = G.leftCols(active);
+    // Per step, the u column of its first force (-1: no force), whose p and
+    // v rows stand for all of that step's forces.
+    auto first_force = [&](int k) {
+      for (int i = 0; i < L; ++i) {
+        const int f = blocks[static_cast<std::size_t>(k * L + i)].force;
+        if (f >= 0) return f;
+      }
+      return -1;
+    };
     for (int k = 0; k < N; ++k) {
       const auto ku = static_cast<std::size_t>(k);
       const int m = step_count[ku], o = step_offset[ku], now = o + m;
@@ -438,12 +493,31 @@ struct CondensedProblem::Impl {
       }
       const Eigen::VectorXd& e = error[ku + 1];
       const Eigen::VectorXd& w = weight[ku + 1];
-      // The body rows of x_{k+1}.
-      const Eigen::Matrix<double, 12, 1> sw = w.head<12>().cwiseSqrt();
-      auto Md = dense.leftCols(now);
-      Md = sw.asDiagonal() * Gb.leftCols(now);
-      H.topLeftCorner(now, now).selfadjointView<Eigen::Lower>().rankUpdate(Md.transpose());
-      ga.head(now).noalias() += Md.transpose() * sw.cwiseProduct(e.head<12>());
+      // xi and omega rows of x_{k+1}.
+      // (8 doubles behind the 6: GCC's -Warray-bounds reads the AVX-512
+      // kernels' loads as past a 6-vector's end.)
+      std::array<double, 8> se_data{};
+      Eigen::Map<Eigen::Matrix<double, 6, 1>> se(se_data.data());
+      for (int r = 0; r < 6; ++r) {
+        const double sw = std::sqrt(w[xi + r]);
+        dense.col(r).head(now) = sw * Gb.row(xi + r).head(now).transpose();
+        se[r] = sw * e[xi + r];
+      }
+      rank6_update(now);
+      ga.head(now).noalias() += dense.topRows(now) * se;
+      // p and v rows: per pair of steps up to k with forces, per axis.
+      for (int j1 = 0; j1 <= k; ++j1) {
+        const int f1 = first_force(j1);
+        if (f1 < 0) continue;
+        for (int a = 0; a < 3; ++a) {
+          const double p1 = w[p + a] * G(p + a, f1 + a), v1 = w[v + a] * G(v + a, f1 + a);
+          trans_g(j1, a) += p1 * e[p + a] + v1 * e[v + a];
+          for (int j2 = 0; j2 <= j1; ++j2) {
+            const int f2 = first_force(j2);
+            if (f2 >= 0) trans_h[static_cast<std::size_t>(a)](j1, j2) += p1 * G(p + a, f2 + a) + v1 * G(v + a, f2 + a);
+          }
+        }
+      }
       // The feet rows: a foot row of G_{k+1} is foot_coef on the velocity
       // inputs of that foot and axis up to step k (foot_columns, ascending).
       for (std::size_t fr = 0; fr < foot_columns.size(); ++fr) {
@@ -463,6 +537,20 @@ struct CondensedProblem::Impl {
         ga[c] += input_linear[c];
       }
     }
+    // The p and v rows' share, spread over the same-axis force pairs (H's
+    // lower triangle: step j1 >= j2, and within a step leg i1 >= i2).
+    for (int j1 = 0; j1 < N; ++j1)
+      for (int i1 = 0; i1 < L; ++i1) {
+        const int c1 = blocks[static_cast<std::size_t>(j1 * L + i1)].force;
+        if (c1 < 0) continue;
+        for (int a = 0; a < 3; ++a) ga[c1 + a] += trans_g(j1, a);
+        for (int j2 = 0; j2 <= j1; ++j2)
+          for (int i2 = 0; i2 < (j2 == j1 ? i1 + 1 : L); ++i2) {
+            const int c2 = blocks[static_cast<std::size_t>(j2 * L + i2)].force;
+            if (c2 < 0) continue;
+            for (int a = 0; a < 3; ++a) H(c1 + a, c2 + a) += trans_h[static_cast<std::size_t>(a)](j1, j2);
+          }
+      }
     // H = L L' (in place, lower), Lt = L', q = L^-1 g. A NaN or inf
     // anywhere in the lower triangle reaches L's diagonal.
     if (detail::cholesky_lower_in_place(Hs) != -1 || !Hs.diagonal().allFinite()) return false;
@@ -474,10 +562,11 @@ struct CondensedProblem::Impl {
     cost_at_zero = mm;
     cost_offset = mm - qa.squaredNorm();
     factor_ready = true;
+    gradient_ready = true;  // g is ga
     return std::isfinite(cost_offset);
   }
 
-  // Lt's blocks off the diagonal, K_k G_k, and g. The unconstrained
+  // Lt's blocks off the diagonal, K_k G_k. The unconstrained
   // minimum does not need them (unconstrained_minimum() runs the Riccati
   // feedback forwards): the exact QP forms them only when a constraint is
   // violated there.
@@ -512,7 +601,15 @@ struct CondensedProblem::Impl {
       }
       past += m;
     }
-    // g = Lt' q (J = u'Hu + 2 g'u + ...).
+  }
+
+  // g = Lt' q (J = u'Hu + 2 g'u + ...): for the solvers that take the
+  // gradient form (Ceres, the MIQP); the exact QP takes q.
+  void form_gradient() {
+    form_factor();
+    if (gradient_ready || active == 0) return;
+    gradient_ready = true;
+    const auto Lt_active = Lt.topLeftCorner(active, active);
     g.head(active).noalias() = Lt_active.triangularView<Eigen::Upper>().transpose() * q.head(active);
   }
 
@@ -662,7 +759,7 @@ Eigen::Block<const Eigen::MatrixXd> CondensedProblem::factor() const {
   return std::as_const(s.Lt).topLeftCorner(s.active, s.active);
 }
 Eigen::VectorBlock<const Eigen::VectorXd> CondensedProblem::gradient() const {
-  impl_->form_factor();
+  impl_->form_gradient();
   return std::as_const(impl_->g).head(impl_->active);
 }
 Eigen::VectorBlock<const Eigen::VectorXd> CondensedProblem::residual_offset() const {

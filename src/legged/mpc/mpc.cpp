@@ -1,5 +1,6 @@
 #include "legged/mpc/mpc.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "backends.hpp"
@@ -32,6 +33,10 @@ struct Mpc::Impl {
         settings.solver);
     u.setZero(problem.max_variables());
   }
+
+  // One solve; `whole`: the solution's states, inputs and modes too.
+  void run(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
+           const WarmStart& warm, MpcSolution& out, bool whole);
 };
 
 Mpc::Mpc(const RobotModel& robot, const MpcSettings& settings) : impl_(std::make_unique<Impl>(robot, settings)) {}
@@ -51,7 +56,17 @@ MpcSolution Mpc::solve(const BodyState& x0, const std::vector<ContactMode>& mode
 
 void Mpc::solve(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
                 const WarmStart& warm, MpcSolution& out) {
-  Impl& s = *impl_;
+  impl_->run(x0, modes, reference, warm, out, true);
+}
+
+void Mpc::solve_cost(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
+                     const WarmStart& warm, MpcSolution& out) {
+  impl_->run(x0, modes, reference, warm, out, false);
+}
+
+void Mpc::Impl::run(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
+                    const WarmStart& warm, MpcSolution& out, bool whole) {
+  Impl& s = *this;
   const auto start = std::chrono::steady_clock::now();
   out.iterations = 0;
   out.message.clear();
@@ -65,7 +80,15 @@ void Mpc::solve(const BodyState& x0, const std::vector<ContactMode>& modes, cons
   // be the same solution).
   const MpcStatus st = s.backend->solve(s.problem, warm, s.u, out.iterations, out.message);
   if (st == MpcStatus::solver_failed || st == MpcStatus::invalid_input) return finish(st);
-  s.problem.extract(s.u, out);
+  if (whole) {
+    s.problem.extract(s.u, out);
+  } else {
+    // The square-root form loses ~1e-10 to rounding; a cost is never negative.
+    out.cost = std::max(0.0, s.problem.cost(s.u.head(s.problem.variables())));
+    out.states.clear();
+    out.inputs.clear();
+    out.modes.clear();
+  }
   if (!std::isfinite(out.cost)) {
     out.message = "the solution is not finite";
     return finish(MpcStatus::solver_failed);
