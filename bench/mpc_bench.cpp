@@ -2,6 +2,9 @@
 //  BM_RolloutSolve*: the gait planner's rollout problem, 6 x 0.1 s,
 //    quadruped, warm-started from a parent's solution (a sequence that shares
 //    all but the last steps), disturbed initial states;
+//  BM_RolloutCost*: the same solves as the planner makes them (Mpc::solve_cost:
+//    the cost alone, no predicted states); BM_RolloutBuild*: the problem's
+//    build alone (linearise and condense), the share the QP does not take;
 //  BM_ControlSolve*: the controller's problem, 20 x 0.02 s, warm-started from
 //    the previous cycle's solution shifted by one step, the state perturbed
 //    as in closed loop.
@@ -103,7 +106,7 @@ std::vector<Case> rollout_cases(bool trot) {
 
 void run_rollouts(benchmark::State& state, bool trot, bool warm,
                   FrictionParameterization friction = FrictionParameterization::smooth,
-                  Solver solver = Solver::ceres) {
+                  Solver solver = Solver::ceres, bool cost_only = false) {
   const auto& robot = quadruped();
   const auto cases = rollout_cases(trot);
   MpcSettings settings = MpcSettings::rollout();
@@ -116,18 +119,22 @@ void run_rollouts(benchmark::State& state, bool trot, bool warm,
   double iterations = 0, cost = 0, worst = -1e300, solves = 0, failed = 0;
   for (auto _ : state) {
     const Case& k = cases[c];
-    mpc.solve(k.x0, k.child, k.ref, {warm ? &parents[c] : nullptr, 0}, out);
+    if (cost_only) {
+      mpc.solve_cost(k.x0, k.child, k.ref, {warm ? &parents[c] : nullptr, 0}, out);
+    } else {
+      mpc.solve(k.x0, k.child, k.ref, {warm ? &parents[c] : nullptr, 0}, out);
+      worst = std::max(worst, cone_violation(robot, out));
+    }
     iterations += out.iterations;
     cost += out.cost;
     solves += 1;
     failed += out.usable() ? 0 : 1;
-    worst = std::max(worst, cone_violation(robot, out));
     c = (c + 1) % cases.size();
   }
   state.counters["solves/s"] = benchmark::Counter(solves, benchmark::Counter::kIsRate);
   state.counters["iters"] = iterations / solves;
   state.counters["cost"] = cost / solves;
-  state.counters["cone_violation_N"] = worst;
+  if (!cost_only) state.counters["cone_violation_N"] = worst;
   state.counters["failed"] = failed;
 }
 
@@ -167,7 +174,16 @@ void rollout_builds(benchmark::State& state, bool trot) {
 }
 void BM_RolloutBuildTrot(benchmark::State& s) { rollout_builds(s, true); }
 void BM_RolloutBuildRandom(benchmark::State& s) { rollout_builds(s, false); }
+// The planner's call (Mpc::solve_cost): the same solve, the cost alone.
+void BM_RolloutCostTrotActiveSet(benchmark::State& s) {
+  run_rollouts(s, true, false, FrictionParameterization::smooth, Solver::active_set, true);
+}
+void BM_RolloutCostRandomActiveSet(benchmark::State& s) {
+  run_rollouts(s, false, false, FrictionParameterization::smooth, Solver::active_set, true);
+}
 BENCHMARK(BM_RolloutSolveTrotActiveSet)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RolloutCostTrotActiveSet)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_RolloutCostRandomActiveSet)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutBuildTrot)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutBuildRandom)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RolloutSolveRandomActiveSet)->Unit(benchmark::kMicrosecond);
