@@ -11,6 +11,7 @@
 #include "legged/gait/fixed_gait.hpp"
 #include "legged/model/settings_error.hpp"
 #include "legged/model/so3.hpp"
+#include "legged/mpc/active_set_qp.hpp"
 #include "legged/mpc/condensed_problem.hpp"
 #include "legged/mpc/mpc.hpp"
 #include "mcts/rng.hpp"
@@ -114,6 +115,83 @@ TEST(CondensedProblem, CostOfAnyInputEqualsTheDirectCostOfItsPrediction) {
           }
         }
     }
+  }
+}
+
+// The same algebra on random contact sequences under the minimum swing
+// (flight and all-stance steps among them, and both drawn on purpose), on
+// 3, 4 and 6 legs, both grids and both linearisations, one problem rebuilt
+// for every sequence (its sizes change from build to build) with a failed
+// build between: the cost of disturbed inputs equals the direct cost of
+// their prediction.
+TEST(CondensedProblem, RebuiltOnRandomSequencesTheCostIsStillTheDirectCost) {
+  mcts::Rng rng(17);
+  for (const char* name : {"quadruped.ini", "tripod.ini", "hexapod.ini"}) {
+    const auto robot = load(name);
+    const int L = robot.leg_count();
+    for (const auto& [steps, dt] : {std::pair{6, 0.1}, std::pair{20, 0.02}})
+      for (auto lin : {Linearization::per_mode, Linearization::fixed}) {
+        MpcProblemSettings ps;
+        ps.linearization = lin;
+        CondensedProblem problem(robot, steps, dt, ps);
+        const MinSwingRule rule{0.2};
+        for (int trial = 0; trial < 8; ++trial) {
+          BodyState x0 = standing_state(robot, Vec3(0.1, -0.1, 0.0), 0.2);
+          x0.velocity = Vec3(1.5 * rng.uniform01(), rng.uniform01() - 0.5, 0.0);
+          x0.angular_velocity = Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), rng.uniform01() - 0.5);
+          const Reference ref = make_reference(robot, x0, {1.0, 0.2, 0.4}, dt, steps);
+          std::vector<ContactMode> modes, options;
+          if (trial == 0) {
+            modes.assign(static_cast<std::size_t>(steps), ContactMode::all_stance(L));
+          } else if (trial == 1) {
+            modes.assign(static_cast<std::size_t>(steps), ContactMode::all_stance(L));
+            for (int k = steps / 3; k < 2 * steps / 3; ++k) modes[static_cast<std::size_t>(k)] = ContactMode::all_swing(L);
+          } else {
+            SwingClock clock = SwingClock::standing(L);
+            for (int k = 0; k < steps; ++k) {
+              options.clear();
+              rule.feasible(clock, options);
+              modes.push_back(options[rng.uniform_index(options.size())]);
+              clock = clock.after(modes.back(), dt);
+            }
+          }
+          std::string why;
+          if (trial == 3) {
+            BodyState bad = x0;
+            bad.velocity.x() = std::nan("");
+            ASSERT_EQ(problem.build(bad, modes, ref, why), MpcStatus::invalid_input);
+            EXPECT_TRUE(std::isnan(problem.cost(Eigen::VectorXd::Zero(problem.max_variables()))));
+          }
+          ASSERT_EQ(problem.build(x0, modes, ref, why), MpcStatus::ok) << name << " " << why;
+          // Any inputs will do for the algebra, but the direct cost's log
+          // wraps past pi where the linear xi does not, and this light body
+          // turns fast: a few newtons off the optimum over the 0.6 s
+          // horizon turn it by more than 2 rad. So the constrained optimum,
+          // disturbed a little: forces by up to 10 N and foot velocities by
+          // 0.5 m/s on the 0.02 s grid, 0.2 N and 0.01 m/s on the 0.1 s one
+          // (a foot that lands 5 cm off turns the body as much).
+          Eigen::VectorXd u(problem.variables());
+          ActiveSetQp qp;
+          ASSERT_EQ(qp.solve_least_squares(problem.factor(), problem.residual_offset(), problem.constraints(), u),
+                    QpStatus::optimal);
+          const double push = steps == 20 ? 20.0 : 0.4, nudge = steps == 20 ? 1.0 : 0.02;
+          for (int k = 0; k < steps; ++k)
+            for (int i = 0; i < L; ++i) {
+              const InputBlock b = problem.block(k, i);
+              for (int a = 0; a < 3 && b.force >= 0; ++a) u[b.force + a] += push * (rng.uniform01() - 0.5);
+              for (int a = 0; a < 2 && b.velocity >= 0; ++a) u[b.velocity + a] += nudge * (rng.uniform01() - 0.5);
+            }
+          MpcSolution sol;
+          problem.extract(u, sol);
+          const double direct = direct_cost(robot, ps.weights, ref, sol);
+          const std::string where = std::string(name) + " " + std::to_string(steps) + " steps, trial " + std::to_string(trial);
+          EXPECT_NEAR(problem.cost(u), direct, 1e-9 * direct) << where;
+          const Eigen::MatrixXd H = problem.factor().transpose() * problem.factor();
+          const double quadratic = u.dot(H * u) + 2 * problem.gradient().dot(u) +
+                                   problem.residual_offset().squaredNorm() + problem.constant();
+          EXPECT_NEAR(quadratic, direct, 1e-8 * direct) << where;
+        }
+      }
   }
 }
 

@@ -2,9 +2,13 @@
 // of angular momentum, and the linearisation's accuracy.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "legged/model/dynamics.hpp"
+#include "legged/mpc/condensed_problem.hpp"
+#include "legged/mpc/reference.hpp"
 #include "legged/model/so3.hpp"
 
 namespace {
@@ -109,6 +113,62 @@ TEST(Dynamics, LinearisedAIsIdentityOutsideThePositionOrientationAndSpinRows) {
       dyn.linearize(op, mode, 0.1, lin);
       check(lin.A, "mode " + mode.str());
     }
+  }
+}
+
+// The rest of the structure the dense condensing uses (CondensedProblem:
+// G propagated in A's 3 x 3 blocks, the translational rows of H in closed
+// form): p' = p + dt v exactly (A(p, p) = I, A(p, v) = dt I), omega' not
+// from v; B moves p by nothing, v by dt/m I from every stance leg's force
+// and by nothing else, the body by no foot velocity, and a foot only by its
+// own velocity (dt on the diagonal). Every mode of 3, 4 and 6 legs, and the
+// fixed linearisation (every leg's force and velocity an input).
+TEST(Dynamics, LinearisationHasTheBlockStructureTheCondensingUses) {
+  constexpr int p = StateLayout::p, v = StateLayout::v, om = StateLayout::omega;
+  const double dt = 0.1;
+  for (const char* config : {"/quadruped.ini", "/tripod.ini", "/hexapod.ini"}) {
+    const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + config);
+    const SrbDynamics dyn(robot);
+    const StateLayout& lay = dyn.layout();
+    const int n = robot.leg_count(), nx = lay.nx(), nu = lay.nu();
+    auto check = [&](const LinearStep& lin, const ContactMode& mode, bool fixed, const std::string& what) {
+      const Eigen::MatrixXd& A = lin.A;
+      const Eigen::MatrixXd& B = lin.B;
+      for (int c = 0; c < nx; ++c)
+        for (int a = 0; a < 3; ++a) {
+          const double pp = c == p + a ? 1.0 : (c == v + a ? dt : 0.0);
+          EXPECT_EQ(A(p + a, c), pp) << what << ": A(" << p + a << ", " << c << ")";
+        }
+      const Eigen::Matrix3d omega_v = A.block<3, 3>(om, v);
+      EXPECT_EQ(omega_v.cwiseAbs().maxCoeff(), 0.0) << what << ": A(omega, v)";
+      for (int i = 0; i < n; ++i) {
+        const bool force = fixed || mode.stance(i), velocity = fixed || !mode.stance(i);
+        const auto f = B.middleCols<3>(lay.force(i));
+        EXPECT_EQ(f.middleRows<3>(p).cwiseAbs().maxCoeff(), 0.0) << what << ": B(p, f" << i << ")";
+        const Eigen::Matrix3d fv = force ? Eigen::Matrix3d(dt / robot.mass * Eigen::Matrix3d::Identity()) : Eigen::Matrix3d::Zero();
+        EXPECT_EQ((f.middleRows<3>(v) - fv).cwiseAbs().maxCoeff(), 0.0) << what << ": B(v, f" << i << ")";
+        EXPECT_EQ(f.bottomRows(nx - StateLayout::feet).cwiseAbs().maxCoeff(), 0.0) << what << ": B(feet, f" << i << ")";
+        const auto u = B.middleCols<2>(lay.foot_velocity(i));
+        EXPECT_EQ(u.topRows<StateLayout::feet>().cwiseAbs().maxCoeff(), 0.0) << what << ": B(body, v" << i << ")";
+        for (int r = StateLayout::feet; r < nx; ++r)
+          for (int a = 0; a < 2; ++a) {
+            const double expected = velocity && r == lay.foot(i) + a ? dt : 0.0;
+            EXPECT_EQ(u(r, a), expected) << what << ": B(" << r << ", v" << i << a << ")";
+          }
+      }
+      EXPECT_EQ(B.cols(), nu);
+    };
+    LinearStep lin;
+    for (unsigned bits = 0; bits < (1u << n); ++bits) {
+      const ContactMode mode(static_cast<std::uint8_t>(bits), n);
+      const OperatingPoint op = tilted_turning_op(robot, mode, robot.weight() / std::max(1, mode.stance_count()));
+      dyn.linearize(op, mode, dt, lin);
+      check(lin, mode, false, std::string(config) + " mode " + mode.str());
+    }
+    const BodyState x0 = standing_state(robot);
+    const Reference ref = make_reference(robot, x0, {0.7, 0.2, 0.4}, dt, 2);
+    linearize_fixed(dyn, ref.steps[1], so3::exp(Vec3(0.02, -0.03, 0.3)), dt, lin);
+    check(lin, ContactMode::all_stance(n), true, std::string(config) + " fixed");
   }
 }
 

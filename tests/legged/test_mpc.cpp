@@ -166,13 +166,19 @@ TEST(Mpc, CostOnlySolveAgreesWithTheWholeSolve) {
       EXPECT_TRUE(cost.states.empty() && cost.inputs.empty() && cost.modes.empty());
       EXPECT_EQ(whole.states.size(), static_cast<std::size_t>(settings.steps + 1));
     }
-    MpcSolution bad;
+    // A failed cost-only solve into a solution a whole solve filled leaves
+    // no states behind either.
+    MpcSolution bad = mpc.solve(standing_state(robot),
+                                std::vector<ContactMode>(static_cast<std::size_t>(settings.steps), ContactMode::all_stance(4)),
+                                make_reference(robot, standing_state(robot), {}, settings.dt, settings.steps));
+    ASSERT_FALSE(bad.states.empty());
     BodyState x0 = standing_state(robot);
     x0.position.z() = std::nan("");
     mpc.solve_cost(x0, std::vector<ContactMode>(static_cast<std::size_t>(settings.steps), ContactMode::all_stance(4)),
                    make_reference(robot, standing_state(robot), {}, settings.dt, settings.steps), {}, bad);
     EXPECT_EQ(bad.status, MpcStatus::invalid_input);
     EXPECT_NE(bad.message.find("not finite"), std::string::npos);
+    EXPECT_TRUE(bad.states.empty() && bad.inputs.empty() && bad.modes.empty());
   }
 }
 

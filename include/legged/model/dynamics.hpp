@@ -64,9 +64,12 @@ class SrbDynamics {
   [[nodiscard]] BodyState step(const BodyState& s, const ContactMode& mode, const BodyInput& u, double dt) const;
 
   /// The linearisation about `op`; writes into `out` (sized on first use).
-  /// A is the identity in the velocity and feet rows; its position rows touch
-  /// only (p, v) and its orientation rows only (xi, omega). The MPC's
-  /// condensing relies on that structure (a test holds it).
+  /// A is the identity in the velocity and feet rows; its position rows are
+  /// p + dt v, its orientation rows touch only (xi, omega), its angular
+  /// velocity rows not v. B moves v by dt/m I from each stance leg's force
+  /// and p not at all, and a swing foot by dt times its own velocity only.
+  /// The MPC's condensing relies on that structure (tests hold it:
+  /// tests/legged/test_dynamics.cpp).
   void linearize(const OperatingPoint& op, const ContactMode& mode, double dt, LinearStep& out) const;
 
   /// Linear state of `s` relative to the operating rotation R_op.

@@ -60,7 +60,8 @@ class ActiveSetQp {
   [[nodiscard]] int iterations() const noexcept { return iterations_; }
   /// Constraints active at the end of the last solve.
   [[nodiscard]] int active_count() const noexcept { return q_; }
-  /// Multiplier of constraint i at the optimum (0 if inactive).
+  /// Multiplier of constraint i at the optimum (0 if inactive), of the
+  /// 1/2 x'Hx + g'x form (after solve_least_squares: half those of ||U x + q||^2).
   [[nodiscard]] double multiplier(int i) const;
 
  private:

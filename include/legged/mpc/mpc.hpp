@@ -58,7 +58,8 @@ class Mpc {
   void solve(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,
              const WarmStart& warm, MpcSolution& out);
   /// The same solve answering only status, message, cost, iterations and
-  /// solve_time (states, inputs and modes come back empty): what a search
+  /// solve_time (states, inputs and modes come back empty, whatever the
+  /// status): what a search
   /// that scores sequences needs, without the prediction's states (their
   /// rotations) and inputs. The gait planner's rollouts.
   void solve_cost(const BodyState& x0, const std::vector<ContactMode>& modes, const Reference& reference,

@@ -1,4 +1,4 @@
-// The exact QP backend: the condensed problem is min 1/2 u'Hu + g'u over the
+// The exact QP backend: the condensed problem is min ||U u + q||^2 over the
 // pyramid and box rows, solved to its optimum by the dual active-set method.
 #include "backends.hpp"
 #include "legged/model/settings_error.hpp"

@@ -418,9 +418,9 @@ struct CondensedProblem::Impl {
     const Mat3 a_op = A.block<3, 3>(om, p), a_ox = A.block<3, 3>(om, xi), a_oo = A.block<3, 3>(om, om);
     for (int c = 0; c < count; ++c) {
       const auto uc = static_cast<std::size_t>(first + c);
-      double* g = G.col(first + c).data();
-      Eigen::Map<Vec3> gp(g + p), gx(g + xi), go(g + om);
-      const Eigen::Map<const Vec3> gv(g + v);
+      double* column = G.col(first + c).data();
+      Eigen::Map<Vec3> gp(column + p), gx(column + xi), go(column + om);
+      const Eigen::Map<const Vec3> gv(column + v);
       Vec3 o = a_op * gp + a_ox * gx + a_oo * go;
       if (foot_row[uc] >= 0) o += foot_coef[uc] * A.block<3, 1>(om, foot_row[uc]);
       const Vec3 x = a_xx * gx + a_xo * go;

@@ -73,6 +73,12 @@ void Mpc::Impl::run(const BodyState& x0, const std::vector<ContactMode>& modes, 
   auto finish = [&](MpcStatus st) {
     out.status = st;
     out.solve_time = std::chrono::steady_clock::now() - start;
+    if (!whole) {
+      // Whatever the status (and only now: `warm` may be `out`).
+      out.states.clear();
+      out.inputs.clear();
+      out.modes.clear();
+    }
   };
   const MpcStatus built = s.problem.build(x0, modes, reference, out.message);
   if (built != MpcStatus::ok) return finish(built);
@@ -85,9 +91,6 @@ void Mpc::Impl::run(const BodyState& x0, const std::vector<ContactMode>& modes, 
   } else {
     // The square-root form loses ~1e-10 to rounding; a cost is never negative.
     out.cost = std::max(0.0, s.problem.cost(s.u.head(s.problem.variables())));
-    out.states.clear();
-    out.inputs.clear();
-    out.modes.clear();
   }
   if (!std::isfinite(out.cost)) {
     out.message = "the solution is not finite";
