@@ -258,6 +258,14 @@ TEST(CondensedProblem, BadInputIsAStatusWithItsReason) {
   EXPECT_GT(problem.variables(), 0);
   problem.unconstrained_minimum(u);
   EXPECT_TRUE(std::isfinite(problem.cost(u)));
+  // Inputs that are not a number cost what is not a number (a solution the
+  // MPC then reports as not finite, not as free).
+  Eigen::VectorXd nan_u = u.head(problem.variables());
+  nan_u[0] = std::nan("");
+  EXPECT_TRUE(std::isnan(problem.cost(nan_u)));
+  MpcSolution nan_solution;
+  problem.extract(nan_u, nan_solution);
+  EXPECT_TRUE(std::isnan(nan_solution.cost));
   EXPECT_THROW(CondensedProblem(robot, 0, 0.1, MpcProblemSettings{}), SettingsError);
   MpcProblemSettings negative;
   negative.weights.force.x() = -1;

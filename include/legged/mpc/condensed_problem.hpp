@@ -150,7 +150,7 @@ class CondensedProblem {
   /// stance foot nothing for it; a MIQP subtracts it per contact binary).
   [[nodiscard]] double zero_velocity_cost(int step) const;
 
-  /// J(u), from the prediction u makes. Not for concurrent calls on one problem (it uses scratch).
+  /// J(u), from the prediction u makes (never below 0: rounding; NaN where u or the problem is not a number). Not for concurrent calls on one problem (it uses scratch).
   [[nodiscard]] double cost(const Eigen::Ref<const Eigen::VectorXd>& u) const;
   /// u = argmin J without the constraint rows: the Riccati feedback run
   /// forwards, O(N) (the factor's blocks off the diagonal are not needed).

@@ -777,7 +777,12 @@ double CondensedProblem::zero_velocity_cost(int step) const {
   const Eigen::Vector2d v = foot_velocity_reference(step);
   return impl_->settings.weights.foot_velocity.dot(v.cwiseAbs2());
 }
-double CondensedProblem::cost(const Eigen::Ref<const Eigen::VectorXd>& u) const { return impl_->cost(u); }
+double CondensedProblem::cost(const Eigen::Ref<const Eigen::VectorXd>& u) const {
+  // The square-root form loses ~1e-10 to rounding; a cost is never
+  // negative. (Not std::max(0.0, j): that turns a NaN into 0.)
+  const double j = impl_->cost(u);
+  return j < 0.0 ? 0.0 : j;
+}
 
 void CondensedProblem::unconstrained_minimum(Eigen::Ref<Eigen::VectorXd> u) const {
   impl_->unconstrained_minimum(u.head(impl_->active));
@@ -785,8 +790,7 @@ void CondensedProblem::unconstrained_minimum(Eigen::Ref<Eigen::VectorXd> u) cons
 
 void CondensedProblem::extract(const Eigen::Ref<const Eigen::VectorXd>& u, MpcSolution& out) const {
   const Impl& s = *impl_;
-  // The square-root form loses ~1e-10 to rounding; a cost is never negative.
-  out.cost = std::max(0.0, s.cost(u));
+  out.cost = cost(u);
   // All inputs: the active ones, zero elsewhere.
   Eigen::VectorXd& U = s.full_u;
   U.setZero();

@@ -1,6 +1,5 @@
 #include "legged/mpc/mpc.hpp"
 
-#include <algorithm>
 #include <cmath>
 
 #include "backends.hpp"
@@ -89,8 +88,7 @@ void Mpc::Impl::run(const BodyState& x0, const std::vector<ContactMode>& modes, 
   if (whole) {
     s.problem.extract(s.u, out);
   } else {
-    // The square-root form loses ~1e-10 to rounding; a cost is never negative.
-    out.cost = std::max(0.0, s.problem.cost(s.u.head(s.problem.variables())));
+    out.cost = s.problem.cost(s.u.head(s.problem.variables()));
   }
   if (!std::isfinite(out.cost)) {
     out.message = "the solution is not finite";
