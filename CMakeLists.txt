@@ -24,6 +24,9 @@ option(MCTS_GAIT_BUILD_TESTS "Build the tests" ${_top_level})
 option(MCTS_GAIT_BUILD_EXAMPLES "Build the examples" ${_top_level})
 option(MCTS_GAIT_BUILD_BENCH "Build the benchmarks" ${_top_level})
 option(MCTS_GAIT_WERROR "Treat warnings as errors" OFF)
+# The Python module (python/, pybind11): built where Python's headers and
+# pybind11 are found (a message says which is missing otherwise).
+option(MCTS_GAIT_PYTHON "Build the Python module (import mcts_gait)" ON)
 # -march=native for the library and everything built on it (PUBLIC: the
 # installed package passes it on, so a consumer's Eigen objects have the same
 # layout and alignment as the library's). Measured on the development VM
@@ -140,12 +143,18 @@ install(FILES
 if(MCTS_GAIT_BUILD_TESTS)
   enable_testing()
 endif()
-if(MCTS_GAIT_BUILD_EXAMPLES OR MCTS_GAIT_BUILD_TESTS OR MCTS_GAIT_BUILD_BENCH)
+if(MCTS_GAIT_BUILD_EXAMPLES OR MCTS_GAIT_BUILD_TESTS OR MCTS_GAIT_BUILD_BENCH OR MCTS_GAIT_PYTHON)
   add_subdirectory(examples/sim)
   add_subdirectory(examples/options)
 endif()
 if(MCTS_GAIT_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+set(MCTS_GAIT_HAS_PYTHON OFF)
+if(MCTS_GAIT_PYTHON)
+  add_subdirectory(python)  # sets MCTS_GAIT_HAS_PYTHON
+else()
+  message(STATUS "mcts_gait: Python module off (MCTS_GAIT_PYTHON=OFF)")
 endif()
 if(MCTS_GAIT_BUILD_TESTS)
   add_subdirectory(tests)

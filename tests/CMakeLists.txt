@@ -38,7 +38,8 @@ add_test(NAME mcts.compile_fail.control
   COMMAND_EXPAND_LISTS)
 
 # The package as a user gets it: install into a fresh prefix, then configure,
-# build and run a separate project that calls find_package(mcts_gait).
+# build and run a separate project that calls find_package(mcts_gait); with
+# the Python module, import it from the prefix alone.
 add_test(NAME package.find_package_consumer
   COMMAND ${CMAKE_COMMAND}
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
@@ -48,6 +49,8 @@ add_test(NAME package.find_package_consumer
     -DCXX_FLAGS=${CMAKE_CXX_FLAGS}
     -DLINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}
     -DGENERATOR=${CMAKE_GENERATOR}
+    "-DPYTHON=$<$<BOOL:${MCTS_GAIT_HAS_PYTHON}>:${MCTS_GAIT_PYTHON_EXECUTABLE}>"
+    -DPYTHON_DIR=${MCTS_GAIT_PYTHON_INSTALL_DIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(package.find_package_consumer PROPERTIES TIMEOUT 300)
 

@@ -36,6 +36,8 @@ set(MCTS_GAIT_HAS_MUJOCO ${MCTS_GAIT_HAS_MUJOCO} PARENT_SCOPE)
 
 add_library(mcts_gait_sim STATIC simulation.cpp ${_engine_source} sensors.cpp metrics.cpp run_log.cpp run.cpp)
 add_library(mcts_gait::sim ALIAS mcts_gait_sim)
+# Position-independent: the Python module (python/) links it into a shared object.
+set_target_properties(mcts_gait_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(mcts_gait_sim PUBLIC ${PROJECT_SOURCE_DIR}/examples)
 target_link_libraries(mcts_gait_sim PUBLIC mcts_gait::legged PRIVATE PkgConfig::ODE Boost::program_options mcts_gait_warnings)
 if(MCTS_GAIT_HAS_MUJOCO)

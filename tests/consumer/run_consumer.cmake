@@ -17,3 +17,10 @@ run_step("configure" ${CMAKE_COMMAND} -S "${SOURCE_DIR}/tests/consumer" -B "${WO
   "-DCMAKE_CXX_FLAGS=${CXX_FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${LINKER_FLAGS}")
 run_step("build" ${CMAKE_COMMAND} --build "${WORK_DIR}/build")
 run_step("run" "${WORK_DIR}/build/consumer")
+
+# The Python package from the prefix (PYTHONPATH the prefix's alone, run
+# outside the build tree): imports and walks a short stand.
+if(PYTHON)
+  run_step("python import" ${CMAKE_COMMAND} -E chdir "${WORK_DIR}" ${CMAKE_COMMAND} -E env "PYTHONPATH=${prefix}/${PYTHON_DIR}"
+    ${PYTHON} "${SOURCE_DIR}/tests/consumer/consumer.py" "${prefix}" "${SOURCE_DIR}/examples/config/quadruped.ini")
+endif()

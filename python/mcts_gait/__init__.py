@@ -1,0 +1,88 @@
+"""mcts_gait from Python: robot models, the settings, and the simulated closed loop.
+
+A legged robot chooses its own gait: a Monte Carlo Tree Search picks which legs
+touch the ground, each candidate scored by a single-rigid-body MPC. The C++
+library does the work; this package hands it numpy arrays and Python
+exceptions.
+
+    import mcts_gait as mg
+    robot = mg.RobotModel.from_file("examples/config/quadruped.ini")
+    s = mg.RunSettings(duration=5.0, command=mg.VelocityCommand(vx=1.5))
+    result = mg.run(robot, s, log=True)
+    print(mg.summary_line(result), result.log["vx"].shape)
+
+Errors: SettingsError (`field` names the setting), ConfigError (`key`,
+`reason`), SimError; all subclasses of ValueError. Settings classes take
+their fields as keywords; `Class.fields` lists them.
+"""
+
+import csv as _csv
+import os as _os
+import tempfile as _tempfile
+
+from ._core import *  # noqa: F401,F403  (the compiled classes and functions)
+from ._core import __version__  # noqa: F401
+from . import _core
+
+__all__ = [name for name in dir(_core) if not name.startswith("_")] + ["read_log", "run"]
+
+
+def read_log(path):
+    """A run's CSV log as a dict of 1-D numpy arrays, one per column (log_columns() names them).
+
+    Every column is a float64 array except `mode` (the contact mode, a string of
+    '0' and '1' per tick) and other text columns, which are arrays of str.
+    """
+    import numpy as np
+
+    with open(path, newline="") as f:
+        rows = list(_csv.reader(f))
+    if not rows:
+        raise ValueError(f"{path}: an empty log (no header)")
+    header, body = rows[0], rows[1:]
+    columns = {}
+    for j, name in enumerate(header):
+        values = [r[j] for r in body]
+        try:
+            columns[name] = np.array([float(v) for v in values], dtype=np.float64)
+        except ValueError:
+            columns[name] = np.array(values, dtype=str)
+    return columns
+
+
+def run(robot, settings, log=False):
+    """The robot walks in the simulator under the controller: the run `walk` makes.
+
+    robot: a RobotModel (or a LoadedRobot from load_robot, whose MJCF model, if
+    any, MuJoCo then simulates). settings: a RunSettings. log: True reads the
+    CSV log back into result.log (a dict of numpy arrays, read_log); with
+    settings.log_path empty it goes to a temporary file, removed after.
+    Raises SettingsError / SimError naming a bad setting. The GIL is released
+    while the robot walks.
+    """
+    if isinstance(robot, _core.LoadedRobot):
+        if robot.mjcf and not settings.sim.mjcf:
+            import copy
+
+            settings = copy.copy(settings)
+            sim = settings.sim
+            sim.engine = _core.Engine.mujoco
+            sim.mjcf = robot.mjcf
+            settings.sim = sim
+        robot = robot.model
+    temporary = None
+    if log and not settings.log_path:
+        import copy
+
+        fd, temporary = _tempfile.mkstemp(prefix="mcts_gait_log_", suffix=".csv")
+        _os.close(fd)
+        settings = copy.copy(settings)
+        settings.log_path = temporary
+    try:
+        result = _core.run(robot, settings)
+        if log:
+            result.log = read_log(settings.log_path)
+        return result
+    finally:
+        if temporary is not None and _os.path.exists(temporary):
+            _os.remove(temporary)

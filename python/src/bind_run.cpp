@@ -1,0 +1,183 @@
+// The simulator's closed-loop run (examples/sim): its settings, its result
+// and run() itself, which releases the GIL while the robot walks.
+#include <iostream>
+
+#include "common.hpp"
+#include "sim/metrics.hpp"
+#include "sim/run.hpp"
+#include "sim/run_log.hpp"
+#include "sim/simulation.hpp"
+
+namespace mcts_gait_python {
+namespace {
+
+// A std::vector<double> of the result as a 1-D numpy array (a copy).
+py::array_t<double> array_of(const std::vector<double>& v) {
+  py::array_t<double> a(static_cast<py::ssize_t>(v.size()));
+  std::copy(v.begin(), v.end(), a.mutable_data());
+  return a;
+}
+
+}  // namespace
+
+void bind_run(py::module_& m) {
+  using sim::RunResult;
+  using sim::RunSettings;
+
+  py::enum_<sim::Engine>(m, "Engine", "The physics engine that steps the simulated robot.")
+      .value("ode", sim::Engine::ode, "the Open Dynamics Engine (the default)")
+      .value("mujoco", sim::Engine::mujoco, "MuJoCo (where this build found it: engine_available)");
+  m.def("engine_available", &sim::engine_available, py::arg("engine"), "Whether this build has the engine.");
+  py::enum_<RunSettings::State>(m, "StateSource", "What the controller is fed in a run.")
+      .value("truth", RunSettings::State::truth, "the simulator's true state")
+      .value("estimated", RunSettings::State::estimated, "its own estimate from the simulated sensors");
+
+  Struct<sim::Push>(m, "Push", "A force on the trunk's CoM, world frame, over [start, start + duration).")
+      .field("start", &sim::Push::start, "s")
+      .field("duration", &sim::Push::duration, "s")
+      .field("force", &sim::Push::force, "N, world frame, shape (3,)")
+      .finish();
+  Struct<sim::Treadmills>(m, "Treadmills", "Two belts along world x, split at y = 0 (left: y > 0).")
+      .field("left_speed", &sim::Treadmills::left_speed, "m/s along +x")
+      .field("right_speed", &sim::Treadmills::right_speed, "m/s along +x")
+      .finish();
+  Struct<sim::Patch>(m, "Patch", "A rectangle of the ground (world x, y) with its own friction coefficient.")
+      .field("x_min", &sim::Patch::x_min, "m")
+      .field("x_max", &sim::Patch::x_max, "m")
+      .field("y_min", &sim::Patch::y_min, "m")
+      .field("y_max", &sim::Patch::y_max, "m")
+      .field("friction", &sim::Patch::friction, "Coulomb coefficient")
+      .finish();
+  Struct<sim::ModelError>(m, "ModelError", "How the simulated robot differs from the model the controller is given.")
+      .field("mass_scale", &sim::ModelError::mass_scale, "total mass x this, [0.5, 2]")
+      .field("inertia_scale", &sim::ModelError::inertia_scale, "the trunk's inertia per axis x these, each [0.25, 4]")
+      .field("com_offset", &sim::ModelError::com_offset, "m, trunk frame: the true CoM from the believed one")
+      .field("link_mass_scale", &sim::ModelError::link_mass_scale, "the legs' masses x this, [0.1, 10]")
+      .field("joint_damping", &sim::ModelError::joint_damping, "N m s/rad, every joint")
+      .field("joint_friction", &sim::ModelError::joint_friction, "N m, every joint (Coulomb)")
+      .field("motor_max_speed", &sim::ModelError::motor_max_speed, "rad/s, the motors' no-load speed (0: none)")
+      .finish()
+      .def("none", &sim::ModelError::none, "Every field at its default.")
+      .def("describe", &sim::ModelError::describe, "The fields not at their default, for a reader.");
+  Struct<sim::SimSettings>(m, "SimSettings", "The simulator: engine, step, contact, disturbances, model error.")
+      .field("engine", &sim::SimSettings::engine, "Engine")
+      .field("mjcf", &sim::SimSettings::mjcf, "the user's MJCF model for MuJoCo ('': the generated one)")
+      .field("dt", &sim::SimSettings::dt, "s per step (1 kHz)")
+      .field("link_mass", &sim::SimSettings::link_mass, "kg per thigh and per shank")
+      .field("hip_mass", &sim::SimSettings::hip_mass, "kg")
+      .field("contact_stiffness", &sim::SimSettings::contact_stiffness, "N/m")
+      .field("contact_damping", &sim::SimSettings::contact_damping, "N s/m")
+      .field("pushes", &sim::SimSettings::pushes, "a list of Push (assign a whole list: the attribute is a copy)")
+      .field("treadmills", &sim::SimSettings::treadmills, "Treadmills or None")
+      .field("slippery", &sim::SimSettings::slippery, "Patch or None")
+      .field("model_error", &sim::SimSettings::model_error, "ModelError")
+      .finish()
+      .def("validate", &sim::SimSettings::validate, py::arg("robot"), "Raises SimError naming the field.");
+  Struct<RunSettings::CommandChanges>(m, "CommandChanges",
+                                      "A command drawn anew every `every` s (0: never), seeded, within the ranges.")
+      .field("every", &RunSettings::CommandChanges::every, "s (0: never)")
+      .field("vx_min", &RunSettings::CommandChanges::vx_min, "m/s")
+      .field("vx_max", &RunSettings::CommandChanges::vx_max, "m/s")
+      .field("vy_max", &RunSettings::CommandChanges::vy_max, "m/s, sideways within +-this")
+      .field("yaw_rate_max", &RunSettings::CommandChanges::yaw_rate_max, "rad/s, within +-this")
+      .field("seed", &RunSettings::CommandChanges::seed, "the draws' seed")
+      .finish();
+  Struct<RunSettings>(m, "RunSettings",
+                      "One closed-loop run: the robot in the simulator driven by the controller at 1 kHz. Lockstep "
+                      "timing by default (deterministic: each computation takes effect one period after its input).")
+      .field("controller", &RunSettings::controller, "ControllerSettings (timing.mode lockstep)")
+      .field("gait", &RunSettings::gait, "GaitChoice (\"mcts\" by default)")
+      .field("sim", &RunSettings::sim, "SimSettings")
+      .field("command", &RunSettings::command, "VelocityCommand")
+      .field("command_changes", &RunSettings::command_changes, "CommandChanges")
+      .field("duration", &RunSettings::duration, "s of simulated time")
+      .field("x", &RunSettings::x, "m, start position")
+      .field("y", &RunSettings::y, "m")
+      .field("yaw", &RunSettings::yaw, "rad, start heading")
+      .field("log_path", &RunSettings::log_path, "a CSV log, one row per ms ('': none; run(..., log=True) reads one back)")
+      .property(
+          "progress", [](const RunSettings& s) { return s.progress != nullptr; },
+          [](RunSettings& s, bool on) { s.progress = on ? &std::cout : nullptr; },
+          "print a progress line per progress_every s of simulated time (to the process' standard output)")
+      .field("progress_every", &RunSettings::progress_every, "s")
+      .field("stop_on_fall", &RunSettings::stop_on_fall, "end the run at the first fall")
+      .field("loop_cpu", &RunSettings::loop_cpu, "threaded timing: the loop's CPU (-1: none)")
+      .field("loop_priority", &RunSettings::loop_priority, "threaded timing: its SCHED_FIFO priority (0: none)")
+      .field("probe", &RunSettings::probe, "threaded timing: the steal probe between ticks")
+      .field("measure_from", &RunSettings::measure_from, "s, the means' window start (negative: min(1 s, T/2))")
+      .field("state", &RunSettings::state, "StateSource: truth or estimated")
+      .field("sensors", &RunSettings::sensors, "SensorSettings (datasheet)")
+      .field("estimator", &RunSettings::estimator, "EstimatorSettings")
+      .finish()
+      .def("validate", &RunSettings::validate, "Raises SettingsError naming the field (the run's own ones).");
+
+  py::class_<sim::EstimatorErrors>(m, "EstimatorErrors", "How far the estimate was from the truth (a run fed its estimate).")
+      .def_readonly("measured", &sim::EstimatorErrors::measured, "the run was fed an estimate")
+      .def_readonly("velocity_rmse", &sim::EstimatorErrors::velocity_rmse, "m/s, horizontal CoM velocity")
+      .def_readonly("height_rmse", &sim::EstimatorErrors::height_rmse, "m")
+      .def_readonly("roll_rms", &sim::EstimatorErrors::roll_rms, "rad")
+      .def_readonly("pitch_rms", &sim::EstimatorErrors::pitch_rms, "rad")
+      .def_readonly("drift", &sim::EstimatorErrors::drift, "m, horizontal position error at the end")
+      .def_readonly("drift_per_metre", &sim::EstimatorErrors::drift_per_metre, "drift over the path walked")
+      .def_readonly("yaw_drift", &sim::EstimatorErrors::yaw_drift, "rad")
+      .def_readonly("fault_ticks", &sim::EstimatorErrors::fault_ticks, "ticks the estimator reported a fault");
+
+  py::class_<RunResult>(m, "RunResult", "What a run measured (its figures; the log, if asked for, as numpy arrays in `log`).",
+                        py::dynamic_attr())
+      .def_readonly("fell", &RunResult::fell)
+      .def_readonly("fall_reason", &RunResult::fall_reason)
+      .def_readonly("sim_time", &RunResult::sim_time, "s simulated")
+      .def_readonly("wall_time", &RunResult::wall_time, "s")
+      .def_readonly("realtime", &RunResult::realtime, "sim_time / wall_time")
+      .def_readonly("distance", &RunResult::distance, "m, horizontal, start to end")
+      .def_readonly("speed_error", &RunResult::speed_error, "m/s, |mean velocity - command| over the settled part")
+      .def_readonly("mean_forward_speed", &RunResult::mean_forward_speed, "m/s, heading frame")
+      .def_readonly("mean_lateral_speed", &RunResult::mean_lateral_speed, "m/s")
+      .def_readonly("mean_yaw_rate", &RunResult::mean_yaw_rate, "rad/s")
+      .def_readonly("yaw_rate_error", &RunResult::yaw_rate_error, "rad/s")
+      .def_readonly("height_error_max", &RunResult::height_error_max, "m")
+      .def_readonly("mean_mpc_cost", &RunResult::mean_mpc_cost, "mean J of the MPC solves over the settled part")
+      .def_property_readonly("plan_times", [](const RunResult& r) { return array_of(r.plan_times); }, "s per plan (wall)")
+      .def_property_readonly("plan_solves", [](const RunResult& r) { return array_of(r.plan_solves); }, "MPC solves per plan")
+      .def_property_readonly("mpc_times", [](const RunResult& r) { return array_of(r.mpc_times); }, "s per MPC solve (wall)")
+      .def_property_readonly("tick_times", [](const RunResult& r) { return array_of(r.tick_times); },
+                             "s per tick: Controller::update's wall time")
+      .def_readonly("late_plans", &RunResult::late_plans)
+      .def_readonly("late_mpc", &RunResult::late_mpc)
+      .def_readonly("skipped_plans", &RunResult::skipped_plans)
+      .def_readonly("skipped_mpc", &RunResult::skipped_mpc)
+      .def_readonly("overruns", &RunResult::overruns)
+      .def_property_readonly(
+          "lift_offs",
+          [](const RunResult& r) {
+            return std::vector<int>(r.lift_offs.begin(), r.lift_offs.end());
+          },
+          "lift-offs per leg slot (max_legs of them; the robot's legs first)")
+      .def_readonly("knee_crossings", &RunResult::knee_crossings)
+      .def_readonly("max_leg_extension", &RunResult::max_leg_extension, "hip-to-foot over the leg's length, max")
+      .def_readonly("mpc_failures", &RunResult::mpc_failures)
+      .def_readonly("plan_failures", &RunResult::plan_failures)
+      .def_readonly("events", &RunResult::events)
+      .def_readonly("event_log", &RunResult::event_log, "\"t: what\", the first 100")
+      .def_readonly("surprises", &RunResult::surprises)
+      .def_readonly("surprise_ticks", &RunResult::surprise_ticks)
+      .def_readonly("ticks", &RunResult::ticks)
+      .def_readonly("tree_drops", &RunResult::tree_drops)
+      .def_readonly("modes", &RunResult::modes, "the ContactMode executed at each MPC solve")
+      .def_readonly("estimator", &RunResult::estimator, "EstimatorErrors")
+      .def_readonly("wall_clock", &RunResult::wall_clock, "paced by the wall clock (threaded timing)");
+
+  m.def("run", &sim::run, py::arg("robot"), py::arg("settings"), py::call_guard<py::gil_scoped_release>(),
+        "The closed loop (mcts_gait.run wraps it and can read the log back).");
+  m.def("summary_line", &sim::summary_line, py::arg("result"), "The last line `walk` prints (before its engine).");
+  m.def("surprise_line", &sim::surprise_line, py::arg("result"), "The surprise detector's counts in one line.");
+  m.def("estimator_line", &sim::estimator_line, py::arg("errors"), "The estimator's errors in one line.");
+  m.def("tick_line", &sim::tick_line, py::arg("result"), "The ticks' wall and CPU times and the probe's gaps.");
+  m.def("log_columns", &sim::run_log_columns, py::arg("legs"), py::arg("estimate") = false,
+        "The CSV log's columns for a robot of `legs` legs.");
+  m.def("write_run_description", &sim::write_run_description, py::arg("path"), py::arg("robot"), py::arg("settings"),
+        "run.json beside a log, for tools/replay.py.");
+  m.def("write_events", &sim::write_events, py::arg("path"), py::arg("result"), "events.txt beside a log.");
+}
+
+}  // namespace mcts_gait_python
