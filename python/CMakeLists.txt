@@ -32,7 +32,7 @@ set(_package_dir ${CMAKE_CURRENT_BINARY_DIR}/mcts_gait)
 # NO_EXTRAS: no link-time optimisation (the libraries it links are not built
 # for it) and no stripping (backtraces in a debugger keep their names).
 pybind11_add_module(mcts_gait_python MODULE NO_EXTRAS
-  src/module.cpp src/bind_model.cpp src/bind_settings.cpp src/bind_run.cpp)
+  src/module.cpp src/bind_model.cpp src/bind_settings.cpp src/bind_run.cpp src/bind_control.cpp)
 target_link_libraries(mcts_gait_python PRIVATE mcts_gait::legged mcts_gait::sim mcts_gait_warnings)
 set_target_properties(mcts_gait_python PROPERTIES
   OUTPUT_NAME _core
@@ -59,7 +59,7 @@ if(MCTS_GAIT_BUILD_TESTS)
     set(_walk "$<TARGET_FILE:walk>")  # the lockstep test compares a run with walk's
   endif()
   # pytest, one test file a ctest entry (they run in parallel).
-  file(GLOB _python_tests RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
+  file(GLOB _python_tests CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
   foreach(_test IN LISTS _python_tests)
     string(REGEX REPLACE "\\.py$" "" _name "${_test}")
     add_test(NAME python.${_name}

@@ -24,7 +24,45 @@ from ._core import *  # noqa: F401,F403  (the compiled classes and functions)
 from ._core import __version__  # noqa: F401
 from . import _core
 
-__all__ = [name for name in dir(_core) if not name.startswith("_")] + ["read_log", "run"]
+__all__ = [name for name in dir(_core) if not name.startswith("_")] + ["GaitSource", "read_log", "run"]
+
+
+class GaitSource:
+    """A gait source written in Python: subclass it (or write any object with these methods).
+
+    The controller asks plan(request) every period() seconds for the contact
+    schedule from request.time on; each answer must cover horizon() seconds
+    (at least one period plus the MPC's horizon, 20 x 0.02 s by default).
+    Give it to Controller(robot, settings, gait=source) or to
+    run(robot, settings, gait_source=source).
+
+    plan(request) gets a GaitRequest (time, state, clock, command, reference)
+    and returns a ContactSchedule (dt, modes), or (schedule, cost). An
+    exception it raises is the source's failure: the controller follows the
+    rest of its last schedule and counts it (ControllerStatus.plan_failures),
+    it does not crash. answers_at_once() True (a function of time, like a
+    fixed gait): asked inside the tick, its answer taking effect at once;
+    False (default): asked as the plan job, with its latency (threaded
+    timing: on the plan thread, which takes the GIL for each question).
+
+    Slow: a Python call per question (see docs/results.md for the figure).
+    """
+
+    def period(self):
+        """Seconds between questions (a multiple of the MPC's dt)."""
+        raise NotImplementedError
+
+    def horizon(self):
+        """Seconds every answer covers from its start."""
+        raise NotImplementedError
+
+    def plan(self, request):
+        """The ContactSchedule from request.time on (or (schedule, cost))."""
+        raise NotImplementedError
+
+    def answers_at_once(self):
+        """True for a source that answers in bounded time (asked inside the tick)."""
+        return False
 
 
 def read_log(path):
@@ -50,15 +88,17 @@ def read_log(path):
     return columns
 
 
-def run(robot, settings, log=False):
+def run(robot, settings, log=False, gait_source=None):
     """The robot walks in the simulator under the controller: the run `walk` makes.
 
     robot: a RobotModel (or a LoadedRobot from load_robot, whose MJCF model, if
     any, MuJoCo then simulates). settings: a RunSettings. log: True reads the
     CSV log back into result.log (a dict of numpy arrays, read_log); with
     settings.log_path empty it goes to a temporary file, removed after.
-    Raises SettingsError / SimError naming a bad setting. The GIL is released
-    while the robot walks.
+    gait_source: a gait source written in Python (GaitSource) instead of
+    settings.gait. Raises SettingsError / SimError naming a bad setting. The
+    GIL is released while the robot walks (a Python gait source takes it for
+    each question).
     """
     if isinstance(robot, _core.LoadedRobot):
         if robot.mjcf and not settings.sim.mjcf:
@@ -79,7 +119,10 @@ def run(robot, settings, log=False):
         settings = copy.copy(settings)
         settings.log_path = temporary
     try:
-        result = _core.run(robot, settings)
+        if gait_source is None:
+            result = _core.run(robot, settings)
+        else:
+            result = _core._run_with_gait_source(robot, settings, gait_source)
         if log:
             result.log = read_log(settings.log_path)
         return result

@@ -101,5 +101,6 @@ class Struct {
 void bind_model(py::module_& m);
 void bind_settings(py::module_& m);
 void bind_run(py::module_& m);
+void bind_control(py::module_& m);
 
 }  // namespace mcts_gait_python

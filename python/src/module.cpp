@@ -55,4 +55,5 @@ PYBIND11_MODULE(_core, m) {
   bind_model(m);
   bind_settings(m);
   bind_run(m);
+  bind_control(m);
 }

@@ -1,0 +1,326 @@
+// The controller from Python: the body state and the measurement, the
+// Controller (set_command, update -> torques, status), gait sources written
+// in Python, and the simulator stepped tick by tick (Simulation).
+//
+// The GIL: released in Controller.update, in its close() (which joins the
+// job threads) and around Simulation.step; a Python gait source takes it
+// back for each question, on whatever thread asks (the plan thread with
+// threaded timing, the caller's inside update() otherwise). No Python
+// object outlives its C++ owner: status, measurements and schedules are
+// handed out as copies, and a Controller holds its Python gait source until
+// it is closed.
+#include <optional>
+#include <stdexcept>
+
+#include "common.hpp"
+#include "legged/control/controller.hpp"
+#include "legged/control/io.hpp"
+#include "legged/gait/gait_choice.hpp"
+#include "legged/gait/gait_source.hpp"
+#include "legged/model/state.hpp"
+#include "sim/run.hpp"
+#include "sim/simulation.hpp"
+
+namespace mcts_gait_python {
+namespace {
+
+using legged::JointTorques;
+using legged::max_legs;
+
+using LegArray = std::array<legged::Vec3, max_legs>;
+
+// Per-leg vectors as a (legs, 3) array (a copy).
+py::array_t<double> legs_array(const LegArray& v, int legs) {
+  py::array_t<double> a({legs, 3});
+  auto w = a.mutable_unchecked<2>();
+  for (int i = 0; i < legs; ++i)
+    for (int j = 0; j < 3; ++j) w(i, j) = v[static_cast<std::size_t>(i)][j];
+  return a;
+}
+
+// A (n, 3) array, n <= max_legs, into per-leg vectors (the rest zero).
+LegArray legs_from(const py::array_t<double, py::array::c_style | py::array::forcecast>& a, const char* what) {
+  if (a.ndim() != 2 || a.shape(1) != 3 || a.shape(0) > max_legs)
+    throw py::value_error(std::string(what) + ": needs an array of shape (legs, 3), legs <= " + std::to_string(max_legs));
+  LegArray v;
+  v.fill(legged::Vec3::Zero());
+  auto r = a.unchecked<2>();
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) v[static_cast<std::size_t>(i)] = legged::Vec3(r(i, 0), r(i, 1), r(i, 2));
+  return v;
+}
+
+// A gait source written in Python: an object with period(), horizon() and
+// plan(request) -> ContactSchedule (or a list of ContactMode on the grid of
+// its `dt` attribute... see mcts_gait.GaitSource), and optionally
+// answers_at_once(). Each call takes the GIL; a Python exception becomes a
+// C++ one carrying its text, which the controller treats as the source's
+// failure (it follows the rest of its last schedule and reports it).
+class PythonGaitSource final : public legged::GaitSource {
+ public:
+  // Takes the GIL itself (a controller may be built, and a run start, with it released).
+  explicit PythonGaitSource(py::handle source) {
+    py::gil_scoped_acquire gil;
+    source_ = py::reinterpret_borrow<py::object>(source);
+    period_ = source_.attr("period")().cast<double>();
+    horizon_ = source_.attr("horizon")().cast<double>();
+    at_once_ = py::hasattr(source_, "answers_at_once") && source_.attr("answers_at_once")().cast<bool>();
+  }
+  ~PythonGaitSource() override {
+    py::gil_scoped_acquire gil;
+    source_ = py::object();
+  }
+  PythonGaitSource(const PythonGaitSource&) = delete;
+  PythonGaitSource& operator=(const PythonGaitSource&) = delete;
+
+  [[nodiscard]] double period() const override { return period_; }
+  [[nodiscard]] double horizon() const override { return horizon_; }
+  [[nodiscard]] bool answers_at_once() const override { return at_once_; }
+
+  legged::GaitOutcome plan(const legged::GaitRequest& request, legged::ContactSchedule& out) override {
+    std::string error;
+    legged::GaitOutcome outcome;
+    {
+      py::gil_scoped_acquire gil;
+      try {
+        py::object answer = source_.attr("plan")(request);
+        if (py::isinstance<py::tuple>(answer)) {  // (schedule, cost)
+          auto t = answer.cast<py::tuple>();
+          if (t.size() != 2) throw py::value_error("plan() returned a tuple that is not (schedule, cost)");
+          outcome.cost = t[1].cast<double>();
+          answer = t[0];
+        }
+        out = answer.cast<legged::ContactSchedule>();
+        outcome.ok = true;
+      } catch (py::error_already_set& e) {
+        error = std::string("Python gait source: ") + e.what();
+      } catch (const py::cast_error& e) {
+        error = std::string("Python gait source: plan() must return a ContactSchedule (or (schedule, cost)): ") + e.what();
+      } catch (const std::exception& e) {
+        error = std::string("Python gait source: ") + e.what();
+      }
+    }
+    if (!error.empty()) throw std::runtime_error(error);
+    return outcome;
+  }
+
+ private:
+  py::object source_;
+  double period_ = 0, horizon_ = 0;
+  bool at_once_ = false;
+};
+
+std::unique_ptr<legged::GaitSource> source_of(const legged::RobotModel& robot, const py::object& gait,
+                                              const legged::ControllerSettings& settings) {
+  if (py::isinstance<legged::GaitChoice>(gait)) return legged::make_gait_source(robot, gait.cast<legged::GaitChoice>(), settings.mpc);
+  if (py::isinstance<py::str>(gait)) {
+    legged::GaitChoice choice;
+    choice.name = gait.cast<std::string>();
+    return legged::make_gait_source(robot, choice, settings.mpc);
+  }
+  for (const char* method : {"period", "horizon", "plan"})
+    if (!py::hasattr(gait, method))
+      throw py::type_error(std::string("Controller: gait must be a GaitChoice, a gait's name or a gait source (an object "
+                                       "with period(), horizon() and plan(request)); it has no ") + method + "()");
+  return std::make_unique<PythonGaitSource>(gait);
+}
+
+// sim::run with a gait source written in Python (GaitChoice::custom), the GIL
+// released while the robot walks (the source takes it per question).
+sim::RunResult run_with_gait_source(const legged::RobotModel& robot, sim::RunSettings settings, const py::object& source) {
+  for (const char* method : {"period", "horizon", "plan"})
+    if (!py::hasattr(source, method))
+      throw py::type_error(std::string("run: gait_source has no ") + method + "() (see mcts_gait.GaitSource)");
+  // The lambda's copies (std::function copies in the run) share one
+  // reference, dropped here with the GIL held.
+  auto held = std::make_shared<py::object>(source);
+  settings.gait.custom = [held](const legged::RobotModel&, const legged::MpcSettings&) -> std::unique_ptr<legged::GaitSource> {
+    return std::make_unique<PythonGaitSource>(*held);
+  };
+  sim::RunResult result;
+  {
+    py::gil_scoped_release release;
+    result = sim::run(robot, settings);
+  }
+  return result;
+}
+
+// The Controller as Python holds it: closed explicitly (close(), a with
+// block) or when collected, with the GIL released while its threads stop.
+struct PyController {
+  std::unique_ptr<legged::Controller> controller;
+  int legs = 0;
+  JointTorques torques{};
+
+  PyController(const legged::RobotModel& robot, const legged::ControllerSettings& settings, const py::object& gait)
+      : legs(robot.leg_count()) {
+    auto source = source_of(robot, gait, settings);
+    py::gil_scoped_release release;  // threaded timing: the plan thread may ask a Python source at once
+    controller = std::make_unique<legged::Controller>(robot, settings, std::move(source));
+  }
+  ~PyController() { close(); }
+  PyController(const PyController&) = delete;
+  PyController& operator=(const PyController&) = delete;
+
+  void close() {
+    if (!controller) return;
+    if (PyGILState_Check()) {
+      py::gil_scoped_release release;
+      controller.reset();
+    } else {
+      controller.reset();
+    }
+  }
+  legged::Controller& get() {
+    if (!controller) throw std::runtime_error("Controller: closed");
+    return *controller;
+  }
+};
+
+}  // namespace
+
+void bind_control(py::module_& m) {
+  using namespace legged;
+
+  Struct<BodyState>(m, "BodyState",
+                    "The single rigid body: CoM position and velocity (world), orientation (body to world), angular "
+                    "velocity (body frame), feet (world, column i = leg i; 6 columns, those past the robot's legs unused).")
+      .field("position", &BodyState::position, "m, world, shape (3,)")
+      .field("velocity", &BodyState::velocity, "m/s, world, shape (3,)")
+      .field("rotation", &BodyState::rotation, "body to world, shape (3, 3)")
+      .field("angular_velocity", &BodyState::angular_velocity, "rad/s, body frame, shape (3,)")
+      .field("feet", &BodyState::feet, "m, world, shape (3, 6): column i = leg i")
+      .finish()
+      .def("finite", &BodyState::finite, "Whether every entry is finite.");
+  m.def(
+      "standing_state", [](const RobotModel& r, const Vec3& at, double yaw) { return standing_state(r, at, yaw); },
+      py::arg("robot"), py::arg("at") = Vec3::Zero(), py::arg("yaw") = 0.0,
+      "The robot standing still at its nominal height above `at` (world), feet under the hips.");
+
+  py::class_<SwingClock>(m, "SwingClock", "The contact clock: the mode held and each leg's time in the air.")
+      .def_readonly("mode", &SwingClock::mode, "the ContactMode being held")
+      .def_property_readonly(
+          "air_time", [](const SwingClock& c) { return std::vector<double>(c.air_time.begin(), c.air_time.end()); },
+          "s in the air per leg slot (0 in stance)");
+  py::class_<GaitRequest>(m, "GaitRequest", "What the controller asks a gait source: the schedule from `time` on.")
+      .def_readonly("time", &GaitRequest::time, "s, controller time at which the schedule starts")
+      .def_readonly("state", &GaitRequest::state, "BodyState at `time`")
+      .def_readonly("clock", &GaitRequest::clock, "SwingClock at `time`")
+      .def_readonly("command", &GaitRequest::command, "the VelocityCommand tracked")
+      .def_readonly("reference", &GaitRequest::reference, "the ReferenceSettings the MPC tracks");
+  Struct<ContactSchedule>(m, "ContactSchedule", "Modes on a grid: modes[k] holds over [k dt, (k+1) dt).")
+      .field("dt", &ContactSchedule::dt, "s per mode")
+      .field("modes", &ContactSchedule::modes, "a list of ContactMode (assign a whole list: the attribute is a copy)")
+      .finish()
+      .def("duration", &ContactSchedule::duration, "s: dt x the number of modes")
+      .def("at", &ContactSchedule::at, py::arg("t"), "The mode at time t (clamped into the schedule).");
+
+  Struct<Measurement>(m, "Measurement",
+                      "What the controller is told each tick (the simulator's truth, or an estimate on a robot).")
+      .field("time", &Measurement::time, "s")
+      .field("body", &Measurement::body, "BodyState (body.feet: the foot contact points, world)")
+      .property(
+          "q", [](const Measurement& s) { return legs_array(s.q, max_legs); },
+          [](Measurement& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { s.q = legs_from(a, "Measurement.q"); },
+          "rad, joint angles, shape (6, 3): row i = leg i (ab/ad, hip, knee); set from (legs, 3)")
+      .property(
+          "qdot", [](const Measurement& s) { return legs_array(s.qdot, max_legs); },
+          [](Measurement& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { s.qdot = legs_from(a, "Measurement.qdot"); },
+          "rad/s, joint rates, shape (6, 3); set from (legs, 3)")
+      .property(
+          "contact", [](const Measurement& s) { return std::vector<bool>(s.contact.begin(), s.contact.end()); },
+          [](Measurement& s, const std::vector<bool>& c) {
+            if (c.size() > s.contact.size()) throw py::value_error("Measurement.contact: at most 6 legs");
+            s.contact.fill(false);
+            for (std::size_t i = 0; i < c.size(); ++i) s.contact[i] = c[i];
+          },
+          "per leg: the foot touches the ground (used where has_contact)")
+      .field("has_contact", &Measurement::has_contact, "`contact` holds measured contacts")
+      .finish();
+
+  py::enum_<MpcStatus>(m, "MpcStatus", "How an MPC solve ended.")
+      .value("ok", MpcStatus::ok)
+      .value("not_converged", MpcStatus::not_converged)
+      .value("solver_failed", MpcStatus::solver_failed)
+      .value("invalid_input", MpcStatus::invalid_input);
+  py::class_<ControllerStatus>(m, "ControllerStatus", "What the controller did in the last tick, and counts since it started (a copy).")
+      .def_readonly("mode", &ControllerStatus::mode, "the ContactMode executed")
+      .def_readonly("forces", &ControllerStatus::forces, "N, world, the stance forces commanded, shape (3, 6)")
+      .def_readonly("mpc_cost", &ControllerStatus::mpc_cost, "J of the last MPC solve")
+      .def_readonly("mpc_status", &ControllerStatus::mpc_status, "MpcStatus of the last solve")
+      .def_readonly("mpc_iterations", &ControllerStatus::mpc_iterations)
+      .def_readonly("mpc_time", &ControllerStatus::mpc_time, "s, the last solve's computation")
+      .def_readonly("plan_time", &ControllerStatus::plan_time, "s, the last plan's computation")
+      .def_readonly("plan_cost", &ControllerStatus::plan_cost, "what the gait source scored its last schedule at")
+      .def_readonly("solved", &ControllerStatus::solved, "an MPC solution was taken up this tick")
+      .def_readonly("planned", &ControllerStatus::planned, "a plan was taken up this tick")
+      .def_readonly("safe_stance", &ControllerStatus::safe_stance, "in the safe-stance fallback")
+      .def_readonly("mpc_solves", &ControllerStatus::mpc_solves)
+      .def_readonly("mpc_failures", &ControllerStatus::mpc_failures)
+      .def_readonly("plans", &ControllerStatus::plans)
+      .def_readonly("plan_failures", &ControllerStatus::plan_failures, "plans that failed (the last schedule followed on)")
+      .def_readonly("late_mpc", &ControllerStatus::late_mpc)
+      .def_readonly("late_plans", &ControllerStatus::late_plans)
+      .def_readonly("skipped_mpc", &ControllerStatus::skipped_mpc)
+      .def_readonly("skipped_plans", &ControllerStatus::skipped_plans)
+      .def_property_readonly(
+          "event", [](const ControllerStatus& s) { return s.event ? s.event.text() : std::string(); },
+          "the fallback taken this tick, as a sentence ('' for none)")
+      .def_readonly("surprise", &ControllerStatus::surprise, "m/s, world x, y: the velocity surprise");
+
+  py::class_<PyController>(m, "Controller",
+                           "The paper's control framework at its rates: the gait source, the MPC and the torque law. Build it "
+                           "with a robot, settings and a gait, set a command, call update() at the torque rate (1 kHz). "
+                           "Use it in a with block, or close() it: that stops its threads.")
+      .def(py::init<const RobotModel&, const ControllerSettings&, const py::object&>(), py::arg("robot"),
+           py::arg("settings") = ControllerSettings{}, py::arg("gait") = py::str("mcts"),
+           "gait: a GaitChoice, a gait's name (\"mcts\", \"trot\", ...) or a gait source written in Python "
+           "(mcts_gait.GaitSource). Raises SettingsError naming a bad setting.")
+      .def(
+          "set_command", [](PyController& c, const VelocityCommand& v) { c.get().set_command(v); }, py::arg("command"),
+          "The VelocityCommand to track (ValueError for a non-finite one).")
+      .def_property_readonly(
+          "command", [](PyController& c) { return c.get().command(); }, "the user's command, as last set")
+      .def_property_readonly(
+          "tracked_command", [](PyController& c) { return c.get().tracked_command(); }, "the command tracked now (rate limited)")
+      .def(
+          "update",
+          [](PyController& c, const Measurement& measurement) {
+            legged::Controller& controller = c.get();
+            {
+              py::gil_scoped_release release;
+              controller.update(measurement, c.torques);
+            }
+            return legs_array(c.torques, c.legs);
+          },
+          py::arg("measurement"),
+          "One tick: the Measurement in, the joint torques out (N m, shape (legs, 3): row i = leg i, ab/ad, hip, knee).")
+      .def_property_readonly(
+          "status", [](PyController& c) { return c.get().status(); }, "ControllerStatus of the last tick (a copy)")
+      .def_property_readonly(
+          "settings", [](PyController& c) { return c.get().settings(); }, "the settings in use, 'the robot's' resolved (a copy)")
+      .def("close", &PyController::close, "Stops the job threads (a plan in progress is asked to stop). Idempotent.")
+      .def("__enter__", [](PyController& c) -> PyController& { return c; }, py::return_value_policy::reference)
+      .def("__exit__", [](PyController& c, const py::args&) { c.close(); });
+
+  py::class_<sim::Simulation>(m, "Simulation",
+                              "The simulated robot stepped from Python: set_torques, step, measure (the truth).")
+      .def(py::init<const RobotModel&, const sim::SimSettings&, double, double, double>(), py::arg("robot"),
+           py::arg("settings") = sim::SimSettings{}, py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("yaw") = 0.0,
+           "The robot standing at (x, y) heading yaw. Raises SimError naming a bad setting.")
+      .def(
+          "set_torques",
+          [](sim::Simulation& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& tau) {
+            s.set_torques(legs_from(tau, "Simulation.set_torques"));
+          },
+          py::arg("torques"), "N m, shape (legs, 3), applied from the next step on.")
+      .def("step", &sim::Simulation::step, py::call_guard<py::gil_scoped_release>(), "One step of settings.dt.")
+      .def_property_readonly("time", &sim::Simulation::time, "s simulated")
+      .def("measure", &sim::Simulation::measure, "The true state as a Measurement.")
+      .def_property_readonly("fallen", &sim::Simulation::fallen)
+      .def_property_readonly("fall_reason", &sim::Simulation::fall_reason);
+
+  m.def("_run_with_gait_source", &run_with_gait_source, py::arg("robot"), py::arg("settings"), py::arg("gait_source"),
+        "sim's run with a gait source written in Python (mcts_gait.run(..., gait_source=...)).");
+}
+
+}  // namespace mcts_gait_python
