@@ -1,7 +1,8 @@
 # The Python module, `import mcts_gait` (pybind11): the package directory
 # mcts_gait/ in this build directory (PYTHONPATH=<build>/python) and, installed,
 # in <prefix>/lib/python3/dist-packages (Debian's layout). Off, with the
-# reason printed, where Python's headers or pybind11 are missing.
+# reason printed, where Python's headers or pybind11 are missing (the top
+# level's MCTS_GAIT_HAS_PYTHON then stays OFF).
 #
 # Debian's interpreter (/usr/bin/python3) is the one looked for first: apt's
 # numpy, pytest and matplotlib are installed for it, while a python3 earlier
@@ -16,12 +17,10 @@ if(Python3_FOUND)
 endif()
 if(NOT Python3_FOUND)
   message(STATUS "mcts_gait: Python module off (no Python 3 interpreter with its headers: apt-get install python3-dev)")
-  set(MCTS_GAIT_HAS_PYTHON OFF PARENT_SCOPE)
   return()
 endif()
 if(NOT pybind11_FOUND)
   message(STATUS "mcts_gait: Python module off (pybind11 not found: apt-get install pybind11-dev)")
-  set(MCTS_GAIT_HAS_PYTHON OFF PARENT_SCOPE)
   return()
 endif()
 message(STATUS "mcts_gait: Python module on (Python ${Python3_VERSION} at ${Python3_EXECUTABLE}, pybind11 ${pybind11_VERSION})")

@@ -16,6 +16,7 @@ Errors: SettingsError (`field` names the setting), ConfigError (`key`,
 their fields as keywords; `Class.fields` lists them.
 """
 
+import copy as _copy
 import csv as _csv
 import os as _os
 import tempfile as _tempfile
@@ -102,21 +103,15 @@ def run(robot, settings, log=False, gait_source=None):
     """
     if isinstance(robot, _core.LoadedRobot):
         if robot.mjcf and not settings.sim.mjcf:
-            import copy
-
-            settings = copy.copy(settings)
-            sim = settings.sim
-            sim.engine = _core.Engine.mujoco
-            sim.mjcf = robot.mjcf
-            settings.sim = sim
+            settings = _copy.copy(settings)  # nested fields are views: these change the copy only
+            settings.sim.engine = _core.Engine.mujoco
+            settings.sim.mjcf = robot.mjcf
         robot = robot.model
     temporary = None
     if log and not settings.log_path:
-        import copy
-
         fd, temporary = _tempfile.mkstemp(prefix="mcts_gait_log_", suffix=".csv")
         _os.close(fd)
-        settings = copy.copy(settings)
+        settings = _copy.copy(settings)
         settings.log_path = temporary
     try:
         if gait_source is None:

@@ -28,6 +28,8 @@ using legged::JointTorques;
 using legged::max_legs;
 
 using LegArray = std::array<legged::Vec3, max_legs>;
+// A float array as numpy gives it, converted to C order and double if it is not.
+using InArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 // Per-leg vectors as a (legs, 3) array (a copy).
 py::array_t<double> legs_array(const LegArray& v, int legs) {
@@ -39,7 +41,7 @@ py::array_t<double> legs_array(const LegArray& v, int legs) {
 }
 
 // A (n, 3) array, n <= max_legs, into per-leg vectors (the rest zero).
-LegArray legs_from(const py::array_t<double, py::array::c_style | py::array::forcecast>& a, const char* what) {
+LegArray legs_from(const InArray& a, const char* what) {
   if (a.ndim() != 2 || a.shape(1) != 3 || a.shape(0) > max_legs)
     throw py::value_error(std::string(what) + ": needs an array of shape (legs, 3), legs <= " + std::to_string(max_legs));
   LegArray v;
@@ -109,6 +111,13 @@ class PythonGaitSource final : public legged::GaitSource {
   bool at_once_ = false;
 };
 
+// A TypeError "<what> has no <method>() ..." for an object that is not a gait source.
+void require_source_methods(const py::handle& object, const std::string& what) {
+  for (const char* method : {"period", "horizon", "plan"})
+    if (!py::hasattr(object, method))
+      throw py::type_error(what + " has no " + method + "() (see mcts_gait.GaitSource)");
+}
+
 std::unique_ptr<legged::GaitSource> source_of(const legged::RobotModel& robot, const py::object& gait,
                                               const legged::ControllerSettings& settings) {
   if (py::isinstance<legged::GaitChoice>(gait)) return legged::make_gait_source(robot, gait.cast<legged::GaitChoice>(), settings.mpc);
@@ -117,19 +126,15 @@ std::unique_ptr<legged::GaitSource> source_of(const legged::RobotModel& robot, c
     choice.name = gait.cast<std::string>();
     return legged::make_gait_source(robot, choice, settings.mpc);
   }
-  for (const char* method : {"period", "horizon", "plan"})
-    if (!py::hasattr(gait, method))
-      throw py::type_error(std::string("Controller: gait must be a GaitChoice, a gait's name or a gait source (an object "
-                                       "with period(), horizon() and plan(request)); it has no ") + method + "()");
+  require_source_methods(gait, "Controller: gait must be a GaitChoice, a gait's name or a gait source (an object with "
+                               "period(), horizon() and plan(request)); it");
   return std::make_unique<PythonGaitSource>(gait);
 }
 
 // sim::run with a gait source written in Python (GaitChoice::custom), the GIL
 // released while the robot walks (the source takes it per question).
 sim::RunResult run_with_gait_source(const legged::RobotModel& robot, sim::RunSettings settings, const py::object& source) {
-  for (const char* method : {"period", "horizon", "plan"})
-    if (!py::hasattr(source, method))
-      throw py::type_error(std::string("run: gait_source has no ") + method + "() (see mcts_gait.GaitSource)");
+  require_source_methods(source, "run: gait_source");
   // The lambda's copies (std::function copies in the run) share one
   // reference, dropped here with the GIL held.
   auto held = std::make_shared<py::object>(source);
@@ -220,11 +225,11 @@ void bind_control(py::module_& m) {
       .field("body", &Measurement::body, "BodyState (body.feet: the foot contact points, world)")
       .property(
           "q", [](const Measurement& s) { return legs_array(s.q, max_legs); },
-          [](Measurement& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { s.q = legs_from(a, "Measurement.q"); },
+          [](Measurement& s, const InArray& a) { s.q = legs_from(a, "Measurement.q"); },
           "rad, joint angles, shape (6, 3): row i = leg i (ab/ad, hip, knee); set from (legs, 3)")
       .property(
           "qdot", [](const Measurement& s) { return legs_array(s.qdot, max_legs); },
-          [](Measurement& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { s.qdot = legs_from(a, "Measurement.qdot"); },
+          [](Measurement& s, const InArray& a) { s.qdot = legs_from(a, "Measurement.qdot"); },
           "rad/s, joint rates, shape (6, 3); set from (legs, 3)")
       .property(
           "contact", [](const Measurement& s) { return std::vector<bool>(s.contact.begin(), s.contact.end()); },
@@ -309,7 +314,7 @@ void bind_control(py::module_& m) {
            "The robot standing at (x, y) heading yaw. Raises SimError naming a bad setting.")
       .def(
           "set_torques",
-          [](sim::Simulation& s, const py::array_t<double, py::array::c_style | py::array::forcecast>& tau) {
+          [](sim::Simulation& s, const InArray& tau) {
             s.set_torques(legs_from(tau, "Simulation.set_torques"));
           },
           py::arg("torques"), "N m, shape (legs, 3), applied from the next step on.")

@@ -86,5 +86,7 @@ def test_a_loaded_mjcf_robot_runs_in_mujoco(config_dir):
         pytest.skip("this build has no MuJoCo")
     loaded = mg.load_robot(str(config_dir / "mujoco_quadruped.ini"))
     assert loaded.mjcf.endswith(".xml")
-    r = mg.run(loaded, mg.RunSettings(duration=0.3))
+    s = mg.RunSettings(duration=0.3)
+    r = mg.run(loaded, s)
     assert not r.fell and r.ticks == 300
+    assert s.sim.mjcf == "" and s.sim.engine == mg.Engine.ode  # the run's copy took the model, not the caller's settings
