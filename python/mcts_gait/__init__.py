@@ -1,4 +1,4 @@
-"""mcts_gait from Python: robot models, the settings, and the simulated closed loop.
+"""mcts_gait from Python: robot models, the settings, the controller, the MPC, the planner, the search, the simulator.
 
 A legged robot chooses its own gait: a Monte Carlo Tree Search picks which legs
 touch the ground, each candidate scored by a single-rigid-body MPC. The C++
@@ -10,6 +10,12 @@ exceptions.
     s = mg.RunSettings(duration=5.0, command=mg.VelocityCommand(vx=1.5))
     result = mg.run(robot, s, log=True)
     print(mg.summary_line(result), result.log["vx"].shape)
+
+The parts one by one: Controller (update(measurement) -> torques), Mpc
+(solve on a state and a contact sequence), GaitPlanner (plan), FixedGait,
+Simulation (stepped from Python), and Search, the generic MCTS on a
+planning problem written in Python (slow: for prototyping). help() on each
+says what every argument is.
 
 Errors: SettingsError (`field` names the setting), ConfigError (`key`,
 `reason`), SimError; all subclasses of ValueError. Settings classes take

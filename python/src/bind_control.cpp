@@ -199,9 +199,28 @@ void bind_control(py::module_& m) {
   m.def(
       "standing_state", [](const RobotModel& r, const Vec3& at, double yaw) { return standing_state(r, at, yaw); },
       py::arg("robot"), py::arg("at") = Vec3::Zero(), py::arg("yaw") = 0.0,
-      "The robot standing still at its nominal height above `at` (world), feet under the hips.");
+      "`robot` standing still at its nominal height above `at` (m, world, shape (3,)), heading `yaw` (rad), feet "
+      "under the hips.");
 
   py::class_<SwingClock>(m, "SwingClock", "The contact clock: the mode held and each leg's time in the air.")
+      .def(py::init([](const ContactMode& mode, const std::vector<double>& air_time) {
+             if (air_time.size() > static_cast<std::size_t>(mode.legs()))
+               throw py::value_error("SwingClock: air_time has " + std::to_string(air_time.size()) +
+                                     " entries for a mode of " + std::to_string(mode.legs()) + " legs");
+             SwingClock c{mode, {}};
+             for (std::size_t i = 0; i < air_time.size(); ++i) {
+               if (!(air_time[i] >= 0)) throw py::value_error("SwingClock: air_time[" + std::to_string(i) + "] must be >= 0 s");
+               if (mode.stance(static_cast<int>(i)) && air_time[i] != 0)
+                 throw py::value_error("SwingClock: air_time[" + std::to_string(i) + "] must be 0: leg " +
+                                       std::to_string(i) + " is in stance");
+               c.air_time[i] = air_time[i];
+             }
+             return c;
+           }),
+           py::arg("mode"), py::arg("air_time") = std::vector<double>{},
+           "mode: the ContactMode held; air_time: s in the air per leg (0 for a leg in stance; missing ones 0).")
+      .def_static("standing", &SwingClock::standing, py::arg("legs"), "The clock of a robot standing on all its legs.")
+      .def("after", &SwingClock::after, py::arg("next"), py::arg("dt"), "The clock after holding `next` for dt s.")
       .def_readonly("mode", &SwingClock::mode, "the ContactMode being held")
       .def_property_readonly(
           "air_time", [](const SwingClock& c) { return std::vector<double>(c.air_time.begin(), c.air_time.end()); },
@@ -243,30 +262,30 @@ void bind_control(py::module_& m) {
       .finish();
 
   py::enum_<MpcStatus>(m, "MpcStatus", "How an MPC solve ended.")
-      .value("ok", MpcStatus::ok)
-      .value("not_converged", MpcStatus::not_converged)
-      .value("solver_failed", MpcStatus::solver_failed)
-      .value("invalid_input", MpcStatus::invalid_input);
+      .value("ok", MpcStatus::ok, "solved to optimality")
+      .value("not_converged", MpcStatus::not_converged, "stopped feasible but not optimal (usable)")
+      .value("solver_failed", MpcStatus::solver_failed, "the solver found no usable answer")
+      .value("invalid_input", MpcStatus::invalid_input, "the question was bad (a NaN, a wrong count of modes)");
   py::class_<ControllerStatus>(m, "ControllerStatus", "What the controller did in the last tick, and counts since it started (a copy).")
       .def_readonly("mode", &ControllerStatus::mode, "the ContactMode executed")
       .def_readonly("forces", &ControllerStatus::forces, "N, world, the stance forces commanded, shape (3, 6)")
       .def_readonly("mpc_cost", &ControllerStatus::mpc_cost, "J of the last MPC solve")
       .def_readonly("mpc_status", &ControllerStatus::mpc_status, "MpcStatus of the last solve")
-      .def_readonly("mpc_iterations", &ControllerStatus::mpc_iterations)
+      .def_readonly("mpc_iterations", &ControllerStatus::mpc_iterations, "the last MPC solve's solver iterations")
       .def_readonly("mpc_time", &ControllerStatus::mpc_time, "s, the last solve's computation")
       .def_readonly("plan_time", &ControllerStatus::plan_time, "s, the last plan's computation")
       .def_readonly("plan_cost", &ControllerStatus::plan_cost, "what the gait source scored its last schedule at")
       .def_readonly("solved", &ControllerStatus::solved, "an MPC solution was taken up this tick")
       .def_readonly("planned", &ControllerStatus::planned, "a plan was taken up this tick")
       .def_readonly("safe_stance", &ControllerStatus::safe_stance, "in the safe-stance fallback")
-      .def_readonly("mpc_solves", &ControllerStatus::mpc_solves)
-      .def_readonly("mpc_failures", &ControllerStatus::mpc_failures)
-      .def_readonly("plans", &ControllerStatus::plans)
+      .def_readonly("mpc_solves", &ControllerStatus::mpc_solves, "MPC solutions taken up")
+      .def_readonly("mpc_failures", &ControllerStatus::mpc_failures, "of them, failed (bridged or fallen back from)")
+      .def_readonly("plans", &ControllerStatus::plans, "plans taken up")
       .def_readonly("plan_failures", &ControllerStatus::plan_failures, "plans that failed (the last schedule followed on)")
-      .def_readonly("late_mpc", &ControllerStatus::late_mpc)
-      .def_readonly("late_plans", &ControllerStatus::late_plans)
-      .def_readonly("skipped_mpc", &ControllerStatus::skipped_mpc)
-      .def_readonly("skipped_plans", &ControllerStatus::skipped_plans)
+      .def_readonly("late_mpc", &ControllerStatus::late_mpc, "MPC solutions taken up after their instant")
+      .def_readonly("late_plans", &ControllerStatus::late_plans, "plans taken up after their instant")
+      .def_readonly("skipped_mpc", &ControllerStatus::skipped_mpc, "MPC starts skipped (the job busy)")
+      .def_readonly("skipped_plans", &ControllerStatus::skipped_plans, "plan starts skipped (the job busy)")
       .def_property_readonly(
           "event", [](const ControllerStatus& s) { return s.event ? s.event.text() : std::string(); },
           "the fallback taken this tick, as a sentence ('' for none)")
@@ -278,11 +297,12 @@ void bind_control(py::module_& m) {
                            "Use it in a with block, or close() it: that stops its threads.")
       .def(py::init<const RobotModel&, const ControllerSettings&, const py::object&>(), py::arg("robot"),
            py::arg("settings") = ControllerSettings{}, py::arg("gait") = py::str("mcts"),
+           "robot: the RobotModel to control (copied); settings: ControllerSettings ('the robot's' where 0); "
            "gait: a GaitChoice, a gait's name (\"mcts\", \"trot\", ...) or a gait source written in Python "
            "(mcts_gait.GaitSource). Raises SettingsError naming a bad setting.")
       .def(
           "set_command", [](PyController& c, const VelocityCommand& v) { c.get().set_command(v); }, py::arg("command"),
-          "The VelocityCommand to track (ValueError for a non-finite one).")
+          "`command`, a VelocityCommand (heading frame), to track from the next tick (ValueError for a non-finite one).")
       .def_property_readonly(
           "command", [](PyController& c) { return c.get().command(); }, "the user's command, as last set")
       .def_property_readonly(
@@ -298,7 +318,7 @@ void bind_control(py::module_& m) {
             return legs_array(c.torques, c.legs);
           },
           py::arg("measurement"),
-          "One tick: the Measurement in, the joint torques out (N m, shape (legs, 3): row i = leg i, ab/ad, hip, knee).")
+          "One tick: `measurement` (a Measurement: the state, joints and contacts now) in, the joint torques out (N m, shape (legs, 3): row i = leg i, ab/ad, hip, knee).")
       .def_property_readonly(
           "status", [](PyController& c) { return c.get().status(); }, "ControllerStatus of the last tick (a copy)")
       .def_property_readonly(
@@ -311,18 +331,19 @@ void bind_control(py::module_& m) {
                               "The simulated robot stepped from Python: set_torques, step, measure (the truth).")
       .def(py::init<const RobotModel&, const sim::SimSettings&, double, double, double>(), py::arg("robot"),
            py::arg("settings") = sim::SimSettings{}, py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("yaw") = 0.0,
-           "The robot standing at (x, y) heading yaw. Raises SimError naming a bad setting.")
+           "`robot` (a RobotModel) standing at (x, y) m heading `yaw` rad, simulated as `settings` (SimSettings) say. "
+           "Raises SimError naming a bad setting.")
       .def(
           "set_torques",
           [](sim::Simulation& s, const InArray& tau) {
             s.set_torques(legs_from(tau, "Simulation.set_torques"));
           },
-          py::arg("torques"), "N m, shape (legs, 3), applied from the next step on.")
+          py::arg("torques"), "`torques`: N m, shape (legs, 3), row i = leg i (ab/ad, hip, knee), applied from the next step on.")
       .def("step", &sim::Simulation::step, py::call_guard<py::gil_scoped_release>(), "One step of settings.dt.")
       .def_property_readonly("time", &sim::Simulation::time, "s simulated")
       .def("measure", &sim::Simulation::measure, "The true state as a Measurement.")
-      .def_property_readonly("fallen", &sim::Simulation::fallen)
-      .def_property_readonly("fall_reason", &sim::Simulation::fall_reason);
+      .def_property_readonly("fallen", &sim::Simulation::fallen, "the robot has fallen (trunk low or tilted)")
+      .def_property_readonly("fall_reason", &sim::Simulation::fall_reason, "why it fell ('' while it stands)");
 
   m.def("_run_with_gait_source", &run_with_gait_source, py::arg("robot"), py::arg("settings"), py::arg("gait_source"),
         "sim's run with a gait source written in Python (mcts_gait.run(..., gait_source=...)).");

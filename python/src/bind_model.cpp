@@ -20,8 +20,8 @@ void bind_model(py::module_& m) {
                           "stance, '0' in the air, leg 0 first (\"1001\").")
       .def(py::init<std::uint8_t, int>(), py::arg("bits"), py::arg("legs"),
            "Bit i of `bits` set: leg i in stance; `legs` 1..6 (ValueError otherwise, or for bits beyond it).")
-      .def_static("parse", &ContactMode::parse, py::arg("text"), "From a string of '0' and '1', leg 0 first.")
-      .def_static("all_stance", &ContactMode::all_stance, py::arg("legs"), "Every leg down.")
+      .def_static("parse", &ContactMode::parse, py::arg("text"), "From `text`, a string of '0' and '1', leg 0 first (ValueError otherwise).")
+      .def_static("all_stance", &ContactMode::all_stance, py::arg("legs"), "Every one of `legs` legs down.")
       .def("stance", &ContactMode::stance, py::arg("leg"), "Whether leg `leg` is in stance.")
       .def_property_readonly("legs", &ContactMode::legs, "The robot's leg count.")
       .def_property_readonly("bits", &ContactMode::bits, "Bit i set: leg i in stance.")
@@ -62,13 +62,15 @@ void bind_model(py::module_& m) {
                          "from_string or from_urdf (ConfigError naming the key otherwise). A copy in C++: "
                          "changing it does not change a controller built from it.")
       .def_static("from_file", &RobotModel::from_file, py::arg("path"),
-                  "An INI config (which may name a URDF: `urdf = robot.urdf`). Raises ConfigError naming the key.")
+                  "The INI config at `path` (which may name a URDF: `urdf = robot.urdf`). Raises ConfigError naming the key.")
       .def_static("from_string", &RobotModel::from_string, py::arg("text"), py::arg("source") = "<string>",
                   "An INI config's text; `source` names it in the errors.")
       .def_static("from_urdf", &RobotModel::from_urdf, py::arg("urdf_path"), py::arg("ini_path"),
-                  "A URDF for what it carries (masses, inertia, hips, links, torque limits) and an INI for the rest.")
+                  "The URDF at `urdf_path` for what it carries (masses, inertia, hips, links, torque limits) and the INI at "
+                  "`ini_path` for the rest. Raises ConfigError naming the key or the URDF element.")
       .def_static("from_urdf_xml", &RobotModel::from_urdf_xml, py::arg("urdf_xml"), py::arg("ini_text"),
-                  py::arg("source") = "<string>", "from_urdf from the texts.")
+                  py::arg("source") = "<string>",
+                  "from_urdf from the texts: `urdf_xml` the URDF, `ini_text` the INI; `source` names them in the errors.")
       .def_readonly("name", &RobotModel::name, "the robot's name")
       .def_readonly("mass", &RobotModel::mass, "kg")
       .def_readonly("inertia", &RobotModel::inertia, "kg m^2, body frame about the CoM, shape (3, 3)")
@@ -95,7 +97,7 @@ void bind_model(py::module_& m) {
       .def_readonly("model", &sim::LoadedRobot::model, "the RobotModel")
       .def_readonly("mjcf", &sim::LoadedRobot::mjcf, "the MJCF model the config names (MuJoCo simulates it), or ''");
   m.def("load_robot", &sim::load_robot, py::arg("config_path"),
-        "A robot config as `walk --robot` reads it: RobotModel.from_file, or, for a config naming an MJCF model "
+        "The robot config at `config_path` as `walk --robot` reads it: RobotModel.from_file, or, for a config naming an MJCF model "
         "(`mjcf = robot.xml`), the model read through MuJoCo. Raises ConfigError or SimError naming the key.");
 }
 

@@ -72,7 +72,7 @@ void bind_run(py::module_& m) {
       .field("slippery", &sim::SimSettings::slippery, "Patch or None")
       .field("model_error", &sim::SimSettings::model_error, "ModelError")
       .finish()
-      .def("validate", &sim::SimSettings::validate, py::arg("robot"), "Raises SimError naming the field.");
+      .def("validate", &sim::SimSettings::validate, py::arg("robot"), "Raises SimError naming the field; `robot` (a RobotModel) is the one simulated.");
   Struct<RunSettings::CommandChanges>(m, "CommandChanges",
                                       "A command drawn anew every `every` s (0: never), seeded, within the ranges.")
       .field("every", &RunSettings::CommandChanges::every, "s (0: never)")
@@ -124,8 +124,8 @@ void bind_run(py::module_& m) {
 
   py::class_<RunResult>(m, "RunResult", "What a run measured (its figures; the log, if asked for, as numpy arrays in `log`).",
                         py::dynamic_attr())
-      .def_readonly("fell", &RunResult::fell)
-      .def_readonly("fall_reason", &RunResult::fall_reason)
+      .def_readonly("fell", &RunResult::fell, "the robot fell (the run stopped there)")
+      .def_readonly("fall_reason", &RunResult::fall_reason, "why it fell ('' when it did not)")
       .def_readonly("sim_time", &RunResult::sim_time, "s simulated")
       .def_readonly("wall_time", &RunResult::wall_time, "s")
       .def_readonly("realtime", &RunResult::realtime, "sim_time / wall_time")
@@ -142,42 +142,43 @@ void bind_run(py::module_& m) {
       .def_property_readonly("mpc_times", [](const RunResult& r) { return array_of(r.mpc_times); }, "s per MPC solve (wall)")
       .def_property_readonly("tick_times", [](const RunResult& r) { return array_of(r.tick_times); },
                              "s per tick: Controller::update's wall time")
-      .def_readonly("late_plans", &RunResult::late_plans)
-      .def_readonly("late_mpc", &RunResult::late_mpc)
-      .def_readonly("skipped_plans", &RunResult::skipped_plans)
-      .def_readonly("skipped_mpc", &RunResult::skipped_mpc)
-      .def_readonly("overruns", &RunResult::overruns)
+      .def_readonly("late_plans", &RunResult::late_plans, "plans taken up after the instant they were computed for")
+      .def_readonly("late_mpc", &RunResult::late_mpc, "MPC solutions taken up late")
+      .def_readonly("skipped_plans", &RunResult::skipped_plans, "plan starts skipped (the job still busy)")
+      .def_readonly("skipped_mpc", &RunResult::skipped_mpc, "MPC starts skipped (the job still busy)")
+      .def_readonly("overruns", &RunResult::overruns, "wall-clock ticks that began more than one tick late (threaded timing)")
       .def_property_readonly(
           "lift_offs",
           [](const RunResult& r) {
             return std::vector<int>(r.lift_offs.begin(), r.lift_offs.end());
           },
           "lift-offs per leg slot (max_legs of them; the robot's legs first)")
-      .def_readonly("knee_crossings", &RunResult::knee_crossings)
+      .def_readonly("knee_crossings", &RunResult::knee_crossings, "times a knee passed through zero (straightened and bent the other way)")
       .def_readonly("max_leg_extension", &RunResult::max_leg_extension, "hip-to-foot over the leg's length, max")
-      .def_readonly("mpc_failures", &RunResult::mpc_failures)
-      .def_readonly("plan_failures", &RunResult::plan_failures)
-      .def_readonly("events", &RunResult::events)
+      .def_readonly("mpc_failures", &RunResult::mpc_failures, "MPC solves that failed (bridged or fallen back from)")
+      .def_readonly("plan_failures", &RunResult::plan_failures, "plans that failed (the last schedule followed on)")
+      .def_readonly("events", &RunResult::events, "fallbacks taken (controller events)")
       .def_readonly("event_log", &RunResult::event_log, "\"t: what\", the first 100")
-      .def_readonly("surprises", &RunResult::surprises)
-      .def_readonly("surprise_ticks", &RunResult::surprise_ticks)
-      .def_readonly("ticks", &RunResult::ticks)
-      .def_readonly("tree_drops", &RunResult::tree_drops)
+      .def_readonly("surprises", &RunResult::surprises, "times the surprise detector started reporting one")
+      .def_readonly("surprise_ticks", &RunResult::surprise_ticks, "ticks with a surprise reported")
+      .def_readonly("ticks", &RunResult::ticks, "controller ticks")
+      .def_readonly("tree_drops", &RunResult::tree_drops, "plans whose search did not go on from the last plan's tree (first plan not counted)")
       .def_readonly("modes", &RunResult::modes, "the ContactMode executed at each MPC solve")
       .def_readonly("estimator", &RunResult::estimator, "EstimatorErrors")
       .def_readonly("wall_clock", &RunResult::wall_clock, "paced by the wall clock (threaded timing)");
 
   m.def("run", &sim::run, py::arg("robot"), py::arg("settings"), py::call_guard<py::gil_scoped_release>(),
-        "The closed loop (mcts_gait.run wraps it and can read the log back).");
-  m.def("summary_line", &sim::summary_line, py::arg("result"), "The last line `walk` prints (before its engine).");
-  m.def("surprise_line", &sim::surprise_line, py::arg("result"), "The surprise detector's counts in one line.");
-  m.def("estimator_line", &sim::estimator_line, py::arg("errors"), "The estimator's errors in one line.");
-  m.def("tick_line", &sim::tick_line, py::arg("result"), "The ticks' wall and CPU times and the probe's gaps.");
+        "The closed loop: `robot` (a RobotModel) walks as `settings` (RunSettings) say; returns a RunResult. "
+        "mcts_gait.run wraps it and can read the log back. The GIL is released while it runs.");
+  m.def("summary_line", &sim::summary_line, py::arg("result"), "The last line `walk` prints (before its engine) for `result`, a RunResult.");
+  m.def("surprise_line", &sim::surprise_line, py::arg("result"), "The surprise detector's counts in `result` (a RunResult), in one line.");
+  m.def("estimator_line", &sim::estimator_line, py::arg("errors"), "The estimator's `errors` (RunResult.estimator, an EstimatorErrors) in one line.");
+  m.def("tick_line", &sim::tick_line, py::arg("result"), "The ticks' wall and CPU times and the probe's gaps in `result` (a RunResult).");
   m.def("log_columns", &sim::run_log_columns, py::arg("legs"), py::arg("estimate") = false,
-        "The CSV log's columns for a robot of `legs` legs.");
+        "The CSV log's columns for a robot of `legs` legs; `estimate`: with the estimate's columns (a run fed its estimate).");
   m.def("write_run_description", &sim::write_run_description, py::arg("path"), py::arg("robot"), py::arg("settings"),
-        "run.json beside a log, for tools/replay.py.");
-  m.def("write_events", &sim::write_events, py::arg("path"), py::arg("result"), "events.txt beside a log.");
+        "Writes run.json at `path` (beside a log, for tools/replay.py): the `robot` (RobotModel) and the `settings` (RunSettings) of the run.");
+  m.def("write_events", &sim::write_events, py::arg("path"), py::arg("result"), "Writes the events of `result` (a RunResult) to `path` (events.txt beside a log).");
 }
 
 }  // namespace mcts_gait_python

@@ -30,8 +30,8 @@ void bind_settings(py::module_& m) {
       .value("per_mode", Linearization::per_mode, "about the reference, the weight shared by that step's stance legs")
       .value("fixed", Linearization::fixed, "one operating point whatever the contacts (the MIQP's)");
   py::enum_<FrictionParameterization>(m, "FrictionParameterization", "How Ceres keeps forces in the pyramid.")
-      .value("box", FrictionParameterization::box)
-      .value("smooth", FrictionParameterization::smooth);
+      .value("box", FrictionParameterization::box, "bounds on the pyramid's coordinates")
+      .value("smooth", FrictionParameterization::smooth, "a smooth map onto the pyramid");
   py::enum_<ControllerSettings::SurpriseDetector>(m, "SurpriseDetector", "How a velocity surprise is told.")
       .value("prediction", ControllerSettings::SurpriseDetector::prediction, "what the MPC's solutions did not predict")
       .value("command", ControllerSettings::SurpriseDetector::command, "the velocity error to the command");

@@ -56,4 +56,6 @@ PYBIND11_MODULE(_core, m) {
   bind_settings(m);
   bind_run(m);
   bind_control(m);
+  bind_planning(m);
+  bind_search(m);
 }
