@@ -15,6 +15,7 @@
 #include <mcts/rng.hpp>
 
 #include "legged/gait/fixed_gait.hpp"
+#include "legged/gait/gait_planner.hpp"
 #include "legged/mpc/mpc.hpp"
 
 #ifndef MCTS_GAIT_CONFIG_DIR
@@ -277,6 +278,42 @@ BENCHMARK(BM_ControlSolveScaling)
     ->ArgsProduct({{3, 4, 6}, {10, 20, 40}})
     ->ArgNames({"legs", "steps"})
     ->Unit(benchmark::kMicrosecond);
+
+// The plans bench/python_overhead.py makes from Python, made from C++: the
+// same 20 cases (standing, the velocity pushed by up to 0.3 m/s from
+// mcts::Rng(1)'s draws in the same order, forward commands 0-2.5 m/s), the
+// paper's horizon, no tree reuse. An iteration plans all 20; counters: the
+// mean plan time (s) and the mean cost (equal to the Python run's: the same
+// plans).
+void BM_PlanPythonCases(benchmark::State& state) {
+  const RobotModel& robot = quadruped();
+  PlannerSettings settings;
+  settings.reuse_tree = false;
+  GaitPlanner planner(robot, settings);
+  const SwingClock clock = SwingClock::standing(robot.leg_count());
+  constexpr int count = 20;
+  mcts::Rng rng(1);
+  std::vector<std::pair<BodyState, VelocityCommand>> cases;
+  for (int k = 0; k < count; ++k) {
+    BodyState x = standing_state(robot);
+    x.velocity.x() = 0.6 * rng.uniform01() - 0.3;
+    x.velocity.y() = 0.6 * rng.uniform01() - 0.3;
+    cases.emplace_back(x, VelocityCommand{.vx = 2.5 * k / (count - 1)});
+  }
+  Plan out;
+  double cost = 0, plans = 0;
+  for (auto _ : state) {
+    for (const auto& [x, command] : cases) {
+      planner.plan_into(x, clock, command, {}, out);
+      cost += out.cost;
+      plans += 1;
+    }
+  }
+  state.counters["plan_s"] = benchmark::Counter(count, benchmark::Counter::kIsIterationInvariantRate |
+                                                         benchmark::Counter::kInvert);
+  state.counters["mean_cost"] = cost / plans;
+}
+BENCHMARK(BM_PlanPythonCases)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -15,7 +15,7 @@ simulator's truth, ODE, 2 s at 0.5 m/s.
           is made before the clock starts).
 plans: GaitPlanner.plan on seeded cases (standing, its velocity pushed by up
 to 0.3 m/s, commands 0-2.5 m/s forward, the paper's horizon 6, no tree
-reuse), each planned from Python:
+reuse), each planned from Python by one planner (warmed by a first pass):
   C++:    the plan's own clock (PlanStats.time: steady_clock around
           GaitPlanner::plan_into, in C++);
   Python: time.perf_counter_ns around planner.plan(...) (the arguments'
@@ -86,20 +86,23 @@ def cases(robot, count, seed):
 
 
 def plan_times(robot, count, seed):
-    """(Python wall, C++ PlanStats.time) per case, s."""
+    """(Python wall, C++ PlanStats.time, s, and the plan's cost) per case."""
     s = mg.PlannerSettings(reuse_tree=False)
     planner = mg.GaitPlanner(robot, s)
     clock = mg.SwingClock.standing(robot.leg_count)
     rows = []
-    for state, command in cases(robot, count, seed):
+    todo = cases(robot, count, seed)
+    for state, command in todo:  # warm: the planner's tables grown, as Google Benchmark's loop has them
+        planner.plan(state, clock, command)
+    for state, command in todo:
         t0 = time.perf_counter_ns()
         plan = planner.plan(state, clock, command)
-        rows.append(((time.perf_counter_ns() - t0) * 1e-9, plan.stats.time))
+        rows.append(((time.perf_counter_ns() - t0) * 1e-9, plan.stats.time, plan.cost))
     return rows
 
 
 def solve_times(robot, count, seed):
-    """(Python wall, C++ MpcSolution.solve_time) per case, s."""
+    """(Python wall, C++ MpcSolution.solve_time, s, and the solve's cost) per case."""
     mpc = mg.Mpc(robot)
     schedule = mg.FixedGait.named("trot", robot).schedule(0.0, mpc.settings.dt, mpc.settings.steps)
     rows = []
@@ -108,7 +111,7 @@ def solve_times(robot, count, seed):
         mpc.solve(state, schedule, ref)  # warm
         t0 = time.perf_counter_ns()
         sol = mpc.solve(state, schedule, ref)
-        rows.append(((time.perf_counter_ns() - t0) * 1e-9, sol.solve_time))
+        rows.append(((time.perf_counter_ns() - t0) * 1e-9, sol.solve_time, sol.cost))
         assert sol.usable(), sol.message
     return rows
 
@@ -136,12 +139,15 @@ def main(argv=None):
         for k in range(a.repetitions):
             rows = f(robot, a.cases, a.seed)
             reps.append((statistics.median(r[0] for r in rows), statistics.median(r[1] for r in rows),
-                         statistics.median(r[0] - r[1] for r in rows)))
+                         statistics.median(r[0] - r[1] for r in rows), statistics.mean(r[0] for r in rows),
+                         statistics.mean(r[2] for r in rows)))
             print(f"{name} repetition {k + 1}/{a.repetitions}: Python median {reps[-1][0] * 1e3:.3f} ms", file=sys.stderr)
-        py, cpp, diff = (statistics.median(r[i] for r in reps) for i in range(3))
+        py, cpp, diff, mean, cost = (statistics.median(r[i] for r in reps) for i in range(5))
         label = "GaitPlanner.plan (horizon 6)" if name == "plans" else "Mpc.solve (20 x 0.02 s, trot)"
         print(f"robot {robot.name}, {label}, {a.cases} cases, {a.repetitions} repetitions, medians:")
         print(f"  from Python {py * 1e3:8.3f} ms   in C++ {cpp * 1e3:8.3f} ms   overhead {diff * 1e6:.1f} us")
+        print(f"  mean over the cases from Python {mean * 1e3:.3f} ms, mean cost {cost:.6f}"
+              + ("  (mpc_bench's BM_PlanPythonCases plans the same cases from C++)" if name == "plans" else ""))
     if "ticks" not in what:
         return 0
     rows = {"C++": [], "Python": []}

@@ -168,6 +168,20 @@ class Search {
   /// Drops the tree (its storage is kept): run(state, budget) starts a new one.
   void clear() noexcept { tree_.clear(); }
 
+  /// Destroys every state and action the tree does not hold: the slots
+  /// past it, the spare tree advance() re-packed from, the last action
+  /// list and recorded rollouts. For a domain whose values own resources
+  /// (the Python bindings' objects); storage is otherwise kept for reuse,
+  /// and a real-time owner need not call this.
+  void release_unused() {
+    tree_.release_unused();
+    spare_.clear();
+    spare_.release_unused();
+    actions_scratch_.clear();
+    for (auto& c : completions_) c.clear();
+    best_actions_.clear();
+  }
+
   /// The current tree.
   [[nodiscard]] const TreeType& tree() const noexcept { return tree_; }
   /// The domain the search uses.

@@ -188,6 +188,15 @@ class Tree {
     std::swap(created_, other.created_);
   }
 
+  /// Destroys the states and actions of the slots past the tree (kept by
+  /// clear() and by a smaller tree, for reuse), keeping the vectors'
+  /// capacity: for a domain whose values own resources. Allocates nothing.
+  void release_unused() {
+    nodes_.resize(used_);
+    states_.resize(used_);
+    actions_.resize(used_);
+  }
+
   /// Room for `n` slots without reallocation.
   void reserve(std::size_t n) {
     nodes_.reserve(n);

@@ -11,6 +11,7 @@
 #include <exception>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace mcts::detail {
@@ -58,7 +59,8 @@ class WorkerPool {
     std::unique_lock lock(mutex_);
     done_.wait(lock, [this] { return pending_ == 0; });
     job_ = nullptr;
-    if (error_) std::rethrow_exception(error_);
+    // Handed on, not kept: the exception (and whatever it holds) dies with its handling.
+    if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
   }
 
  private:

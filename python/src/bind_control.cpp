@@ -9,6 +9,8 @@
 // object outlives its C++ owner: status, measurements and schedules are
 // handed out as copies, and a Controller holds its Python gait source until
 // it is closed.
+#include <atomic>
+#include <cmath>
 #include <optional>
 #include <stdexcept>
 
@@ -155,6 +157,7 @@ struct PyController {
   std::unique_ptr<legged::Controller> controller;
   int legs = 0;
   JointTorques torques{};
+  std::atomic<bool> busy{false};
 
   PyController(const legged::RobotModel& robot, const legged::ControllerSettings& settings, const py::object& gait)
       : legs(robot.leg_count()) {
@@ -162,11 +165,16 @@ struct PyController {
     py::gil_scoped_release release;  // threaded timing: the plan thread may ask a Python source at once
     controller = std::make_unique<legged::Controller>(robot, settings, std::move(source));
   }
-  ~PyController() { close(); }
+  ~PyController() { drop(); }
   PyController(const PyController&) = delete;
   PyController& operator=(const PyController&) = delete;
 
   void close() {
+    if (!controller) return;
+    const BusyGuard guard(busy, "Controller");
+    drop();
+  }
+  void drop() {
     if (!controller) return;
     if (PyGILState_Check()) {
       py::gil_scoped_release release;
@@ -179,6 +187,14 @@ struct PyController {
     if (!controller) throw std::runtime_error("Controller: closed");
     return *controller;
   }
+};
+
+// The simulator as Python holds it: one call at a time.
+struct PySimulation {
+  sim::Simulation sim;
+  std::atomic<bool> busy{false};
+  PySimulation(const legged::RobotModel& robot, const sim::SimSettings& settings, double x, double y, double yaw)
+      : sim(robot, settings, x, y, yaw) {}
 };
 
 }  // namespace
@@ -236,7 +252,15 @@ void bind_control(py::module_& m) {
       .field("modes", &ContactSchedule::modes, "a list of ContactMode (assign a whole list: the attribute is a copy)")
       .finish()
       .def("duration", &ContactSchedule::duration, "s: dt x the number of modes")
-      .def("at", &ContactSchedule::at, py::arg("t"), "The mode at time t (clamped into the schedule).");
+      .def(
+          "at",
+          [](const ContactSchedule& s, double t) {
+            if (!(std::isfinite(s.dt) && s.dt > 0)) throw py::value_error("ContactSchedule.at: dt must be a finite number > 0 s");
+            if (s.modes.empty()) throw py::index_error("ContactSchedule.at: the schedule is empty");
+            if (!std::isfinite(t)) throw py::value_error("ContactSchedule.at: t must be finite");
+            return s.at(t);
+          },
+          py::arg("t"), "The mode at time t (s; clamped into the schedule).");
 
   Struct<Measurement>(m, "Measurement",
                       "What the controller is told each tick (the simulator's truth, or an estimate on a robot).")
@@ -294,14 +318,20 @@ void bind_control(py::module_& m) {
   py::class_<PyController>(m, "Controller",
                            "The paper's control framework at its rates: the gait source, the MPC and the torque law. Build it "
                            "with a robot, settings and a gait, set a command, call update() at the torque rate (1 kHz). "
-                           "Use it in a with block, or close() it: that stops its threads.")
+                           "Use it in a with block, or close() it: that stops its threads. One call at a time (another "
+                           "meanwhile, from another Python thread, is a RuntimeError).")
       .def(py::init<const RobotModel&, const ControllerSettings&, const py::object&>(), py::arg("robot"),
            py::arg("settings") = ControllerSettings{}, py::arg("gait") = py::str("mcts"),
            "robot: the RobotModel to control (copied); settings: ControllerSettings ('the robot's' where 0); "
            "gait: a GaitChoice, a gait's name (\"mcts\", \"trot\", ...) or a gait source written in Python "
            "(mcts_gait.GaitSource). Raises SettingsError naming a bad setting.")
       .def(
-          "set_command", [](PyController& c, const VelocityCommand& v) { c.get().set_command(v); }, py::arg("command"),
+          "set_command",
+          [](PyController& c, const VelocityCommand& v) {
+            const BusyGuard guard(c.busy, "Controller");
+            c.get().set_command(v);
+          },
+          py::arg("command"),
           "`command`, a VelocityCommand (heading frame), to track from the next tick (ValueError for a non-finite one).")
       .def_property_readonly(
           "command", [](PyController& c) { return c.get().command(); }, "the user's command, as last set")
@@ -310,6 +340,7 @@ void bind_control(py::module_& m) {
       .def(
           "update",
           [](PyController& c, const Measurement& measurement) {
+            const BusyGuard guard(c.busy, "Controller");
             legged::Controller& controller = c.get();
             {
               py::gil_scoped_release release;
@@ -320,30 +351,53 @@ void bind_control(py::module_& m) {
           py::arg("measurement"),
           "One tick: `measurement` (a Measurement: the state, joints and contacts now) in, the joint torques out (N m, shape (legs, 3): row i = leg i, ab/ad, hip, knee).")
       .def_property_readonly(
-          "status", [](PyController& c) { return c.get().status(); }, "ControllerStatus of the last tick (a copy)")
+          "status",
+          [](PyController& c) {
+            const BusyGuard guard(c.busy, "Controller");
+            return c.get().status();
+          },
+          "ControllerStatus of the last tick (a copy)")
       .def_property_readonly(
           "settings", [](PyController& c) { return c.get().settings(); }, "the settings in use, 'the robot's' resolved (a copy)")
       .def("close", &PyController::close, "Stops the job threads (a plan in progress is asked to stop). Idempotent.")
       .def("__enter__", [](PyController& c) -> PyController& { return c; }, py::return_value_policy::reference)
       .def("__exit__", [](PyController& c, const py::args&) { c.close(); });
 
-  py::class_<sim::Simulation>(m, "Simulation",
-                              "The simulated robot stepped from Python: set_torques, step, measure (the truth).")
+  py::class_<PySimulation>(m, "Simulation",
+                           "The simulated robot stepped from Python: set_torques, step, measure (the truth). One call "
+                           "at a time (another meanwhile, from another Python thread, is a RuntimeError).")
       .def(py::init<const RobotModel&, const sim::SimSettings&, double, double, double>(), py::arg("robot"),
            py::arg("settings") = sim::SimSettings{}, py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("yaw") = 0.0,
            "`robot` (a RobotModel) standing at (x, y) m heading `yaw` rad, simulated as `settings` (SimSettings) say. "
            "Raises SimError naming a bad setting.")
       .def(
           "set_torques",
-          [](sim::Simulation& s, const InArray& tau) {
-            s.set_torques(legs_from(tau, "Simulation.set_torques"));
+          [](PySimulation& s, const InArray& tau) {
+            const BusyGuard guard(s.busy, "Simulation");
+            s.sim.set_torques(legs_from(tau, "Simulation.set_torques"));
           },
           py::arg("torques"), "`torques`: N m, shape (legs, 3), row i = leg i (ab/ad, hip, knee), applied from the next step on.")
-      .def("step", &sim::Simulation::step, py::call_guard<py::gil_scoped_release>(), "One step of settings.dt.")
-      .def_property_readonly("time", &sim::Simulation::time, "s simulated")
-      .def("measure", &sim::Simulation::measure, "The true state as a Measurement.")
-      .def_property_readonly("fallen", &sim::Simulation::fallen, "the robot has fallen (trunk low or tilted)")
-      .def_property_readonly("fall_reason", &sim::Simulation::fall_reason, "why it fell ('' while it stands)");
+      .def(
+          "step",
+          [](PySimulation& s) {
+            const BusyGuard guard(s.busy, "Simulation");
+            py::gil_scoped_release release;
+            s.sim.step();
+          },
+          "One step of settings.dt (the GIL released).")
+      .def_property_readonly(
+          "time", [](PySimulation& s) { return s.sim.time(); }, "s simulated")
+      .def(
+          "measure",
+          [](PySimulation& s) {
+            const BusyGuard guard(s.busy, "Simulation");
+            return s.sim.measure();
+          },
+          "The true state as a Measurement.")
+      .def_property_readonly(
+          "fallen", [](PySimulation& s) { return s.sim.fallen(); }, "the robot has fallen (trunk low or tilted)")
+      .def_property_readonly(
+          "fall_reason", [](PySimulation& s) { return s.sim.fall_reason(); }, "why it fell ('' while it stands)");
 
   m.def("_run_with_gait_source", &run_with_gait_source, py::arg("robot"), py::arg("settings"), py::arg("gait_source"),
         "sim's run with a gait source written in Python (mcts_gait.run(..., gait_source=...)).");

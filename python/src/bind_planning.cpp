@@ -2,7 +2,9 @@
 // state and a contact sequence), the MCTS gait planner (GaitPlanner.plan)
 // and the fixed gaits. The GIL is released around every solve and plan.
 // Results are copies: nothing handed to Python points into a C++ object.
+#include <atomic>
 #include <chrono>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,9 @@ std::vector<ContactMode> modes_for(const py::object& modes, const MpcSettings& s
   if (py::isinstance<ContactSchedule>(modes)) {
     const auto& schedule = modes.cast<const ContactSchedule&>();
     if (schedule.modes.empty()) throw py::value_error("Mpc.solve: modes: the ContactSchedule is empty");
+    if (!(std::isfinite(schedule.dt) && schedule.dt > 0))
+      throw py::value_error("Mpc.solve: modes: the ContactSchedule's dt must be a finite number > 0 s (got " +
+                            std::to_string(schedule.dt) + ")");
     return schedule.resampled(s.dt, static_cast<std::size_t>(s.steps)).modes;
   }
   try {
@@ -39,10 +44,12 @@ std::vector<ContactMode> modes_for(const py::object& modes, const MpcSettings& s
 struct PyMpc {
   RobotModel robot;
   Mpc mpc;
+  std::atomic<bool> busy{false};
   PyMpc(const RobotModel& r, const MpcSettings& s) : robot(r), mpc(robot, s) {}
 
   MpcSolution solve(const BodyState& state, const py::object& modes, const py::object& reference,
                     const ReferenceSettings& reference_settings) {
+    const BusyGuard guard(busy, "Mpc");
     const MpcSettings& s = mpc.settings();
     const std::vector<ContactMode> sequence = modes_for(modes, s);
     Reference ref;
@@ -59,6 +66,46 @@ struct PyMpc {
     py::gil_scoped_release release;
     mpc.solve(state, sequence, ref, WarmStart{}, out);
     return out;
+  }
+};
+
+// The planner as Python holds it: one call at a time; evaluate() only after a plan.
+struct PyPlanner {
+  GaitPlanner planner;
+  int legs;
+  bool planned = false;
+  std::atomic<bool> busy{false};
+  PyPlanner(const RobotModel& robot, const PlannerSettings& settings) : planner(robot, settings), legs(robot.leg_count()) {}
+
+  Plan plan(const BodyState& state, const SwingClock& clock, const VelocityCommand& command,
+            const ReferenceSettings& reference, double time_limit) {
+    if (!(time_limit >= 0) || std::isnan(time_limit))
+      throw py::value_error("GaitPlanner.plan: time_limit must be >= 0 s (got " + std::to_string(time_limit) + ")");
+    const BusyGuard guard(busy, "GaitPlanner");
+    Plan out;
+    PlanLimits limits;
+    py::gil_scoped_release release;
+    // Beyond a year (or infinite) is no deadline: the nanosecond clock would overflow.
+    if (time_limit > 0 && time_limit < 3.2e7)
+      limits.deadline = std::chrono::steady_clock::now() +
+                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(time_limit));
+    planner.plan_into(state, clock, command, reference, out, limits);
+    planned = true;
+    return out;
+  }
+  double evaluate(const std::vector<ContactMode>& sequence) {
+    const BusyGuard guard(busy, "GaitPlanner");
+    if (!planned) throw py::value_error("GaitPlanner.evaluate: no plan yet (it scores from the last plan's state)");
+    const auto horizon = static_cast<std::size_t>(planner.settings().horizon);
+    if (sequence.size() != horizon)
+      throw py::value_error("GaitPlanner.evaluate: sequence needs " + std::to_string(horizon) + " modes (the horizon), got " +
+                            std::to_string(sequence.size()));
+    for (std::size_t k = 0; k < sequence.size(); ++k)
+      if (sequence[k].legs() != legs)
+        throw py::value_error("GaitPlanner.evaluate: sequence[" + std::to_string(k) + "] has " +
+                              std::to_string(sequence[k].legs()) + " legs, the robot " + std::to_string(legs));
+    py::gil_scoped_release release;
+    return planner.evaluate(sequence);
   }
 };
 
@@ -153,7 +200,8 @@ void bind_planning(py::module_& m) {
            "Solve from `state` (a BodyState) over `modes` (a list of settings.steps ContactMode, mode k holding over "
            "[k dt, (k+1) dt), or a ContactSchedule, sampled at each step's start) tracking `reference`: a Reference "
            "(settings.steps + 1 entries) or a VelocityCommand, from which the references are made with "
-           "`reference_settings`. Returns an MpcSolution; bad numbers (a NaN state, a wrong count of modes) come back "
+           "`reference_settings`. A schedule shorter than the horizon holds its last mode to the end. One call at a "
+           "time per Mpc (another meanwhile is a RuntimeError). Returns an MpcSolution; bad numbers (a NaN state, a wrong count of modes) come back "
            "as its status, not an exception. The GIL is released while it solves.")
       .def_property_readonly(
           "settings", [](const PyMpc& p) { return p.mpc.settings(); }, "the MpcSettings, as validated (a copy)");
@@ -176,43 +224,24 @@ void bind_planning(py::module_& m) {
       .def_readonly("cost", &Plan::cost, "J of the schedule")
       .def_readonly("stats", &Plan::stats, "PlanStats");
 
-  py::class_<GaitPlanner>(m, "GaitPlanner",
-                          "The MCTS gait planner: from a state and a contact clock, the contact schedule that the "
-                          "search finds cheapest for the MPC (PlannerSettings: horizon, dt, budget, search).")
+  py::class_<PyPlanner>(m, "GaitPlanner",
+                        "The MCTS gait planner: from a state and a contact clock, the contact schedule that the "
+                        "search finds cheapest for the MPC (PlannerSettings: horizon, dt, budget, search). One call "
+                        "at a time per planner (another meanwhile, from another thread, is a RuntimeError).")
       .def(py::init<const RobotModel&, const PlannerSettings&>(), py::arg("robot"),
            py::arg("settings") = PlannerSettings{},
            "robot: a RobotModel (copied); settings: PlannerSettings (SettingsError naming a bad field).")
-      .def(
-          "plan",
-          [](GaitPlanner& p, const BodyState& state, const SwingClock& clock, const VelocityCommand& command,
-             const ReferenceSettings& reference, double time_limit) {
-            if (!(time_limit >= 0)) throw py::value_error("GaitPlanner.plan: time_limit must be >= 0 s");
-            Plan out;
-            PlanLimits limits;
-            py::gil_scoped_release release;
-            if (time_limit > 0)
-              limits.deadline = std::chrono::steady_clock::now() +
-                                std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                    std::chrono::duration<double>(time_limit));
-            p.plan_into(state, clock, command, reference, out, limits);
-            return out;
-          },
-          py::arg("state"), py::arg("clock"), py::arg("command"), py::arg("reference") = ReferenceSettings{},
-          py::arg("time_limit") = 0.0,
-          "Plan from `state` (a BodyState) and `clock` (a SwingClock: the mode held, each leg's air time) for "
-          "`command` (a VelocityCommand), scoring sequences against the references `reference` "
-          "(ReferenceSettings) makes. time_limit: s, a deadline beyond the settings' budget (0: none). Returns a "
-          "Plan. The GIL is released while it plans.")
-      .def(
-          "evaluate",
-          [](GaitPlanner& p, const std::vector<ContactMode>& sequence) {
-            py::gil_scoped_release release;
-            return p.evaluate(sequence);
-          },
-          py::arg("sequence"),
-          "J of a full sequence (horizon ContactMode) from the last plan's state, with the same MPC.")
+      .def("plan", &PyPlanner::plan, py::arg("state"), py::arg("clock"), py::arg("command"),
+           py::arg("reference") = ReferenceSettings{}, py::arg("time_limit") = 0.0,
+           "Plan from `state` (a BodyState) and `clock` (a SwingClock: the mode held, each leg's air time) for "
+           "`command` (a VelocityCommand), scoring sequences against the references `reference` "
+           "(ReferenceSettings) makes. time_limit: s, a deadline beyond the settings' budget (0 or infinite: none; "
+           "ValueError if negative). Returns a Plan. The GIL is released while it plans.")
+      .def("evaluate", &PyPlanner::evaluate, py::arg("sequence"),
+           "J of `sequence` (a list of horizon ContactMode, the robot's legs) from the last plan's state, with the "
+           "same MPC (ValueError before any plan or for a wrong length or leg count).")
       .def_property_readonly(
-          "settings", [](const GaitPlanner& p) { return p.settings(); },
+          "settings", [](const PyPlanner& p) { return p.planner.settings(); },
           "the PlannerSettings plans are made on ('the robot's' resolved; a copy)");
 
   // ---- fixed gaits -----------------------------------------------------------

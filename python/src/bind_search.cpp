@@ -10,7 +10,10 @@
 // the seed and the node only). It is slow next to a C++ domain (a Python call
 // per action list, successor and rollout): for prototyping a domain before
 // writing it in C++. An exception the domain raises ends the run and reaches
-// the caller as itself (the tree is dropped).
+// the caller as itself (the tree is dropped). After every call the values no
+// node holds are destroyed (mcts::Search::release_unused), so a state lives
+// only as long as the tree holds it; one call at a time per Search (a second
+// one meanwhile, from another thread or from the domain, is a RuntimeError).
 #include <memory>
 #include <sstream>
 #include <string>
@@ -112,6 +115,7 @@ class AnySearch {
   virtual bool advance(const PyValue& action) = 0;
   virtual void reset(const PyValue& root) = 0;
   virtual void clear() = 0;
+  virtual void release_unused() = 0;
   virtual bool empty() const = 0;
   // (action, visits, mean value) of the root's created children, in tree order.
   virtual py::list root_children() const = 0;
@@ -131,6 +135,7 @@ class SearchOf final : public AnySearch {
   bool advance(const PyValue& action) override { return search_.advance(action); }
   void reset(const PyValue& root) override { search_.reset(root); }
   void clear() override { search_.clear(); }
+  void release_unused() override { search_.release_unused(); }
   bool empty() const override { return search_.tree().empty(); }
   py::list root_children() const override {
     py::list out;
@@ -208,33 +213,45 @@ class PySearch {
       throw py::value_error(std::string("Search: ") + e.what());
     }
   }
-  ~PySearch() { close(); }
+  ~PySearch() { drop(); }
   PySearch(const PySearch&) = delete;
   PySearch& operator=(const PySearch&) = delete;
 
   PySearchResult run(const py::object& root, const mcts::Budget& budget) {
     const PyValue r(root);
-    mcts::Result<PyDomain> result;
-    {
-      py::gil_scoped_release release;
-      result = get().run(r, budget);
-    }
-    return to_python(result);
+    return searched([&](AnySearch& s) { return s.run(r, budget); });
   }
   PySearchResult go_on(const mcts::Budget& budget) {
-    if (get().empty()) throw py::value_error("Search.run(budget=...): no tree yet (give a root state first)");
-    mcts::Result<PyDomain> result;
-    {
-      py::gil_scoped_release release;
-      result = get().run(budget);
-    }
-    return to_python(result);
+    if (get().empty()) throw py::value_error("Search.go_on: no tree yet (run from a root state first)");
+    return searched([&](AnySearch& s) { return s.run(budget); });
   }
   bool advance(const py::object& action) {
     if (get().empty()) throw py::value_error("Search.advance: no tree yet (run from a root state first)");
     const PyValue a(action);
-    py::gil_scoped_release release;
-    return get().advance(a);
+    bool kept = false;
+    searched([&](AnySearch& s) {
+      kept = s.advance(a);
+      return mcts::Result<PyDomain>{};
+    });
+    return kept;
+  }
+  void reset(const py::object& root) {
+    const PyValue r(root);
+    searched([&](AnySearch& s) {
+      s.reset(r);
+      return mcts::Result<PyDomain>{};
+    });
+  }
+  void clear() {
+    const BusyGuard busy(busy_, "Search");
+    get().clear();
+    get().release_unused();
+  }
+  // Reading the tree: the GIL held, the search not running.
+  template <class F>
+  auto read(F&& f) {
+    const BusyGuard busy(busy_, "Search");
+    return f(get());
   }
   AnySearch& get() const {
     if (!search_) throw std::runtime_error("Search: closed");
@@ -242,6 +259,13 @@ class PySearch {
   }
   // Drops the tree (its Python values) and the threads.
   void close() {
+    if (!search_) return;
+    const BusyGuard busy(busy_, "Search");
+    drop();
+  }
+
+ private:
+  void drop() {
     if (!search_) return;
     if (PyGILState_Check()) {
       py::gil_scoped_release release;  // worker threads join without the GIL
@@ -251,8 +275,26 @@ class PySearch {
     }
   }
 
- private:
+  // f(search) with the GIL released, the search marked busy; then (the GIL
+  // held) the values no node holds destroyed, also when f throws.
+  template <class F>
+  PySearchResult searched(F&& f) {
+    const BusyGuard busy(busy_, "Search");
+    AnySearch& s = get();
+    mcts::Result<PyDomain> result;
+    try {
+      py::gil_scoped_release release;
+      result = f(s);
+    } catch (...) {
+      s.release_unused();
+      throw;
+    }
+    s.release_unused();
+    return to_python(result);
+  }
+
   std::unique_ptr<AnySearch> search_;
+  std::atomic<bool> busy_{false};
 };
 
 }  // namespace
@@ -285,7 +327,9 @@ void bind_search(py::module_& m) {
   py::class_<PySearchResult>(m, "SearchResult", "What Search.run answers.")
       .def_readonly("actions", &PySearchResult::actions, "the recommended path from the root (a list of actions)")
       .def_readonly("cost", &PySearchResult::cost,
-                    "the mean value of the deepest node on that path (a cost with 'lcb', a value with 'ucb1')")
+                    "the mean value of the deepest node on that path: a cost with 'lcb'; with 'ucb1' a value, and "
+                    "with 'negamax' the value for the player who moved into that node (its sign alternates with "
+                    "the path's length)")
       .def_readonly("iterations", &PySearchResult::iterations, "expansions in this run")
       .def_readonly("evaluations", &PySearchResult::evaluations, "rollouts in this run")
       .def_readonly("stop", &PySearchResult::stop,
@@ -309,7 +353,9 @@ void bind_search(py::module_& m) {
                        "of its own).\n"
                        "States and actions are any Python values; actions are compared with ==. The search runs "
                        "with the GIL released and takes it for each call; an exception the domain raises ends the "
-                       "run and reaches the caller unchanged.")
+                       "run and reaches the caller unchanged. One call at a time per Search (another meanwhile, "
+                       "from a thread or from the domain, is a RuntimeError); the tree's values are released as "
+                       "soon as no node holds them.")
       .def(py::init<const py::object&, const mcts::Options&, const std::string&, const std::string&, std::size_t, bool>(),
            py::arg("domain"), py::arg("options") = mcts::Options{}, py::arg("select") = "lcb",
            py::arg("backup") = "mean", py::arg("expand_most") = 0, py::arg("expand_random_order") = true,
@@ -325,18 +371,16 @@ void bind_search(py::module_& m) {
       .def("advance", &PySearch::advance, py::arg("action"),
            "Re-root on the child `action` leads to, keeping its subtree; False when that child was never created "
            "(the tree restarts from apply(root, action)).")
-      .def(
-          "reset", [](PySearch& s, const py::object& root) { s.get().reset(PyValue(root)); }, py::arg("root"),
-          "Drop the tree and start from `root`.")
-      .def(
-          "clear", [](PySearch& s) { s.get().clear(); }, "Drop the tree.")
+      .def("reset", &PySearch::reset, py::arg("root"), "Drop the tree (its values released) and start from `root`.")
+      .def("clear", &PySearch::clear, "Drop the tree: every state and action it held is released.")
       .def_property_readonly(
-          "root", [](PySearch& s) { return s.get().root_state(); }, "the root state (None without a tree)")
+          "root", [](PySearch& s) { return s.read([](AnySearch& a) { return a.root_state(); }); },
+          "the root state (None without a tree)")
       .def(
-          "root_children", [](PySearch& s) { return s.get().root_children(); },
+          "root_children", [](PySearch& s) { return s.read([](AnySearch& a) { return a.root_children(); }); },
           "The root's created children as (action, visits, mean value) tuples, in tree order.")
       .def(
-          "graphviz", [](PySearch& s) { return s.get().graphviz(); },
+          "graphviz", [](PySearch& s) { return s.read([](AnySearch& a) { return a.graphviz(); }); },
           "The tree as Graphviz DOT text (edges labelled with str(action)).")
       .def_property_readonly(
           "options", [](PySearch& s) { return s.get().options(); }, "the SearchOptions, as validated (a copy)")

@@ -7,7 +7,9 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <atomic>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -95,6 +97,24 @@ class Struct {
   py::class_<T> cls_;
   std::string name_;
   std::shared_ptr<std::vector<std::string>> fields_;
+};
+
+// One call at a time per object. A call that releases the GIL marks its
+// object busy for its length; another call on the same object meanwhile
+// (from another Python thread, or from a Python callback of the call
+// itself) is a RuntimeError saying so, not a data race.
+class BusyGuard {
+ public:
+  BusyGuard(std::atomic<bool>& flag, const char* what) : flag_(flag) {
+    if (flag_.exchange(true))
+      throw std::runtime_error(std::string(what) + ": in use by another call (one call at a time per object)");
+  }
+  ~BusyGuard() { flag_.store(false); }
+  BusyGuard(const BusyGuard&) = delete;
+  BusyGuard& operator=(const BusyGuard&) = delete;
+
+ private:
+  std::atomic<bool>& flag_;
 };
 
 // The binding files, each adding its part to the module.

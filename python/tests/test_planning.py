@@ -44,6 +44,25 @@ def test_swing_legs_carry_no_force(quadruped):
     assert [str(m) for m in sol.modes] == [str(m) for m in schedule.modes]
 
 
+def test_a_schedule_on_another_grid_is_sampled_at_each_step(quadruped):
+    """A plan's schedule (0.1 s a mode) given to the 0.02 s MPC: step k solves for the mode at k x 0.02 s,
+    the last mode held past the schedule's end; a schedule without a usable dt is refused."""
+    plan = mg.GaitPlanner(quadruped).plan(mg.standing_state(quadruped), mg.SwingClock.standing(quadruped.leg_count),
+                                          mg.VelocityCommand(vx=1.0))
+    short = mg.ContactSchedule(dt=plan.schedule.dt, modes=plan.schedule.modes[:3])  # 0.3 s of a 0.4 s horizon
+    mpc = mg.Mpc(quadruped)
+    sol = mpc.solve(mg.standing_state(quadruped), short, mg.VelocityCommand(vx=1.0))
+    dt = mpc.settings.dt
+    expected = [short.modes[min(int(round(k * dt / short.dt, 9) // 1), 2)] for k in range(mpc.settings.steps)]
+    assert [str(m) for m in sol.modes] == [str(m) for m in expected]
+    assert str(sol.modes[-1]) == str(short.modes[-1])
+    for bad in (0.0, float("nan"), -0.1):
+        with pytest.raises(ValueError, match="dt"):
+            mpc.solve(mg.standing_state(quadruped), mg.ContactSchedule(dt=bad, modes=short.modes), mg.VelocityCommand())
+        with pytest.raises(ValueError, match="dt"):
+            mg.ContactSchedule(dt=bad, modes=short.modes).at(0.0)
+
+
 def test_command_is_in_the_heading_frame(quadruped):
     """Facing +y (yaw 90 degrees), a forward command moves the references and the prediction along world +y."""
     state = mg.standing_state(quadruped, yaw=math.pi / 2)
@@ -116,8 +135,15 @@ def test_a_plan_keeps_the_planners_rules(quadruped):
             if down[k - 1] and not down[k]:  # lifted at k: stays up swing_steps steps (or to the horizon's end)
                 assert not any(down[k:k + swing_steps]), f"leg {leg}: {''.join('1' if d else '0' for d in down)}"
     assert plan.stats.mpc_solves > 0 and plan.stats.time > 0 and plan.stats.stop
-    assert planner.evaluate(modes) == pytest.approx(plan.cost, rel=1e-12)
     assert any(m.stance_count < quadruped.leg_count for m in modes)  # at 1 m/s it steps
+    # Its cost, solved afresh (no cache) by another planner asked the same question.
+    fresh = mg.GaitPlanner(quadruped, mg.PlannerSettings(cache=False, budget=mg.Budget(max_iterations=1)))
+    fresh.plan(mg.standing_state(quadruped), mg.SwingClock.standing(quadruped.leg_count), mg.VelocityCommand(vx=1.0))
+    assert fresh.evaluate(modes) == pytest.approx(plan.cost, rel=1e-9)
+    with pytest.raises(ValueError, match="modes"):
+        fresh.evaluate(modes[:-1])
+    with pytest.raises(ValueError, match="no plan yet"):
+        mg.GaitPlanner(quadruped).evaluate(modes)
 
 
 def test_standing_still_is_free_and_found(quadruped):
@@ -141,13 +167,29 @@ def test_plans_are_deterministic(quadruped):
     assert not a.schedule.modes[0].stance(1) and not a.schedule.modes[0].stance(2)
 
 
+def test_a_time_limit_is_a_deadline_and_an_endless_one_none(quadruped):
+    s = mg.PlannerSettings(budget=mg.Budget(max_iterations=20))
+    x, clock, v = mg.standing_state(quadruped), mg.SwingClock.standing(quadruped.leg_count), mg.VelocityCommand(vx=1.0)
+    for endless in (float("inf"), 1e10):
+        p = mg.GaitPlanner(quadruped, s).plan(x, clock, v, time_limit=endless)
+        assert p.stats.iterations == 20 and p.stats.stop != "time_limit"
+    tight = mg.GaitPlanner(quadruped, s).plan(x, clock, v, time_limit=1e-6)
+    assert tight.stats.stop == "time_limit" and tight.stats.iterations < 20
+    assert len(tight.schedule.modes) == s.horizon  # completed: an answer all the same
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(ValueError, match="time_limit"):
+            mg.GaitPlanner(quadruped, s).plan(x, clock, v, time_limit=bad)
+
+
 def test_every_robot_plans(config_dir):
     """Any leg count: each shipped robot plans a schedule of its own legs with its weight carried."""
+    planned = set()
     for path in sorted(config_dir.glob("*.ini")):
         try:
             robot = mg.RobotModel.from_file(str(path))
         except mg.ConfigError:
             continue  # a config the model does not read (a simulator-only file)
+        planned.add(robot.leg_count)
         plan = mg.GaitPlanner(robot).plan(mg.standing_state(robot), mg.SwingClock.standing(robot.leg_count),
                                           mg.VelocityCommand(vx=0.5))
         assert all(m.legs == robot.leg_count for m in plan.schedule.modes), path.name
@@ -160,3 +202,4 @@ def test_every_robot_plans(config_dir):
                                    err_msg=path.name)
         # Standing, the weight is carried: the mean lift over the horizon is m g within 3 %.
         assert sol.forces.sum(axis=1)[:, 2].mean() == pytest.approx(robot.weight, rel=0.03), path.name
+    assert planned >= {3, 4, 6}, planned  # the tripod, the quadrupeds and the hexapod all planned

@@ -158,13 +158,77 @@ def test_bad_domains_and_options_are_refused():
         assert r.stop == "root_terminal" and r.actions == []
 
 
+class State:
+    def __init__(self, path):
+        self.path = path
+
+
+class Tracked:
+    """A domain whose every created state is watched (weak references)."""
+
+    def __init__(self, depth=3, fail_at=None):
+        self.depth, self.fail_at, self.created = depth, fail_at, []
+
+    def actions(self, s):
+        return [] if len(s.path) == self.depth else [0, 1]
+
+    def apply(self, s, a):
+        if self.fail_at is not None and len(self.created) == self.fail_at:
+            raise Boom("apply failed")
+        child = State(s.path + (a,))
+        self.created.append(weakref.ref(child))
+        return child
+
+    def rollout(self, s, rng):
+        return float(sum(s.path))
+
+    def alive(self):
+        gc.collect()
+        return sum(r() is not None for r in self.created)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_states_die_with_the_tree_that_held_them(threads):
+    """clear(), reset(), a failed run and advance() release the states no node holds any longer."""
+    d = Tracked()
+    with mg.Search(d, mg.SearchOptions(threads=threads)) as s:
+        s.run(State(()), mg.Budget(max_iterations=50))
+        assert d.alive() == 14  # the whole depth-3 binary tree
+        s.advance(0)
+        assert 0 < d.alive() < 14  # the kept subtree under action 0
+        assert all(st.path[0] == 0 for st in (r() for r in d.created) if st is not None)
+        s.clear()
+        assert d.alive() == 0
+        s.run(State(()), mg.Budget(max_iterations=50))
+        s.reset(State((1,)))
+        assert d.alive() == 0
+    failing = Tracked(fail_at=5)
+    with mg.Search(failing, mg.SearchOptions(threads=threads)) as s:
+        with pytest.raises(Boom):
+            s.run(State(()), mg.Budget(max_iterations=50))
+        assert failing.alive() == 0
+
+
+def test_one_call_at_a_time():
+    """The domain calling back into its own search while it runs is refused, not a data race."""
+    class Reentrant(Digits):
+        search = None
+
+        def rollout(self, s, rng):
+            self.search.root_children()
+            return 0.0
+
+    d = Reentrant([1])
+    with mg.Search(d) as s:
+        d.search = s
+        with pytest.raises(RuntimeError, match="in use"):
+            s.run((), mg.Budget(max_iterations=5))
+        d.search = None  # break the cycle
+
+
 def test_no_python_value_is_kept_after_close():
     """The search holds the domain and the states it created only while it lives: closed (or collected), every
     one of them is released."""
-    class State:
-        def __init__(self, path):
-            self.path = path
-
     class Domain:
         def actions(self, s):
             return [] if len(s.path) == 3 else [0, 1]

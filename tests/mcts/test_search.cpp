@@ -2,6 +2,7 @@
 // errors, node limit, Graphviz export.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <boost/graph/graphviz.hpp>
 #include <mcts/graphviz.hpp>
 #include <sstream>
@@ -275,6 +276,51 @@ TEST(Search, AThrowingDomainLeavesNoHalfBuiltTree) {
                  std::runtime_error);
     EXPECT_TRUE(s.tree().empty());
     EXPECT_THROW(s.run(mcts::Budget{}), std::logic_error);
+  }
+}
+
+// A domain whose states count their live copies (as a Python object's
+// reference count does; the Python bindings' states are such objects).
+struct Counted {
+  struct State {
+    int depth = 0;
+    int sum = 0;
+    static inline std::atomic<int> live{0};
+    State() { ++live; }
+    State(int d, int s) : depth(d), sum(s) { ++live; }
+    State(const State& o) : depth(o.depth), sum(o.sum) { ++live; }
+    State& operator=(const State&) = default;
+    ~State() { --live; }
+  };
+  using Action = int;
+  void actions(const State& s, std::vector<int>& out) const {
+    if (s.depth < 3) out.insert(out.end(), {0, 1});
+  }
+  State apply(const State& s, int a) const { return State(s.depth + 1, s.sum + a); }
+  double rollout(const State& s, mcts::Rng&) const { return s.sum; }
+};
+
+TEST(Search, ReleaseUnusedDestroysWhatNoNodeHolds) {
+  for (std::size_t threads : {1u, 2u}) {
+    const int before = Counted::State::live;
+    {
+      mcts::Search<Counted> s(Counted{}, mcts::Options{.threads = threads});
+      s.run(Counted::State{}, mcts::Budget{.max_iterations = 50});
+      ASSERT_EQ(s.tree().created(), 15u);  // the whole depth-3 binary tree
+      EXPECT_EQ(Counted::State::live - before, 15);
+      ASSERT_TRUE(s.advance(1));
+      EXPECT_EQ(s.tree().created(), 7u);
+      EXPECT_GT(Counted::State::live - before, 7);  // the spare tree advance() re-packed from keeps its copies
+      s.release_unused();
+      EXPECT_EQ(Counted::State::live - before, 7);
+      s.clear();
+      EXPECT_EQ(Counted::State::live - before, 7);  // clear() keeps the storage for reuse...
+      s.release_unused();
+      EXPECT_EQ(Counted::State::live, before);  // ...release_unused() gives it up
+      const auto r = s.run(Counted::State{}, mcts::Budget{.max_iterations = 50});  // and the search goes on
+      EXPECT_EQ(r.actions, (std::vector<int>{0, 0, 0}));
+    }
+    EXPECT_EQ(Counted::State::live, before);
   }
 }
 
