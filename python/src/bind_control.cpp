@@ -13,8 +13,10 @@
 #include <cmath>
 #include <optional>
 #include <stdexcept>
+#include <utility>
 
 #include "common.hpp"
+#include "run_python.hpp"
 #include "legged/control/controller.hpp"
 #include "legged/control/io.hpp"
 #include "legged/gait/gait_choice.hpp"
@@ -143,12 +145,7 @@ sim::RunResult run_with_gait_source(const legged::RobotModel& robot, sim::RunSet
   settings.gait.custom = [held](const legged::RobotModel&, const legged::MpcSettings&) -> std::unique_ptr<legged::GaitSource> {
     return std::make_unique<PythonGaitSource>(*held);
   };
-  sim::RunResult result;
-  {
-    py::gil_scoped_release release;
-    result = sim::run(robot, settings);
-  }
-  return result;
+  return run_released(robot, std::move(settings));
 }
 
 // The Controller as Python holds it: closed explicitly (close(), a with

@@ -1,8 +1,12 @@
 // The simulator's closed-loop run (examples/sim): its settings, its result
 // and run() itself, which releases the GIL while the robot walks.
+#include <pybind11/iostream.h>
+
 #include <iostream>
+#include <memory>
 
 #include "common.hpp"
+#include "run_python.hpp"
 #include "sim/metrics.hpp"
 #include "sim/run.hpp"
 #include "sim/run_log.hpp"
@@ -19,6 +23,24 @@ py::array_t<double> array_of(const std::vector<double>& v) {
 }
 
 }  // namespace
+
+sim::RunResult run_released(const legged::RobotModel& robot, sim::RunSettings settings) {
+  // The progress stream: Python's sys.stdout (its buffer takes the GIL to write).
+  std::unique_ptr<py::detail::pythonbuf> buffer;
+  std::unique_ptr<std::ostream> progress;
+  if (settings.progress != nullptr) {
+    buffer = std::make_unique<py::detail::pythonbuf>(py::module_::import("sys").attr("stdout"));
+    progress = std::make_unique<std::ostream>(buffer.get());
+    settings.progress = progress.get();
+  }
+  sim::RunResult result;
+  {
+    py::gil_scoped_release release;
+    result = sim::run(robot, settings);
+    if (progress) progress->flush();
+  }
+  return result;
+}
 
 void bind_run(py::module_& m) {
   using sim::RunResult;
@@ -98,7 +120,7 @@ void bind_run(py::module_& m) {
       .property(
           "progress", [](const RunSettings& s) { return s.progress != nullptr; },
           [](RunSettings& s, bool on) { s.progress = on ? &std::cout : nullptr; },
-          "print a progress line per progress_every s of simulated time (to the process' standard output)")
+          "print a progress line per progress_every s of simulated time (to sys.stdout: a notebook shows it)")
       .field("progress_every", &RunSettings::progress_every, "s")
       .field("stop_on_fall", &RunSettings::stop_on_fall, "end the run at the first fall")
       .field("loop_cpu", &RunSettings::loop_cpu, "threaded timing: the loop's CPU (-1: none)")
@@ -167,7 +189,7 @@ void bind_run(py::module_& m) {
       .def_readonly("estimator", &RunResult::estimator, "EstimatorErrors")
       .def_readonly("wall_clock", &RunResult::wall_clock, "paced by the wall clock (threaded timing)");
 
-  m.def("run", &sim::run, py::arg("robot"), py::arg("settings"), py::call_guard<py::gil_scoped_release>(),
+  m.def("run", &run_released, py::arg("robot"), py::arg("settings"),
         "The closed loop: `robot` (a RobotModel) walks as `settings` (RunSettings) say; returns a RunResult. "
         "mcts_gait.run wraps it and can read the log back. The GIL is released while it runs.");
   m.def("summary_line", &sim::summary_line, py::arg("result"), "The last line `walk` prints (before its engine) for `result`, a RunResult.");

@@ -90,3 +90,32 @@ def test_a_loaded_mjcf_robot_runs_in_mujoco(config_dir):
     r = mg.run(loaded, s)
     assert not r.fell and r.ticks == 300
     assert s.sim.mjcf == "" and s.sim.engine == mg.Engine.ode  # the run's copy took the model, not the caller's settings
+
+
+@pytest.mark.parametrize("python_source", [False, True])
+def test_progress_reaches_python_stdout(quadruped, capsys, python_source):
+    """progress=True writes its lines to sys.stdout (what a notebook shows), from a run with a C++ gait source
+    and from one with a Python gait source alike; off, nothing is written."""
+    class Stand(mg.GaitSource):
+        def period(self):
+            return 0.02
+
+        def horizon(self):
+            return 0.5
+
+        def answers_at_once(self):
+            return True
+
+        def plan(self, request):
+            return mg.ContactSchedule(dt=0.02, modes=[mg.ContactMode.all_stance(4)] * 25)
+
+    s = mg.RunSettings(duration=1.0, progress=True, progress_every=0.5)
+    s.gait.name = "stand"
+    source = Stand() if python_source else None
+    r = mg.run(quadruped, s, gait_source=source)
+    assert not r.fell
+    out = capsys.readouterr().out
+    assert re.search(r"^t 0\.50 s .*\n^t 1\.00 s ", out, re.M), out
+    s.progress = False
+    mg.run(quadruped, s, gait_source=source)
+    assert capsys.readouterr().out == ""
