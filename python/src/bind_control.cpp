@@ -318,7 +318,7 @@ void bind_control(py::module_& m) {
                            "Use it in a with block, or close() it: that stops its threads. One call at a time (another "
                            "meanwhile, from another Python thread, is a RuntimeError).")
       .def(py::init<const RobotModel&, const ControllerSettings&, const py::object&>(), py::arg("robot"),
-           py::arg("settings") = ControllerSettings{}, py::arg("gait") = py::str("mcts"),
+           py::arg_v("settings", ControllerSettings{}, "ControllerSettings()"), py::arg("gait") = py::str("mcts"),
            "robot: the RobotModel to control (copied); settings: ControllerSettings ('the robot's' where 0); "
            "gait: a GaitChoice, a gait's name (\"mcts\", \"trot\", ...) or a gait source written in Python "
            "(mcts_gait.GaitSource). Raises SettingsError naming a bad setting.")
@@ -364,7 +364,7 @@ void bind_control(py::module_& m) {
                            "The simulated robot stepped from Python: set_torques, step, measure (the truth). One call "
                            "at a time (another meanwhile, from another Python thread, is a RuntimeError).")
       .def(py::init<const RobotModel&, const sim::SimSettings&, double, double, double>(), py::arg("robot"),
-           py::arg("settings") = sim::SimSettings{}, py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("yaw") = 0.0,
+           py::arg_v("settings", sim::SimSettings{}, "SimSettings()"), py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("yaw") = 0.0,
            "`robot` (a RobotModel) standing at (x, y) m heading `yaw` rad, simulated as `settings` (SimSettings) say. "
            "Raises SimError naming a bad setting.")
       .def(

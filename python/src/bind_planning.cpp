@@ -148,7 +148,7 @@ void bind_planning(py::module_& m) {
         return make_reference(robot, state, command, dt, steps, settings);
       },
       py::arg("robot"), py::arg("state"), py::arg("command"), py::arg("dt") = 0.02, py::arg("steps") = 20,
-      py::arg("settings") = ReferenceSettings{},
+      py::arg_v("settings", ReferenceSettings{}, "ReferenceSettings()"),
       "The references of `robot` (a RobotModel) from `state` (a BodyState) for `command` (a VelocityCommand), `steps` + 1 of them `dt` s "
       "apart: start at the state's x, y and yaw, at the nominal height, level; move with the command; footholds "
       "under the hips, shifted by Raibert's rule (`settings`, a ReferenceSettings).");
@@ -193,10 +193,10 @@ void bind_planning(py::module_& m) {
   py::class_<PyMpc>(m, "Mpc",
                     "The paper's single-rigid-body MPC on one time grid (MpcSettings: steps x dt, the problem, the "
                     "solver: the exact QP by default, or Ceres). Built once, solved many times.")
-      .def(py::init<const RobotModel&, const MpcSettings&>(), py::arg("robot"), py::arg("settings") = MpcSettings{},
+      .def(py::init<const RobotModel&, const MpcSettings&>(), py::arg("robot"), py::arg_v("settings", MpcSettings{}, "MpcSettings()"),
            "robot: a RobotModel (copied); settings: MpcSettings (SettingsError naming a bad field).")
       .def("solve", &PyMpc::solve, py::arg("state"), py::arg("modes"), py::arg("reference"),
-           py::arg("reference_settings") = ReferenceSettings{},
+           py::arg_v("reference_settings", ReferenceSettings{}, "ReferenceSettings()"),
            "Solve from `state` (a BodyState) over `modes` (a list of settings.steps ContactMode, mode k holding over "
            "[k dt, (k+1) dt), or a ContactSchedule, sampled at each step's start) tracking `reference`: a Reference "
            "(settings.steps + 1 entries) or a VelocityCommand, from which the references are made with "
@@ -229,10 +229,10 @@ void bind_planning(py::module_& m) {
                         "search finds cheapest for the MPC (PlannerSettings: horizon, dt, budget, search). One call "
                         "at a time per planner (another meanwhile, from another thread, is a RuntimeError).")
       .def(py::init<const RobotModel&, const PlannerSettings&>(), py::arg("robot"),
-           py::arg("settings") = PlannerSettings{},
+           py::arg_v("settings", PlannerSettings{}, "PlannerSettings()"),
            "robot: a RobotModel (copied); settings: PlannerSettings (SettingsError naming a bad field).")
       .def("plan", &PyPlanner::plan, py::arg("state"), py::arg("clock"), py::arg("command"),
-           py::arg("reference") = ReferenceSettings{}, py::arg("time_limit") = 0.0,
+           py::arg_v("reference", ReferenceSettings{}, "ReferenceSettings()"), py::arg("time_limit") = 0.0,
            "Plan from `state` (a BodyState) and `clock` (a SwingClock: the mode held, each leg's air time) for "
            "`command` (a VelocityCommand), scoring sequences against the references `reference` "
            "(ReferenceSettings) makes. time_limit: s, a deadline beyond the settings' budget (0 or infinite: none; "

@@ -357,16 +357,16 @@ void bind_search(py::module_& m) {
                        "from a thread or from the domain, is a RuntimeError); the tree's values are released as "
                        "soon as no node holds them.")
       .def(py::init<const py::object&, const mcts::Options&, const std::string&, const std::string&, std::size_t, bool>(),
-           py::arg("domain"), py::arg("options") = mcts::Options{}, py::arg("select") = "lcb",
+           py::arg("domain"), py::arg_v("options", mcts::Options{}, "SearchOptions()"), py::arg("select") = "lcb",
            py::arg("backup") = "mean", py::arg("expand_most") = 0, py::arg("expand_random_order") = true,
            "domain: the problem (see the class); options: SearchOptions (exploration, rollouts_per_node, seed, "
            "threads, ...; ValueError naming a bad one); select: 'lcb' to minimise a cost (the gait planner's) or "
            "'ucb1' to maximise a value; backup: 'mean' (one player) or 'negamax' (two players taking turns, each "
            "rollout valued for the player who moved into the state); expand_most: new children per expansion at "
            "most (0: all at once, in the domain's order); expand_random_order: shuffle them when capped.")
-      .def("run", &PySearch::run, py::arg("root"), py::arg("budget") = mcts::Budget{},
+      .def("run", &PySearch::run, py::arg("root"), py::arg_v("budget", mcts::Budget{}, "Budget()"),
            "Start afresh from `root` and search within `budget` (a Budget). Returns a SearchResult.")
-      .def("go_on", &PySearch::go_on, py::arg("budget") = mcts::Budget{},
+      .def("go_on", &PySearch::go_on, py::arg_v("budget", mcts::Budget{}, "Budget()"),
            "Go on searching the current tree (after advance(), or to spend more budget).")
       .def("advance", &PySearch::advance, py::arg("action"),
            "Re-root on the child `action` leads to, keeping its subtree; False when that child was never created "
