@@ -32,7 +32,7 @@ set(_package_dir ${CMAKE_CURRENT_BINARY_DIR}/mcts_gait)
 # for it) and no stripping (backtraces in a debugger keep their names).
 pybind11_add_module(mcts_gait_python MODULE NO_EXTRAS
   src/module.cpp src/bind_model.cpp src/bind_settings.cpp src/bind_run.cpp src/bind_control.cpp
-  src/bind_planning.cpp src/bind_search.cpp src/run_python.hpp)
+  src/bind_planning.cpp src/bind_search.cpp src/bind_sensors.cpp src/bind_sensors.hpp src/run_python.hpp)
 target_link_libraries(mcts_gait_python PRIVATE mcts_gait::legged mcts_gait::sim mcts_gait_warnings)
 set_target_properties(mcts_gait_python PROPERTIES
   OUTPUT_NAME _core

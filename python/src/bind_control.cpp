@@ -15,10 +15,12 @@
 #include <stdexcept>
 #include <utility>
 
+#include "bind_sensors.hpp"
 #include "common.hpp"
 #include "run_python.hpp"
 #include "legged/control/controller.hpp"
 #include "legged/control/io.hpp"
+#include "legged/estimation/state_estimator.hpp"
 #include "legged/gait/gait_choice.hpp"
 #include "legged/gait/gait_source.hpp"
 #include "legged/model/state.hpp"
@@ -30,30 +32,6 @@ namespace {
 
 using legged::JointTorques;
 using legged::max_legs;
-
-using LegArray = std::array<legged::Vec3, max_legs>;
-// A float array as numpy gives it, converted to C order and double if it is not.
-using InArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
-
-// Per-leg vectors as a (legs, 3) array (a copy).
-py::array_t<double> legs_array(const LegArray& v, int legs) {
-  py::array_t<double> a({legs, 3});
-  auto w = a.mutable_unchecked<2>();
-  for (int i = 0; i < legs; ++i)
-    for (int j = 0; j < 3; ++j) w(i, j) = v[static_cast<std::size_t>(i)][j];
-  return a;
-}
-
-// A (n, 3) array, n <= max_legs, into per-leg vectors (the rest zero).
-LegArray legs_from(const InArray& a, const char* what) {
-  if (a.ndim() != 2 || a.shape(1) != 3 || a.shape(0) > max_legs)
-    throw py::value_error(std::string(what) + ": needs an array of shape (legs, 3), legs <= " + std::to_string(max_legs));
-  LegArray v;
-  v.fill(legged::Vec3::Zero());
-  auto r = a.unchecked<2>();
-  for (py::ssize_t i = 0; i < a.shape(0); ++i) v[static_cast<std::size_t>(i)] = legged::Vec3(r(i, 0), r(i, 1), r(i, 2));
-  return v;
-}
 
 // A gait source written in Python: an object with period(), horizon() and
 // plan(request) -> ContactSchedule (or a list of ContactMode on the grid of
@@ -336,17 +314,84 @@ void bind_control(py::module_& m) {
           "tracked_command", [](PyController& c) { return c.get().tracked_command(); }, "the command tracked now (rate limited)")
       .def(
           "update",
-          [](PyController& c, const Measurement& measurement) {
+          [](PyController& c, const py::object& input) {
             const BusyGuard guard(c.busy, "Controller");
             legged::Controller& controller = c.get();
-            {
+            if (py::isinstance<Measurement>(input)) {
+              const auto& measurement = input.cast<const Measurement&>();
               py::gil_scoped_release release;
               controller.update(measurement, c.torques);
+            } else if (py::isinstance<SensorReadings>(input)) {
+              const auto& readings = input.cast<const SensorReadings&>();
+              py::gil_scoped_release release;
+              controller.update(readings, c.torques);
+            } else {
+              throw py::type_error("Controller.update: takes a Measurement or SensorReadings");
             }
             return legs_array(c.torques, c.legs);
           },
-          py::arg("measurement"),
-          "One tick: `measurement` (a Measurement: the state, joints and contacts now) in, the joint torques out (N m, shape (legs, 3): row i = leg i, ab/ad, hip, knee).")
+          py::arg("input"),
+          "One tick: `input` in, the joint torques out (N m, shape (legs, 3): row i = leg i, ab/ad, hip, knee). "
+          "`input` is a Measurement (the state, joints and contacts now: the simulator's truth, or your own "
+          "estimate) or the robot's SensorReadings, which the controller's state estimator turns into the "
+          "measurement (see use_estimator, reset_estimate).")
+      .def(
+          "update_drives",
+          [](PyController& c, const py::object& input) {
+            const BusyGuard guard(c.busy, "Controller");
+            legged::Controller& controller = c.get();
+            PyDrives out;
+            out.legs = c.legs;
+            if (py::isinstance<Measurement>(input)) {
+              const auto& measurement = input.cast<const Measurement&>();
+              py::gil_scoped_release release;
+              controller.update(measurement, out.commands);
+            } else if (py::isinstance<SensorReadings>(input)) {
+              const auto& readings = input.cast<const SensorReadings&>();
+              py::gil_scoped_release release;
+              controller.update(readings, out.commands);
+            } else {
+              throw py::type_error("Controller.update_drives: takes a Measurement or SensorReadings");
+            }
+            return out;
+          },
+          py::arg("input"),
+          "One tick as update(), the drives' commands out (DriveCommands: PD targets, gains and feed-forward "
+          "torques per joint) for drives that run their own joint loop (ControllerSettings.output: "
+          "DriveOutput.joint_pd gives stiffness; torque gives tau_ff alone). `input`: a Measurement or "
+          "SensorReadings. An estimate that is not finite gives all-zero commands.")
+      .def(
+          "use_estimator",
+          [](PyController& c, const LegKinematicEstimatorSettings& settings) {
+            const BusyGuard guard(c.busy, "Controller");
+            legged::Controller& controller = c.get();
+            controller.set_estimator(std::make_unique<LegKinematicEstimator>(controller.robot(), settings));
+          },
+          py::arg("settings"),
+          "The stock state estimator with `settings` (an EstimatorSettings: set its imu to where the IMU sits), "
+          "before the first tick fed SensorReadings. SettingsError naming a bad field.")
+      .def(
+          "reset_estimate",
+          [](PyController& c, const BodyState& initial, double time) {
+            const BusyGuard guard(c.busy, "Controller");
+            c.get().reset_estimate(initial, time);
+          },
+          py::arg("initial"), py::arg("time"),
+          "Starts the estimator from `initial` (a BodyState: the robot's pose at power-on) at `time` (s).")
+      .def_property_readonly(
+          "estimate",
+          [](PyController& c) {
+            const BusyGuard guard(c.busy, "Controller");
+            return c.get().estimate();
+          },
+          "the Measurement the last tick fed SensorReadings acted on (the estimate; a copy)")
+      .def_property_readonly(
+          "estimator_status",
+          [](PyController& c) {
+            const BusyGuard guard(c.busy, "Controller");
+            return c.get().estimator_status();
+          },
+          "the EstimatorStatus after the last tick fed SensorReadings (a copy)")
       .def_property_readonly(
           "status",
           [](PyController& c) {

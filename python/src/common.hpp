@@ -122,6 +122,7 @@ void bind_model(py::module_& m);
 void bind_settings(py::module_& m);
 void bind_run(py::module_& m);
 void bind_control(py::module_& m);
+void bind_sensors(py::module_& m);
 void bind_planning(py::module_& m);
 void bind_search(py::module_& m);
 

@@ -55,6 +55,7 @@ PYBIND11_MODULE(_core, m) {
   bind_model(m);
   bind_settings(m);
   bind_run(m);
+  bind_sensors(m);
   bind_control(m);
   bind_planning(m);
   bind_search(m);

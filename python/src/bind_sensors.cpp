@@ -1,0 +1,155 @@
+// What a robot's controller reads and writes, from Python: the sensor
+// readings (IMU, encoders, contacts) the state estimator takes, its status,
+// the simulated sensors that make readings from the simulator's truth, and
+// the drives' commands (joint PD targets with a feed-forward torque).
+// Everything is a copy: nothing handed to Python points into a C++ object.
+#include "bind_sensors.hpp"
+
+#include <string>
+
+#include "legged/estimation/state_estimator.hpp"
+#include "sim/sensors.hpp"
+
+namespace mcts_gait_python {
+
+using legged::max_legs;
+
+py::array_t<double> legs_array(const LegArray& v, int legs) {
+  py::array_t<double> a({legs, 3});
+  auto w = a.mutable_unchecked<2>();
+  for (int i = 0; i < legs; ++i)
+    for (int j = 0; j < 3; ++j) w(i, j) = v[static_cast<std::size_t>(i)][j];
+  return a;
+}
+
+LegArray legs_from(const InArray& a, const char* what) {
+  if (a.ndim() != 2 || a.shape(1) != 3 || a.shape(0) > max_legs)
+    throw py::value_error(std::string(what) + ": needs an array of shape (legs, 3), legs <= " + std::to_string(max_legs));
+  LegArray v;
+  v.fill(legged::Vec3::Zero());
+  auto r = a.unchecked<2>();
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) v[static_cast<std::size_t>(i)] = legged::Vec3(r(i, 0), r(i, 1), r(i, 2));
+  return v;
+}
+
+py::array_t<double> drive_array(const PyDrives& d, legged::Vec3 legged::JointCommand::*member) {
+  py::array_t<double> a({d.legs, 3});
+  auto w = a.mutable_unchecked<2>();
+  for (int i = 0; i < d.legs; ++i)
+    for (int j = 0; j < 3; ++j) w(i, j) = (d.commands[static_cast<std::size_t>(i)].*member)[j];
+  return a;
+}
+
+void bind_sensors(py::module_& m) {
+  using namespace legged;
+
+  Struct<ImuReading>(m, "ImuReading", "One IMU sample, in the IMU's own axes.")
+      .field("time", &ImuReading::time, "s, when it was sampled")
+      .field("gyro", &ImuReading::gyro, "rad/s, angular velocity, IMU axes, shape (3,)")
+      .field("accel", &ImuReading::accel,
+             "m/s^2, specific force (acceleration minus gravity: +g up at rest), IMU axes, shape (3,)")
+      .field("has_orientation", &ImuReading::has_orientation, "`orientation` holds the IMU's own attitude estimate")
+      .field("orientation", &ImuReading::orientation, "world from IMU, shape (3, 3), when has_orientation")
+      .finish();
+  Struct<EncoderReading>(m, "EncoderReading",
+                         "One sample of every joint encoder, in the library's joint order (per leg: ab/ad, hip, knee) "
+                         "and signs (map a robot's own before).")
+      .field("time", &EncoderReading::time, "s, when it was sampled")
+      .property(
+          "q", [](const EncoderReading& e) { return legs_array(e.q, max_legs); },
+          [](EncoderReading& e, const InArray& a) { e.q = legs_from(a, "EncoderReading.q"); },
+          "rad, joint angles, shape (6, 3): row i = leg i; set from (legs, 3)")
+      .property(
+          "qdot", [](const EncoderReading& e) { return legs_array(e.qdot, max_legs); },
+          [](EncoderReading& e, const InArray& a) { e.qdot = legs_from(a, "EncoderReading.qdot"); },
+          "rad/s, joint rates, shape (6, 3); set from (legs, 3)")
+      .finish();
+  Struct<ContactReading>(m, "ContactReading", "Foot contact sensing, if the robot has any.")
+      .field("time", &ContactReading::time, "s, when it was sampled")
+      .field("has_contact", &ContactReading::has_contact, "`contact` holds measured contacts")
+      .property(
+          "contact", [](const ContactReading& c) { return std::vector<bool>(c.contact.begin(), c.contact.end()); },
+          [](ContactReading& c, const std::vector<bool>& v) {
+            if (v.size() > c.contact.size()) throw py::value_error("ContactReading.contact: at most 6 legs");
+            c.contact.fill(false);
+            for (std::size_t i = 0; i < v.size(); ++i) c.contact[i] = v[i];
+          },
+          "per leg: the foot touches the ground")
+      .finish();
+  Struct<SensorReadings>(m, "SensorReadings",
+                         "Everything the sensors said since the last tick (the latest sample of each): what "
+                         "Controller.update takes on a robot, its state estimator turning it into the Measurement.")
+      .field("time", &SensorReadings::time, "s, the tick's instant (each sample may be older)")
+      .field("imu", &SensorReadings::imu, "the trunk's ImuReading")
+      .field("joints", &SensorReadings::joints, "the EncoderReading")
+      .field("feet", &SensorReadings::feet, "the ContactReading")
+      .finish();
+
+  py::enum_<EstimatorFault>(m, "EstimatorFault", "What went wrong with a tick's readings (the estimator then falls back).")
+      .value("none", EstimatorFault::none, "every reading used")
+      .value("imu_not_finite", EstimatorFault::imu_not_finite, "a NaN or infinite IMU sample: coasting on the last good one")
+      .value("imu_stale", EstimatorFault::imu_stale, "the IMU's timestamp did not advance for longer than stale_time")
+      .value("encoders_not_finite", EstimatorFault::encoders_not_finite,
+             "a NaN or infinite joint sample: the legs are not used")
+      .value("encoders_stale", EstimatorFault::encoders_stale,
+             "the encoders' timestamp did not advance for longer than stale_time")
+      .value("lost", EstimatorFault::lost, "a fault lasted longer than lost_time: the estimate is not trusted");
+  py::class_<EstimatorStatus>(m, "EstimatorStatus", "What the state estimator found in the last tick (a copy).")
+      .def_readonly("fault", &EstimatorStatus::fault, "the worst EstimatorFault of the tick")
+      .def_readonly("fault_time", &EstimatorStatus::fault_time, "s the current fault has lasted (0: none)")
+      .def_property_readonly(
+          "trusted", [](const EstimatorStatus& s) { return std::vector<bool>(s.trusted.begin(), s.trusted.end()); },
+          "per leg slot: measured as standing this tick")
+      .def_property_readonly(
+          "slipping", [](const EstimatorStatus& s) { return std::vector<bool>(s.slipping.begin(), s.slipping.end()); },
+          "per leg slot: a stance leg left out as slipping this tick")
+      .def_readonly("gyro_bias", &EstimatorStatus::gyro_bias, "rad/s, the attitude filter's gyro bias estimate, body frame");
+
+  py::class_<sim::SimulatedSensors>(m, "SimulatedSensors",
+                                    "The simulator's sensors: noisy, delayed, rate-limited readings of its true state "
+                                    "(SensorSettings: the IMU, the encoders, the contact switches).")
+      .def(py::init<const RobotModel&, const sim::SensorSettings&>(), py::arg("robot"),
+           py::arg_v("settings", sim::SensorSettings{}, "SensorSettings()"),
+           "robot: the RobotModel sensed; settings: SensorSettings (SettingsError naming a bad field). Seeded by "
+           "settings.seed.")
+      .def(
+          "read",
+          [](sim::SimulatedSensors& s, const Measurement& truth) {
+            SensorReadings out;
+            s.read(truth, out);
+            return out;
+          },
+          py::arg("truth"),
+          "The SensorReadings available at truth.time, from `truth` (a Measurement: Simulation.measure()). Call "
+          "once a tick, time going forward (the trunk's acceleration comes from the change of its velocity).")
+      .def_property_readonly(
+          "settings", [](const sim::SimulatedSensors& s) { return s.settings(); }, "the SensorSettings (a copy)");
+
+  py::class_<PyDrives>(m, "DriveCommands",
+                       "What the tick hands drives that run their own joint loop: per joint a PD target and a "
+                       "feed-forward torque, tau = kp (q_des - q) + kd (qd_des - qdot) + tau_ff. Arrays of shape "
+                       "(legs, 3): row i = leg i (ab/ad, hip, knee), the library's joint order and signs (a copy).")
+      .def_property_readonly(
+          "q_des", [](const PyDrives& d) { return drive_array(d, &JointCommand::q_des); }, "rad, the angles the PD pulls towards")
+      .def_property_readonly(
+          "qd_des", [](const PyDrives& d) { return drive_array(d, &JointCommand::qd_des); }, "rad/s, the rates it damps towards")
+      .def_property_readonly(
+          "kp", [](const PyDrives& d) { return drive_array(d, &JointCommand::kp); }, "N m/rad, the stiffness per joint")
+      .def_property_readonly(
+          "kd", [](const PyDrives& d) { return drive_array(d, &JointCommand::kd); }, "N m s/rad, the damping per joint")
+      .def_property_readonly(
+          "tau_ff", [](const PyDrives& d) { return drive_array(d, &JointCommand::tau_ff); }, "N m, the feed-forward torque")
+      .def(
+          "torques",
+          [](const PyDrives& d, const InArray& q, const InArray& qdot) {
+            JointTorques tau{};
+            drive_torques(d.commands, legs_from(q, "DriveCommands.torques: q"), legs_from(qdot, "DriveCommands.torques: qdot"),
+                          tau, d.legs);
+            return legs_array(tau, d.legs);
+          },
+          py::arg("q"), py::arg("qdot"),
+          "The drives' law on joint angles `q` (rad) and rates `qdot` (rad/s), each of shape (legs, 3): the "
+          "torques (N m, shape (legs, 3)) a drive running it would apply.");
+}
+
+}  // namespace mcts_gait_python
