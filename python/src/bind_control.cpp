@@ -11,6 +11,7 @@
 // it is closed.
 #include <atomic>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -91,6 +92,57 @@ class PythonGaitSource final : public legged::GaitSource {
   py::object source_;
   double period_ = 0, horizon_ = 0;
   bool at_once_ = false;
+};
+
+// A state estimator written in Python: an object with reset(initial, time)
+// and update(readings, scheduled) -> Measurement (or (Measurement,
+// EstimatorFault)). Called inside the tick, taking the GIL. An exception
+// from update() is the estimator's failure: the controller is handed a
+// measurement that is not finite (its documented fallback: safe commands,
+// the event measurement_not_finite) with the fault `lost`, and the text
+// goes out as a RuntimeWarning. reset() raises to its caller as itself.
+class PythonEstimator final : public legged::StateEstimator {
+ public:
+  explicit PythonEstimator(py::handle estimator) : estimator_(py::reinterpret_borrow<py::object>(estimator)) {}
+  ~PythonEstimator() override {
+    py::gil_scoped_acquire gil;
+    estimator_ = py::object();
+  }
+  PythonEstimator(const PythonEstimator&) = delete;
+  PythonEstimator& operator=(const PythonEstimator&) = delete;
+
+  void reset(const legged::BodyState& initial, double time) override {
+    py::gil_scoped_acquire gil;
+    estimator_.attr("reset")(initial, time);
+  }
+  const legged::EstimatorStatus& update(const legged::SensorReadings& readings, const legged::ContactMode& scheduled,
+                                        legged::Measurement& out) override {
+    py::gil_scoped_acquire gil;
+    status_ = {};
+    try {
+      py::object answer = estimator_.attr("update")(readings, scheduled);
+      if (py::isinstance<py::tuple>(answer)) {
+        const auto t = answer.cast<py::tuple>();
+        if (t.size() != 2) throw py::value_error("update() returned a tuple that is not (Measurement, EstimatorFault)");
+        status_.fault = t[1].cast<legged::EstimatorFault>();
+        answer = t[0];
+      }
+      out = answer.cast<legged::Measurement>();
+    } catch (const std::exception& e) {
+      std::string text = std::string("Python state estimator: ") + e.what();
+      if (dynamic_cast<const py::cast_error*>(&e) != nullptr)
+        text = "Python state estimator: update() must return a Measurement (or (Measurement, EstimatorFault))";
+      out.time = readings.time;
+      out.body.position.setConstant(std::numeric_limits<double>::quiet_NaN());
+      status_.fault = legged::EstimatorFault::lost;
+      if (PyErr_WarnEx(PyExc_RuntimeWarning, text.c_str(), 1) != 0) PyErr_Clear();  // warnings as errors: not here
+    }
+    return status_;
+  }
+
+ private:
+  py::object estimator_;
+  legged::EstimatorStatus status_;
 };
 
 // A TypeError "<what> has no <method>() ..." for an object that is not a gait source.
@@ -288,7 +340,9 @@ void bind_control(py::module_& m) {
       .def_property_readonly(
           "event", [](const ControllerStatus& s) { return s.event ? s.event.text() : std::string(); },
           "the fallback taken this tick, as a sentence ('' for none)")
-      .def_readonly("surprise", &ControllerStatus::surprise, "m/s, world x, y: the velocity surprise");
+      .def_readonly("surprise", &ControllerStatus::surprise, "m/s, world x, y: the velocity surprise")
+      .def_readonly("estimator_fault", &ControllerStatus::estimator_fault,
+                    "the state estimator's EstimatorFault this tick (a tick fed SensorReadings; none otherwise)");
 
   py::class_<PyController>(m, "Controller",
                            "The paper's control framework at its rates: the gait source, the MPC and the torque law. Build it "
@@ -362,14 +416,29 @@ void bind_control(py::module_& m) {
           "SensorReadings. An estimate that is not finite gives all-zero commands.")
       .def(
           "use_estimator",
-          [](PyController& c, const LegKinematicEstimatorSettings& settings) {
+          [](PyController& c, const py::object& estimator) {
             const BusyGuard guard(c.busy, "Controller");
             legged::Controller& controller = c.get();
-            controller.set_estimator(std::make_unique<LegKinematicEstimator>(controller.robot(), settings));
+            if (py::isinstance<LegKinematicEstimatorSettings>(estimator)) {
+              controller.set_estimator(std::make_unique<LegKinematicEstimator>(
+                  controller.robot(), estimator.cast<const LegKinematicEstimatorSettings&>()));
+              return;
+            }
+            for (const char* method : {"reset", "update"})
+              if (!py::hasattr(estimator, method))
+                throw py::type_error(std::string("Controller.use_estimator: takes EstimatorSettings or a state "
+                                                 "estimator with reset(initial, time) and update(readings, "
+                                                 "scheduled); it has no ") + method + "()");
+            controller.set_estimator(std::make_unique<PythonEstimator>(estimator));
           },
-          py::arg("settings"),
-          "The stock state estimator with `settings` (an EstimatorSettings: set its imu to where the IMU sits), "
-          "before the first tick fed SensorReadings. SettingsError naming a bad field.")
+          py::arg("estimator"),
+          "The state estimator for ticks fed SensorReadings, before the first of them. `estimator`: an "
+          "EstimatorSettings (the stock estimator; set its imu to where the IMU sits; SettingsError naming a bad "
+          "field), or one written in Python: an object with reset(initial: BodyState, time) and "
+          "update(readings: SensorReadings, scheduled: ContactMode) -> Measurement (or (Measurement, "
+          "EstimatorFault)), called inside the tick with the GIL. An exception from its update() is the "
+          "estimator's failure: the tick falls back as for a lost estimate (fault lost, a RuntimeWarning with the "
+          "text), it does not crash.")
       .def(
           "reset_estimate",
           [](PyController& c, const BodyState& initial, double time) {

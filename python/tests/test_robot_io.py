@@ -1,11 +1,16 @@
 """A robot's side of the controller from Python: sensor readings through the state estimator, drive commands
 out, and the same closed loop as the simulator's own run, to the bit."""
-import math
 
 import numpy as np
 import pytest
 
 import mcts_gait as mg
+
+
+def walked(start, end):
+    """The horizontal distance from start to end as RunResult.distance computes it (sqrt(dx^2 + dy^2))."""
+    dx, dy = end.body.position[:2] - start.body.position[:2]
+    return float(np.sqrt(dx * dx + dy * dy))
 
 
 def lockstep(output=mg.DriveOutput.torque):
@@ -48,7 +53,7 @@ def python_loop(robot, s):
             sim.step()
             assert not sim.fallen, sim.fall_reason
         end = sim.measure()
-    return math.hypot(*(end.body.position[:2] - start.body.position[:2])), worst
+    return walked(start, end), worst
 
 
 @pytest.mark.parametrize("state,output", [(mg.StateSource.estimated, mg.DriveOutput.torque),
@@ -130,3 +135,57 @@ def test_readings_have_the_documented_shapes(quadruped):
     # Standing still, ideal sensors: the accelerometer reads +g up (specific force), the encoders the true angles.
     np.testing.assert_allclose(r.imu.accel, [0, 0, quadruped.gravity], atol=1e-6)
     np.testing.assert_allclose(r.joints.q[:4], sim.measure().q[:4], atol=1e-12)
+
+
+def test_an_estimator_written_in_python(quadruped):
+    """A Python estimator that answers the truth makes the run the truth-fed one, to the bit; one that raises is
+    the controller's fallback for a lost estimate (a warning with its text), not a crash."""
+    s = run_settings(2.0, 0.5, mg.StateSource.truth)
+    expected = mg.run(quadruped, s)
+    sim = mg.Simulation(quadruped, s.sim)
+    start = sim.measure()
+
+    class Oracle:
+        resets = 0
+
+        def reset(self, initial, time):
+            self.resets += 1
+
+        truth = None
+
+        def update(self, readings, scheduled):
+            assert isinstance(scheduled, mg.ContactMode)
+            return self.truth
+
+    oracle = Oracle()
+    sensors = mg.SimulatedSensors(quadruped)
+    with mg.Controller(quadruped, s.controller, s.gait) as c:
+        c.set_command(s.command)
+        c.use_estimator(oracle)
+        c.reset_estimate(start.body, 0.0)
+        for _ in range(2000):
+            oracle.truth = sim.measure()
+            sim.set_torques(c.update(sensors.read(oracle.truth)))
+            sim.step()
+    assert oracle.resets == 1
+    end = sim.measure()
+    assert walked(start, end) == expected.distance
+
+    class Broken:
+        def reset(self, initial, time):
+            pass
+
+        def update(self, readings, scheduled):
+            raise RuntimeError("IMU driver gone")
+
+    sim = mg.Simulation(quadruped)
+    with mg.Controller(quadruped, lockstep(), "trot") as c:
+        c.use_estimator(Broken())
+        with pytest.warns(RuntimeWarning, match="IMU driver gone"):
+            tau = c.update(sensors.read(sim.measure()))
+        assert np.all(np.isfinite(tau))
+        assert c.status.estimator_fault == mg.EstimatorFault.lost
+        assert c.status.event == "measurement not finite: zero torques"
+        np.testing.assert_array_equal(tau, 0.0)
+        with pytest.raises(TypeError, match="reset"):
+            c.use_estimator(object())
