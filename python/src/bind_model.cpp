@@ -84,6 +84,7 @@ void bind_model(py::module_& m) {
       .def_readonly("max_normal_force", &RobotModel::max_normal_force, "N per foot")
       .def_readonly("max_joint_torque", &RobotModel::max_joint_torque, "N m: ab/ad, hip flexion, knee, shape (3,)")
       .def_readonly("gravity", &RobotModel::gravity, "m/s^2")
+      .def_readonly("joint_map", &RobotModel::joint_map, "the robot's JointMap: its joints' order, signs and zeros")
       .def_property_readonly("leg_count", &RobotModel::leg_count, "number of legs")
       .def_property_readonly("weight", &RobotModel::weight, "mass x gravity, N")
       .def("horizontal_reach", &RobotModel::horizontal_reach, "m, a straight leg's horizontal reach at the nominal height")

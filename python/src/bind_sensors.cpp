@@ -8,6 +8,8 @@
 #include <string>
 
 #include "legged/estimation/state_estimator.hpp"
+#include "legged/model/joint_map.hpp"
+#include "legged/model/robot_model.hpp"
 #include "sim/sensors.hpp"
 
 namespace mcts_gait_python {
@@ -150,6 +152,113 @@ void bind_sensors(py::module_& m) {
           py::arg("q"), py::arg("qdot"),
           "The drives' law on joint angles `q` (rad) and rates `qdot` (rad/s), each of shape (legs, 3): the "
           "torques (N m, shape (legs, 3)) a drive running it would apply.");
+
+  // ---- the joint map -------------------------------------------------------
+  using Flat = std::vector<double>;
+  auto flat_in = [](const JointMap& map, const InArray& a, const char* what) {
+    const auto n = static_cast<py::ssize_t>(3 * map.legs);
+    if (a.ndim() != 1 || a.shape(0) != n)
+      throw py::value_error(std::string(what) + ": needs " + std::to_string(n) + " values (3 a leg, the robot's order)");
+    return Flat(a.data(), a.data() + n);
+  };
+  py::class_<JointMap>(m, "JointMap",
+                       "How a robot's own joints (its order, signs and zeros) map onto the library's (per leg: ab/ad, "
+                       "hip, knee): q_robot = sign q_library + offset, qdot_robot = sign qdot_library, tau_robot = "
+                       "sign tau_library. RobotModel.joint_map is the robot's (a copy).")
+      .def(py::init([](const std::vector<std::vector<std::tuple<int, double, double>>>& legs) {
+             JointMap map;
+             if (legs.empty() || legs.size() > static_cast<std::size_t>(max_legs))
+               throw py::value_error("JointMap: needs 1 to 6 legs of 3 (index, sign, offset) each");
+             map.legs = static_cast<int>(legs.size());
+             for (std::size_t i = 0; i < legs.size(); ++i) {
+               if (legs[i].size() != 3)
+                 throw py::value_error("JointMap: leg " + std::to_string(i) + " needs 3 (index, sign, offset), got " +
+                                       std::to_string(legs[i].size()));
+               for (std::size_t j = 0; j < 3; ++j) {
+                 const auto& [index, sign, offset] = legs[i][j];
+                 map.joints[i][j] = {index, sign, offset};
+               }
+             }
+             map.validate();
+             return map;
+           }),
+           py::arg("legs"),
+           "`legs`: per leg, its 3 joints (ab/ad, hip, knee) as (index, sign, offset): the robot's joint index, +1 "
+           "or -1, the robot's reading (rad) at the library's zero. SettingsError naming a bad one.")
+      .def_static("identity", &JointMap::identity, py::arg("legs"), "The library's own order, signs and zeros for `legs` legs.")
+      .def_readonly("legs", &JointMap::legs, "legs mapped")
+      .def_property_readonly(
+          "joints",
+          [](const JointMap& map) {
+            py::list out;
+            for (int i = 0; i < map.legs; ++i) {
+              py::list leg;
+              for (const auto& j : map.joints[static_cast<std::size_t>(i)]) leg.append(py::make_tuple(j.index, j.sign, j.offset));
+              out.append(leg);
+            }
+            return out;
+          },
+          "per leg, its 3 joints as (index, sign, offset)")
+      .def(
+          "to_library",
+          [flat_in](const JointMap& map, const InArray& q_robot, const InArray& qdot_robot) {
+            const Flat q = flat_in(map, q_robot, "JointMap.to_library: q_robot");
+            const Flat qd = flat_in(map, qdot_robot, "JointMap.to_library: qdot_robot");
+            LegArray ql, qdl;
+            map.to_library(q, qd, ql, qdl);
+            return py::make_tuple(legs_array(ql, map.legs), legs_array(qdl, map.legs));
+          },
+          py::arg("q_robot"), py::arg("qdot_robot"),
+          "The robot's encoder angles `q_robot` (rad) and rates `qdot_robot` (rad/s), 3 x legs each in its order, "
+          "as the library's: (q, qdot), each of shape (legs, 3).")
+      .def(
+          "to_robot",
+          [](const JointMap& map, const InArray& q, const InArray& qdot) {
+            Flat qr(static_cast<std::size_t>(3 * map.legs)), qdr(qr.size());
+            map.to_robot(legs_from(q, "JointMap.to_robot: q"), legs_from(qdot, "JointMap.to_robot: qdot"), qr, qdr);
+            return py::make_tuple(py::array_t<double>(static_cast<py::ssize_t>(qr.size()), qr.data()),
+                                  py::array_t<double>(static_cast<py::ssize_t>(qdr.size()), qdr.data()));
+          },
+          py::arg("q"), py::arg("qdot"),
+          "The library's angles `q` and rates `qdot` ((legs, 3) each) in the robot's order and signs: (q_robot, "
+          "qdot_robot), 3 x legs each.")
+      .def(
+          "torques_to_robot",
+          [](const JointMap& map, const InArray& tau) {
+            Flat out(static_cast<std::size_t>(3 * map.legs));
+            map.to_robot(legs_from(tau, "JointMap.torques_to_robot: tau"), out);
+            return py::array_t<double>(static_cast<py::ssize_t>(out.size()), out.data());
+          },
+          py::arg("tau"), "The controller's torques `tau` ((legs, 3), N m) in the robot's order and signs (3 x legs).")
+      .def(
+          "drives_to_robot",
+          [](const JointMap& map, const PyDrives& d) {
+            std::vector<RobotJointCommand> out(static_cast<std::size_t>(3 * map.legs));
+            to_robot(map, d.commands, out);
+            py::dict r;
+            const auto n = static_cast<py::ssize_t>(out.size());
+            py::array_t<double> q(n), qd(n), kp(n), kd(n), ff(n);
+            for (py::ssize_t k = 0; k < n; ++k) {
+              const auto& c = out[static_cast<std::size_t>(k)];
+              q.mutable_at(k) = c.q_des;
+              qd.mutable_at(k) = c.qd_des;
+              kp.mutable_at(k) = c.kp;
+              kd.mutable_at(k) = c.kd;
+              ff.mutable_at(k) = c.tau_ff;
+            }
+            r["q_des"] = q;
+            r["qd_des"] = qd;
+            r["kp"] = kp;
+            r["kd"] = kd;
+            r["tau_ff"] = ff;
+            return r;
+          },
+          py::arg("drives"),
+          "`drives` (DriveCommands) in the robot's order and signs: a dict of q_des (its readings: sign q + "
+          "offset), qd_des, kp, kd, tau_ff, each 3 x legs, so that the robot's PD law on its own readings gives sign "
+          "x the library's torque.")
+      .def("library_joint", &JointMap::library_joint, py::arg("index"),
+           "The library joint (leg, joint 0..2) that robot joint `index` is; (-1, -1) if none.");
 }
 
 }  // namespace mcts_gait_python

@@ -12,6 +12,22 @@ def public_classes():
     return [(n, getattr(mg, n)) for n in mg.__all__ if inspect.isclass(getattr(mg, n))]
 
 
+def argument_names(inner):
+    """The names in a pybind11 signature's argument list ("a: int, b: List[Tuple[int, float]] = ..."): each
+    top-level comma-separated part up to its colon."""
+    parts, depth, current = [], 0, ""
+    for ch in inner:
+        depth += ch in "[(" and 1 or 0
+        depth -= ch in "])" and 1 or 0
+        if ch == "," and depth == 0:
+            parts.append(current)
+            current = ""
+        else:
+            current += ch
+    parts.append(current)
+    return [p.strip().lstrip("*").split(":")[0].strip() for p in parts if p.strip()]
+
+
 def undocumented_arguments(qualname, fn):
     """What pybind11's docstring leaves unsaid: no text beyond the signatures, or an argument never named."""
     lines = (fn.__doc__ or "").strip().splitlines()
@@ -19,8 +35,7 @@ def undocumented_arguments(qualname, fn):
     text = "\n".join(l for l in lines if l.strip() not in signatures)
     problems = [] if text.strip() else [f"{qualname}: no description"]
     for sig in signatures:
-        inner = sig[sig.index("(") + 1: sig.rindex(")")]
-        for arg in re.findall(r"(?:^|, )\*{0,2}(\w+)(?::|$|,)", inner):
+        for arg in argument_names(sig[sig.index("(") + 1: sig.rindex(")")]):
             if arg not in ("self", "args", "kwargs") and not re.search(rf"\b{re.escape(arg)}\b", text):
                 problems.append(f"{qualname}: argument '{arg}' is not described")
     return problems

@@ -189,3 +189,47 @@ def test_an_estimator_written_in_python(quadruped):
         np.testing.assert_array_equal(tau, 0.0)
         with pytest.raises(TypeError, match="reset"):
             c.use_estimator(object())
+
+
+def test_the_joint_map_round_trips_and_signs_the_torques(quadruped):
+    """A robot whose joints come in another order, with flipped signs and zero offsets: its readings map to the
+    library's angles and back exactly; torques and drive targets go out in its order and signs."""
+    legs = [[tuple(x) for x in [[((3 * i + j) * 5) % 12, -1.0 if (i + j) % 2 else 1.0, 0.1 * j - 0.05 * i]
+                                for j in range(3)]] for i in range(4)]
+    jm = mg.JointMap(legs)
+    assert jm.legs == 4 and jm.joints[1][2] == legs[1][2]
+    rng = np.random.default_rng(3)
+    q, qd = rng.normal(size=(4, 3)), rng.normal(size=(4, 3))
+    q_robot, qd_robot = jm.to_robot(q, qd)
+    assert q_robot.shape == (12,)
+    for i in range(4):
+        for j in range(3):
+            index, sign, offset = legs[i][j]
+            assert q_robot[index] == pytest.approx(sign * q[i, j] + offset, abs=1e-15)
+            assert qd_robot[index] == pytest.approx(sign * qd[i, j], abs=1e-15)
+            assert jm.library_joint(index) == [i, j]
+    q2, qd2 = jm.to_library(q_robot, qd_robot)
+    np.testing.assert_allclose(q2, q, atol=1e-14)
+    np.testing.assert_allclose(qd2, qd, atol=1e-14)
+    tau = rng.normal(size=(4, 3))
+    tau_robot = jm.torques_to_robot(tau)
+    for i in range(4):
+        for j in range(3):
+            index, sign, _ = legs[i][j]
+            assert tau_robot[index] == sign * tau[i, j]
+    # The drives: the robot's PD law on its own readings gives sign x the library's torque.
+    sim = mg.Simulation(quadruped)
+    with mg.Controller(quadruped, lockstep(mg.DriveOutput.joint_pd), "trot") as c:
+        m = sim.measure()
+        d = c.update_drives(m)
+    out = jm.drives_to_robot(d)
+    qr, qdr = jm.to_robot(m.q[:4], m.qdot[:4])
+    robot_tau = out["kp"] * (out["q_des"] - qr) + out["kd"] * (out["qd_des"] - qdr) + out["tau_ff"]
+    np.testing.assert_allclose(robot_tau, jm.torques_to_robot(d.torques(m.q[:4], m.qdot[:4])), atol=1e-9)
+    # A map that uses a robot joint twice is refused, naming the field.
+    bad = [list(leg) for leg in legs]
+    bad[0][0] = (legs[0][1][0], 1.0, 0.0)
+    with pytest.raises(mg.SettingsError) as e:
+        mg.JointMap(bad)
+    assert "JointMap" in e.value.field
+    assert quadruped.joint_map.legs == 4
