@@ -147,9 +147,8 @@ class PythonEstimator final : public legged::StateEstimator {
 
 // A TypeError "<what> has no <method>() ..." for an object that is not a gait source.
 void require_source_methods(const py::handle& object, const std::string& what) {
-  for (const char* method : {"period", "horizon", "plan"})
-    if (!py::hasattr(object, method))
-      throw py::type_error(what + " has no " + method + "() (see mcts_gait.GaitSource)");
+  if (const char* method = missing_method(object, {"period", "horizon", "plan"}))
+    throw py::type_error(what + " has no " + method + "() (see mcts_gait.GaitSource)");
 }
 
 std::unique_ptr<legged::GaitSource> source_of(const legged::RobotModel& robot, const py::object& gait,
@@ -213,6 +212,24 @@ struct PyController {
   legged::Controller& get() {
     if (!controller) throw std::runtime_error("Controller: closed");
     return *controller;
+  }
+  // One tick on a Measurement or SensorReadings into `out` (torques or
+  // drive commands), the GIL released; a TypeError naming `what` otherwise.
+  template <class Out>
+  void tick(const py::object& input, Out& out, const char* what) {
+    const BusyGuard guard(busy, "Controller");
+    legged::Controller& c = get();
+    if (py::isinstance<legged::Measurement>(input)) {
+      const auto& measurement = input.cast<const legged::Measurement&>();
+      py::gil_scoped_release release;
+      c.update(measurement, out);
+    } else if (py::isinstance<legged::SensorReadings>(input)) {
+      const auto& readings = input.cast<const legged::SensorReadings&>();
+      py::gil_scoped_release release;
+      c.update(readings, out);
+    } else {
+      throw py::type_error(std::string(what) + ": takes a Measurement or SensorReadings");
+    }
   }
 };
 
@@ -302,12 +319,8 @@ void bind_control(py::module_& m) {
           [](Measurement& s, const InArray& a) { s.qdot = legs_from(a, "Measurement.qdot"); },
           "rad/s, joint rates, shape (6, 3); set from (legs, 3)")
       .property(
-          "contact", [](const Measurement& s) { return std::vector<bool>(s.contact.begin(), s.contact.end()); },
-          [](Measurement& s, const std::vector<bool>& c) {
-            if (c.size() > s.contact.size()) throw py::value_error("Measurement.contact: at most 6 legs");
-            s.contact.fill(false);
-            for (std::size_t i = 0; i < c.size(); ++i) s.contact[i] = c[i];
-          },
+          "contact", [](const Measurement& s) { return bools_of(s.contact); },
+          [](Measurement& s, const std::vector<bool>& c) { set_bools(s.contact, c, "Measurement.contact"); },
           "per leg: the foot touches the ground (used where has_contact)")
       .field("has_contact", &Measurement::has_contact, "`contact` holds measured contacts")
       .finish();
@@ -369,19 +382,7 @@ void bind_control(py::module_& m) {
       .def(
           "update",
           [](PyController& c, const py::object& input) {
-            const BusyGuard guard(c.busy, "Controller");
-            legged::Controller& controller = c.get();
-            if (py::isinstance<Measurement>(input)) {
-              const auto& measurement = input.cast<const Measurement&>();
-              py::gil_scoped_release release;
-              controller.update(measurement, c.torques);
-            } else if (py::isinstance<SensorReadings>(input)) {
-              const auto& readings = input.cast<const SensorReadings&>();
-              py::gil_scoped_release release;
-              controller.update(readings, c.torques);
-            } else {
-              throw py::type_error("Controller.update: takes a Measurement or SensorReadings");
-            }
+            c.tick(input, c.torques, "Controller.update");
             return legs_array(c.torques, c.legs);
           },
           py::arg("input"),
@@ -392,21 +393,9 @@ void bind_control(py::module_& m) {
       .def(
           "update_drives",
           [](PyController& c, const py::object& input) {
-            const BusyGuard guard(c.busy, "Controller");
-            legged::Controller& controller = c.get();
             PyDrives out;
             out.legs = c.legs;
-            if (py::isinstance<Measurement>(input)) {
-              const auto& measurement = input.cast<const Measurement&>();
-              py::gil_scoped_release release;
-              controller.update(measurement, out.commands);
-            } else if (py::isinstance<SensorReadings>(input)) {
-              const auto& readings = input.cast<const SensorReadings&>();
-              py::gil_scoped_release release;
-              controller.update(readings, out.commands);
-            } else {
-              throw py::type_error("Controller.update_drives: takes a Measurement or SensorReadings");
-            }
+            c.tick(input, out.commands, "Controller.update_drives");
             return out;
           },
           py::arg("input"),
@@ -424,11 +413,10 @@ void bind_control(py::module_& m) {
                   controller.robot(), estimator.cast<const LegKinematicEstimatorSettings&>()));
               return;
             }
-            for (const char* method : {"reset", "update"})
-              if (!py::hasattr(estimator, method))
-                throw py::type_error(std::string("Controller.use_estimator: takes EstimatorSettings or a state "
-                                                 "estimator with reset(initial, time) and update(readings, "
-                                                 "scheduled); it has no ") + method + "()");
+            if (const char* method = missing_method(estimator, {"reset", "update"}))
+              throw py::type_error(std::string("Controller.use_estimator: takes EstimatorSettings or a state "
+                                               "estimator with reset(initial, time) and update(readings, "
+                                               "scheduled); it has no ") + method + "()");
             controller.set_estimator(std::make_unique<PythonEstimator>(estimator));
           },
           py::arg("estimator"),

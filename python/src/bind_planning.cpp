@@ -79,7 +79,7 @@ struct PyPlanner {
 
   Plan plan(const BodyState& state, const SwingClock& clock, const VelocityCommand& command,
             const ReferenceSettings& reference, double time_limit) {
-    if (!(time_limit >= 0) || std::isnan(time_limit))
+    if (!(time_limit >= 0))  // NaN too
       throw py::value_error("GaitPlanner.plan: time_limit must be >= 0 s (got " + std::to_string(time_limit) + ")");
     const BusyGuard guard(busy, "GaitPlanner");
     Plan out;

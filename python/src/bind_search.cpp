@@ -189,10 +189,9 @@ class PySearch {
  public:
   PySearch(const py::object& domain, const mcts::Options& options, const std::string& select, const std::string& backup,
            std::size_t expand_most, bool expand_random_order) {
-    for (const char* method : {"actions", "apply", "rollout"})
-      if (!py::hasattr(domain, method))
-        throw py::type_error(std::string("Search: the domain has no ") + method +
-                             "() (it needs actions(state), apply(state, action) and rollout(state, rng))");
+    if (const char* method = missing_method(domain, {"actions", "apply", "rollout"}))
+      throw py::type_error(std::string("Search: the domain has no ") + method +
+                           "() (it needs actions(state), apply(state, action) and rollout(state, rng))");
     PyDomain d{std::make_shared<PyValue>(py::reinterpret_borrow<py::object>(domain))};
     const mcts::ExpandBatch expand{expand_most, expand_random_order};
     const bool negamax = backup == "negamax";
@@ -219,28 +218,20 @@ class PySearch {
 
   PySearchResult run(const py::object& root, const mcts::Budget& budget) {
     const PyValue r(root);
-    return searched([&](AnySearch& s) { return s.run(r, budget); });
+    return to_python(released([&](AnySearch& s) { return s.run(r, budget); }));
   }
   PySearchResult go_on(const mcts::Budget& budget) {
     if (get().empty()) throw py::value_error("Search.go_on: no tree yet (run from a root state first)");
-    return searched([&](AnySearch& s) { return s.run(budget); });
+    return to_python(released([&](AnySearch& s) { return s.run(budget); }));
   }
   bool advance(const py::object& action) {
     if (get().empty()) throw py::value_error("Search.advance: no tree yet (run from a root state first)");
     const PyValue a(action);
-    bool kept = false;
-    searched([&](AnySearch& s) {
-      kept = s.advance(a);
-      return mcts::Result<PyDomain>{};
-    });
-    return kept;
+    return released([&](AnySearch& s) { return s.advance(a); });
   }
   void reset(const py::object& root) {
     const PyValue r(root);
-    searched([&](AnySearch& s) {
-      s.reset(r);
-      return mcts::Result<PyDomain>{};
-    });
+    released([&](AnySearch& s) { s.reset(r); });
   }
   void clear() {
     const BusyGuard busy(busy_, "Search");
@@ -276,21 +267,18 @@ class PySearch {
   }
 
   // f(search) with the GIL released, the search marked busy; then (the GIL
-  // held) the values no node holds destroyed, also when f throws.
+  // held) the values no node holds destroyed, also when f throws. Returns
+  // what f returns.
   template <class F>
-  PySearchResult searched(F&& f) {
+  auto released(F&& f) -> decltype(f(std::declval<AnySearch&>())) {
     const BusyGuard busy(busy_, "Search");
     AnySearch& s = get();
-    mcts::Result<PyDomain> result;
-    try {
-      py::gil_scoped_release release;
-      result = f(s);
-    } catch (...) {
-      s.release_unused();
-      throw;
-    }
-    s.release_unused();
-    return to_python(result);
+    struct Release {  // on the way out, the GIL taken again before it runs
+      AnySearch& s;
+      ~Release() { s.release_unused(); }
+    } release_after{s};
+    py::gil_scoped_release release;
+    return f(s);
   }
 
   std::unique_ptr<AnySearch> search_;

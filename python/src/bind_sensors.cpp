@@ -70,12 +70,8 @@ void bind_sensors(py::module_& m) {
       .field("time", &ContactReading::time, "s, when it was sampled")
       .field("has_contact", &ContactReading::has_contact, "`contact` holds measured contacts")
       .property(
-          "contact", [](const ContactReading& c) { return std::vector<bool>(c.contact.begin(), c.contact.end()); },
-          [](ContactReading& c, const std::vector<bool>& v) {
-            if (v.size() > c.contact.size()) throw py::value_error("ContactReading.contact: at most 6 legs");
-            c.contact.fill(false);
-            for (std::size_t i = 0; i < v.size(); ++i) c.contact[i] = v[i];
-          },
+          "contact", [](const ContactReading& c) { return bools_of(c.contact); },
+          [](ContactReading& c, const std::vector<bool>& v) { set_bools(c.contact, v, "ContactReading.contact"); },
           "per leg: the foot touches the ground")
       .finish();
   Struct<SensorReadings>(m, "SensorReadings",
@@ -100,10 +96,10 @@ void bind_sensors(py::module_& m) {
       .def_readonly("fault", &EstimatorStatus::fault, "the worst EstimatorFault of the tick")
       .def_readonly("fault_time", &EstimatorStatus::fault_time, "s the current fault has lasted (0: none)")
       .def_property_readonly(
-          "trusted", [](const EstimatorStatus& s) { return std::vector<bool>(s.trusted.begin(), s.trusted.end()); },
+          "trusted", [](const EstimatorStatus& s) { return bools_of(s.trusted); },
           "per leg slot: measured as standing this tick")
       .def_property_readonly(
-          "slipping", [](const EstimatorStatus& s) { return std::vector<bool>(s.slipping.begin(), s.slipping.end()); },
+          "slipping", [](const EstimatorStatus& s) { return bools_of(s.slipping); },
           "per leg slot: a stance leg left out as slipping this tick")
       .def_readonly("gyro_bias", &EstimatorStatus::gyro_bias, "rad/s, the attitude filter's gyro bias estimate, body frame");
 

@@ -7,7 +7,9 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <initializer_list>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -116,6 +118,28 @@ class BusyGuard {
  private:
   std::atomic<bool>& flag_;
 };
+
+// The first of `methods` that `object` lacks (nullptr: it has them all):
+// what a Python gait source, estimator or search domain is checked for.
+inline const char* missing_method(const py::handle& object, std::initializer_list<const char*> methods) {
+  for (const char* method : methods)
+    if (!py::hasattr(object, method)) return method;
+  return nullptr;
+}
+
+// Per-leg flags (contacts, trust) as a Python list of bools (a copy), and
+// back from one of at most max_legs entries (the rest false); ValueError
+// naming `what` for more.
+template <std::size_t N>
+std::vector<bool> bools_of(const std::array<bool, N>& flags) {
+  return std::vector<bool>(flags.begin(), flags.end());
+}
+template <std::size_t N>
+void set_bools(std::array<bool, N>& flags, const std::vector<bool>& v, const char* what) {
+  if (v.size() > N) throw py::value_error(std::string(what) + ": at most " + std::to_string(N) + " legs");
+  flags.fill(false);
+  for (std::size_t i = 0; i < v.size(); ++i) flags[i] = v[i];
+}
 
 // The binding files, each adding its part to the module.
 void bind_model(py::module_& m);
