@@ -272,46 +272,73 @@ TEST(CondensedProblem, BadInputIsAStatusWithItsReason) {
   EXPECT_THROW(CondensedProblem(robot, 6, 0.1, negative), SettingsError);
 }
 
-// Both factorisations are Eigen's, to the last bit, on the sizes the MPC has
-// (the Riccati pass's steps up to 30 variables; the dense condensing's short
-// horizons up to 210): the unblocked one Eigen's unblocked kernel, the
-// blocked one Eigen::LLT; cholesky_lower_in_place takes the first below 150
-// variables. Each says where a matrix is not positive definite.
-TEST(Cholesky, EqualsEigensFactorBitForBitAndFindsTheFailingPivot) {
+// Eigen's two factorisations are Eigen's, to the last bit, on the sizes
+// the MPC has (the Riccati pass's steps up to 30 variables; the dense
+// condensing's short horizons up to 210): the unblocked one Eigen's
+// unblocked kernel, the blocked one Eigen::LLT. The panels, summed in
+// another order, agree with Eigen's factor to rounding (1e-13 of H's
+// scale) and reproduce H; they touch nothing above the diagonal.
+// cholesky_lower_in_place takes the panels below 400 variables where the
+// target has AVX, else Eigen's unblocked one below 150. Each path says where
+// a matrix is not positive definite.
+TEST(Cholesky, EqualsEigensFactorAndFindsTheFailingPivot) {
   mcts::Rng rng(5);
-  enum class Path { unblocked, blocked, chosen };
-  for (int n : {2, 7, 20, 30, 31, 32, 72, 126, 149, 150, 240})
-    for (Path path : {Path::unblocked, Path::blocked, Path::chosen}) {
+  enum class Path { unblocked, blocked, panels, chosen };
+#if defined(__AVX__)
+  const auto chosen = [](int n) { return n < 400 ? Path::panels : Path::blocked; };
+#else
+  const auto chosen = [](int n) { return n < 150 ? Path::unblocked : Path::blocked; };
+#endif
+  for (int n : {1, 2, 3, 4, 5, 7, 8, 9, 11, 12, 13, 20, 30, 31, 32, 58, 60, 72, 126, 149, 150, 240, 401})
+    for (Path path : {Path::unblocked, Path::blocked, Path::panels, Path::chosen}) {
       Eigen::MatrixXd a(n, n);
       for (int i = 0; i < n; ++i)
         for (int j = 0; j < n; ++j) a(i, j) = rng.uniform01() - 0.5;
       const Eigen::MatrixXd h = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+      // In a larger matrix (the MPC factors a corner of its workspace),
+      // with a marker above the diagonal that no path may touch.
       auto factor = [&](Eigen::MatrixXd& m) {
         auto block = m.topLeftCorner(n, n);
         switch (path) {
           case Path::unblocked: return detail::cholesky_lower_unblocked(block);
           case Path::blocked: return detail::cholesky_lower_blocked(block);
+          case Path::panels: return detail::cholesky_lower_panels(block);
           case Path::chosen: break;
         }
         return detail::cholesky_lower_in_place(block);
       };
-      Eigen::MatrixXd ours = h;
+      auto in_workspace = [&](const Eigen::MatrixXd& m) {
+        Eigen::MatrixXd w = Eigen::MatrixXd::Constant(n + 5, n + 3, 7.0);
+        w.topLeftCorner(n, n) = m;
+        w.topLeftCorner(n, n).triangularView<Eigen::StrictlyUpper>().setConstant(7.0);
+        return w;
+      };
+      Eigen::MatrixXd ours = in_workspace(h);
       ASSERT_EQ(factor(ours), -1) << n;
-      const bool unblocked = path == Path::unblocked || (path == Path::chosen && n < 150);
+      const Path taken = path == Path::chosen ? chosen(n) : path;
       Eigen::MatrixXd theirs = h;
-      if (unblocked) {
+      if (taken == Path::blocked) {
+        theirs = Eigen::LLT<Eigen::MatrixXd>(h).matrixL();
+      } else {
         using Kernel = Eigen::internal::llt_inplace<double, Eigen::Lower>;
         ASSERT_EQ(Kernel::unblocked(theirs), -1) << n;
-      } else {
-        theirs = Eigen::LLT<Eigen::MatrixXd>(h).matrixL();
       }
-      const Eigen::MatrixXd mine = ours.triangularView<Eigen::Lower>();
+      const Eigen::MatrixXd mine = ours.topLeftCorner(n, n).triangularView<Eigen::Lower>();
       const Eigen::MatrixXd expected = theirs.triangularView<Eigen::Lower>();
-      EXPECT_EQ((mine - expected).cwiseAbs().maxCoeff(), 0.0) << n;
-      Eigen::MatrixXd bad = h;
+      const double scale = h.cwiseAbs().maxCoeff();
+      if (taken == Path::panels) {
+        EXPECT_LT((mine - expected).cwiseAbs().maxCoeff(), 1e-13 * scale) << n;
+        EXPECT_LT((mine * mine.transpose() - h).cwiseAbs().maxCoeff(), 1e-13 * scale) << n;
+      } else {
+        EXPECT_EQ((mine - expected).cwiseAbs().maxCoeff(), 0.0) << n;
+      }
+      Eigen::MatrixXd untouched = ours;
+      untouched.topLeftCorner(n, n).triangularView<Eigen::Lower>().setConstant(7.0);
+      EXPECT_TRUE((untouched.array() == 7.0).all()) << n << ": written outside the lower triangle";
+      Eigen::MatrixXd bad = in_workspace(h);
       bad(n / 2, n / 2) = -1.0;
       EXPECT_EQ(factor(bad), n / 2) << n;
-      Eigen::MatrixXd nan = h;
+      Eigen::MatrixXd nan = in_workspace(h);
       nan(n - 1, n - 1) = std::nan("");
       EXPECT_EQ(factor(nan), n - 1) << n;
     }

@@ -76,7 +76,7 @@ class ActiveSetQp {
   [[nodiscard]] static double tolerance(const std::vector<QpConstraint>& constraints);
 
   Eigen::MatrixXd Q_, R_, Us_;
-  Eigen::VectorXd w_, v_, z_, d1_, r_, u_, scale_;
+  Eigen::VectorXd w_, v_, z_, d1_, r_, u_, scale_, inv_diag_;
   std::vector<QpConstraint> scaled_;
   std::vector<int> active_;
   std::vector<char> is_active_;

@@ -1,5 +1,7 @@
 #include "legged/mpc/active_set_qp.hpp"
 
+#include "simd.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -20,28 +22,76 @@ double givens(double a, double b, double& c, double& s) {
   return h;
 }
 // x <- U^-1 x for the n x n upper triangular U (column-major, column stride
-// `stride`): back substitution four columns at a time, one pass over the
-// rows above them per four. Measured 1.5x faster than Eigen's triangular
-// solve at the MPC's sizes (0.39 vs 0.60 us at 60 variables, 1.02 vs 1.58
-// at 130), which this QP does once per step.
-void upper_solve(const double* U, Eigen::Index stride, Eigen::Index n, double* x) {
+// `stride`; inv_diag: its diagonal's inverses): back substitution four
+// columns at a time, one pass over the rows above them per four. Measured
+// 1.5x faster than Eigen's triangular solve at the MPC's sizes (0.39 vs
+// 0.60 us at 60 variables, 1.02 vs 1.58 at 130, dividing by the diagonal
+// then), which this QP does once per step.
+void upper_solve(const double* U, Eigen::Index stride, const double* inv_diag, Eigen::Index n, double* x) {
   auto col = [&](Eigen::Index j) { return U + j * stride; };
   Eigen::Index j = n - 1;
   for (; j >= 3; j -= 4) {
     const double *c0 = col(j), *c1 = col(j - 1), *c2 = col(j - 2), *c3 = col(j - 3);
-    const double x0 = x[j] /= c0[j];
+    const double x0 = x[j] *= inv_diag[j];
     x[j - 1] -= x0 * c0[j - 1];
-    const double x1 = x[j - 1] /= c1[j - 1];
+    const double x1 = x[j - 1] *= inv_diag[j - 1];
     x[j - 2] -= x0 * c0[j - 2] + x1 * c1[j - 2];
-    const double x2 = x[j - 2] /= c2[j - 2];
+    const double x2 = x[j - 2] *= inv_diag[j - 2];
     x[j - 3] -= x0 * c0[j - 3] + x1 * c1[j - 3] + x2 * c2[j - 3];
-    const double x3 = x[j - 3] /= c3[j - 3];
+    const double x3 = x[j - 3] *= inv_diag[j - 3];
     for (Eigen::Index i = 0; i < j - 3; ++i) x[i] -= x0 * c0[i] + x1 * c1[i] + x2 * c2[i] + x3 * c3[i];
   }
   for (; j >= 0; --j) {
     const double* c = col(j);
-    const double xj = x[j] /= c[j];
+    const double xj = x[j] *= inv_diag[j];
     for (Eigen::Index i = 0; i < j; ++i) x[i] -= xj * c[i];
+  }
+}
+
+// x <- U^-T x on the rows [i0, n), x zero above i0 (the QP's w = Us^-T n_p:
+// n_p's first entry is at i0): forward substitution four rows at a time,
+// row i's sum over the rows above it a dot product with U's column i (four
+// columns against one load of x). Measured faster than Eigen's triangular
+// solve of the transposed view at the MPC's sizes (mpc_bench, the
+// rollouts' QP).
+void upper_transposed_solve(const double* U, Eigen::Index stride, const double* inv_diag, Eigen::Index i0,
+                            Eigen::Index n, double* x) {
+  using V = detail::simd::Vec<4>::type;
+  auto col = [&](Eigen::Index j) { return U + j * stride; };
+  auto sum = [](const V& v) { return (v[0] + v[1]) + (v[2] + v[3]); };
+  Eigen::Index i = i0;
+  for (; i + 4 <= n; i += 4) {
+    const double *c0 = col(i), *c1 = col(i + 1), *c2 = col(i + 2), *c3 = col(i + 3);
+    V a0 = {0, 0, 0, 0}, a1 = a0, a2 = a0, a3 = a0, xv, u;
+    Eigen::Index k = i0;
+    for (; k + 4 <= i; k += 4) {
+      __builtin_memcpy(&xv, x + k, sizeof xv);
+      __builtin_memcpy(&u, c0 + k, sizeof u);
+      a0 += u * xv;
+      __builtin_memcpy(&u, c1 + k, sizeof u);
+      a1 += u * xv;
+      __builtin_memcpy(&u, c2 + k, sizeof u);
+      a2 += u * xv;
+      __builtin_memcpy(&u, c3 + k, sizeof u);
+      a3 += u * xv;
+    }
+    double s0 = sum(a0), s1 = sum(a1), s2 = sum(a2), s3 = sum(a3);
+    for (; k < i; ++k) {
+      s0 += c0[k] * x[k];
+      s1 += c1[k] * x[k];
+      s2 += c2[k] * x[k];
+      s3 += c3[k] * x[k];
+    }
+    const double x0 = x[i] = (x[i] - s0) * inv_diag[i];
+    const double x1 = x[i + 1] = (x[i + 1] - s1 - c1[i] * x0) * inv_diag[i + 1];
+    const double x2 = x[i + 2] = (x[i + 2] - s2 - c2[i] * x0 - c2[i + 1] * x1) * inv_diag[i + 2];
+    x[i + 3] = (x[i + 3] - s3 - c3[i] * x0 - c3[i + 1] * x1 - c3[i + 2] * x2) * inv_diag[i + 3];
+  }
+  for (; i < n; ++i) {
+    const double* c = col(i);
+    double s = 0;
+    for (Eigen::Index k = i0; k < i; ++k) s += c[k] * x[k];
+    x[i] = (x[i] - s) * inv_diag[i];
   }
 }
 }  // namespace
@@ -57,6 +107,7 @@ void ActiveSetQp::reserve(int variables, int constraints) {
     r_.resize(variables);
     u_.resize(variables + 1);
     scale_.resize(variables);
+    inv_diag_.resize(variables);
     Us_.resize(variables, variables);
   }
   scaled_.reserve(static_cast<std::size_t>(constraints));
@@ -163,6 +214,10 @@ QpStatus ActiveSetQp::run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eige
   // = U^-T g is q of the square-root form.
   auto Us = Us_.topLeftCorner(n, n);
   Us.triangularView<Eigen::Upper>() = U * D.asDiagonal();
+  // The solves multiply by the diagonal's inverses: a division's latency in
+  // their chain of dependent rows was most of a back substitution's time
+  // (perf: 14 of its 17 % of a rollout at 60 variables).
+  inv_diag_.head(n) = Us.diagonal().cwiseInverse();
   auto w = w_.head(n);
   auto v = v_.head(n);
   auto z = z_.head(n);
@@ -170,10 +225,10 @@ QpStatus ActiveSetQp::run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eige
     w = linear;
   } else {
     w = D.cwiseProduct(linear);
-    Us.triangularView<Eigen::Upper>().transpose().solveInPlace(w);
+    upper_transposed_solve(Us.data(), Us.outerStride(), inv_diag_.data(), 0, n, w.data());
   }
   x = -w;
-  upper_solve(Us.data(), Us.outerStride(), n, x.data());
+  upper_solve(Us.data(), Us.outerStride(), inv_diag_.data(), n, x.data());
   if (!x.allFinite()) return QpStatus::invalid;
   const std::vector<QpConstraint>& cs = scaled_;
 
@@ -207,7 +262,7 @@ QpStatus ActiveSetQp::run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eige
     w.setZero();
     w[np.index[0]] = np.coefficient[0];
     if (np.index[1] >= 0) w[np.index[1]] += np.coefficient[1];
-    Us.bottomRightCorner(n - i0, n - i0).triangularView<Eigen::Upper>().transpose().solveInPlace(w.tail(n - i0));
+    upper_transposed_solve(Us.data(), Us.outerStride(), inv_diag_.data(), i0, n, w.data());
 
     // Step 2: move until p is satisfied, dropping constraints whose
     // multiplier would turn negative on the way.
@@ -228,7 +283,7 @@ QpStatus ActiveSetQp::run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eige
         d1 += e;
       }
       z = v;
-      upper_solve(Us.data(), Us.outerStride(), n, z.data());
+      upper_solve(Us.data(), Us.outerStride(), inv_diag_.data(), n, z.data());
       auto r = r_.head(q_);
       r = d1;
       R_.topLeftCorner(q_, q_).triangularView<Eigen::Upper>().solveInPlace(r);

@@ -1,12 +1,16 @@
-// In-place Cholesky factorisation H = L L^T of the lower triangle, written
-// with Eigen's public API only: the steps of Eigen 3.4's own factorisation
+// In-place Cholesky factorisation H = L L^T of the lower triangle: the steps
+// of Eigen 3.4's own factorisation, written with Eigen's public API only
 // (unblocked, or blocked with its block sizes and kernels: a matrix factored
-// by either is bit-identical to what that path of Eigen::LLT gives), without
+// by either is bit-identical to what that path of Eigen::LLT gives), and a
+// left-looking one in register tiles, faster where the target has AVX
+// (cholesky_lower_panels). All of them without
 // what Eigen::LLT adds around it: the L1 norm of H for an rcond() nobody
 // asks for, 8 % of the MPC's condensing (perf on plan_bench).
 #pragma once
 
 #include <Eigen/Core>
+
+#include "simd.hpp"
 #include <algorithm>
 #include <cmath>
 
@@ -57,14 +61,115 @@ Eigen::Index cholesky_lower_blocked(M& m) {
   return -1;
 }
 
-// The faster of the two for the size. Eigen blocks from 32 on; measured
-// here (-O3 -march=native, one core, the MPC's sizes), unblocked is faster
-// up to ~150: 4.7 vs 6.3 us at 60, 13.0 vs 16.4 at 90, 32.5 vs 34.6 at 130,
-// 78 vs 63 at 170.
+// Left-looking in panels of four columns: each panel is first brought up
+// to date from the columns left of it, eight rows by four columns at a time
+// in registers (one load of L(i, j) serves four multiply-adds, and the
+// panel is stored once), then factored among its own four columns. The
+// same arithmetic as the unblocked path, summed in another order: the factor
+// agrees with Eigen's to rounding, not to the bit. Only the lower triangle is
+// read and written.
+namespace panel {
+// Rows [i, i + R) of the four columns k0.. of a panel, brought up to date
+// from the k0 columns left of them, in registers; stored from row `from`
+// on, on or below the diagonal (rows before `from` belong to a tile
+// already stored).
+template <int R>
+inline void update(double* a, Eigen::Index ld, Eigen::Index k0, Eigen::Index i, Eigen::Index from) {
+  typename simd::Vec<R>::type c[4], l;
+  for (int q = 0; q < 4; ++q) __builtin_memcpy(&c[q], a + i + (k0 + q) * ld, sizeof l);
+  for (Eigen::Index j = 0; j < k0; ++j) {
+    __builtin_memcpy(&l, a + i + j * ld, sizeof l);
+    const double* b = a + k0 + j * ld;
+    c[0] -= l * b[0];
+    c[1] -= l * b[1];
+    c[2] -= l * b[2];
+    c[3] -= l * b[3];
+  }
+  for (Eigen::Index q = 0; q < 4; ++q) {
+    double* col = a + (k0 + q) * ld;
+    for (int r = 0; r < R; ++r)
+      if (i + r >= from && i + r >= k0 + q) col[i + r] = c[q][r];
+  }
+}
+
+// Rows [k0, n) of the panel's four columns, in tiles of R rows; the last
+// tile ends at n (overlapping the one before it, stored from where that one
+// stopped). n - k0 >= R.
+template <int R>
+inline void update_rows(double* a, Eigen::Index ld, Eigen::Index k0, Eigen::Index n) {
+  Eigen::Index i = k0;
+  for (; i + R <= n; i += R) update<R>(a, ld, k0, i, i);
+  if (i < n) update<R>(a, ld, k0, n - R, i);
+}
+}  // namespace panel
+
+// Left-looking in panels of four columns: each panel is first brought up
+// to date from the columns left of it, eight rows by four columns at a time
+// in registers (one load of L(i, j) serves four multiply-adds, and the
+// panel is stored once), then factored among its own four columns. The
+// same arithmetic as the unblocked path, summed in another order: the factor
+// agrees with Eigen's to rounding, not to the bit. Only the lower triangle is
+// read and written.
+template <class M>
+Eigen::Index cholesky_lower_panels(M& m) {
+  const Eigen::Index n = m.rows(), ld = m.outerStride();
+  double* a = m.data();
+  auto at = [&](Eigen::Index i, Eigen::Index j) -> double& { return a[i + j * ld]; };
+  for (Eigen::Index k0 = 0; k0 < n; k0 += 4) {
+    const Eigen::Index w = std::min<Eigen::Index>(4, n - k0);
+    if (k0 > 0) {
+      // P(i, c) = A(i, k0 + c) - sum_{j < k0} L(i, j) L(k0 + c, j), i >= k0 + c.
+      if (w == 4 && n - k0 >= simd::tile_rows) {
+        panel::update_rows<simd::tile_rows>(a, ld, k0, n);
+      } else if (w == 4) {
+        panel::update_rows<4>(a, ld, k0, n);
+      } else {
+        for (Eigen::Index i = k0; i < n; ++i)
+          for (Eigen::Index c = 0; c < w && k0 + c <= i; ++c) {
+            double s = at(i, k0 + c);
+            for (Eigen::Index j = 0; j < k0; ++j) s -= at(i, j) * at(k0 + c, j);
+            at(i, k0 + c) = s;
+          }
+      }
+    }
+    // The panel among its own columns, right-looking: column k scaled, then
+    // taken from the panel's columns right of it.
+    for (Eigen::Index c = 0; c < w; ++c) {
+      const Eigen::Index k = k0 + c;
+      const double x = at(k, k);
+      if (!(x > 0.0)) return k;
+      const double d = std::sqrt(x), inv = 1.0 / d;
+      at(k, k) = d;
+      double* lk = a + k * ld;
+      for (Eigen::Index i = k + 1; i < n; ++i) lk[i] *= inv;
+      for (Eigen::Index cc = k + 1; cc < k0 + w; ++cc) {
+        const double f = lk[cc];
+        double* lc = a + cc * ld;
+        for (Eigen::Index i = cc; i < n; ++i) lc[i] -= lk[i] * f;
+      }
+    }
+  }
+  return -1;
+}
+
+// The fastest for the size and the target. Measured here (-O3, one core,
+// n x n, what each path costs):
+//  - with AVX (-march=native on this AVX-512 machine), the panels win up
+//    to ~400: 2.0 vs 3.9 us (unblocked) at 60, 24 vs 46 (blocked) at 150,
+//    88 vs 126 at 240, even at 400;
+//  - on plain x86-64 (SSE2: the portable preset) the panels lose (9.2 vs
+//    6.2 us at 60) and Eigen's paths stay: unblocked is faster up to ~150
+//    (4.7 vs 6.3 us at 60, 13.0 vs 16.4 at 90, 32.5 vs 34.6 at 130, 78 vs
+//    63 at 170, measured with -march=native before the panels).
 template <class M>
 Eigen::Index cholesky_lower_in_place(M& m) {
+#if defined(__AVX__)
+  constexpr Eigen::Index panels_below = 400;
+  return m.rows() < panels_below ? cholesky_lower_panels(m) : cholesky_lower_blocked(m);
+#else
   constexpr Eigen::Index unblocked_below = 150;
   return m.rows() < unblocked_below ? cholesky_lower_unblocked(m) : cholesky_lower_blocked(m);
+#endif
 }
 
 }  // namespace legged::detail

@@ -90,9 +90,10 @@ struct CondensedProblem::Impl {
   // The dense condensing for short horizons: H's sums and its Cholesky
   // factor cost less than the Riccati pass there (measured: plan_bench,
   // tree horizons 3-7 faster dense, 8 and longer faster by Riccati).
-  static constexpr int dense_max_steps = 7;
+  static constexpr int dense_max_steps = 7;  // (condense_dense's per-step arrays are this long)
   bool riccati = true;                // the factor by the Riccati recursion (else dense)
-  Eigen::MatrixXd H, dense;           // dense condensing: H (lower); the weighed xi, omega rows, transposed
+  Eigen::MatrixXd H, dense;           // dense condensing: H (lower); per step k, columns 6k..6k+5: its weighed xi, omega rows, transposed
+  std::vector<int> input_step;        // dense: the step of each u column
   std::vector<std::vector<int>> foot_columns;  // dense: per foot row of x, the u columns moving it
   // Dense: the translational rows' share of H and g by step (see
   // condense_dense()): per axis a, S_a(j1, j2) and t(j, a).
@@ -128,7 +129,8 @@ struct CondensedProblem::Impl {
     riccati = N > dense_max_steps;
     if (!riccati) {
       H.setZero(capacity, capacity);
-      dense.setZero(capacity, 6);
+      dense.setZero(capacity, 6 * N);
+      input_step.assign(static_cast<std::size_t>(capacity), 0);
       foot_columns.assign(static_cast<std::size_t>(3 * L), {});
       for (auto& cols : foot_columns) cols.reserve(static_cast<std::size_t>(2 * N));
       for (auto& t : trans_h) t.setZero(N, N);
@@ -430,18 +432,61 @@ struct CondensedProblem::Impl {
     }
   }
 
-  // H's lower triangle, its first n rows and columns, += D' D for the n x 6
-  // rows D of `dense` (H(i, c) += sum_r D(i, r) D(c, r)), column by column:
-  // measured 2x faster than Eigen's rankUpdate at the rollout's sizes (a
-  // rank-6 update of 10 to 60 columns), whose panel packing costs more than
-  // the products there.
-  void rank6_update(int n) {
-    const double* d[6];
-    for (int r = 0; r < 6; ++r) d[r] = dense.col(r).data();
-    for (int c = 0; c < n; ++c) {
+  // H's lower triangle, its first n rows and columns, set to the sum over
+  // steps k of D_k' D_k: D_k the weighed xi and omega rows of x_{k+1}
+  // (`dense`'s columns 6k..6k+5, transposed; zero in the columns of later
+  // steps' inputs), so H(i, c) = sum_{k >= step(i)} sum_r D_k(r, i) D_k(r,
+  // c), i >= c. The first of H's sums: written, not added, so H needs no
+  // zeroing. Four columns at a time in register tiles of rows
+  // (detail::simd, as the Cholesky's), summed over every step before H is
+  // stored: one load of D_k(r, i) serves four columns, and H is written
+  // once, not read and written once a step. Measured (mpc_bench
+  // BM_RolloutBuild*) faster than one rank-6 update a step, itself 2x
+  // faster than Eigen's rankUpdate at the rollout's sizes, whose panel
+  // packing costs more than the products there.
+  template <int R>
+  void xo_tile(int c, int i, int from) {
+    using V = typename detail::simd::Vec<R>::type;
+    const int ld = static_cast<int>(dense.outerStride());
+    const double* d = dense.data();
+    V acc[4], l;
+    double* h[4];
+    for (int q = 0; q < 4; ++q) {
+      h[q] = H.col(c + q).data();
+      acc[q] = V{};
+    }
+    for (int col = 6 * input_step[static_cast<std::size_t>(i)]; col < 6 * N; ++col) {
+      const double* dc = d + col * ld;
+      __builtin_memcpy(&l, dc + i, sizeof l);
+      acc[0] += l * dc[c];
+      acc[1] += l * dc[c + 1];
+      acc[2] += l * dc[c + 2];
+      acc[3] += l * dc[c + 3];
+    }
+    if (i >= from && i >= c + 3) {
+      for (int q = 0; q < 4; ++q) __builtin_memcpy(h[q] + i, &acc[q], sizeof l);
+      return;
+    }
+    for (int q = 0; q < 4; ++q)
+      for (int k = 0; k < R; ++k)
+        if (i + k >= from && i + k >= c + q) h[q][i + k] = acc[q][k];
+  }
+  void add_xo_rows(int n) {
+    constexpr int R = detail::simd::tile_rows;
+    int c = 0;
+    for (; c + 4 <= n && n - c >= R; c += 4) {
+      int i = c;
+      for (; i + R <= n; i += R) xo_tile<R>(c, i, i);
+      if (i < n) xo_tile<R>(c, n - R, i);  // the last rows: a tile ending at n
+    }
+    for (; c < n; ++c) {
       double* h = H.col(c).data();
-      const double a0 = d[0][c], a1 = d[1][c], a2 = d[2][c], a3 = d[3][c], a4 = d[4][c], a5 = d[5][c];
-      for (int i = c; i < n; ++i) h[i] += a0 * d[0][i] + a1 * d[1][i] + a2 * d[2][i] + a3 * d[3][i] + a4 * d[4][i] + a5 * d[5][i];
+      for (int i = c; i < n; ++i) {
+        double sum = 0;
+        for (int col = 6 * input_step[static_cast<std::size_t>(i)]; col < 6 * N; ++col)
+          sum += dense(i, col) * dense(c, col);
+        h[i] = sum;
+      }
     }
   }
 
@@ -450,7 +495,8 @@ struct CondensedProblem::Impl {
   // u, plus the inputs' own diagonal; g alike; then H = L L', Lt = L', q =
   // L^-1 g. The steps' linearisations, errors and weights are condense()'s
   // first pass. By row group of x_{k+1} (SrbDynamics::linearize):
-  //  - xi and omega: dense in u, one rank-6 update of H per step;
+  //  - xi and omega: dense in u, summed into H in one pass at the end
+  //    (add_xo_rows);
   //  - p and v: a force moves them through v' = v + dt/m f (the same for
   //    every leg, axis by axis) and p' = p + dt v, a foot velocity not at
   //    all, so their rows of G_{k+1} are, per axis a, one number per step j
@@ -465,8 +511,7 @@ struct CondensedProblem::Impl {
     for (auto& cols : foot_columns) cols.clear();
     for (auto& t : trans_h) t.setZero();
     trans_g.setZero();
-    auto Hs = H.topLeftCorner(active, active);
-    Hs.setZero();
+    auto Hs = H.topLeftCorner(active, active);  // its lower triangle written whole by add_xo_rows()
     auto ga = g.head(active);
     ga.setZero();
     auto Gb = G.leftCols(active);
@@ -498,13 +543,15 @@ struct CondensedProblem::Impl {
       // kernels' loads as past a 6-vector's end.)
       std::array<double, 8> se_data{};
       Eigen::Map<Eigen::Matrix<double, 6, 1>> se(se_data.data());
+      auto dk = dense.middleCols(6 * k, 6);
       for (int r = 0; r < 6; ++r) {
         const double sw = std::sqrt(w[xi + r]);
-        dense.col(r).head(now) = sw * Gb.row(xi + r).head(now).transpose();
+        dk.col(r).head(now) = sw * Gb.row(xi + r).head(now).transpose();
+        dk.col(r).segment(now, active - now).setZero();
         se[r] = sw * e[xi + r];
       }
-      rank6_update(now);
-      ga.head(now).noalias() += dense.topRows(now) * se;
+      for (int c = o; c < now; ++c) input_step[static_cast<std::size_t>(c)] = k;
+      ga.head(now).noalias() += dk.topRows(now) * se;
       // p and v rows: per pair of steps up to k with forces, per axis.
       for (int j1 = 0; j1 <= k; ++j1) {
         const int f1 = first_force(j1);
@@ -518,23 +565,40 @@ struct CondensedProblem::Impl {
           }
         }
       }
-      // The feet rows: a foot row of G_{k+1} is foot_coef on the velocity
-      // inputs of that foot and axis up to step k (foot_columns, ascending).
-      for (std::size_t fr = 0; fr < foot_columns.size(); ++fr) {
-        const int r = StateLayout::feet + static_cast<int>(fr);
-        if (w[r] == 0.0) continue;
-        const auto& cols = foot_columns[fr];
-        for (std::size_t i1 = 0; i1 < cols.size(); ++i1) {
-          const int c1 = cols[i1];
-          const double a1 = w[r] * foot_coef[static_cast<std::size_t>(c1)];
-          ga[c1] += a1 * e[r];
-          for (std::size_t i2 = 0; i2 <= i1; ++i2) H(c1, cols[i2]) += a1 * foot_coef[static_cast<std::size_t>(cols[i2])];
+    }
+    add_xo_rows(active);
+    // The inputs' own weights.
+    for (int c = 0; c < active; ++c) {
+      H(c, c) += input_weight[c];
+      ga[c] += input_linear[c];
+    }
+    // The feet rows: a foot row of G_{k+1} is foot_coef on the velocity
+    // inputs of that foot and axis up to step k (foot_columns, ascending),
+    // so a pair of them, c1 >= c2, shares the foot rows of every step from
+    // c1's on: their weights summed from the end (steps whose weight is 0
+    // left out, as a row that costs nothing).
+    std::array<double, dense_max_steps> w_from{}, we_from{};
+    for (std::size_t fr = 0; fr < foot_columns.size(); ++fr) {
+      const auto& cols = foot_columns[fr];
+      if (cols.empty()) continue;
+      const int r = StateLayout::feet + static_cast<int>(fr);
+      double sw = 0, swe = 0;
+      for (int k = N - 1; k >= 0; --k) {
+        const double wk = weight[static_cast<std::size_t>(k + 1)][r];
+        if (wk != 0.0) {
+          sw += wk;
+          swe += wk * error[static_cast<std::size_t>(k + 1)][r];
         }
+        w_from[static_cast<std::size_t>(k)] = sw;
+        we_from[static_cast<std::size_t>(k)] = swe;
       }
-      // Step k's inputs: their own weights.
-      for (int c = o; c < now; ++c) {
-        H(c, c) += input_weight[c];
-        ga[c] += input_linear[c];
+      for (std::size_t i1 = 0; i1 < cols.size(); ++i1) {
+        const int c1 = cols[i1];
+        const auto k1 = static_cast<std::size_t>(input_step[static_cast<std::size_t>(c1)]);
+        const double f1 = foot_coef[static_cast<std::size_t>(c1)];
+        ga[c1] += f1 * we_from[k1];
+        const double a1 = f1 * w_from[k1];
+        for (std::size_t i2 = 0; i2 <= i1; ++i2) H(c1, cols[i2]) += a1 * foot_coef[static_cast<std::size_t>(cols[i2])];
       }
     }
     // The p and v rows' share, spread over the same-axis force pairs (H's
