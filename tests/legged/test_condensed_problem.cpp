@@ -277,7 +277,8 @@ TEST(CondensedProblem, BadInputIsAStatusWithItsReason) {
 // condensing's short horizons up to 210): the unblocked one Eigen's
 // unblocked kernel, the blocked one Eigen::LLT. The panels, summed in
 // another order, agree with Eigen's factor to rounding (1e-13 of H's
-// scale) and reproduce H; they touch nothing above the diagonal.
+// scale) and reproduce H; they touch nothing above the diagonal. The
+// forward substitution with a factor solves L x = b.
 // cholesky_lower_in_place takes the panels below 400 variables where the
 // target has AVX, else Eigen's unblocked one below 150. Each path says where
 // a matrix is not positive definite.
@@ -335,6 +336,16 @@ TEST(Cholesky, EqualsEigensFactorAndFindsTheFailingPivot) {
       Eigen::MatrixXd untouched = ours;
       untouched.topLeftCorner(n, n).triangularView<Eigen::Lower>().setConstant(7.0);
       EXPECT_TRUE((untouched.array() == 7.0).all()) << n << ": written outside the lower triangle";
+      // The forward substitution with the factor: L^-1 b, as Eigen's.
+      if (taken != Path::blocked || n < 100) {
+        Eigen::VectorXd b(n);
+        for (int i = 0; i < n; ++i) b[i] = rng.uniform01() - 0.5;
+        Eigen::VectorXd x = b;
+        detail::cholesky_lower_solve(ours.topLeftCorner(n, n), x);
+        const Eigen::VectorXd expected_x = mine.triangularView<Eigen::Lower>().solve(b);
+        EXPECT_LT((x - expected_x).cwiseAbs().maxCoeff(), 1e-10 * (1.0 + expected_x.cwiseAbs().maxCoeff())) << n;
+        EXPECT_LT((mine * x - b).cwiseAbs().maxCoeff(), 1e-12) << n;
+      }
       Eigen::MatrixXd bad = in_workspace(h);
       bad(n / 2, n / 2) = -1.0;
       EXPECT_EQ(factor(bad), n / 2) << n;

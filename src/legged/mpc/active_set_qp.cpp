@@ -203,11 +203,19 @@ QpStatus ActiveSetQp::run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eige
     const double h = U.col(i).head(i + 1).squaredNorm();
     D[i] = h > 0 ? 1.0 / std::sqrt(h) : 1.0;
   }
+  // The scaled rows; a one-variable row's second entry is its first
+  // variable with coefficient 0, so that every row is two products (the
+  // scan of step 1 then has no branch on the row's kind).
   scaled_.resize(static_cast<std::size_t>(m));
   for (int i = 0; i < m; ++i) {
     QpConstraint c = constraints[static_cast<std::size_t>(i)];
     c.coefficient[0] *= D[c.index[0]];
-    if (c.index[1] >= 0) c.coefficient[1] *= D[c.index[1]];
+    if (c.index[1] >= 0) {
+      c.coefficient[1] *= D[c.index[1]];
+    } else {
+      c.index[1] = c.index[0];
+      c.coefficient[1] = 0.0;
+    }
     scaled_[static_cast<std::size_t>(i)] = c;
   }
   // y = -(D H D)^-1 D g = -Us^-1 Us^-T D g with Us = U D, where Us^-T D g
@@ -244,13 +252,11 @@ QpStatus ActiveSetQp::run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eige
     int p = -1;
     double sp = -tol;
     for (int i = 0; i < m; ++i) {
-      if (is_active_[static_cast<std::size_t>(i)]) continue;
       const auto& c = cs[static_cast<std::size_t>(i)];
-      const double s = dot(c, x) - c.bound;
-      if (s < sp) {
-        sp = s;
-        p = i;
-      }
+      double s = c.coefficient[0] * x[c.index[0]] + c.coefficient[1] * x[c.index[1]] - c.bound;
+      s = is_active_[static_cast<std::size_t>(i)] ? inf : s;
+      p = s < sp ? i : p;
+      sp = s < sp ? s : sp;
     }
     if (p < 0) return finish(QpStatus::optimal);
     const QpConstraint& np = cs[static_cast<std::size_t>(p)];

@@ -152,6 +152,37 @@ Eigen::Index cholesky_lower_panels(M& m) {
   return -1;
 }
 
+// x <- L^-1 x for the factor L of any of the above (lower, in place in m):
+// forward substitution four columns at a time, one pass over the rows below
+// them per four, the four pivots' inverses taken before the chain that uses
+// them (a division's latency in that chain is what Eigen's triangular solve
+// spends most on at the MPC's sizes): 0.24 vs 0.52 us at 60 variables,
+// 0.42 vs 0.78 at 90 (-O3 -march=native, one core).
+template <class M, class V>
+void cholesky_lower_solve(const M& m, V& x) {
+  const Eigen::Index n = m.rows(), ld = m.outerStride();
+  const double* a = m.data();
+  double* b = x.data();
+  Eigen::Index j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const double *c0 = a + j * ld, *c1 = c0 + ld, *c2 = c1 + ld, *c3 = c2 + ld;
+    const double i0 = 1.0 / c0[j], i1 = 1.0 / c1[j + 1], i2 = 1.0 / c2[j + 2], i3 = 1.0 / c3[j + 3];
+    const double x0 = b[j] *= i0;
+    b[j + 1] -= x0 * c0[j + 1];
+    const double x1 = b[j + 1] *= i1;
+    b[j + 2] -= x0 * c0[j + 2] + x1 * c1[j + 2];
+    const double x2 = b[j + 2] *= i2;
+    b[j + 3] -= x0 * c0[j + 3] + x1 * c1[j + 3] + x2 * c2[j + 3];
+    const double x3 = b[j + 3] *= i3;
+    for (Eigen::Index i = j + 4; i < n; ++i) b[i] -= x0 * c0[i] + x1 * c1[i] + x2 * c2[i] + x3 * c3[i];
+  }
+  for (; j < n; ++j) {
+    const double* c = a + j * ld;
+    const double xj = b[j] /= c[j];
+    for (Eigen::Index i = j + 1; i < n; ++i) b[i] -= xj * c[i];
+  }
+}
+
 // The fastest for the size and the target. Measured here (-O3, one core,
 // n x n, what each path costs):
 //  - with AVX (-march=native on this AVX-512 machine), the panels win up

@@ -621,7 +621,7 @@ struct CondensedProblem::Impl {
     Lt.topLeftCorner(active, active) = Hs.triangularView<Eigen::Lower>().transpose();
     auto qa = q.head(active);
     qa = ga;
-    Hs.triangularView<Eigen::Lower>().solveInPlace(qa);
+    detail::cholesky_lower_solve(Hs, qa);
     if (!qa.allFinite()) return false;
     cost_at_zero = mm;
     cost_offset = mm - qa.squaredNorm();
