@@ -198,10 +198,13 @@ QpStatus ActiveSetQp::run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eige
   // the MPC mixes forces of ~100 N with speeds of ~1 m/s and weights from
   // 1e-3 to 3e4; unscaled, the factors lose the orthogonality that keeps
   // the active constraints exact (measured: 0.4 N pyramid violations).
+  // One pass over U: column i's norm, then the column scaled into Us = U D.
   auto D = scale_.head(n);
+  auto Us = Us_.topLeftCorner(n, n);
   for (int i = 0; i < n; ++i) {
     const double h = U.col(i).head(i + 1).squaredNorm();
     D[i] = h > 0 ? 1.0 / std::sqrt(h) : 1.0;
+    Us.col(i).head(i + 1) = U.col(i).head(i + 1) * D[i];
   }
   // The scaled rows; a one-variable row's second entry is its first
   // variable with coefficient 0, so that every row is two products (the
@@ -220,8 +223,6 @@ QpStatus ActiveSetQp::run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eige
   }
   // y = -(D H D)^-1 D g = -Us^-1 Us^-T D g with Us = U D, where Us^-T D g
   // = U^-T g is q of the square-root form.
-  auto Us = Us_.topLeftCorner(n, n);
-  Us.triangularView<Eigen::Upper>() = U * D.asDiagonal();
   // The solves multiply by the diagonal's inverses: a division's latency in
   // their chain of dependent rows was most of a back substitution's time
   // (perf: 14 of its 17 % of a rollout at 60 variables).

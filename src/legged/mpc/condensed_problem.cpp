@@ -618,7 +618,7 @@ struct CondensedProblem::Impl {
     // H = L L' (in place, lower), Lt = L', q = L^-1 g. A NaN or inf
     // anywhere in the lower triangle reaches L's diagonal.
     if (detail::cholesky_lower_in_place(Hs) != -1 || !Hs.diagonal().allFinite()) return false;
-    Lt.topLeftCorner(active, active) = Hs.triangularView<Eigen::Lower>().transpose();
+    Lt.topLeftCorner(active, active).triangularView<Eigen::Upper>() = Hs.transpose();  // (its lower part stays 0)
     auto qa = q.head(active);
     qa = ga;
     detail::cholesky_lower_solve(Hs, qa);
