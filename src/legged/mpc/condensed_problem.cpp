@@ -92,6 +92,7 @@ struct CondensedProblem::Impl {
   // tree horizons 3-7 faster dense, 8 and longer faster by Riccati).
   static constexpr int dense_max_steps = 7;  // (condense_dense's per-step arrays are this long)
   bool riccati = true;                // the factor by the Riccati recursion (else dense)
+  std::vector<std::pair<int, int>> e_blocks_;  // Riccati: E's non-zero 3 x 3 blocks (row, column block)
   Eigen::MatrixXd H, dense;           // dense condensing: H (lower); per step k, columns 6k..6k+5: its weighed xi, omega rows, transposed
   std::vector<int> input_step;        // dense: the step of each u column
   std::vector<std::vector<int>> foot_columns;  // dense: per foot row of x, the u columns moving it
@@ -138,6 +139,7 @@ struct CondensedProblem::Impl {
     }
     Ph_.setZero(nx, nx);
     Y_.setZero(nx, nx);
+    e_blocks_.reserve(static_cast<std::size_t>(4 * (nx / 3)));
     E_.setZero(12, nx);
     sh_.setZero(nx);
     s_.setZero(nx);
@@ -347,6 +349,18 @@ struct CondensedProblem::Impl {
         Bb_.col(c) = lin.B.col(col).head<12>();
         foot_coef[uc] = foot_row[uc] >= 0 ? lin.B(foot_row[uc], col) : 0.0;
       }
+      // E's 3 x 3 blocks that are not zero (read off this step's matrix,
+      // not assumed): 6 + L of 4 (4 + L) (p from v; xi from xi, omega;
+      // omega from p, xi, omega and the stance feet), so the products with
+      // E below go block by block, in plain loops (measured: mpc_bench
+      // BM_ControlSolve*; Eigen's products of nx x 3 by 3 x 3 blocks were
+      // slower than the whole 12-row product).
+      e_blocks_.clear();
+      for (int rb = 0; rb < 4; ++rb)
+        for (int cb = 0; cb < nx / 3; ++cb)
+          if (E_.block<3, 3>(3 * rb, 3 * cb).cwiseAbs().maxCoeff() != 0.0 ||
+              !E_.block<3, 3>(3 * rb, 3 * cb).allFinite())
+            e_blocks_.push_back({rb, cb});
       // PB = Ph B_k; M = R_k + B_k' Ph B_k = Lambda Lambda'.
       PB_.resize(nx, m);
       PB_.noalias() = Ph_.leftCols<12>() * Bb_;
@@ -367,7 +381,7 @@ struct CondensedProblem::Impl {
       const auto Lambda = M_.triangularView<Eigen::Lower>();
       // K = Lambda^-1 PB' A = Lambda^-1 (PB' + PB9' E); q_k = Lambda^-1 (B_k' sh + rho_k).
       K_ = PB_.transpose();
-      K_.noalias() += PB_.topRows<12>().transpose() * E_;
+      add_times_e_blocks(PB_.transpose(), K_);
       Lambda.solveInPlace(K_);
       auto qk = q.segment(o, m);
       qk.noalias() = Bb_.transpose() * sh_.head<12>();
@@ -383,12 +397,12 @@ struct CondensedProblem::Impl {
       if (k == 0) break;
       // Ph_k = W_k + A' Ph A - K' K, sh_k = W_k e_k + A' sh - K' q_k.
       Y_ = Ph_;
-      Y_.noalias() += Ph_.leftCols<12>() * E_;
+      add_times_e_blocks(Ph_, Y_);
       s_ = sh_;
       s_.noalias() += E_.transpose() * sh_.head<12>();
       s_.noalias() -= K_.transpose() * qk;
       Ph_ = Y_;
-      Ph_.noalias() += E_.transpose() * Y_.topRows<12>();
+      add_e_blocks_transposed_times(Y_, Ph_);
       Ph_.noalias() -= K_.transpose() * K_;
       Ph_.diagonal() += weight[ku];
       sh_ = s_ + weight[ku].cwiseProduct(error[ku]);
@@ -403,6 +417,35 @@ struct CondensedProblem::Impl {
     factor_ready = false;
     gradient_ready = false;
     return std::isfinite(cost_offset);
+  }
+
+  // out += in E on E's non-zero blocks (in: r x 12 or more columns, out:
+  // r x nx): out's column 3 cb + j gains in's columns 3 rb + q times
+  // E(3 rb + q, 3 cb + j), column by column.
+  template <class In, class Out>
+  void add_times_e_blocks(const In& in, Out& out) const {
+    const Eigen::Index r = out.rows();
+    for (const auto& [rb, cb] : e_blocks_)
+      for (int j = 0; j < 3; ++j) {
+        double* o = out.col(3 * cb + j).data();
+        const double e0 = E_(3 * rb, 3 * cb + j), e1 = E_(3 * rb + 1, 3 * cb + j), e2 = E_(3 * rb + 2, 3 * cb + j);
+        for (Eigen::Index i = 0; i < r; ++i)
+          o[i] += in(i, 3 * rb) * e0 + in(i, 3 * rb + 1) * e1 + in(i, 3 * rb + 2) * e2;
+      }
+  }
+  // out += E' in on E's non-zero blocks (in, out: nx x c): out's row
+  // 3 cb + j gains in's rows 3 rb + q times E(3 rb + q, 3 cb + j).
+  template <class In, class Out>
+  void add_e_blocks_transposed_times(const In& in, Out& out) const {
+    const Eigen::Index c = out.cols();
+    for (const auto& [rb, cb] : e_blocks_) {
+      const Eigen::Matrix3d e = E_.block<3, 3>(3 * rb, 3 * cb);
+      for (Eigen::Index i = 0; i < c; ++i) {
+        const double* a = in.col(i).data() + 3 * rb;
+        double* o = out.col(i).data() + 3 * cb;
+        for (int j = 0; j < 3; ++j) o[j] += e(0, j) * a[0] + e(1, j) * a[1] + e(2, j) * a[2];
+      }
+    }
   }
 
   // G_{k+1} = A_k G_k on the u columns [first, first + count): the body rows
