@@ -350,7 +350,7 @@ struct CondensedProblem::Impl {
         foot_coef[uc] = foot_row[uc] >= 0 ? lin.B(foot_row[uc], col) : 0.0;
       }
       // E's 3 x 3 blocks that are not zero (read off this step's matrix,
-      // not assumed): 6 + L of 4 (4 + L) (p from v; xi from xi, omega;
+      // not assumed): at most 6 + L of 4 (4 + L) (p from v; xi from xi, omega;
       // omega from p, xi, omega and the stance feet), so the products with
       // E below go block by block, in plain loops (measured: mpc_bench
       // BM_ControlSolve*; Eigen's products of nx x 3 by 3 x 3 blocks were
