@@ -328,6 +328,15 @@ TEST(Cholesky, EqualsEigensFactorAndFindsTheFailingPivot) {
       const Eigen::MatrixXd expected = theirs.triangularView<Eigen::Lower>();
       const double scale = h.cwiseAbs().maxCoeff();
       if (taken == Path::panels) {
+        if (path == Path::chosen) {  // the choice is the panels themselves, to the bit
+          Eigen::MatrixXd p = in_workspace(h);
+          auto pb = p.topLeftCorner(n, n);
+          ASSERT_EQ(detail::cholesky_lower_panels(pb), -1) << n;
+          EXPECT_TRUE((p.triangularView<Eigen::Lower>().toDenseMatrix().topLeftCorner(n, n).array() ==
+                       ours.triangularView<Eigen::Lower>().toDenseMatrix().topLeftCorner(n, n).array())
+                          .all())
+              << n;
+        }
         EXPECT_LT((mine - expected).cwiseAbs().maxCoeff(), 1e-13 * scale) << n;
         EXPECT_LT((mine * mine.transpose() - h).cwiseAbs().maxCoeff(), 1e-13 * scale) << n;
       } else {

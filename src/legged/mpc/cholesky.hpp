@@ -61,13 +61,6 @@ Eigen::Index cholesky_lower_blocked(M& m) {
   return -1;
 }
 
-// Left-looking in panels of four columns: each panel is first brought up
-// to date from the columns left of it, eight rows by four columns at a time
-// in registers (one load of L(i, j) serves four multiply-adds, and the
-// panel is stored once), then factored among its own four columns. The
-// same arithmetic as the unblocked path, summed in another order: the factor
-// agrees with Eigen's to rounding, not to the bit. Only the lower triangle is
-// read and written.
 namespace panel {
 // Rows [i, i + R) of the four columns k0.. of a panel, brought up to date
 // from the k0 columns left of them, in registers; stored from row `from`
@@ -108,10 +101,14 @@ inline void update_rows(double* a, Eigen::Index ld, Eigen::Index k0, Eigen::Inde
 // in registers (one load of L(i, j) serves four multiply-adds, and the
 // panel is stored once), then factored among its own four columns. The
 // same arithmetic as the unblocked path, summed in another order: the factor
-// agrees with Eigen's to rounding, not to the bit. Only the lower triangle is
-// read and written.
+// agrees with Eigen's to rounding, not to the bit. Only the lower triangle
+// is written; the first tile of a panel also reads the few entries above the
+// diagonal in its rows and discards them. m: column-major, unit inner stride
+// (a block of a MatrixXd).
 template <class M>
 Eigen::Index cholesky_lower_panels(M& m) {
+  static_assert(!(M::Flags & Eigen::RowMajorBit) && M::InnerStrideAtCompileTime == 1,
+                "cholesky_lower_panels: column-major storage with unit inner stride");
   const Eigen::Index n = m.rows(), ld = m.outerStride();
   double* a = m.data();
   auto at = [&](Eigen::Index i, Eigen::Index j) -> double& { return a[i + j * ld]; };
@@ -160,6 +157,9 @@ Eigen::Index cholesky_lower_panels(M& m) {
 // 0.42 vs 0.78 at 90 (-O3 -march=native, one core).
 template <class M, class V>
 void cholesky_lower_solve(const M& m, V& x) {
+  static_assert(!(M::Flags & Eigen::RowMajorBit) && M::InnerStrideAtCompileTime == 1 &&
+                    V::InnerStrideAtCompileTime == 1,
+                "cholesky_lower_solve: a column-major factor and a contiguous vector");
   const Eigen::Index n = m.rows(), ld = m.outerStride();
   const double* a = m.data();
   double* b = x.data();
