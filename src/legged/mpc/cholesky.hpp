@@ -78,21 +78,13 @@ inline void update(double* a, Eigen::Index ld, Eigen::Index k0, Eigen::Index i, 
     c[2] -= l * b[2];
     c[3] -= l * b[3];
   }
-  for (Eigen::Index q = 0; q < 4; ++q) {
-    double* col = a + (k0 + q) * ld;
-    for (int r = 0; r < R; ++r)
-      if (i + r >= from && i + r >= k0 + q) col[i + r] = c[q][r];
-  }
+  simd::store_lower_tile<R>(a, ld, k0, i, from, c);
 }
 
-// Rows [k0, n) of the panel's four columns, in tiles of R rows; the last
-// tile ends at n (overlapping the one before it, stored from where that one
-// stopped). n - k0 >= R.
+// Rows [k0, n) of the panel's four columns, in tiles of R rows. n - k0 >= R.
 template <int R>
 inline void update_rows(double* a, Eigen::Index ld, Eigen::Index k0, Eigen::Index n) {
-  Eigen::Index i = k0;
-  for (; i + R <= n; i += R) update<R>(a, ld, k0, i, i);
-  if (i < n) update<R>(a, ld, k0, n - R, i);
+  simd::for_row_tiles<R>(k0, n, [&](Eigen::Index i, Eigen::Index from) { update<R>(a, ld, k0, i, from); });
 }
 }  // namespace panel
 

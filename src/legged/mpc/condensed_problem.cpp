@@ -492,12 +492,7 @@ struct CondensedProblem::Impl {
     using V = typename detail::simd::Vec<R>::type;
     const int ld = static_cast<int>(dense.outerStride());
     const double* d = dense.data();
-    V acc[4], l;
-    double* h[4];
-    for (int q = 0; q < 4; ++q) {
-      h[q] = H.col(c + q).data();
-      acc[q] = V{};
-    }
+    V acc[4] = {}, l;
     for (int col = 6 * input_step[static_cast<std::size_t>(i)]; col < 6 * N; ++col) {
       const double* dc = d + col * ld;
       __builtin_memcpy(&l, dc + i, sizeof l);
@@ -506,22 +501,15 @@ struct CondensedProblem::Impl {
       acc[2] += l * dc[c + 2];
       acc[3] += l * dc[c + 3];
     }
-    if (i >= from && i >= c + 3) {
-      for (int q = 0; q < 4; ++q) __builtin_memcpy(h[q] + i, &acc[q], sizeof l);
-      return;
-    }
-    for (int q = 0; q < 4; ++q)
-      for (int k = 0; k < R; ++k)
-        if (i + k >= from && i + k >= c + q) h[q][i + k] = acc[q][k];
+    detail::simd::store_lower_tile<R>(H.data(), H.outerStride(), c, i, from, acc);
   }
-  void add_xo_rows(int n) {
+  void set_xo_rows(int n) {
     constexpr int R = detail::simd::tile_rows;
     int c = 0;
-    for (; c + 4 <= n && n - c >= R; c += 4) {
-      int i = c;
-      for (; i + R <= n; i += R) xo_tile<R>(c, i, i);
-      if (i < n) xo_tile<R>(c, n - R, i);  // the last rows: a tile ending at n
-    }
+    for (; c + 4 <= n && n - c >= R; c += 4)
+      detail::simd::for_row_tiles<R>(c, n, [&](std::ptrdiff_t i, std::ptrdiff_t from) {
+        xo_tile<R>(c, static_cast<int>(i), static_cast<int>(from));
+      });
     for (; c < n; ++c) {
       double* h = H.col(c).data();
       for (int i = c; i < n; ++i) {
@@ -539,7 +527,7 @@ struct CondensedProblem::Impl {
   // L^-1 g. The steps' linearisations, errors and weights are condense()'s
   // first pass. By row group of x_{k+1} (SrbDynamics::linearize):
   //  - xi and omega: dense in u, summed into H in one pass at the end
-  //    (add_xo_rows);
+  //    (set_xo_rows);
   //  - p and v: a force moves them through v' = v + dt/m f (the same for
   //    every leg, axis by axis) and p' = p + dt v, a foot velocity not at
   //    all, so their rows of G_{k+1} are, per axis a, one number per step j
@@ -554,7 +542,7 @@ struct CondensedProblem::Impl {
     for (auto& cols : foot_columns) cols.clear();
     for (auto& t : trans_h) t.setZero();
     trans_g.setZero();
-    auto Hs = H.topLeftCorner(active, active);  // its lower triangle written whole by add_xo_rows()
+    auto Hs = H.topLeftCorner(active, active);  // its lower triangle written whole by set_xo_rows()
     auto ga = g.head(active);
     ga.setZero();
     auto Gb = G.leftCols(active);
@@ -609,7 +597,7 @@ struct CondensedProblem::Impl {
         }
       }
     }
-    add_xo_rows(active);
+    set_xo_rows(active);
     // The inputs' own weights.
     for (int c = 0; c < active; ++c) {
       H(c, c) += input_weight[c];
