@@ -110,6 +110,7 @@ add_library(legged
   src/legged/control/controller.cpp
   src/legged/control/robot_loop.cpp
   src/legged/model/joint_map.cpp
+  src/legged/estimation/invariant_ekf.cpp
   src/legged/estimation/state_estimator.cpp
   $<IF:$<BOOL:${MCTS_GAIT_HAS_URDF}>,src/legged/model/urdf_import.cpp,src/legged/model/urdf_unavailable.cpp>)
 add_library(mcts_gait::legged ALIAS legged)

@@ -316,6 +316,9 @@ const Column columns[] = {
     // What the controller was fed, and (fed its estimate) the estimate's errors.
     {"state", [](std::ostream& o, const Row& x) { o << sim::to_string(x.c.run.state); }},
     {"engine", [](std::ostream& o, const Row& x) { o << sim::to_string(x.c.run.sim.engine); }},
+    {"estimator", [](std::ostream& o, const Row& x) {
+       o << (x.c.run.state == sim::RunSettings::State::estimated ? legged::to_string(x.c.run.estimator.filter) : "none");
+     }},
     {"est_velocity_rmse", [](std::ostream& o, const Row& x) { o << x.r.estimator.velocity_rmse; }},
     {"est_height_rmse", [](std::ostream& o, const Row& x) { o << x.r.estimator.height_rmse; }},
     {"est_roll_rms", [](std::ostream& o, const Row& x) { o << x.r.estimator.roll_rms; }},
@@ -567,7 +570,7 @@ int main(int argc, char** argv) {
   cli.add(options::settings_options(es.shared),
           {"hold-gain", "swing-reach", "plan-iterations", "contact-cost", "raibert-gain", "recovery-time", "surprise",
            "surprise-threshold", "surprise-bias-time", "friction-fraction", "reuse-max-error", "timing", "mpc-latency", "plan-latency", "output",
-           "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state",
+           "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "estimator",
            "sensors", "sensor-config", "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors",
            "sim-mass-scale", "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",
            "sim-joint-friction", "sim-motor-max-speed", "engine"});

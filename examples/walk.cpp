@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
                   "mpc-solver", "friction-fraction", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
                   "min-stance-legs", "max-reach", "reach-cost", "raibert-gain", "recovery-time", "surprise", "surprise-threshold", "surprise-bias-time", "surprise-on-command-change", "surprise-sigmas",
                   "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "output",
-                  "swing-kp", "swing-kd", "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "sensors", "sensor-config",
+                  "swing-kp", "swing-kd", "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "estimator", "sensors", "sensor-config",
                   "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors", "command-every", "command-range", "command-seed"});
   auto quiet_option = options::flag("quiet", quiet, "no progress lines");
   quiet_option.short_name = 'q';

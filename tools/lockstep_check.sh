@@ -71,7 +71,7 @@ experiment_case() {  # NAME EXPERIMENT CASE-ID [ARGS...]
   printf '%2d %-28s' "$n" "$name"
   "$build/bench/experiments" run "$experiment" --case "$id" --csv "$tmp/$name.csv" "$@" > "$tmp/$name.stdout" 2>&1
   # (and the columns a run fed its estimate fills, which a truth-fed case leaves at "truth" and 0)
-  strip_columns "$tmp/$name.csv" "$out/$name.csv" plan_ms mpc_ms realtime plan_p99_ms state est_velocity_rmse \
+  strip_columns "$tmp/$name.csv" "$out/$name.csv" plan_ms mpc_ms realtime plan_p99_ms state estimator est_velocity_rmse \
     est_height_rmse est_roll_rms est_pitch_rms est_drift_per_metre est_yaw_drift
   tail -n 1 "$out/$name.csv" | cut -c1-90
 }

@@ -494,6 +494,13 @@ std::vector<Option> settings_options(Settings& s) {
       "controller's state estimator inside the tick)",
       {"RunSettings::state"}));
   t.push_back(custom(
+      "estimator",
+      [&run](const std::string& text) { run.estimator.filter = legged::estimator_filter_named(text); },
+      [&run] { return std::optional<std::string>(legged::to_string(run.estimator.filter)); },
+      "--state estimated: the stock estimator's filter, complementary (an attitude filter and a linear Kalman "
+      "filter) or invariant_ekf (one contact-aided invariant EKF, Hartley et al. 2020)",
+      {"LegKinematicEstimatorSettings::filter"}));
+  t.push_back(custom(
       "sensors",
       [&run](const std::string& text) {
         const std::uint64_t seed = run.sensors.seed;

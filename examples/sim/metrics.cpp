@@ -245,7 +245,8 @@ std::string estimator_line(const EstimatorErrors& e) {
                 "(%.1f %% of the path)  yaw drift %.2f deg  fault ticks %llu",
                 e.velocity_rmse, e.height_rmse * 1e3, e.roll_rms * 180 / std::numbers::pi, e.pitch_rms * 180 / std::numbers::pi, e.drift,
                 e.drift_per_metre * 100, e.yaw_drift * 180 / std::numbers::pi, static_cast<unsigned long long>(e.fault_ticks));
-  return std::string(buf) + (e.imu_site.empty() ? "  imu from the true state" : "  imu the model's site '" + e.imu_site + "'");
+  return std::string(buf) + "  filter " + e.filter +
+         (e.imu_site.empty() ? "  imu from the true state" : "  imu the model's site '" + e.imu_site + "'");
 }
 
 }  // namespace sim

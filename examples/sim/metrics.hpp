@@ -26,6 +26,7 @@ struct EstimatorErrors {
   double drift_per_metre = 0;   // drift over the horizontal path walked
   double yaw_drift = 0;         // rad, |yaw error| at the end
   std::uint64_t fault_ticks = 0;  // ticks whose estimator reported a fault
+  std::string filter;             // the estimator's filter (legged::to_string(EstimatorFilter))
   std::string imu_site;           // the model's IMU site the sensors read; empty: derived from the true state
 };
 

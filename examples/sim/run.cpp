@@ -196,6 +196,7 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   if (estimated) {
     estimator_errors.finish(r.estimator);
     if (model_imu) r.estimator.imu_site = model_imu->site;
+    r.estimator.filter = legged::to_string(settings.estimator.filter);
   }
   r.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.realtime = r.sim_time / std::max(r.wall_time, 1e-9);

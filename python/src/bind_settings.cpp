@@ -36,6 +36,12 @@ void bind_settings(py::module_& m) {
       .value("prediction", ControllerSettings::SurpriseDetector::prediction, "what the MPC's solutions did not predict")
       .value("command", ControllerSettings::SurpriseDetector::command, "the velocity error to the command");
 
+  py::enum_<EstimatorFilter>(m, "EstimatorFilter", "Which filter the stock state estimator runs.")
+      .value("complementary", EstimatorFilter::complementary,
+             "an attitude filter and a linear Kalman filter of position, velocity and feet")
+      .value("invariant_ekf", EstimatorFilter::invariant_ekf,
+             "one contact-aided right-invariant EKF of all of it (Hartley et al. 2020)");
+
   // ---- the MPC ----
   Struct<MpcWeights>(m, "MpcWeights", "Diagonal weights of the MPC's squared errors (Table I of the paper).")
       .field("position", &MpcWeights::position, "CoM position x, y, z, shape (3,)")
@@ -194,6 +200,7 @@ void bind_settings(py::module_& m) {
       .field("rotation", &ImuMount::rotation, "body from IMU, shape (3, 3)")
       .finish();
   Struct<LegKinematicEstimatorSettings>(m, "EstimatorSettings", "The stock state estimator's settings (LegKinematicEstimator).")
+      .field("filter", &LegKinematicEstimatorSettings::filter, "EstimatorFilter")
       .field("imu", &LegKinematicEstimatorSettings::imu, "ImuMount")
       .field("ground_height", &LegKinematicEstimatorSettings::ground_height, "m")
       .field("attitude_gain", &LegKinematicEstimatorSettings::attitude_gain, "1/s")
@@ -212,6 +219,10 @@ void bind_settings(py::module_& m) {
       .field("stale_time", &LegKinematicEstimatorSettings::stale_time, "s")
       .field("lost_time", &LegKinematicEstimatorSettings::lost_time, "s")
       .field("predict_delay", &LegKinematicEstimatorSettings::predict_delay, "predict the readings' delay away")
+      .field("gyro_noise", &LegKinematicEstimatorSettings::gyro_noise, "rad/s per sqrt(Hz), invariant_ekf")
+      .field("gyro_bias_noise", &LegKinematicEstimatorSettings::gyro_bias_noise, "rad/s per sqrt(s), invariant_ekf")
+      .field("accel_bias_noise", &LegKinematicEstimatorSettings::accel_bias_noise, "m/s^2 per sqrt(s), invariant_ekf")
+      .field("orientation_noise", &LegKinematicEstimatorSettings::orientation_noise, "rad, invariant_ekf")
       .finish()
       .def("validate", &LegKinematicEstimatorSettings::validate, "Raises SettingsError naming the field.");
   Struct<sim::ChannelNoise>(m, "ChannelNoise", "A sensor channel's noise (the simulated sensors).")

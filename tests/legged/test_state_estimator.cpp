@@ -1,4 +1,5 @@
-// The stock state estimator (legged::LegKinematicEstimator) on sensor
+// The stock state estimator (legged::LegKinematicEstimator), with each of
+// its two filters (the complementary one and the invariant EKF), on sensor
 // readings made here from a known motion: an IMU at the CoM, joint angles by
 // inverse kinematics of feet that stand still (or slip) on the ground.
 #include <gtest/gtest.h>
@@ -70,9 +71,19 @@ struct Motion {
   }
 };
 
-TEST(StateEstimator, ConvergesFromAWrongInitialState) {
+// Each test runs with both filters.
+class StateEstimator : public ::testing::TestWithParam<EstimatorFilter> {
+ protected:
+  static LegKinematicEstimatorSettings settings() {
+    LegKinematicEstimatorSettings s;
+    s.filter = GetParam();
+    return s;
+  }
+};
+
+TEST_P(StateEstimator, ConvergesFromAWrongInitialState) {
   Motion motion{quadruped()};
-  LegKinematicEstimator est(motion.robot, {});
+  LegKinematicEstimator est(motion.robot, settings());
   BodyState wrong = motion.start;
   wrong.position += Vec3(0.05, -0.03, 0.04);
   wrong.velocity = Vec3(0.3, -0.2, 0.1);
@@ -91,11 +102,11 @@ TEST(StateEstimator, ConvergesFromAWrongInitialState) {
   for (int i = 0; i < 4; ++i) EXPECT_LT(std::abs(m.body.feet(2, i)), 0.01);
 }
 
-TEST(StateEstimator, TracksAWalkingVelocityAndATurn) {
+TEST_P(StateEstimator, TracksAWalkingVelocityAndATurn) {
   Motion motion{quadruped()};
   motion.velocity = Vec3(0.4, 0.1, 0);
   motion.omega_body = Vec3(0, 0, 0.3);
-  LegKinematicEstimator est(motion.robot, {});
+  LegKinematicEstimator est(motion.robot, settings());
   est.reset(motion.start, 0.0);
   Measurement m;
   for (int k = 1; k <= 300; ++k) est.update(motion.readings(1e-3 * k), ContactMode::all_stance(4), m);
@@ -107,11 +118,12 @@ TEST(StateEstimator, TracksAWalkingVelocityAndATurn) {
 }
 
 // One foot slides at 1 m/s while the trunk walks at 0.4 m/s on the others.
-double velocity_error_with_a_slipping_foot(double slip_speed, bool& flagged) {
+double velocity_error_with_a_slipping_foot(EstimatorFilter filter, double slip_speed, bool& flagged) {
   Motion motion{quadruped()};
   motion.velocity = Vec3(0.4, 0, 0);
   motion.foot_velocity.col(0) = Vec3(1.0, 0, 0);
   LegKinematicEstimatorSettings s;
+  s.filter = filter;
   s.slip_speed = slip_speed;
   LegKinematicEstimator est(motion.robot, s);
   est.reset(motion.start, 0.0);
@@ -122,21 +134,21 @@ double velocity_error_with_a_slipping_foot(double slip_speed, bool& flagged) {
   return (m.body.velocity - motion.velocity).norm();
 }
 
-TEST(StateEstimator, ASlippingStanceFootDoesNotDragTheVelocity) {
+TEST_P(StateEstimator, ASlippingStanceFootDoesNotDragTheVelocity) {
   bool flagged = false;
-  EXPECT_LT(velocity_error_with_a_slipping_foot(0.3, flagged), 0.03);
+  EXPECT_LT(velocity_error_with_a_slipping_foot(GetParam(), 0.3, flagged), 0.03);
   EXPECT_TRUE(flagged);
   // The same foot believed: the estimate is dragged (what the gate prevents).
-  EXPECT_GT(velocity_error_with_a_slipping_foot(100.0, flagged), 0.1);
+  EXPECT_GT(velocity_error_with_a_slipping_foot(GetParam(), 100.0, flagged), 0.1);
   EXPECT_FALSE(flagged);
 }
 
-TEST(StateEstimator, FeetInTheAirAreNotBelieved) {
+TEST_P(StateEstimator, FeetInTheAirAreNotBelieved) {
   // Leg 0 moves through the air at 1 m/s, scheduled in swing: not a slip, no drag.
   Motion motion{quadruped()};
   motion.velocity = Vec3(0.4, 0, 0);
   motion.foot_velocity.col(0) = Vec3(1.0, 0, 0);
-  LegKinematicEstimator est(motion.robot, {});
+  LegKinematicEstimator est(motion.robot, settings());
   est.reset(motion.start, 0.0);
   Measurement m;
   EstimatorStatus st;
@@ -147,9 +159,9 @@ TEST(StateEstimator, FeetInTheAirAreNotBelieved) {
   EXPECT_TRUE(st.trusted[1] && st.trusted[2] && st.trusted[3]);
 }
 
-TEST(StateEstimator, BadOrStalePacketsAreNamedFaultsAndTheEstimateCoasts) {
+TEST_P(StateEstimator, BadOrStalePacketsAreNamedFaultsAndTheEstimateCoasts) {
   Motion motion{quadruped()};
-  LegKinematicEstimatorSettings s;
+  LegKinematicEstimatorSettings s = settings();
   s.stale_time = 0.01;
   s.lost_time = 0.05;
   LegKinematicEstimator est(motion.robot, s);
@@ -195,9 +207,9 @@ TEST(StateEstimator, BadOrStalePacketsAreNamedFaultsAndTheEstimateCoasts) {
 // w x (w x r). A trunk rocking in roll about its still CoM (0.1 rad at
 // 2 Hz: w' up to 16 rad/s^2, 1.3 m/s^2 at the IMU's 8 cm lever) is still
 // estimated still and level.
-TEST(StateEstimator, AnImuOffTheCentreOfMassFeelsNoFalseAcceleration) {
+TEST_P(StateEstimator, AnImuOffTheCentreOfMassFeelsNoFalseAcceleration) {
   Motion motion{quadruped()};
-  LegKinematicEstimatorSettings s;
+  LegKinematicEstimatorSettings s = settings();
   s.imu.position = Vec3(0.1, 0.05, 0.08);
   LegKinematicEstimator est(motion.robot, s);
   est.reset(motion.start, 0.0);
@@ -234,21 +246,65 @@ TEST(StateEstimator, AnImuOffTheCentreOfMassFeelsNoFalseAcceleration) {
   EXPECT_LT(worst_roll, 0.2 * M_PI / 180);
 }
 
-TEST(StateEstimator, AnImuThatGivesItsOrientationIsBelievedThroughItsMount) {
+TEST_P(StateEstimator, AnImuThatGivesItsOrientationIsBelievedThroughItsMount) {
   Motion motion{quadruped()};
-  LegKinematicEstimatorSettings s;
+  LegKinematicEstimatorSettings s = settings();
   s.imu.rotation = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()).toRotationMatrix();  // mounted turned by 90 degrees
   LegKinematicEstimator est(motion.robot, s);
   Measurement m;
-  SensorReadings r = motion.readings(0.001);
-  const Mat3 truth = (Eigen::AngleAxisd(0.2, Vec3::UnitX()) * Eigen::AngleAxisd(0.3, Vec3::UnitZ())).toRotationMatrix();
-  r.imu.has_orientation = true;
-  r.imu.orientation = truth * s.imu.rotation;  // world from IMU
-  est.update(r, ContactMode::all_stance(4), m);
-  EXPECT_LT((m.body.rotation - truth).norm(), 1e-12);
+  // A trunk standing still in a new heading, tilted: the IMU's own
+  // orientation says so, through its mount.
+  const Mat3 truth = (Eigen::AngleAxisd(0.3, Vec3::UnitZ()) * Eigen::AngleAxisd(0.05, Vec3::UnitX())).toRotationMatrix();
+  motion.start.rotation = truth;
+  for (int i = 0; i < 4; ++i) {  // the feet turned with it, on the ground
+    const Vec3 f = motion.start.position + truth * (Vec3(motion.start.feet.col(i)) - motion.start.position);
+    motion.start.feet.col(i) = Vec3(f.x(), f.y(), 0.0);
+  }
+  const bool complementary = GetParam() == EstimatorFilter::complementary;
+  // The complementary filter takes it as it is; the EKF weighs it (0.01
+  // rad) against its own belief (0.1 rad) and converges.
+  const int ticks = complementary ? 1 : 200;
+  for (int k = 1; k <= ticks; ++k) {
+    SensorReadings r = motion.readings(1e-3 * k);
+    r.imu.has_orientation = true;
+    r.imu.orientation = truth * s.imu.rotation;  // world from IMU
+    est.update(r, ContactMode::all_stance(4), m);
+  }
+  EXPECT_LT((m.body.rotation - truth).norm(), complementary ? 1e-12 : 2e-3);
 }
 
-TEST(StateEstimator, BadSettingsNameTheirField) {
+// A gyro reading off by a constant bias: its roll and pitch parts are
+// learnt (gravity fixes roll and pitch; yaw's part is not observable), and
+// the attitude does not drift.
+TEST_P(StateEstimator, LearnsTheGyroBias) {
+  Motion motion{quadruped()};
+  LegKinematicEstimator est(motion.robot, settings());
+  est.reset(motion.start, 0.0);
+  const Vec3 bias(0.01, -0.008, 0);
+  Measurement m;
+  EstimatorStatus st;
+  for (int k = 1; k <= 20000; ++k) {
+    SensorReadings r = motion.readings(1e-3 * k);
+    r.imu.gyro += bias;
+    st = est.update(r, ContactMode::all_stance(4), m);
+  }
+  // The EKF learns it within 20 s; the complementary filter's integrator
+  // (bias_gain 0.05 / s^2 under attitude_gain 2 / s: a slow pole at 0.025
+  // / s, 40 s) has learnt about 1 - exp(-0.5) of it, its proportional part
+  // holding the attitude meanwhile.
+  if (GetParam() == EstimatorFilter::invariant_ekf)
+    EXPECT_LT((st.gyro_bias - bias).head<2>().norm(), 1e-3) << st.gyro_bias.transpose();
+  else
+    EXPECT_LT((st.gyro_bias - bias).head<2>().norm(), 0.75 * bias.norm()) << st.gyro_bias.transpose();
+  EXPECT_LT(std::abs(roll_of(m.body.rotation)), 0.2 * M_PI / 180);
+  EXPECT_LT(std::abs(pitch_of(m.body.rotation)), 0.2 * M_PI / 180);
+}
+
+INSTANTIATE_TEST_SUITE_P(BothFilters, StateEstimator,
+                         ::testing::Values(EstimatorFilter::complementary, EstimatorFilter::invariant_ekf),
+                         [](const ::testing::TestParamInfo<EstimatorFilter>& i) { return std::string(to_string(i.param)); });
+
+TEST(StateEstimatorSettings, BadSettingsNameTheirField) {
   LegKinematicEstimatorSettings s;
   s.slip_speed = 0;
   try {
@@ -260,6 +316,16 @@ TEST(StateEstimator, BadSettingsNameTheirField) {
   s = {};
   s.imu.rotation(0, 0) = 2;
   EXPECT_THROW(LegKinematicEstimator(quadruped(), s), SettingsError);
+  s = {};
+  s.gyro_noise = -1;
+  try {
+    LegKinematicEstimator est(quadruped(), s);
+    FAIL();
+  } catch (const SettingsError& e) {
+    EXPECT_EQ(e.field(), "LegKinematicEstimatorSettings::gyro_noise");
+  }
+  EXPECT_EQ(estimator_filter_named("invariant-ekf"), EstimatorFilter::invariant_ekf);
+  EXPECT_THROW(estimator_filter_named("ukf"), std::invalid_argument);
 }
 
 }  // namespace

@@ -3,8 +3,13 @@
 /// of the trunk and the feet, as the Measurement the controller takes.
 ///
 /// legged::StateEstimator is the interface (write your own, or use a
-/// simulator's truth); legged::LegKinematicEstimator is the stock one, in the
-/// spirit of MIT Cheetah 3's position-velocity estimator (Bledt et al. 2018):
+/// simulator's truth); legged::LegKinematicEstimator is the stock one. It
+/// runs one of two filters on the same sensor handling (fault and staleness
+/// checks, the IMU's lever arm, the legs' kinematics with rolling feet, the
+/// slip gate, the delay's prediction), chosen by its settings' `filter`:
+///
+/// EstimatorFilter::complementary (the default), in the spirit of MIT
+/// Cheetah 3's position-velocity estimator (Bledt et al. 2018):
 ///  - orientation by a complementary filter on SO(3) (Mahony et al. 2008):
 ///    the gyro integrated, its bias and the roll and pitch corrected towards
 ///    the accelerometer's gravity direction while the trunk is not
@@ -18,15 +23,25 @@
 ///    foot drifts freely; a stance foot whose kinematic velocity disagrees
 ///    with the estimate by more than slip_speed is taken to slip and is left
 ///    out that tick.
+///
+/// EstimatorFilter::invariant_ekf: the contact-aided right-invariant EKF of
+/// Hartley et al. 2020 (legged::InvariantEkf): orientation, velocity,
+/// position, the standing feet and both IMU biases in one filter, the IMU
+/// propagating, each standing foot's kinematics (position, the trunk's
+/// velocity) and height correcting. docs/results.md measures one against
+/// the other.
+///
 /// Each tick is bounded work on fixed-size storage: no allocation.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <string>
 
 #include <Eigen/Core>
 
 #include "legged/control/io.hpp"
+#include "legged/estimation/invariant_ekf.hpp"
 #include "legged/estimation/sensors.hpp"
 #include "legged/model/contact.hpp"
 #include "legged/model/leg_kinematics.hpp"
@@ -69,8 +84,21 @@ class StateEstimator {
                                         Measurement& out) = 0;
 };
 
+/// Which filter the stock estimator runs (see this file's description).
+enum class EstimatorFilter : std::uint8_t {
+  complementary,  ///< a complementary attitude filter and a linear Kalman filter of position, velocity and feet
+  invariant_ekf,  ///< one contact-aided right-invariant EKF of all of it (Hartley et al. 2020)
+};
+
+/// "complementary", "invariant_ekf".
+const char* to_string(EstimatorFilter f);
+/// The filter of that name ("complementary", "invariant_ekf"; "invariant-ekf"
+/// too); throws std::invalid_argument naming the choices otherwise.
+EstimatorFilter estimator_filter_named(const std::string& name);
+
 /// The stock estimator's settings; every noise is a standard deviation.
 struct LegKinematicEstimatorSettings {
+  EstimatorFilter filter = EstimatorFilter::complementary;  ///< the filter (see this file's description)
   ImuMount imu;                    ///< where the IMU sits on the trunk
   double ground_height = 0;        ///< m, the height of the ground stance feet stand on
   double attitude_gain = 2.0;      ///< 1/s, the complementary filter's pull towards the accelerometer
@@ -99,6 +127,13 @@ struct LegKinematicEstimatorSettings {
   /// Carry the estimate (made at the samples' instants) on to the tick's
   /// time by the last rates: the sensors' delay is not passed on.
   bool predict_delay = true;
+  // The invariant EKF's own (it shares accel_noise, stance_foot_noise as
+  // the feet's drift, kinematic_noise, kinematic_velocity_noise and
+  // foot_height_noise with the complementary filter).
+  double gyro_noise = 1e-3;         ///< rad/s per sqrt(Hz), invariant_ekf: the gyro's white noise
+  double gyro_bias_noise = 1e-4;    ///< rad/s per sqrt(s), invariant_ekf: the gyro bias's random walk
+  double accel_bias_noise = 1e-3;   ///< m/s^2 per sqrt(s), invariant_ekf: the accelerometer bias's random walk
+  double orientation_noise = 0.01;  ///< rad, invariant_ekf: an IMU's own orientation, where it gives one
   /// Throws SettingsError naming the field.
   void validate() const;
 };
@@ -114,6 +149,8 @@ class LegKinematicEstimator final : public StateEstimator {
 
   /// The estimate after the last update.
   [[nodiscard]] const BodyState& estimate() const noexcept { return body_; }
+  /// The invariant EKF (its state and covariance; in use where the settings' filter says so).
+  [[nodiscard]] const InvariantEkf& invariant_ekf() const noexcept { return ekf_; }
   /// The settings in use.
   [[nodiscard]] const LegKinematicEstimatorSettings& settings() const noexcept { return settings_; }
 
@@ -126,6 +163,13 @@ class LegKinematicEstimator final : public StateEstimator {
   // `rolling`: each standing foot's contact point velocity (a round foot rolls).
   void predict(const Vec3& accel_world, double dt, const std::array<bool, max_legs>& standing,
                const std::array<Vec3, max_legs>& rolling);
+  // The complementary filter's Kalman filter: the prediction, then each
+  // leg's kinematics (`standing`: the legs measured as down).
+  void update_kalman(double dt, const std::array<bool, max_legs>& standing, const std::array<Vec3, max_legs>& rolling,
+                     const std::array<Vec3, max_legs>& rel, const std::array<Vec3, max_legs>& v_from, bool legs_ok);
+  // The invariant EKF's tick: propagation, then the standing legs.
+  void update_invariant_ekf(const ImuReading& imu, bool imu_ok, double dt, const std::array<bool, max_legs>& standing,
+                            const std::array<Vec3, max_legs>& rolling, const std::array<Vec3, max_legs>& v_from);
   // One scalar measurement y = x[a] - x[b] (b < 0: y = x[a]) with variance r.
   void correct(int a, int b, double y, double r);
   void publish(const SensorReadings& readings, Measurement& out) const;
@@ -154,6 +198,11 @@ class LegKinematicEstimator final : public StateEstimator {
   Vec3 omega_dot_ = Vec3::Zero(), last_gyro_ = Vec3::Zero();
   double last_gyro_time_ = 0;
   bool has_last_gyro_ = false;
+  // The invariant EKF, and the last good IMU sample it is propagated with
+  // (body frame: the gyro, the specific force at the CoM).
+  InvariantEkf ekf_;
+  InvariantEkfNoise ekf_noise_;
+  Vec3 ekf_gyro_ = Vec3::Zero(), ekf_force_ = Vec3::Zero();
 };
 
 }  // namespace legged

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include <Eigen/Geometry>
 
@@ -35,6 +37,20 @@ const char* to_string(EstimatorFault f) {
   return "unknown";
 }
 
+const char* to_string(EstimatorFilter f) {
+  switch (f) {
+    case EstimatorFilter::complementary: return "complementary";
+    case EstimatorFilter::invariant_ekf: return "invariant_ekf";
+  }
+  return "unknown";
+}
+
+EstimatorFilter estimator_filter_named(const std::string& name) {
+  if (name == "complementary") return EstimatorFilter::complementary;
+  if (name == "invariant_ekf" || name == "invariant-ekf") return EstimatorFilter::invariant_ekf;
+  throw std::invalid_argument("'" + name + "' is not a filter: complementary or invariant_ekf");
+}
+
 void LegKinematicEstimatorSettings::validate() const {
   const auto positive = [](double x, double most) { return std::isfinite(x) && x > 0 && x <= most; };
   require(imu.position.allFinite() && imu.position.norm() <= 10, "LegKinematicEstimatorSettings::imu.position",
@@ -65,6 +81,14 @@ void LegKinematicEstimatorSettings::validate() const {
   require(positive(lost_time, 60), "LegKinematicEstimatorSettings::lost_time", "must be in (0, 60] s");
   require(positive(disagree_time, 10), "LegKinematicEstimatorSettings::disagree_time", "must be in (0, 10] s");
   require(positive(accel_filter_time, 10), "LegKinematicEstimatorSettings::accel_filter_time", "must be in (0, 10] s");
+  require(filter == EstimatorFilter::complementary || filter == EstimatorFilter::invariant_ekf,
+          "LegKinematicEstimatorSettings::filter", "must be complementary or invariant_ekf");
+  require(positive(gyro_noise, 10), "LegKinematicEstimatorSettings::gyro_noise", "must be in (0, 10] rad/s per sqrt(Hz)");
+  require(positive(gyro_bias_noise, 10), "LegKinematicEstimatorSettings::gyro_bias_noise",
+          "must be in (0, 10] rad/s per sqrt(s)");
+  require(positive(accel_bias_noise, 100), "LegKinematicEstimatorSettings::accel_bias_noise",
+          "must be in (0, 100] m/s^2 per sqrt(s)");
+  require(positive(orientation_noise, 10), "LegKinematicEstimatorSettings::orientation_noise", "must be in (0, 10] rad");
 }
 
 LegKinematicEstimator::LegKinematicEstimator(const RobotModel& robot, const LegKinematicEstimatorSettings& settings)
@@ -103,6 +127,13 @@ void LegKinematicEstimator::reset(const BodyState& initial, double time) {
   last_gyro_.setZero();
   last_gyro_time_ = 0;
   has_last_gyro_ = false;
+  // The invariant EKF: as uncertain as the Kalman filter above (10 cm, 1
+  // m/s), 0.1 rad of attitude, biases of a consumer IMU's turn-on spread.
+  ekf_.reset(legs, initial.rotation, initial.velocity, initial.position, 0.1, 1.0, 0.1, 0.005, 0.1);
+  ekf_noise_ = {settings_.gyro_noise, settings_.accel_noise, settings_.gyro_bias_noise, settings_.accel_bias_noise,
+                settings_.stance_foot_noise};
+  ekf_gyro_ = initial.angular_velocity;
+  ekf_force_ = initial.rotation.transpose() * Vec3(0, 0, robot_.gravity);
 }
 
 void LegKinematicEstimator::update_attitude(const Vec3& gyro_body, const Vec3& accel_body, double dt) {
@@ -154,6 +185,7 @@ void LegKinematicEstimator::correct(int a, int b, double y, double r) {
 const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readings, const ContactMode& scheduled,
                                                       Measurement& out) {
   const int legs = robot_.leg_count();
+  const bool ekf = settings_.filter == EstimatorFilter::invariant_ekf;
   const double t = std::isfinite(readings.time) ? readings.time : now_;
   const double dt = started_ && std::isfinite(t) ? std::clamp(t - now_, 0.0, 0.1) : 0.0;
   if (std::isfinite(t) && (!started_ || t > now_)) now_ = t;
@@ -180,7 +212,11 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
   if (imu_ok) {
     const Mat3& r_bi = settings_.imu.rotation;
     const Vec3 gyro_body = r_bi * imu.gyro;
-    if (imu.has_orientation) {
+    if (ekf) {
+      // The invariant EKF propagates with this sample below; the attitude
+      // of the tick's start serves the lever arm and the legs.
+      omega_ = gyro_body - ekf_.gyro_bias();
+    } else if (imu.has_orientation) {
       rotation_ = imu.orientation * r_bi.transpose();
       omega_ = gyro_body;
     } else {
@@ -205,7 +241,12 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
     }
     const Vec3 at_com = r_bi * imu.accel - omega_dot_.cross(lever) - omega_.cross(omega_.cross(lever));
     accel_world_ = rotation_ * at_com - Vec3(0, 0, robot_.gravity);
-  } else {
+    if (ekf) {
+      ekf_gyro_ = gyro_body;
+      ekf_force_ = at_com;
+      accel_world_ = rotation_ * (at_com - ekf_.accel_bias()) - Vec3(0, 0, robot_.gravity);
+    }
+  } else if (!ekf) {
     rotation_ = rotation_ * so3::exp(omega_ * dt);  // coast on the last rate and acceleration
   }
 
@@ -265,7 +306,7 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
   // itself is off), they are judged against their median instead: the
   // majority's velocity. (Judging at once by the median let two feet
   // touching down at speed pull the estimate from 2.5 m/s to 0 in one tick.)
-  const Vec3 v_hat = x_.segment<3>(3) + accel_world_ * dt;  // as predicted below
+  const Vec3 v_hat = (ekf ? ekf_.velocity() : Vec3(x_.segment<3>(3))) + accel_world_ * dt;  // as predicted below
   int agree = 0, down = 0;
   for (int i = 0; i < legs; ++i)
     if (standing[static_cast<std::size_t>(i)]) {
@@ -294,6 +335,44 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
       standing[k] = false;
     }
   }
+  if (ekf) {
+    update_invariant_ekf(readings.imu, imu_ok, dt, standing, rolling, v_from);
+    status_.trusted = standing;
+  } else {
+    update_kalman(dt, standing, rolling, rel, v_from, legs_ok);
+  }
+  const Vec3 velocity = ekf ? ekf_.velocity() : Vec3(x_.segment<3>(3));
+
+  // The trunk's acceleration, from the estimate's velocity (low-passed).
+  if (dt > 0) {
+    // (A tick that snaps to the feet's median is a correction of the
+    // estimate, not an acceleration of the trunk: its jump is left out.)
+    const Vec3 dv = snap ? accel_world_ : Vec3((velocity - body_.velocity) / dt);
+    const double k = std::min(1.0, dt / settings_.accel_filter_time);
+    linear_accel_ += (dv - linear_accel_) * k;
+    specific_force_ += (accel_world_ + Vec3(0, 0, robot_.gravity) - specific_force_) * k;
+  }
+  // The estimate; the feet where the legs have them now.
+  body_.position = ekf ? ekf_.position() : Vec3(x_.segment<3>(0));
+  body_.velocity = velocity;
+  body_.rotation = rotation_;
+  body_.angular_velocity = omega_;
+  for (int i = 0; i < legs; ++i)
+    body_.feet.col(i) = legs_ok ? Vec3(body_.position + rel[static_cast<std::size_t>(i)])
+                        : ekf   ? Vec3(ekf_.foot(i) - Vec3(0, 0, robot_.foot_radius))
+                                : Vec3(x_.segment<3>(6 + 3 * i));
+  status_.gyro_bias = gyro_bias_;
+  status_.fault_time = fault == EstimatorFault::none ? 0.0 : status_.fault_time + dt;
+  status_.fault = status_.fault_time > settings_.lost_time ? EstimatorFault::lost : fault;
+  publish(readings, out);
+  return status_;
+}
+
+void LegKinematicEstimator::update_kalman(double dt, const std::array<bool, max_legs>& standing,
+                                          const std::array<Vec3, max_legs>& rolling,
+                                          const std::array<Vec3, max_legs>& rel,
+                                          const std::array<Vec3, max_legs>& v_from, bool legs_ok) {
+  const int legs = robot_.leg_count();
   predict(accel_world_, dt, standing, rolling);
 
   const double rk = settings_.kinematic_noise * settings_.kinematic_noise;
@@ -308,28 +387,40 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
     for (int c = 0; c < 3; ++c) correct(3 + c, -1, v_from[k][c], rv);
     correct(f + 2, -1, settings_.ground_height, rh);
   }
+}
 
-  // The trunk's acceleration, from the estimate's velocity (low-passed).
-  if (dt > 0) {
-    // (A tick that snaps to the feet's median is a correction of the
-    // estimate, not an acceleration of the trunk: its jump is left out.)
-    const Vec3 dv = snap ? accel_world_ : Vec3((x_.segment<3>(3) - body_.velocity) / dt);
-    const double k = std::min(1.0, dt / settings_.accel_filter_time);
-    linear_accel_ += (dv - linear_accel_) * k;
-    specific_force_ += (accel_world_ + Vec3(0, 0, robot_.gravity) - specific_force_) * k;
+void LegKinematicEstimator::update_invariant_ekf(const ImuReading& imu, bool imu_ok, double dt,
+                                                 const std::array<bool, max_legs>& standing,
+                                                 const std::array<Vec3, max_legs>& rolling,
+                                                 const std::array<Vec3, max_legs>& v_from) {
+  // The IMU's step (the last good sample while the IMU is faulty: coasting),
+  // then each standing foot: one that has just touched down (or stopped
+  // slipping) is placed where the leg puts it; one that stood already is
+  // measured (its position from the trunk, its height, the trunk's velocity
+  // it implies). A foot in the air or slipping leaves the filter.
+  ekf_.propagate(ekf_gyro_, ekf_force_, robot_.gravity, dt, rolling, ekf_noise_);
+  const double foot_height = settings_.ground_height + robot_.foot_radius;
+  for (int i = 0; i < robot_.leg_count(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (!standing[k]) {
+      if (ekf_.standing(i)) ekf_.lift_foot(i);
+      continue;
+    }
+    const Vec3 r_body = robot_.legs[k].abad_axis() + legs_[k].foot(q_[k]);  // the foot's centre
+    if (!ekf_.standing(i)) {
+      ekf_.place_foot(i, r_body, settings_.kinematic_noise);
+      continue;
+    }
+    ekf_.measure_foot(i, r_body, settings_.kinematic_noise);
+    ekf_.measure_foot_height(i, foot_height, settings_.foot_height_noise);
+    ekf_.measure_body_velocity(rotation_.transpose() * v_from[k], settings_.kinematic_velocity_noise);
   }
-  // The estimate; the feet where the legs have them now.
-  body_.position = x_.segment<3>(0);
-  body_.velocity = x_.segment<3>(3);
-  body_.rotation = rotation_;
-  body_.angular_velocity = omega_;
-  for (int i = 0; i < legs; ++i)
-    body_.feet.col(i) = legs_ok ? Vec3(body_.position + rel[static_cast<std::size_t>(i)]) : Vec3(x_.segment<3>(6 + 3 * i));
-  status_.gyro_bias = gyro_bias_;
-  status_.fault_time = fault == EstimatorFault::none ? 0.0 : status_.fault_time + dt;
-  status_.fault = status_.fault_time > settings_.lost_time ? EstimatorFault::lost : fault;
-  publish(readings, out);
-  return status_;
+  if (imu_ok && imu.has_orientation)
+    ekf_.measure_orientation(imu.orientation * settings_.imu.rotation.transpose(), settings_.orientation_noise);
+  ekf_.apply();
+  rotation_ = ekf_.rotation();
+  gyro_bias_ = ekf_.gyro_bias();
+  omega_ = ekf_gyro_ - gyro_bias_;
 }
 
 void LegKinematicEstimator::publish(const SensorReadings& readings, Measurement& out) const {
