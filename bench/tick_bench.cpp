@@ -25,6 +25,7 @@
 
 #include "legged/control/controller.hpp"
 #include "legged/control/robot_loop.hpp"
+#include "legged/estimation/state_estimator.hpp"
 
 #ifndef MCTS_GAIT_CONFIG_DIR
 #error "MCTS_GAIT_CONFIG_DIR must name examples/config"
@@ -134,6 +135,40 @@ void BM_TorqueTickTrot(benchmark::State& s) { tick(s, false); }
 void BM_TorqueTickMcts(benchmark::State& s) { tick(s, true); }
 BENCHMARK(BM_TorqueTickTrot)->UseManualTime()->Iterations(5000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_TorqueTickMcts)->UseManualTime()->Iterations(5000)->Unit(benchmark::kMicrosecond);
+
+// The stock state estimator's update alone (inside the tick of the sensor
+// entry), per filter (0 complementary, 1 invariant EKF) and robot (4: the
+// quadruped, 6: the hexapod): a standing trunk's readings, the legs in two
+// alternating halves (half of them touching down and lifting every 100 ms).
+void BM_EstimatorUpdate(benchmark::State& state) {
+  const bool ekf = state.range(0) == 1;
+  const auto robot = RobotModel::from_file(state.range(1) == 6 ? MCTS_GAIT_CONFIG_DIR "/hexapod.ini"
+                                                               : MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
+  LegKinematicEstimatorSettings settings;
+  settings.filter = ekf ? EstimatorFilter::invariant_ekf : EstimatorFilter::complementary;
+  LegKinematicEstimator est(robot, settings);
+  const BodyState start = standing_state(robot);
+  est.reset(start, 0.0);
+  SensorReadings r;
+  r.imu.accel = Vec3(0, 0, robot.gravity);
+  const LegKinematics leg = LegKinematics::of(robot);
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    leg.inverse(Vec3(start.feet.col(i)) + Vec3(0, 0, robot.foot_radius) - start.position - robot.legs[k].hip, r.joints.q[k]);
+  }
+  std::string a(static_cast<std::size_t>(robot.leg_count()), '1'), b = a;
+  for (std::size_t i = 0; i < a.size(); ++i) (i % 2 ? a : b)[i] = '0';
+  const ContactMode modes[2] = {ContactMode::parse(a), ContactMode::parse(b)};
+  Measurement m;
+  long k = 0;
+  for (auto _ : state) {
+    ++k;
+    r.time = r.imu.time = r.joints.time = 1e-3 * static_cast<double>(k);
+    est.update(r, modes[(k / 100) % 2], m);
+    benchmark::DoNotOptimize(m.body.position.data());
+  }
+}
+BENCHMARK(BM_EstimatorUpdate)->ArgsProduct({{0, 1}, {4, 6}})->ArgNames({"ekf", "legs"})->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -221,28 +221,35 @@ TEST(ControllerAllocation, SensorTicksAllocateNothing) {
 #endif
 }
 
-// The stock state estimator's tick allocates nothing (it runs in the 1 kHz tick).
+// The stock state estimator's tick allocates nothing (it runs in the 1 kHz
+// tick), with either filter; feet touch down and lift (the EKF places and
+// drops them) and the IMU gives its orientation every other second.
 TEST(ControllerAllocation, EstimatorTicksAllocateNothing) {
-  const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini");
-  LegKinematicEstimator est(robot, {});
-  const BodyState start = standing_state(robot);
-  est.reset(start, 0.0);
-  SensorReadings r;
-  r.imu.accel = Vec3(0, 0, robot.gravity);
-  for (auto& q : r.joints.q) q = Vec3(0.0, 0.7, -1.4);
-  Measurement m;
-  auto tick = [&](int k) {
-    r.time = r.imu.time = r.joints.time = 1e-3 * k;
-    r.imu.gyro = Vec3(0.01 * std::sin(k * 0.01), 0, 0.02);
-    est.update(r, k % 200 < 100 ? ContactMode::parse("1001") : ContactMode::parse("0110"), m);
-  };
-  int k = 1;
-  for (; k <= 100; ++k) tick(k);
-  allocations = 0;
-  counting = true;
-  for (; k <= 1100; ++k) tick(k);
-  counting = false;
-  EXPECT_EQ(allocations.load(), 0u);
+  for (const EstimatorFilter filter : {EstimatorFilter::complementary, EstimatorFilter::invariant_ekf}) {
+    const auto robot = RobotModel::from_file(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini");
+    LegKinematicEstimatorSettings settings;
+    settings.filter = filter;
+    LegKinematicEstimator est(robot, settings);
+    const BodyState start = standing_state(robot);
+    est.reset(start, 0.0);
+    SensorReadings r;
+    r.imu.accel = Vec3(0, 0, robot.gravity);
+    for (auto& q : r.joints.q) q = Vec3(0.0, 0.7, -1.4);
+    Measurement m;
+    auto tick = [&](int k) {
+      r.time = r.imu.time = r.joints.time = 1e-3 * k;
+      r.imu.gyro = Vec3(0.01 * std::sin(k * 0.01), 0, 0.02);
+      r.imu.has_orientation = k % 2000 >= 1000;
+      est.update(r, k % 200 < 100 ? ContactMode::parse("1001") : ContactMode::parse("0110"), m);
+    };
+    int k = 1;
+    for (; k <= 100; ++k) tick(k);
+    allocations = 0;
+    counting = true;
+    for (; k <= 2100; ++k) tick(k);
+    counting = false;
+    EXPECT_EQ(allocations.load(), 0u) << to_string(filter);
+  }
 #ifndef COUNTS_MALLOC
   GTEST_SKIP() << "malloc is the sanitizer's here: only operator new was counted";
 #endif

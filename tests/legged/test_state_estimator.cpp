@@ -274,13 +274,15 @@ TEST_P(StateEstimator, AnImuThatGivesItsOrientationIsBelievedThroughItsMount) {
 }
 
 // A gyro reading off by a constant bias: its roll and pitch parts are
-// learnt (gravity fixes roll and pitch; yaw's part is not observable), and
-// the attitude does not drift.
+// learnt (gravity fixes roll and pitch), and the attitude does not drift.
+// Its yaw part is seen only by the invariant EKF: the feet standing still
+// in the world, a trunk turning at the biased rate would turn against the
+// legs' kinematics (the complementary filter's yaw is the gyro's alone).
 TEST_P(StateEstimator, LearnsTheGyroBias) {
   Motion motion{quadruped()};
   LegKinematicEstimator est(motion.robot, settings());
   est.reset(motion.start, 0.0);
-  const Vec3 bias(0.01, -0.008, 0);
+  const Vec3 bias(0.01, -0.008, 0.005);
   Measurement m;
   EstimatorStatus st;
   for (int k = 1; k <= 20000; ++k) {
@@ -292,9 +294,11 @@ TEST_P(StateEstimator, LearnsTheGyroBias) {
   // (bias_gain 0.05 / s^2 under attitude_gain 2 / s: a slow pole at 0.025
   // / s, 40 s) has learnt about 1 - exp(-0.5) of it, its proportional part
   // holding the attitude meanwhile.
-  if (GetParam() == EstimatorFilter::invariant_ekf)
-    EXPECT_LT((st.gyro_bias - bias).head<2>().norm(), 1e-3) << st.gyro_bias.transpose();
-  else
+  if (GetParam() == EstimatorFilter::invariant_ekf) {
+    EXPECT_LT((st.gyro_bias - bias).norm(), 1e-3) << st.gyro_bias.transpose();
+    const double yaw = std::atan2(m.body.rotation(1, 0), m.body.rotation(0, 0));
+    EXPECT_LT(std::abs(yaw), 0.5 * M_PI / 180);  // unlearnt, 0.005 rad/s would be 5.7 deg in 20 s
+  } else
     EXPECT_LT((st.gyro_bias - bias).head<2>().norm(), 0.75 * bias.norm()) << st.gyro_bias.transpose();
   EXPECT_LT(std::abs(roll_of(m.body.rotation)), 0.2 * M_PI / 180);
   EXPECT_LT(std::abs(pitch_of(m.body.rotation)), 0.2 * M_PI / 180);

@@ -44,10 +44,12 @@ class InvariantEkf {
   using Covariance = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_states, max_states>;
 
   /// Starts from a trunk pose and velocity with the given standard
-  /// deviations (rad, m/s, m; biases rad/s and m/s^2, starting at zero).
+  /// deviations (the orientation's about the world's x and y axes, and
+  /// about z, rad; m/s; m; the biases, starting at zero, rad/s and m/s^2).
   /// No foot stands until place_foot.
-  void reset(int legs, const Mat3& rotation, const Vec3& velocity, const Vec3& position, double sigma_rotation,
-             double sigma_velocity, double sigma_position, double sigma_gyro_bias, double sigma_accel_bias);
+  void reset(int legs, const Mat3& rotation, const Vec3& velocity, const Vec3& position, double sigma_tilt,
+             double sigma_yaw, double sigma_velocity, double sigma_position, double sigma_gyro_bias,
+             double sigma_accel_bias);
 
   /// The IMU's step over dt: body-frame gyro (rad/s) and specific force
   /// (m/s^2) at the CoM, gravity (m/s^2, > 0, along -z), the standing feet
@@ -74,6 +76,10 @@ class InvariantEkf {
   void measure_body_velocity(const Vec3& v_body, double sigma);
   /// The trunk's orientation (world from body), sigma in rad.
   void measure_orientation(const Mat3& rotation, double sigma);
+  /// Forgets the heading (the orientation about the world's z axis), which
+  /// then has standard deviation sigma (rad) and no correlation: for a
+  /// heading reference (an IMU's own orientation) to set it.
+  void free_heading(double sigma);
   /// Applies the tick's measurements: X <- exp(xi) X, biases += their part.
   void apply();
 

@@ -203,6 +203,7 @@ class LegKinematicEstimator final : public StateEstimator {
   InvariantEkf ekf_;
   InvariantEkfNoise ekf_noise_;
   Vec3 ekf_gyro_ = Vec3::Zero(), ekf_force_ = Vec3::Zero();
+  bool heading_measured_ = false;  // an IMU's own orientation has set the EKF's heading
 };
 
 }  // namespace legged

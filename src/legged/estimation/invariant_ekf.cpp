@@ -7,8 +7,8 @@
 namespace legged {
 
 void InvariantEkf::reset(int legs, const Mat3& rotation, const Vec3& velocity, const Vec3& position,
-                         double sigma_rotation, double sigma_velocity, double sigma_position, double sigma_gyro_bias,
-                         double sigma_accel_bias) {
+                         double sigma_tilt, double sigma_yaw, double sigma_velocity, double sigma_position,
+                         double sigma_gyro_bias, double sigma_accel_bias) {
   legs_ = legs;
   n_ = 15 + 3 * legs;
   rotation_ = rotation;
@@ -22,7 +22,7 @@ void InvariantEkf::reset(int legs, const Mat3& rotation, const Vec3& velocity, c
   M_.setZero(n_, n_);
   xi_.setZero(n_);
   ph_.setZero(n_);
-  P_.diagonal().segment<3>(R).setConstant(sigma_rotation * sigma_rotation);
+  P_.diagonal().segment<3>(R) = Vec3(sigma_tilt * sigma_tilt, sigma_tilt * sigma_tilt, sigma_yaw * sigma_yaw);
   P_.diagonal().segment<3>(V).setConstant(sigma_velocity * sigma_velocity);
   P_.diagonal().segment<3>(P).setConstant(sigma_position * sigma_position);
   P_.diagonal().segment<3>(gyro_bias_index()).setConstant(sigma_gyro_bias * sigma_gyro_bias);
@@ -186,6 +186,12 @@ void InvariantEkf::measure_orientation(const Mat3& rotation, double sigma) {
   // R = exp(xi_R) R_hat: xi_R = log(R R_hat^T).
   const Vec3 innovation = so3::log(rotation * rotation_.transpose());
   for (int c = 0; c < 3; ++c) scalar_update({R + c, -1, -1, -1}, {1.0, 0, 0, 0}, innovation[c], sigma * sigma);
+}
+
+void InvariantEkf::free_heading(double sigma) {
+  P_.row(R + 2).setZero();
+  P_.col(R + 2).setZero();
+  P_(R + 2, R + 2) = sigma * sigma;
 }
 
 void InvariantEkf::apply() {

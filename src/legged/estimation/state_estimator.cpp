@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -128,11 +129,15 @@ void LegKinematicEstimator::reset(const BodyState& initial, double time) {
   last_gyro_time_ = 0;
   has_last_gyro_ = false;
   // The invariant EKF: as uncertain as the Kalman filter above (10 cm, 1
-  // m/s), 0.1 rad of attitude, biases of a consumer IMU's turn-on spread.
-  ekf_.reset(legs, initial.rotation, initial.velocity, initial.position, 0.1, 1.0, 0.1, 0.005, 0.1);
+  // m/s), 0.1 rad of roll and pitch, biases of a consumer IMU's turn-on
+  // spread. The heading is the world frame's definition (nothing measures
+  // it): 1 mrad. (With 0.1 rad, the first second's corrections turned it
+  // by about 1 deg, which the feet then hold: measured, quadruped at 2.5 m/s.)
+  ekf_.reset(legs, initial.rotation, initial.velocity, initial.position, 0.1, 1e-3, 1.0, 0.1, 0.005, 0.1);
   ekf_noise_ = {settings_.gyro_noise, settings_.accel_noise, settings_.gyro_bias_noise, settings_.accel_bias_noise,
                 settings_.stance_foot_noise};
   ekf_gyro_ = initial.angular_velocity;
+  heading_measured_ = false;
   ekf_force_ = initial.rotation.transpose() * Vec3(0, 0, robot_.gravity);
 }
 
@@ -415,8 +420,13 @@ void LegKinematicEstimator::update_invariant_ekf(const ImuReading& imu, bool imu
     ekf_.measure_foot_height(i, foot_height, settings_.foot_height_noise);
     ekf_.measure_body_velocity(rotation_.transpose() * v_from[k], settings_.kinematic_velocity_noise);
   }
-  if (imu_ok && imu.has_orientation)
+  if (imu_ok && imu.has_orientation) {
+    // An IMU that gives its orientation is a heading reference: the first
+    // such sample sets the heading (the filter's own is only the start's).
+    if (!heading_measured_) ekf_.free_heading(std::numbers::pi);
+    heading_measured_ = true;
     ekf_.measure_orientation(imu.orientation * settings_.imu.rotation.transpose(), settings_.orientation_noise);
+  }
   ekf_.apply();
   rotation_ = ekf_.rotation();
   gyro_bias_ = ekf_.gyro_bias();
