@@ -223,6 +223,8 @@ void bind_settings(py::module_& m) {
       .field("gyro_bias_noise", &LegKinematicEstimatorSettings::gyro_bias_noise, "rad/s per sqrt(s), invariant_ekf")
       .field("accel_bias_noise", &LegKinematicEstimatorSettings::accel_bias_noise, "m/s^2 per sqrt(s), invariant_ekf")
       .field("orientation_noise", &LegKinematicEstimatorSettings::orientation_noise, "rad, invariant_ekf")
+      .field("touchdown_time", &LegKinematicEstimatorSettings::touchdown_time,
+             "s, invariant_ekf: a foot joins the filter once it has stood this long")
       .finish()
       .def("validate", &LegKinematicEstimatorSettings::validate, "Raises SettingsError naming the field.");
   Struct<sim::ChannelNoise>(m, "ChannelNoise", "A sensor channel's noise (the simulated sensors).")

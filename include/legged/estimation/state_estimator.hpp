@@ -134,6 +134,9 @@ struct LegKinematicEstimatorSettings {
   double gyro_bias_noise = 1e-4;    ///< rad/s per sqrt(s), invariant_ekf: the gyro bias's random walk
   double accel_bias_noise = 1e-3;   ///< m/s^2 per sqrt(s), invariant_ekf: the accelerometer bias's random walk
   double orientation_noise = 0.01;  ///< rad, invariant_ekf: an IMU's own orientation, where it gives one
+  /// s, invariant_ekf: a foot joins the filter once it has stood this long
+  /// (its touchdown's slide and bounce left out; see docs/results.md).
+  double touchdown_time = 0.005;
   /// Throws SettingsError naming the field.
   void validate() const;
 };
@@ -203,7 +206,8 @@ class LegKinematicEstimator final : public StateEstimator {
   InvariantEkf ekf_;
   InvariantEkfNoise ekf_noise_;
   Vec3 ekf_gyro_ = Vec3::Zero(), ekf_force_ = Vec3::Zero();
-  bool heading_measured_ = false;  // an IMU's own orientation has set the EKF's heading
+  bool heading_measured_ = false;
+  std::array<double, max_legs> down_for_{};  // s each foot has stood (invariant_ekf)  // an IMU's own orientation has set the EKF's heading
 };
 
 }  // namespace legged
