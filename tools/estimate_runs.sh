@@ -5,10 +5,11 @@
 #
 #   tools/estimate_runs.sh BUILD_DIR [SEEDS] [DURATION] [ROBOT.ini] [SPEEDS...]
 #   (defaults: 20 seeds, 6 s, examples/config/quadruped.ini, 0.5 1.0 1.5 2.0 2.5;
-#   STATE=truth in the environment: the same runs fed the truth)
+#   STATE=truth in the environment: the same runs fed the truth;
+#   ESTIMATOR=invariant_ekf: the estimator's other filter)
 set -euo pipefail
 if [ $# -lt 1 ] || [ "$1" = "--help" ] || [ "$1" = "-h" ]; then
-  sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'
   [ $# -ge 1 ] || exit 2
   exit 0
 fi
@@ -24,7 +25,7 @@ printf '%-6s %-6s %-6s %-18s %s\n' vx runs falls "mean speed error" "mean veloci
 for v in "${speeds[@]}"; do
   falls=0; se=0; rm=0
   for s in $(seq 1 "$seeds"); do
-    out=$("$build/examples/walk" --robot "$robot" --gait mcts --state "${STATE:-estimated}" --vx "$v" --duration "$duration" \
+    out=$("$build/examples/walk" --robot "$robot" --gait mcts --state "${STATE:-estimated}" --estimator "${ESTIMATOR:-complementary}" --vx "$v" --duration "$duration" \
           --seed "$s" --sensor-seed "$s" -q 2>&1 || true)
     grep -q '^fell' <<<"$out" && falls=$((falls + 1))
     e=$(grep -oE 'speed error [0-9.]+' <<<"$out" | head -1 | awk '{print $3}' || true)

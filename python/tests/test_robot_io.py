@@ -19,9 +19,10 @@ def lockstep(output=mg.DriveOutput.torque):
     return s
 
 
-def run_settings(duration, vx, state, output=mg.DriveOutput.torque):
+def run_settings(duration, vx, state, output=mg.DriveOutput.torque, estimator=mg.EstimatorFilter.complementary):
     s = mg.RunSettings(duration=duration, command=mg.VelocityCommand(vx=vx), controller=lockstep(output), state=state)
     s.gait.name = "trot"
+    s.estimator.filter = estimator
     return s
 
 
@@ -56,14 +57,16 @@ def python_loop(robot, s):
     return walked(start, end), worst
 
 
-@pytest.mark.parametrize("state,output", [(mg.StateSource.estimated, mg.DriveOutput.torque),
-                                          (mg.StateSource.truth, mg.DriveOutput.joint_pd),
-                                          (mg.StateSource.estimated, mg.DriveOutput.joint_pd)])
-def test_the_python_loop_is_the_simulators_run(quadruped, state, output):
-    """Fed the simulated sensors' readings (the estimator inside the tick) or the truth, torques or drive commands
-    out: the Python loop walks exactly as mcts_gait.run does (lockstep: the same distance to the bit), and the
-    estimate stays within 0.2 m/s of the true velocity."""
-    s = run_settings(2.0, 0.5, state, output)
+@pytest.mark.parametrize("state,output,estimator", [
+    (mg.StateSource.estimated, mg.DriveOutput.torque, mg.EstimatorFilter.complementary),
+    (mg.StateSource.estimated, mg.DriveOutput.torque, mg.EstimatorFilter.invariant_ekf),
+    (mg.StateSource.truth, mg.DriveOutput.joint_pd, mg.EstimatorFilter.complementary),
+    (mg.StateSource.estimated, mg.DriveOutput.joint_pd, mg.EstimatorFilter.complementary)])
+def test_the_python_loop_is_the_simulators_run(quadruped, state, output, estimator):
+    """Fed the simulated sensors' readings (the estimator, with either filter, inside the tick) or the truth,
+    torques or drive commands out: the Python loop walks exactly as mcts_gait.run does (lockstep: the same
+    distance to the bit), and the estimate stays within 0.2 m/s of the true velocity."""
+    s = run_settings(2.0, 0.5, state, output, estimator)
     expected = mg.run(quadruped, s)
     assert not expected.fell
     distance, worst = python_loop(quadruped, s)
