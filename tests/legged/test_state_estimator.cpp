@@ -183,6 +183,13 @@ TEST_P(StateEstimator, BadOrStalePacketsAreNamedFaultsAndTheEstimateCoasts) {
   EXPECT_EQ(est.update(r, all, m).fault, EstimatorFault::encoders_not_finite);
   EXPECT_EQ(m.q[1], good);
   EXPECT_TRUE(m.body.finite());
+  // The feet hold where they stand (the EKF keeps them: a bad packet is not a lift-off).
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_LT((m.body.feet.col(i) - motion.start.feet.col(i)).norm(), 0.01) << "foot " << i;
+    if (GetParam() == EstimatorFilter::invariant_ekf) {
+      EXPECT_TRUE(est.invariant_ekf().standing(i)) << "foot " << i;
+    }
+  }
   // An IMU whose timestamp stops: stale after stale_time, lost after lost_time.
   const double frozen = 1e-3 * k;
   EstimatorFault last = EstimatorFault::none;
@@ -252,18 +259,27 @@ TEST_P(StateEstimator, AnImuThatGivesItsOrientationIsBelievedThroughItsMount) {
   s.imu.rotation = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()).toRotationMatrix();  // mounted turned by 90 degrees
   LegKinematicEstimator est(motion.robot, s);
   Measurement m;
-  // A trunk standing still in a new heading, tilted: the IMU's own
-  // orientation says so, through its mount.
+  // A trunk standing still in a new heading, tilted, 25 m from the origin:
+  // the IMU's own orientation says so, through its mount. The estimator
+  // starts from the right place but the old heading (the EKF turns about
+  // the trunk, not about the world's origin, so the trunk stays put).
   const Mat3 truth = (Eigen::AngleAxisd(0.3, Vec3::UnitZ()) * Eigen::AngleAxisd(0.05, Vec3::UnitX())).toRotationMatrix();
+  const Vec3 away(20, -15, 0);
+  BodyState believed = motion.start;
+  believed.position += away;
+  believed.feet.colwise() += away;
+  est.reset(believed, 0.0);
+  motion.start.position += away;
   motion.start.rotation = truth;
   for (int i = 0; i < 4; ++i) {  // the feet turned with it, on the ground
-    const Vec3 f = motion.start.position + truth * (Vec3(motion.start.feet.col(i)) - motion.start.position);
+    const Vec3 f = motion.start.position + truth * (Vec3(motion.start.feet.col(i)) + away - motion.start.position);
     motion.start.feet.col(i) = Vec3(f.x(), f.y(), 0.0);
   }
   const bool complementary = GetParam() == EstimatorFilter::complementary;
-  // The complementary filter takes it as it is; the EKF weighs it (0.01
-  // rad) against its own belief (0.1 rad) and converges.
-  const int ticks = complementary ? 1 : 200;
+  // The complementary filter takes it as it is; the EKF turns to its
+  // heading at the first sample, then weighs each (0.01 rad) against its
+  // own belief and converges.
+  const int ticks = 200;
   for (int k = 1; k <= ticks; ++k) {
     SensorReadings r = motion.readings(1e-3 * k);
     r.imu.has_orientation = true;
@@ -271,6 +287,13 @@ TEST_P(StateEstimator, AnImuThatGivesItsOrientationIsBelievedThroughItsMount) {
     est.update(r, ContactMode::all_stance(4), m);
   }
   EXPECT_LT((m.body.rotation - truth).norm(), complementary ? 1e-12 : 2e-3);
+  EXPECT_LT(m.body.velocity.norm(), 0.01);
+  // The EKF turns the feet it holds with the heading; the complementary
+  // filter's feet keep the old heading's places, and its trunk settles
+  // between the two (1.3 cm off here).
+  if (!complementary) {
+    EXPECT_LT((m.body.position - motion.start.position).norm(), 0.005);
+  }
 }
 
 // A gyro reading off by a constant bias: its roll and pitch parts are

@@ -76,10 +76,13 @@ class InvariantEkf {
   void measure_body_velocity(const Vec3& v_body, double sigma);
   /// The trunk's orientation (world from body), sigma in rad.
   void measure_orientation(const Mat3& rotation, double sigma);
-  /// Forgets the heading (the orientation about the world's z axis), which
-  /// then has standard deviation sigma (rad) and no correlation: for a
-  /// heading reference (an IMU's own orientation) to set it.
-  void free_heading(double sigma);
+  /// Turns the estimate about the world's vertical through the trunk by
+  /// `angle` (rad): orientation, velocity and the feet about the trunk's
+  /// position, which stays. The heading's uncertainty is then sigma (rad),
+  /// as a turn about the trunk (its correlations with the other states are
+  /// that turn's). For a heading reference (an IMU's own orientation) to
+  /// set the heading, which the filter's start only defined.
+  void turn_heading(double angle, double sigma);
   /// Applies the tick's measurements: X <- exp(xi) X, biases += their part.
   void apply();
 

@@ -171,8 +171,9 @@ class LegKinematicEstimator final : public StateEstimator {
   void update_kalman(double dt, const std::array<bool, max_legs>& standing, const std::array<Vec3, max_legs>& rolling,
                      const std::array<Vec3, max_legs>& rel, const std::array<Vec3, max_legs>& v_from, bool legs_ok);
   // The invariant EKF's tick: propagation, then the standing legs.
-  void update_invariant_ekf(const ImuReading& imu, bool imu_ok, double dt, const std::array<bool, max_legs>& standing,
-                            const std::array<Vec3, max_legs>& rolling, const std::array<Vec3, max_legs>& v_from);
+  void update_invariant_ekf(const ImuReading& imu, bool imu_ok, bool legs_ok, double dt,
+                            const std::array<bool, max_legs>& standing, const std::array<Vec3, max_legs>& rolling,
+                            const std::array<Vec3, max_legs>& v_from);
   // One scalar measurement y = x[a] - x[b] (b < 0: y = x[a]) with variance r.
   void correct(int a, int b, double y, double r);
   void publish(const SensorReadings& readings, Measurement& out) const;
@@ -206,8 +207,9 @@ class LegKinematicEstimator final : public StateEstimator {
   InvariantEkf ekf_;
   InvariantEkfNoise ekf_noise_;
   Vec3 ekf_gyro_ = Vec3::Zero(), ekf_force_ = Vec3::Zero();
-  bool heading_measured_ = false;
-  std::array<double, max_legs> down_for_{};  // s each foot has stood (invariant_ekf)  // an IMU's own orientation has set the EKF's heading
+  bool heading_measured_ = false;            // an IMU's own orientation has set the EKF's heading
+  double orientation_time_ = 0;              // the last IMU orientation sample fused (invariant_ekf)
+  std::array<double, max_legs> down_for_{};  // s each foot has stood (invariant_ekf)
 };
 
 }  // namespace legged

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <Eigen/Geometry>
+
 #include "legged/model/so3.hpp"
 
 namespace legged {
@@ -22,9 +24,21 @@ void InvariantEkf::reset(int legs, const Mat3& rotation, const Vec3& velocity, c
   M_.setZero(n_, n_);
   xi_.setZero(n_);
   ph_.setZero(n_);
-  P_.diagonal().segment<3>(R) = Vec3(sigma_tilt * sigma_tilt, sigma_tilt * sigma_tilt, sigma_yaw * sigma_yaw);
-  P_.diagonal().segment<3>(V).setConstant(sigma_velocity * sigma_velocity);
-  P_.diagonal().segment<3>(P).setConstant(sigma_position * sigma_position);
+  // The orientation uncertain about the trunk, the velocity and position
+  // in the world independently: xi_R = theta, xi_v = dv + [v]x theta, xi_p
+  // = dp + [p]x theta (a bare xi_R would turn the trunk about the world's
+  // origin: a 0.05 rad roll correction moved it by 1.6 cm at the start).
+  const Mat3 theta = Vec3(sigma_tilt * sigma_tilt, sigma_tilt * sigma_tilt, sigma_yaw * sigma_yaw).asDiagonal();
+  const Mat3 vx = so3::hat(velocity), px = so3::hat(position);
+  P_.block<3, 3>(R, R) = theta;
+  P_.block<3, 3>(V, R) = vx * theta;
+  P_.block<3, 3>(P, R) = px * theta;
+  P_.block<3, 3>(R, V) = P_.block<3, 3>(V, R).transpose();
+  P_.block<3, 3>(R, P) = P_.block<3, 3>(P, R).transpose();
+  P_.block<3, 3>(V, V) = vx * theta * vx.transpose() + sigma_velocity * sigma_velocity * Mat3::Identity();
+  P_.block<3, 3>(P, P) = px * theta * px.transpose() + sigma_position * sigma_position * Mat3::Identity();
+  P_.block<3, 3>(V, P) = vx * theta * px.transpose();
+  P_.block<3, 3>(P, V) = P_.block<3, 3>(V, P).transpose();
   P_.diagonal().segment<3>(gyro_bias_index()).setConstant(sigma_gyro_bias * sigma_gyro_bias);
   P_.diagonal().segment<3>(accel_bias_index()).setConstant(sigma_accel_bias * sigma_accel_bias);
   for (int i = 0; i < legs_; ++i) clear_foot(i);
@@ -188,10 +202,34 @@ void InvariantEkf::measure_orientation(const Mat3& rotation, double sigma) {
   for (int c = 0; c < 3; ++c) scalar_update({R + c, -1, -1, -1}, {1.0, 0, 0, 0}, innovation[c], sigma * sigma);
 }
 
-void InvariantEkf::free_heading(double sigma) {
-  P_.row(R + 2).setZero();
-  P_.col(R + 2).setZero();
-  P_(R + 2, R + 2) = sigma * sigma;
+void InvariantEkf::turn_heading(double angle, double sigma) {
+  const Mat3 turn = Eigen::AngleAxisd(angle, Vec3::UnitZ()).toRotationMatrix();
+  rotation_ = so3::orthonormalize(turn * rotation_);
+  velocity_ = turn * velocity_;
+  for (int i = 0; i < legs_; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (standing_[k]) feet_[k] = position_ + turn * (feet_[k] - position_);
+  }
+  // A heading error psi about the trunk, in the right-invariant error:
+  // xi_R = psi z, xi_v = 0 (the velocity turns with it), xi_p = xi_d =
+  // [p]x z psi (exp(xi) turns about the world's origin; this puts the trunk
+  // back). Its old correlations go; sigma^2 g g^T comes in.
+  Vector g = Vector::Zero(n_);
+  g[R + 2] = 1;
+  const Vec3 about = so3::hat(position_) * Vec3::UnitZ();
+  g.segment<3>(P) = about;
+  for (int i = 0; i < legs_; ++i)
+    if (standing_[static_cast<std::size_t>(i)]) g.segment<3>(foot_index(i)) = about;
+  // The error without its turn about the trunk is eta = (I - g e^T) xi (e:
+  // the heading's unit vector, e^T g = 1, so eta has no heading); then
+  // P <- cov(eta) + sigma^2 g g^T
+  //    = P - g (Pe)^T - (Pe) g^T + (e^T P e + sigma^2) g g^T.
+  ph_ = P_.col(R + 2);
+  const double heading = ph_[R + 2];
+  M_.noalias() = g * ph_.transpose();
+  P_ -= M_;
+  P_ -= M_.transpose();
+  P_.noalias() += (heading + sigma * sigma) * g * g.transpose();
 }
 
 void InvariantEkf::apply() {

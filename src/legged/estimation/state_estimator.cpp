@@ -140,6 +140,7 @@ void LegKinematicEstimator::reset(const BodyState& initial, double time) {
                 settings_.stance_foot_noise};
   ekf_gyro_ = initial.angular_velocity;
   heading_measured_ = false;
+  orientation_time_ = 0;
   down_for_.fill(0.0);
   ekf_force_ = initial.rotation.transpose() * Vec3(0, 0, robot_.gravity);
 }
@@ -344,8 +345,13 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
     }
   }
   if (ekf) {
-    update_invariant_ekf(readings.imu, imu_ok, dt, standing, rolling, v_from);
-    status_.trusted = standing;
+    update_invariant_ekf(readings.imu, imu_ok, legs_ok, dt, standing, rolling, v_from);
+    for (int i = 0; i < legs; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      status_.trusted[k] = standing[k] && ekf_.standing(i);
+      // The feet from the trunk with the orientation the tick ended with.
+      if (legs_ok) rel[k] = rotation_ * (robot_.legs[k].abad_axis() + legs_[k].foot(q_[k])) - Vec3(0, 0, robot_.foot_radius);
+    }
   } else {
     update_kalman(dt, standing, rolling, rel, v_from, legs_ok);
   }
@@ -367,7 +373,8 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
   body_.angular_velocity = omega_;
   for (int i = 0; i < legs; ++i)
     body_.feet.col(i) = legs_ok ? Vec3(body_.position + rel[static_cast<std::size_t>(i)])
-                        : ekf   ? Vec3(ekf_.foot(i) - Vec3(0, 0, robot_.foot_radius))
+                        : ekf   ? (ekf_.standing(i) ? Vec3(ekf_.foot(i) - Vec3(0, 0, robot_.foot_radius))
+                                                    : Vec3(body_.feet.col(i)))  // the last estimate
                                 : Vec3(x_.segment<3>(6 + 3 * i));
   status_.gyro_bias = gyro_bias_;
   status_.fault_time = fault == EstimatorFault::none ? 0.0 : status_.fault_time + dt;
@@ -397,7 +404,7 @@ void LegKinematicEstimator::update_kalman(double dt, const std::array<bool, max_
   }
 }
 
-void LegKinematicEstimator::update_invariant_ekf(const ImuReading& imu, bool imu_ok, double dt,
+void LegKinematicEstimator::update_invariant_ekf(const ImuReading& imu, bool imu_ok, bool legs_ok, double dt,
                                                  const std::array<bool, max_legs>& standing,
                                                  const std::array<Vec3, max_legs>& rolling,
                                                  const std::array<Vec3, max_legs>& v_from) {
@@ -406,16 +413,18 @@ void LegKinematicEstimator::update_invariant_ekf(const ImuReading& imu, bool imu
   // touched down or stopped slipping) is placed where the leg puts it; one
   // in the filter already is measured (its position from the trunk, its
   // height, the trunk's velocity it implies). A foot in the air or slipping
-  // leaves the filter. (Measured, hexapod, small quadruped and quadruped at
+  // leaves the filter. Without good encoders the feet are neither measured
+  // nor dropped: they hold. (Measured, hexapod, small quadruped and quadruped at
   // 2.5 m/s, 5 seeds each: feet joining at once gave a mean yaw drift of
   // 0.83 deg in 20 s and a velocity RMSE of 0.030 m/s, 5 ms later 0.55 deg
   // and 0.019 m/s; at 0.5 and 1.5 m/s it changed little.)
   ekf_.propagate(ekf_gyro_, ekf_force_, robot_.gravity, dt, rolling, ekf_noise_);
   const double foot_height = settings_.ground_height + robot_.foot_radius;
-  for (int i = 0; i < robot_.leg_count(); ++i) {
+  for (int i = 0; legs_ok && i < robot_.leg_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
     down_for_[k] = standing[k] ? down_for_[k] + dt : 0.0;
-    if (!standing[k] || down_for_[k] < settings_.touchdown_time) {
+    // (1 us of slack: the ticks' dt add up to touchdown_time give or take a rounding.)
+    if (!standing[k] || down_for_[k] < settings_.touchdown_time - 1e-6) {
       if (ekf_.standing(i)) ekf_.lift_foot(i);
       continue;
     }
@@ -428,12 +437,20 @@ void LegKinematicEstimator::update_invariant_ekf(const ImuReading& imu, bool imu
     ekf_.measure_foot_height(i, foot_height, settings_.foot_height_noise);
     ekf_.measure_body_velocity(rotation_.transpose() * v_from[k], settings_.kinematic_velocity_noise);
   }
-  if (imu_ok && imu.has_orientation) {
-    // An IMU that gives its orientation is a heading reference: the first
-    // such sample sets the heading (the filter's own is only the start's).
-    if (!heading_measured_) ekf_.free_heading(std::numbers::pi);
+  if (imu_ok && imu.has_orientation && (!heading_measured_ || imu.time > orientation_time_)) {
+    // An IMU that gives its orientation is a heading reference: its first
+    // sample turns the estimate to its heading about the trunk (the
+    // filter's own heading is only the start's), then each new sample (not
+    // one held over ticks) is a measurement.
+    const Mat3 measured = imu.orientation * settings_.imu.rotation.transpose();
+    if (!heading_measured_) {
+      const Mat3 r = ekf_.rotation();
+      ekf_.turn_heading(std::atan2(measured(1, 0), measured(0, 0)) - std::atan2(r(1, 0), r(0, 0)),
+                        settings_.orientation_noise);
+    }
     heading_measured_ = true;
-    ekf_.measure_orientation(imu.orientation * settings_.imu.rotation.transpose(), settings_.orientation_noise);
+    orientation_time_ = imu.time;
+    ekf_.measure_orientation(measured, settings_.orientation_noise);
   }
   ekf_.apply();
   rotation_ = ekf_.rotation();
