@@ -331,6 +331,30 @@ INSTANTIATE_TEST_SUITE_P(BothFilters, StateEstimator,
                          ::testing::Values(EstimatorFilter::complementary, EstimatorFilter::invariant_ekf),
                          [](const ::testing::TestParamInfo<EstimatorFilter>& i) { return std::string(to_string(i.param)); });
 
+// The EKF takes a foot in touchdown_time after it touches down (its
+// touchdown's slide left out), and drops it when it lifts.
+TEST(InvariantEkfFeet, AFootJoinsTouchdownTimeAfterItTouchesDown) {
+  Motion motion{quadruped()};
+  LegKinematicEstimatorSettings s;
+  s.filter = EstimatorFilter::invariant_ekf;
+  s.touchdown_time = 0.005;
+  LegKinematicEstimator est(motion.robot, s);
+  est.reset(motion.start, 0.0);
+  Measurement m;
+  int k = 1;
+  for (; k <= 50; ++k) est.update(motion.readings(1e-3 * k), ContactMode::parse("0111"), m);
+  EXPECT_FALSE(est.invariant_ekf().standing(0));
+  EXPECT_TRUE(est.invariant_ekf().standing(1));
+  // Down from tick 51: in the filter from its 5th tick down (5 ms), not before.
+  for (int j = 1; j <= 6; ++j, ++k) {
+    const EstimatorStatus& st = est.update(motion.readings(1e-3 * k), ContactMode::all_stance(4), m);
+    EXPECT_EQ(est.invariant_ekf().standing(0), j >= 5) << "tick " << j << " down";
+    EXPECT_EQ(st.trusted[0], j >= 5) << "tick " << j << " down";
+  }
+  est.update(motion.readings(1e-3 * k), ContactMode::parse("0111"), m);
+  EXPECT_FALSE(est.invariant_ekf().standing(0));
+}
+
 TEST(StateEstimatorSettings, BadSettingsNameTheirField) {
   LegKinematicEstimatorSettings s;
   s.slip_speed = 0;
