@@ -80,6 +80,7 @@ legged_test(test_legged_controller_parts legged/test_controller_parts.cpp)
 target_include_directories(test_legged_controller_parts PRIVATE ${PROJECT_SOURCE_DIR}/src/legged/control)
 legged_test(test_legged_robot_loop legged/test_robot_loop.cpp)
 legged_test(test_legged_state_estimator legged/test_state_estimator.cpp)
+legged_test(test_legged_invariant_ekf legged/test_invariant_ekf.cpp)
 legged_test(test_legged_joint_map legged/test_joint_map.cpp)
 legged_test(test_legged_drive_output legged/test_drive_output.cpp)
 # Own binary: it replaces operator new and malloc to count allocations.
