@@ -170,10 +170,11 @@ class LegKinematicEstimator final : public StateEstimator {
   // leg's kinematics (`standing`: the legs measured as down).
   void update_kalman(double dt, const std::array<bool, max_legs>& standing, const std::array<Vec3, max_legs>& rolling,
                      const std::array<Vec3, max_legs>& rel, const std::array<Vec3, max_legs>& v_from, bool legs_ok);
-  // The invariant EKF's tick: propagation, then the standing legs.
+  // The invariant EKF's tick: propagation, then the standing legs
+  // (`centre`: each foot's centre from the CoM, body frame).
   void update_invariant_ekf(const ImuReading& imu, bool imu_ok, bool legs_ok, double dt,
-                            const std::array<bool, max_legs>& standing, const std::array<Vec3, max_legs>& rolling,
-                            const std::array<Vec3, max_legs>& v_from);
+                            const std::array<bool, max_legs>& standing, const std::array<Vec3, max_legs>& centre,
+                            const std::array<Vec3, max_legs>& rolling, const std::array<Vec3, max_legs>& v_from);
   // One scalar measurement y = x[a] - x[b] (b < 0: y = x[a]) with variance r.
   void correct(int a, int b, double y, double r);
   void publish(const SensorReadings& readings, Measurement& out) const;

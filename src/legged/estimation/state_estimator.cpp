@@ -249,11 +249,12 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
       has_last_gyro_ = true;
     }
     const Vec3 at_com = r_bi * imu.accel - omega_dot_.cross(lever) - omega_.cross(omega_.cross(lever));
-    accel_world_ = rotation_ * at_com - Vec3(0, 0, robot_.gravity);
     if (ekf) {
       ekf_gyro_ = gyro_body;
       ekf_force_ = at_com;
       accel_world_ = rotation_ * (at_com - ekf_.accel_bias()) - Vec3(0, 0, robot_.gravity);
+    } else {
+      accel_world_ = rotation_ * at_com - Vec3(0, 0, robot_.gravity);
     }
   } else if (!ekf) {
     rotation_ = rotation_ * so3::exp(omega_ * dt);  // coast on the last rate and acceleration
@@ -288,13 +289,15 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
     const auto k = static_cast<std::size_t>(i);
     standing[k] = legs_ok && scheduled.stance(i) && (!readings.feet.has_contact || readings.feet.contact[k]);
   }
-  // Each foot by the leg's kinematics: its contact point relative to the
-  // CoM, and the trunk velocity it implies if it stands still.
-  std::array<Vec3, max_legs> rel{}, v_from{}, rolling{};
+  // Each foot by the leg's kinematics: its centre from the CoM in the body
+  // frame, its contact point relative to the CoM, and the trunk velocity it
+  // implies if it stands still.
+  std::array<Vec3, max_legs> centre{}, rel{}, v_from{}, rolling{};
   const Vec3 omega_world = rotation_ * omega_;
   for (int i = 0; legs_ok && i < legs; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    const Vec3 r_body = robot_.legs[k].abad_axis() + legs_[k].foot(q_[k]);
+    centre[k] = robot_.legs[k].abad_axis() + legs_[k].foot(q_[k]);
+    const Vec3& r_body = centre[k];
     rel[k] = rotation_ * r_body - Vec3(0, 0, robot_.foot_radius);
     const Vec3 rel_rate = omega_world.cross(rotation_ * r_body) + rotation_ * (legs_[k].jacobian(q_[k]) * qdot_[k]);
     // A round foot rolls with its shank: its centre moves at w_shank x (r z)
@@ -345,12 +348,12 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
     }
   }
   if (ekf) {
-    update_invariant_ekf(readings.imu, imu_ok, legs_ok, dt, standing, rolling, v_from);
+    update_invariant_ekf(readings.imu, imu_ok, legs_ok, dt, standing, centre, rolling, v_from);
     for (int i = 0; i < legs; ++i) {
       const auto k = static_cast<std::size_t>(i);
       status_.trusted[k] = standing[k] && ekf_.standing(i);
       // The feet from the trunk with the orientation the tick ended with.
-      if (legs_ok) rel[k] = rotation_ * (robot_.legs[k].abad_axis() + legs_[k].foot(q_[k])) - Vec3(0, 0, robot_.foot_radius);
+      if (legs_ok) rel[k] = rotation_ * centre[k] - Vec3(0, 0, robot_.foot_radius);
     }
   } else {
     update_kalman(dt, standing, rolling, rel, v_from, legs_ok);
@@ -406,6 +409,7 @@ void LegKinematicEstimator::update_kalman(double dt, const std::array<bool, max_
 
 void LegKinematicEstimator::update_invariant_ekf(const ImuReading& imu, bool imu_ok, bool legs_ok, double dt,
                                                  const std::array<bool, max_legs>& standing,
+                                                 const std::array<Vec3, max_legs>& centre,
                                                  const std::array<Vec3, max_legs>& rolling,
                                                  const std::array<Vec3, max_legs>& v_from) {
   // The IMU's step (the last good sample while the IMU is faulty: coasting),
@@ -428,12 +432,11 @@ void LegKinematicEstimator::update_invariant_ekf(const ImuReading& imu, bool imu
       if (ekf_.standing(i)) ekf_.lift_foot(i);
       continue;
     }
-    const Vec3 r_body = robot_.legs[k].abad_axis() + legs_[k].foot(q_[k]);  // the foot's centre
     if (!ekf_.standing(i)) {
-      ekf_.place_foot(i, r_body, settings_.kinematic_noise);
+      ekf_.place_foot(i, centre[k], settings_.kinematic_noise);
       continue;
     }
-    ekf_.measure_foot(i, r_body, settings_.kinematic_noise);
+    ekf_.measure_foot(i, centre[k], settings_.kinematic_noise);
     ekf_.measure_foot_height(i, foot_height, settings_.foot_height_noise);
     ekf_.measure_body_velocity(rotation_.transpose() * v_from[k], settings_.kinematic_velocity_noise);
   }
