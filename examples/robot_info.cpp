@@ -74,6 +74,9 @@ int main(int argc, char** argv) {
   auto from = [](double set) { return set > 0 ? " (config)" : ""; };
   std::cout << std::right << "gait length: " << m.gait_length() << " m (horizontal reach " << m.horizontal_reach()
             << " m)\n"
+            << "swing support margin: " << m.swing_support_margin()
+            << " m (how far the CoM stays outside the other feet whichever leg swings; over 1 % of the gait length, "
+               "every swing tips the body and the minimum swing derives as one tree step, not two)\n"
             << "gait timing: tree step " << t.tree_step << " s" << from(m.timing.tree_step) << ", min swing "
             << t.min_swing << " s" << from(m.timing.min_swing) << ", fixed-gait period " << t.period << " s"
             << from(m.timing.period) << ", stance duration " << t.stance_duration << " s"

@@ -254,6 +254,51 @@ TEST(GaitTiming, ABipedScalesWithItsReach) {
   EXPECT_NEAR(m.horizontal_reach(), std::sqrt(0.44 * 0.44 - 0.30 * 0.30), 1e-12);
 }
 
+// The swing support margin (RobotModel::swing_support_margin()): how far the
+// CoM's ground point stays outside the other feet whichever leg swings.
+// Where it is positive, every swing tips the body and the minimum swing
+// derives as one tree step; elsewhere two (Table I's 0.2 s).
+TEST(GaitTiming, EverySwingTippingTheBodyShortensTheMinimumSwing) {
+  // The tripod: FL lifted leaves FR (0.3, -0.1) and RC (-0.3, 0), a line
+  // 0.03 / sqrt(0.37) m from the CoM; RC lifted, the front pair 0.3 m ahead.
+  const auto tripod = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/tripod.ini");
+  EXPECT_NEAR(tripod.swing_support_margin(), 0.03 / std::sqrt(0.37), 1e-12);
+  EXPECT_NEAR(tripod.gait_timing().min_swing, 0.1, 1e-12);
+  EXPECT_NEAR(tripod.gait_timing().tree_step, 0.1, 1e-12);
+  // A tripod with its single leg in front: the same by symmetry.
+  const auto mirrored = RobotModel::from_string(replace_each(
+      good, {{"count = 4", "count = 3"}, {"[leg2]\nhip = -0.3 0.1 0.0\n[leg3]\nhip = -0.3 -0.1 0.0\n", ""},
+             {"[leg0]\nhip = 0.3 0.1 0.0\n[leg1]\nhip = 0.3 -0.1 0.0\n",
+              "[leg0]\nhip = 0.3 0.0 0.0\n[leg1]\nhip = -0.3 0.1 0.0\n[leg2]\nhip = -0.3 -0.1 0.0\n"}}));
+  ASSERT_EQ(mirrored.leg_count(), 3);
+  EXPECT_NEAR(mirrored.swing_support_margin(), 0.03 / std::sqrt(0.37), 1e-12);
+  EXPECT_NEAR(mirrored.gait_timing().min_swing, 0.1, 1e-12);
+  // The quadruped: a leg lifted leaves a triangle whose diagonal passes
+  // through the CoM: on the edge, Table I's two tree steps.
+  const auto quadruped = RobotModel::from_string(good);
+  EXPECT_NEAR(quadruped.swing_support_margin(), 0.0, 1e-12);
+  EXPECT_NEAR(quadruped.gait_timing().min_swing, 0.2, 1e-12);
+  // Its hips 2 cm forward of the CoM: the front legs' swings tip it, the
+  // rear legs' leave it inside the triangle (the margin is minus the depth).
+  const auto forward = RobotModel::from_string(replace_each(good, {{"hip = 0.3 ", "hip = 0.32 "}, {"hip = -0.3 ", "hip = -0.28 "}}));
+  EXPECT_LT(forward.swing_support_margin(), 0.0);
+  EXPECT_NEAR(forward.gait_timing().min_swing, 0.2, 1e-12);
+  // The hexapod: five feet around the CoM whichever leg lifts.
+  const auto hexapod = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/hexapod.ini");
+  EXPECT_LT(hexapod.swing_support_margin(), -0.05);
+  EXPECT_NEAR(hexapod.gait_timing().min_swing, 2 * hexapod.gait_timing().tree_step, 1e-12);
+  // A biped stands on the other foot, 0.1 m to the side.
+  std::string two = edit("count", "count = 2");
+  two = two.substr(0, two.find("[leg0]")) + "[leg0]\nhip = 0 0.1 0\n[leg1]\nhip = 0 -0.1 0\n";
+  const auto biped = RobotModel::from_string(two);
+  EXPECT_NEAR(biped.swing_support_margin(), 0.1, 1e-12);
+  EXPECT_NEAR(biped.gait_timing().min_swing, biped.gait_timing().tree_step, 1e-12);
+  // What the config sets is kept.
+  auto with_swing = tripod;
+  with_swing.timing.min_swing = 0.2;
+  EXPECT_NEAR(with_swing.gait_timing().min_swing, 0.2, 1e-12);
+}
+
 // What a config sets is kept; what it leaves derives, the minimum swing in
 // tree steps of the step it set.
 TEST(GaitTiming, AConfigSetsWhatItGives) {

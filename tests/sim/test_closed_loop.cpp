@@ -317,6 +317,31 @@ TEST_P(Engine, TripodWalksOnMctsGaits) {
   for (int i = 0; i < 3; ++i) EXPECT_GE(r.lift_offs[static_cast<std::size_t>(i)], 1) << "leg " << i;
 }
 
+// The tripod under a command that changes every 1.5 s (forward 0-1 m/s,
+// sideways 0.3 m/s, turning 0.5 rad/s), walk's defaults: these seeds fell
+// with a minimum swing of two tree steps (0.2 s: at 4.9 s fed the truth, at
+// 3.9 s fed the estimate), since every swing of the tripod tips its body.
+// With the derived one tree step (RobotModel::swing_support_margin() > 0),
+// none of 300 fell (docs/results.md).
+TEST(ClosedLoop, TheTripodFollowsAChangingCommand) {
+  const auto robot = load("tripod.ini");
+  ASSERT_NEAR(robot.gait_timing().min_swing, robot.gait_timing().tree_step, 1e-12);
+  struct Case {
+    std::uint64_t seed;
+    sim::RunSettings::State state;
+  };
+  for (const Case c : {Case{66, sim::RunSettings::State::truth}, Case{1, sim::RunSettings::State::estimated}}) {
+    sim::RunSettings run = walk_run("mcts", 0.5, 6.0);  // walk's first command
+    run.command_changes = {.every = 1.5, .vx_min = 0.0, .vx_max = 1.0, .vy_max = 0.3, .yaw_rate_max = 0.5, .seed = c.seed};
+    run.gait.planner.search.seed = c.seed;
+    run.state = c.state;
+    run.sensors.seed = c.seed;
+    const auto r = sim::run(robot, run);
+    EXPECT_FALSE(r.fell) << "seed " << c.seed << ": " << r.fall_reason;
+    EXPECT_GT(r.distance, 1.0) << "seed " << c.seed;
+  }
+}
+
 // A run's log as columns by name (every cell a number; empty ones NaN).
 std::map<std::string, std::vector<double>> read_log(const std::string& path) {
   std::ifstream in(path);

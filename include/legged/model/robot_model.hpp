@@ -72,7 +72,10 @@ struct Leg {
 /// docs/design-notes.md, "Gait timing from the robot".
 struct GaitTiming {
   double tree_step = 0;        ///< s, the planner's step (Table I: 0.1); derived: rounded to the MPC grid
-  double min_swing = 0;        ///< s, a swing's shortest duration (Table I: 0.2); derived: 2 tree steps
+  /// s, a swing's shortest duration (Table I: 0.2); derived: 2 tree steps,
+  /// or 1 where no leg can swing with the CoM over the other feet
+  /// (RobotModel::swing_support_margin() > 0, the tripod).
+  double min_swing = 0;
   double period = 0;           ///< s, a fixed gait's period; derived: 5 tree steps (0.5)
   double stance_duration = 0;  ///< s, the T_stance of the foothold rule; derived: 2.5 tree steps (0.25)
   double swing_height = 0;     ///< m, a swing's apex; derived: 0.08 m x l / 0.3 m
@@ -146,6 +149,16 @@ struct RobotModel {
   /// target may be from its hip, 0.8 x horizontal_reach() (the planner's
   /// PlannerSettings::max_reach and the controller's max_swing_reach, 0).
   [[nodiscard]] double reach_limit() const noexcept { return 0.8 * horizontal_reach(); }
+  /// How far (m) the CoM's ground point stays outside the support of the
+  /// other feet, whichever single leg swings, with every foot under its hip:
+  /// the smallest over the legs of its distance from the convex hull of the
+  /// other hips' (x, y); 0 or less (inside, or on an edge) when some leg
+  /// can swing with the CoM over the rest. The quadrupeds: 0 (the diagonal
+  /// passes through the CoM); the hexapod: < 0; the tripod: 0.049 (its side
+  /// pairs' lines; the front pair's is 0.3 m ahead); a biped: the hips'
+  /// half-spread. 0 for fewer than 2 or more than 6 legs. Positive, every swing tips the body, and the minimum
+  /// swing derives as one tree step instead of two (gait_timing()).
+  [[nodiscard]] double swing_support_margin() const noexcept;
   /// `timing` with every 0 derived; the tree step on a grid of `grid` s (the
   /// control MPC's step, so that plans and MPC solves share instants).
   [[nodiscard]] GaitTiming gait_timing(double grid = GaitTiming::mpc_grid) const noexcept;
