@@ -276,16 +276,19 @@ TEST(GaitTiming, EverySwingTippingTheBodyShortensTheMinimumSwing) {
   // The quadruped: a leg lifted leaves a triangle whose diagonal passes
   // through the CoM: on the edge, Table I's two tree steps.
   const auto quadruped = RobotModel::from_string(good);
-  EXPECT_NEAR(quadruped.swing_support_margin(), 0.0, 1e-12);
+  EXPECT_EQ(quadruped.swing_support_margin(), 0.0) << "on the edge, rounding aside";
+  EXPECT_FALSE(std::signbit(quadruped.swing_support_margin()));
   EXPECT_NEAR(quadruped.gait_timing().min_swing, 0.2, 1e-12);
-  // Its hips 2 cm forward of the CoM: the front legs' swings tip it, the
-  // rear legs' leave it inside the triangle (the margin is minus the depth).
+  // Its hips 2 cm forward of the CoM: the rear legs' swings tip it, a front
+  // leg lifted leaves the CoM inside the triangle, 0.004 / sqrt(0.4) m from
+  // its FR-RL diagonal (the margin is minus that depth).
   const auto forward = RobotModel::from_string(replace_each(good, {{"hip = 0.3 ", "hip = 0.32 "}, {"hip = -0.3 ", "hip = -0.28 "}}));
-  EXPECT_LT(forward.swing_support_margin(), 0.0);
+  EXPECT_NEAR(forward.swing_support_margin(), -0.004 / std::sqrt(0.4), 1e-12);
   EXPECT_NEAR(forward.gait_timing().min_swing, 0.2, 1e-12);
-  // The hexapod: five feet around the CoM whichever leg lifts.
+  // The hexapod: five feet around the CoM whichever leg lifts; a middle leg
+  // lifted leaves its side's edge 0.125 m out, the nearest.
   const auto hexapod = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/hexapod.ini");
-  EXPECT_LT(hexapod.swing_support_margin(), -0.05);
+  EXPECT_NEAR(hexapod.swing_support_margin(), -0.125, 1e-12);
   EXPECT_NEAR(hexapod.gait_timing().min_swing, 2 * hexapod.gait_timing().tree_step, 1e-12);
   // A biped stands on the other foot, 0.1 m to the side.
   std::string two = edit("count", "count = 2");

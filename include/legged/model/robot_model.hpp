@@ -74,7 +74,8 @@ struct GaitTiming {
   double tree_step = 0;        ///< s, the planner's step (Table I: 0.1); derived: rounded to the MPC grid
   /// s, a swing's shortest duration (Table I: 0.2); derived: 2 tree steps,
   /// or 1 where no leg can swing with the CoM over the other feet
-  /// (RobotModel::swing_support_margin() > 0, the tripod).
+  /// (RobotModel::swing_support_margin() over 1 % of the gait length: the
+  /// tripod, a biped).
   double min_swing = 0;
   double period = 0;           ///< s, a fixed gait's period; derived: 5 tree steps (0.5)
   double stance_duration = 0;  ///< s, the T_stance of the foothold rule; derived: 2.5 tree steps (0.25)
@@ -153,10 +154,12 @@ struct RobotModel {
   /// other feet, whichever single leg swings, with every foot under its hip:
   /// the smallest over the legs of its distance from the convex hull of the
   /// other hips' (x, y); 0 or less (inside, or on an edge) when some leg
-  /// can swing with the CoM over the rest. The quadrupeds: 0 (the diagonal
-  /// passes through the CoM); the hexapod: < 0; the tripod: 0.049 (its side
-  /// pairs' lines; the front pair's is 0.3 m ahead); a biped: the hips'
-  /// half-spread. 0 for fewer than 2 or more than 6 legs. Positive, every swing tips the body, and the minimum
+  /// can swing with the CoM over the rest. A quadruped: 0 when its
+  /// diagonals cross at the CoM, < 0 otherwise (one of each diagonal's lifts
+  /// leaves the CoM inside); the hexapod: -0.125; the tripod: 0.049 (its
+  /// side pairs' lines; the front pair's is 0.3 m ahead); a biped: the
+  /// smaller hip-to-CoM distance. 0 for fewer than 2 or more than 6 legs.
+  /// Over 1 % of gait_length(), every swing tips the body, and the minimum
   /// swing derives as one tree step instead of two (gait_timing()).
   [[nodiscard]] double swing_support_margin() const noexcept;
   /// `timing` with every 0 derived; the tree step on a grid of `grid` s (the

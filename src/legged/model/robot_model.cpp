@@ -334,7 +334,7 @@ double RobotModel::gait_length() const noexcept {
 namespace {
 
 // The signed distance (m) of the origin from the convex hull of the first
-// n of `points` (x, y): positive outside, 0 on its boundary, negative inside
+// n of `points` (x, y): positive outside, 0 on its boundary (within 1e-12 m), negative inside
 // (minus the distance to the nearest edge). A point or a segment has no
 // inside. At most 5 points (a robot of 6 legs, one lifted): brute force over
 // their pairs and triples.
@@ -366,7 +366,8 @@ double distance_from_hull(const HullPoints& p, std::size_t n) noexcept {
         const double c1 = cross(p[i], p[j], origin), c2 = cross(p[j], p[k], origin), c3 = cross(p[k], p[i], origin);
         inside = (c1 >= 0 && c2 >= 0 && c3 >= 0) || (c1 <= 0 && c2 <= 0 && c3 <= 0);
       }
-  if (!inside) return outside;
+  // Within 1e-12 m of the boundary is on it (a symmetric robot's diagonal, rounding aside): +0.
+  if (!inside) return outside > 1e-12 ? outside : 0.0;
   // The depth: the nearest line through a hull edge (a pair with every point on one side).
   double depth = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i)
@@ -377,7 +378,7 @@ double distance_from_hull(const HullPoints& p, std::size_t n) noexcept {
       for (std::size_t k = 0; k < n && edge; ++k) edge = cross(p[i], p[j], p[k]) >= -1e-12 * len;
       if (edge) depth = std::min(depth, std::abs(cross(p[i], p[j], origin)) / len);
     }
-  return std::isfinite(depth) ? -depth : 0.0;
+  return std::isfinite(depth) && depth > 1e-12 ? -depth : 0.0;
 }
 
 }  // namespace
