@@ -256,8 +256,8 @@ TEST(GaitTiming, ABipedScalesWithItsReach) {
 
 // The swing support margin (RobotModel::swing_support_margin()): how far the
 // CoM's ground point stays outside the other feet whichever leg swings.
-// Where it is positive, every swing tips the body and the minimum swing
-// derives as one tree step; elsewhere two (Table I's 0.2 s).
+// Over 1 % of the gait length, every swing tips the body and the minimum
+// swing derives as one tree step; elsewhere two (Table I's 0.2 s).
 TEST(GaitTiming, EverySwingTippingTheBodyShortensTheMinimumSwing) {
   // The tripod: FL lifted leaves FR (0.3, -0.1) and RC (-0.3, 0), a line
   // 0.03 / sqrt(0.37) m from the CoM; RC lifted, the front pair 0.3 m ahead.

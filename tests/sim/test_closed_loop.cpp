@@ -321,10 +321,10 @@ TEST_P(Engine, TripodWalksOnMctsGaits) {
 // sideways 0.3 m/s, turning 0.5 rad/s), walk's defaults: these seeds fell
 // with a minimum swing of two tree steps (0.2 s: at 4.9 s fed the truth, at
 // 3.9 s fed the estimate), since every swing of the tripod tips its body.
-// With the derived one tree step (RobotModel::swing_support_margin() > 0),
-// none of 300 fell (docs/results.md). That they still fall with 0.2 s is
-// not checked here (it doubles the cost): re-check it if the planner or the
-// controller changes (walk ... --min-swing 0.2).
+// With the derived one tree step (RobotModel::swing_support_margin() over
+// 1 % of the gait length), none of 300 fell (docs/results.md). That they
+// still fall with 0.2 s is not checked here (it doubles the cost): re-check
+// it if the planner or the controller changes (walk ... --min-swing 0.2).
 TEST(ClosedLoop, TheTripodFollowsAChangingCommand) {
   const auto robot = load("tripod.ini");
   ASSERT_NEAR(robot.gait_timing().min_swing, robot.gait_timing().tree_step, 1e-12);
