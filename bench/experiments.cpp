@@ -291,6 +291,7 @@ const Column columns[] = {
     {"mean_mpc_cost", [](std::ostream& o, const Row& x) { o << x.r.mean_mpc_cost; }},
     {"speed_error", [](std::ostream& o, const Row& x) { o << x.r.speed_error; }},
     {"mean_forward_speed", [](std::ostream& o, const Row& x) { o << x.r.mean_forward_speed; }},
+    {"velocity_rms_error", [](std::ostream& o, const Row& x) { o << x.r.velocity_rms_error; }},
     {"distance", [](std::ostream& o, const Row& x) { o << x.r.distance; }},
     {"mean_yaw_rate", [](std::ostream& o, const Row& x) { o << x.r.mean_yaw_rate; }},
     {"period_s", [](std::ostream& o, const Row& x) { o << x.period * 0.02; }},
@@ -568,8 +569,8 @@ int main(int argc, char** argv) {
                          "write each case's log.csv, run.json and events.txt into DIR/case-ID/ (for tools/replay.py, "
                          "plot_gait.py)"));
   cli.add(options::settings_options(es.shared),
-          {"hold-gain", "swing-reach", "plan-iterations", "contact-cost", "raibert-gain", "recovery-time", "surprise",
-           "surprise-threshold", "surprise-bias-time", "friction-fraction", "reuse-max-error", "timing", "mpc-latency", "plan-latency", "output",
+          {"hold-gain", "trim-time", "trim-max-speed", "swing-reach", "plan-iterations", "contact-cost", "raibert-gain", "recovery-time", "surprise",
+           "surprise-threshold", "surprise-bias-time", "friction-fraction", "mpc-velocity-weight", "reuse-max-error", "timing", "mpc-latency", "plan-latency", "output",
            "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "estimator",
            "sensors", "sensor-config", "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors",
            "sim-mass-scale", "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",

@@ -19,14 +19,14 @@ int main(int argc, char** argv) {
                       "walk: a legged robot walks in ODE or MuJoCo on MCTS-planned (or fixed) gaits\n"
                       "  walk --robot examples/config/tripod.ini --gait mcts --vx 0.5 --duration 5 --out runs/tripod");
   const auto table = options::settings_options(s);
-  cli.add(table, {"robot", "gait", "gait-period", "vx", "vy", "yaw-rate", "duration", "seed"});
+  cli.add(table, {"robot", "gait", "gait-period", "vx", "vy", "yaw-rate", "duration", "measure-from", "seed"});
   cli.add(options::value("out", out, "directory for log.csv and events.txt (none: no files)"));
   cli.add(table, {"engine", "push", "treadmill-left", "treadmill-right", "slippery", "slippery-friction", "sim-mass-scale",
                   "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",
                   "sim-joint-friction", "sim-motor-max-speed", "plan-iterations",
                   "plan-rollouts", "plan-expansion-batch", "plan-rollouts-per-expansion", "plan-stable", "plan-horizon",
                   "plan-dt", "min-swing", "hold-gain", "trim-time", "trim-max-speed", "timing", "mpc-latency", "plan-latency", "measured-latency",
-                  "mpc-solver", "friction-fraction", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
+                  "mpc-solver", "friction-fraction", "mpc-velocity-weight", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
                   "min-stance-legs", "max-reach", "reach-cost", "raibert-gain", "recovery-time", "surprise", "surprise-threshold", "surprise-bias-time", "surprise-on-command-change", "surprise-sigmas",
                   "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "output",
                   "swing-kp", "swing-kd", "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "estimator", "sensors", "sensor-config",
@@ -87,7 +87,7 @@ int main(int argc, char** argv) {
     for (int i = 0; i < robot.leg_count(); ++i)
       std::cout << ' ' << robot.legs[static_cast<std::size_t>(i)].name << ' ' << r.lift_offs[static_cast<std::size_t>(i)];
     std::cout << "  mean forward speed " << r.mean_forward_speed << " m/s  mean yaw rate " << r.mean_yaw_rate
-              << " rad/s  mean MPC cost " << r.mean_mpc_cost
+              << " rad/s  velocity RMS error " << r.velocity_rms_error << " m/s  mean MPC cost " << r.mean_mpc_cost
               << "  MPC failures " << r.mpc_failures << "  plan failures " << r.plan_failures << "\n";
     if (!r.plan_solves.empty())
       std::cout << "plans " << r.plan_solves.size() << "  MPC solves per plan: median " << sim::median(r.plan_solves)

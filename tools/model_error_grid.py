@@ -4,7 +4,7 @@ from the config the controller is given, and a table of falls and tracking.
 
     tools/model_error_grid.py [--walk build/release/examples/walk] [--duration 6]
         [--speeds 0.5,1.0,1.5,2.0] [--seeds 5] [--gaits mcts,trot] [--cases ...] [--csv runs.csv]
-        [--state truth|estimated]
+        [--state truth|estimated] [--measure-from ramp|walk|S] [--walk-args "..."]
 
 Each case (--cases, default all: none, mass0.8 and mass1.2 (--sim-mass-scale),
 inertia0.7 and inertia1.3 (--sim-inertia-scale), com (--sim-com-offset
@@ -12,11 +12,14 @@ inertia0.7 and inertia1.3 (--sim-inertia-scale), com (--sim-com-offset
 1..N; a fixed gait does not use the seed, so its N runs are one run N
 times), one walk at a time (lockstep: deterministic, whatever the machine's
 load). A run's figures are walk's: falls (exit 1), the speed error |v_mean
-- v_cmd| and the mean forward speed over the settled part (from 1 s on; a
-run that fell stops there), the lateral speed they imply (the command has
-none), the mean yaw rate, MPC and plan failures. The table: per gait and case, per speed, falls
+- v_cmd| and the mean forward speed over the settled part (--measure-from;
+a run that fell stops there), the lateral speed they imply (the command has
+none), the mean yaw rate, the velocity's RMS error tick by tick (walk's "velocity
+RMS error": the bias and the gait's swing around it), MPC and plan failures. The table: per gait and case, per speed, falls
 of the runs, and the mean speed error and forward speed of the runs that
-did not fall (and the largest speed error). --csv keeps every run's row.
+did not fall (and the largest speed error), all taken from --measure-from
+(default: 1 s after the ramp to the speed ends); a second table, the RMS
+errors. --csv keeps every run's row.
 """
 import argparse
 import csv
@@ -36,8 +39,10 @@ CASES = {
 }
 
 
-def run_walk(walk, gait, vx, seed, duration, extra, robot):
+def run_walk(walk, gait, vx, seed, duration, extra, robot, measure_from):
     cmd = [walk, "--gait", gait, "--vx", str(vx), "--seed", str(seed), "--duration", str(duration), "-q"] + extra
+    if measure_from is not None:
+        cmd += ["--measure-from", f"{measure_from:g}"]
     if robot:
         cmd += ["--robot", robot]
     r = subprocess.run(cmd, capture_output=True, text=True)
@@ -47,12 +52,13 @@ def run_walk(walk, gait, vx, seed, duration, extra, robot):
     speed_error = float(re.search(r"speed error ([-\d.e+na]+) m/s", out).group(1))
     forward = float(re.search(r"mean forward speed ([-\d.e+na]+) m/s", out).group(1))
     yaw_rate = float(re.search(r"mean yaw rate ([-\d.e+na]+) rad/s", out).group(1))
+    rms = float(re.search(r"velocity RMS error ([-\d.e+na]+) m/s", out).group(1))
     failures = re.search(r"MPC failures (\d+)  plan failures (\d+)", out)
     fell = r.returncode == 1
     reason = re.search(r"^fell: (.*)$", out, re.M)
     # The command has no lateral part: speed error^2 = (forward - vx)^2 + lateral^2.
     lateral = math.sqrt(max(0.0, speed_error ** 2 - (forward - vx) ** 2))
-    return {"fell": fell, "speed_error": speed_error, "forward_speed": forward, "lateral_speed": lateral,
+    return {"fell": fell, "speed_error": speed_error, "velocity_rms_error": rms, "forward_speed": forward, "lateral_speed": lateral,
             "yaw_rate": yaw_rate, "mpc_failures": int(failures.group(1)), "plan_failures": int(failures.group(2)),
             "fall_reason": reason.group(1) if reason else "", "command": " ".join(cmd)}
 
@@ -71,10 +77,21 @@ def main():
     ap.add_argument("--csv", default="", help="every run's row")
     ap.add_argument("--state", default="truth", choices=["truth", "estimated"],
                     help="what the controller is fed (walk --state; estimated: data-sheet sensors, sensor seed = seed)")
+    ap.add_argument("--measure-from", default="ramp",
+                    help="s from which a run's figures are taken: a number, 'ramp' (default: 1 s after the command "
+                         "shaper's ramp to the speed ends, |vx| / 1.5 m/s^2 + 1 s, so that the ramp, the same for "
+                         "every gait, is not counted as tracking) or 'walk' (walk's own, 1 s)")
     ap.add_argument("--walk-args", default="",
                     help="more walk options for every run, one string (e.g. \"--trim-time 2\")")
     a = ap.parse_args()
     speeds = [float(v) for v in a.speeds.split(",")]
+
+    def measure_from(vx):
+        if a.measure_from == "walk":
+            return None
+        if a.measure_from == "ramp":
+            return abs(vx) / 1.5 + 1.0
+        return float(a.measure_from)
     gaits = a.gaits.split(",")
     cases = a.cases.split(",")
     for c in cases:
@@ -87,20 +104,26 @@ def main():
             for vx in speeds:
                 for seed in range(1, a.seeds + 1):
                     state = ["--state", a.state, "--sensor-seed", str(seed)] if a.state == "estimated" else []
-                    r = run_walk(a.walk, gait, vx, seed, a.duration, CASES[case] + state + a.walk_args.split(), a.robot)
+                    r = run_walk(a.walk, gait, vx, seed, a.duration, CASES[case] + state + a.walk_args.split(), a.robot,
+                                 measure_from(vx))
                     r.update({"case": case, "gait": gait, "vx": vx, "seed": seed})
                     rows.append(r)
                     print(f"[{len(rows)}/{total}] {case} {gait} vx {vx} seed {seed}: "
                           f"{'FELL (' + r['fall_reason'] + ')' if r['fell'] else 'ok'}  speed error "
-                          f"{r['speed_error']:.3f}  forward {r['forward_speed']:.3f}", file=sys.stderr, flush=True)
+                          f"{r['speed_error']:.3f}  RMS {r['velocity_rms_error']:.3f}  forward "
+                          f"{r['forward_speed']:.3f}", file=sys.stderr, flush=True)
     if a.csv:
         with open(a.csv, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=["case", "gait", "vx", "seed", "fell", "speed_error", "forward_speed",
+            w = csv.DictWriter(f, fieldnames=["case", "gait", "vx", "seed", "fell", "speed_error", "velocity_rms_error",
+                                              "forward_speed",
                                               "lateral_speed", "yaw_rate", "mpc_failures", "plan_failures",
                                               "fall_reason", "command"])
             w.writeheader()
             w.writerows(rows)
-    print(f"model-error grid: {a.duration:g} s runs, seeds 1..{a.seeds}, lockstep; per cell: falls/runs, then the "
+    window = {"ramp": "from 1 s after the ramp to the speed", "walk": "from 1 s"}.get(a.measure_from,
+                                                                                  f"from {a.measure_from} s")
+    print(f"model-error grid: {a.duration:g} s runs, figures {window}, seeds 1..{a.seeds}, lockstep; per cell: "
+          "falls/runs, then the "
           "mean speed error (largest) / mean forward speed / mean |lateral speed|, m/s, of the runs that stood "
           "(and the MPC and plan failures, if any)")
     print("| gait | case | " + " | ".join(f"vx {v:g}" for v in speeds) + " |")
@@ -122,6 +145,22 @@ def main():
                                  (f", {failed} failures" if failed else ""))
                 else:
                     cells.append(f"{falls}/{len(sel)}, -")
+            print(f"| {gait} | {case} | " + " | ".join(cells) + " |")
+    print()
+    print("The velocity's RMS error, tick by tick (the bias and the gait's swing around it): mean (largest) of "
+          "the runs that stood, m/s")
+    print("| gait | case | " + " | ".join(f"vx {v:g}" for v in speeds) + " |")
+    print("|---|---|" + "---|" * len(speeds))
+    for gait in gaits:
+        for case in cases:
+            cells = []
+            for vx in speeds:
+                stood = [r for r in rows if r["case"] == case and r["gait"] == gait and r["vx"] == vx and not r["fell"]]
+                if stood:
+                    rms = [r["velocity_rms_error"] for r in stood]
+                    cells.append(f"{sum(rms) / len(rms):.3f} ({max(rms):.3f})")
+                else:
+                    cells.append("-")
             print(f"| {gait} | {case} | " + " | ".join(cells) + " |")
 
 

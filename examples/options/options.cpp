@@ -187,6 +187,10 @@ std::vector<Option> settings_options(Settings& s) {
   t.push_back(value("vy", run.command.vy, "lateral speed command, m/s", {"RunSettings::command.vx/vy"}));
   t.push_back(value("yaw-rate", run.command.yaw_rate, "turn rate command, rad/s", {"RunSettings::command.yaw_rate"}));
   t.push_back(value("duration", run.duration, "simulated time, s", {"RunSettings::duration"}));
+  t.push_back(value("measure-from", run.measure_from,
+                    "s: the summary's means (speed error, velocity RMS error, ...) are taken from here to the end "
+                    "(negative: min(1 s, duration / 2))",
+                    {"RunSettings::measure_from"}));
   t.push_back(custom(
       "engine", [&world](const std::string& text) { world.engine = sim::engine_named(text); },
       [&world] { return std::optional<std::string>(sim::to_string(world.engine)); },
@@ -377,6 +381,14 @@ std::vector<Option> settings_options(Settings& s) {
       [&c] { return std::optional<std::string>(text_of(c.mpc.problem.friction_fraction)); },
       "the MPCs' friction pyramid |f_x|, |f_y| <= this x mu x f_z (0.707: inside the Coulomb cone; 1: the paper's)",
       {"MpcProblemSettings::friction_fraction"}));
+  t.push_back(custom(
+      "mpc-velocity-weight",
+      [&c, &p](const std::string& text) {
+        c.mpc.problem.weights.velocity = p.mpc.weights.velocity = read_vec3(text);
+      },
+      [&c] { return std::optional<std::string>(vec3_text(c.mpc.problem.weights.velocity)); },
+      "x:y:z (or \"x y z\"): the MPCs' weights of the CoM velocity's error, world axes (the paper's 100:10:10)",
+      {"MpcWeights::velocity"}));
   t.push_back(value("hold-gain", c.hold_gain,
                     "1/s: station keeping while the commanded linear velocity is zero (walk back to where it became "
                     "zero; 0: off)",

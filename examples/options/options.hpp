@@ -114,7 +114,7 @@ Option list(std::string name, std::function<void(const std::string&)> add, std::
 // The shared options, bound to `s`, in the order they are applied (an
 // option that completes another comes after it: --slippery-friction after
 // --slippery). Each sets part of `s` and nothing else:
-//   robot; gait gait-period; vx vy yaw-rate duration; engine push treadmill-left
+//   robot; gait gait-period; vx vy yaw-rate duration measure-from; engine push treadmill-left
 //   treadmill-right slippery slippery-friction; sim-mass-scale
 //   sim-inertia-scale sim-com-offset sim-link-mass-scale sim-joint-damping
 //   sim-joint-friction sim-motor-max-speed; seed plan-iterations
@@ -122,7 +122,7 @@ Option list(std::string name, std::function<void(const std::string&)> add, std::
 //   plan-stable plan-horizon plan-dt min-swing plan-mpc-solver plan-deadline
 //   threads contact-cost min-stance-legs max-reach no-tree-reuse
 //   reuse-max-error no-cache paper; timing mpc-latency plan-latency
-//   measured-latency mpc-solver friction-fraction hold-gain raibert-gain
+//   measured-latency mpc-solver friction-fraction mpc-velocity-weight hold-gain raibert-gain
 //   recovery-time surprise surprise-threshold touchdown-depth swing-reach;
 //   output swing-kp swing-kd swing-joint-kp swing-joint-kd stance-joint-kd; state sensors
 //   noise-scale sensor-seed imu-rate imu-delay joint-delay no-contact-sensors.

@@ -85,8 +85,10 @@ void MetricsRecorder::observe(const legged::Measurement& m, const legged::Contro
     // The velocity in the heading frame of this instant (the command's
     // frame), summed: its time average is what the robot tracked.
     const double c = std::cos(yaw), s = std::sin(yaw);
-    heading_velocity_sum_ += Eigen::Vector2d(c * m.body.velocity.x() + s * m.body.velocity.y(),
-                                             -s * m.body.velocity.x() + c * m.body.velocity.y());
+    const Eigen::Vector2d v(c * m.body.velocity.x() + s * m.body.velocity.y(),
+                            -s * m.body.velocity.x() + c * m.body.velocity.y());
+    heading_velocity_sum_ += v;
+    velocity_error2_sum_ += (v - Eigen::Vector2d(command_.vx, command_.vy)).squaredNorm();
     ++heading_samples_;
     r.height_error_max = std::max(r.height_error_max, std::abs(m.body.position.z() - nominal_height_));
     if (st.solved && st.mpc_status != legged::MpcStatus::invalid_input) {
@@ -110,6 +112,7 @@ void MetricsRecorder::finish(const legged::Measurement& last, double sim_time, c
     r.mean_lateral_speed = v.y();
     r.mean_yaw_rate = (yaw_unwrapped_ - settle_yaw_) / span;
     r.speed_error = std::hypot(v.x() - command_.vx, v.y() - command_.vy);
+    r.velocity_rms_error = std::sqrt(velocity_error2_sum_ / static_cast<double>(heading_samples_));
     r.yaw_rate_error = std::abs(r.mean_yaw_rate - command_.yaw_rate);
   }
   r.mean_mpc_cost = cost_count_ > 0 ? cost_sum_ / static_cast<double>(cost_count_) : 0.0;

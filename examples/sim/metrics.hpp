@@ -61,6 +61,10 @@ struct RunResult {
   double speed_error = 0;
   double mean_forward_speed = 0;
   double mean_lateral_speed = 0;
+  // The same heading-frame velocity tick by tick against the command, RMS
+  // over the settled part (m/s): the bias above and the gait's own swing
+  // around it together.
+  double velocity_rms_error = 0;
   double mean_yaw_rate = 0;        // rad/s over the settled part
   double yaw_rate_error = 0;       // |mean yaw rate - commanded|, rad/s
   double height_error_max = 0;     // m, max |trunk z - nominal| over the settled part
@@ -125,6 +129,7 @@ class MetricsRecorder {
   double settle_yaw_ = 0, yaw_unwrapped_ = 0, last_yaw_ = 0, settle_time_ = 0;
   bool settled_ = false;
   Eigen::Vector2d heading_velocity_sum_ = Eigen::Vector2d::Zero();
+  double velocity_error2_sum_ = 0;
   long heading_samples_ = 0;
   double cost_sum_ = 0;
   long cost_count_ = 0;

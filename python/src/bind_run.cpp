@@ -155,6 +155,8 @@ void bind_run(py::module_& m) {
       .def_readonly("speed_error", &RunResult::speed_error, "m/s, |mean velocity - command| over the settled part")
       .def_readonly("mean_forward_speed", &RunResult::mean_forward_speed, "m/s, heading frame")
       .def_readonly("mean_lateral_speed", &RunResult::mean_lateral_speed, "m/s")
+      .def_readonly("velocity_rms_error", &RunResult::velocity_rms_error,
+                    "m/s, RMS of the heading-frame velocity minus the command, tick by tick, over the settled part")
       .def_readonly("mean_yaw_rate", &RunResult::mean_yaw_rate, "rad/s")
       .def_readonly("yaw_rate_error", &RunResult::yaw_rate_error, "rad/s")
       .def_readonly("height_error_max", &RunResult::height_error_max, "m")

@@ -28,7 +28,7 @@ def walk_lines(robot, r):
     """walk's lift-off and plans lines, from a RunResult."""
     lifts = " ".join(f"{leg.name} {r.lift_offs[i]}" for i, leg in enumerate(robot.legs))
     line = (f"lift-offs per leg: {lifts}  mean forward speed {g(r.mean_forward_speed)} m/s  mean yaw rate "
-            f"{g(r.mean_yaw_rate)} rad/s  mean MPC cost {g(r.mean_mpc_cost)}  MPC failures {r.mpc_failures}  "
+            f"{g(r.mean_yaw_rate)} rad/s  velocity RMS error {g(r.velocity_rms_error)} m/s  mean MPC cost {g(r.mean_mpc_cost)}  MPC failures {r.mpc_failures}  "
             f"plan failures {r.plan_failures}")
     solves = r.plan_solves
     plans = f"plans {len(solves)}  MPC solves per plan: median {g(float(np.median(solves)))}  max {g(solves.max())}"

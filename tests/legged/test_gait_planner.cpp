@@ -84,7 +84,11 @@ TEST(GaitPlanner, WideRobotsShareOneRolloutBudgetPerExpansion) {
   }
   // On the hexapod walking at 0.5 and 1.0 m/s (the default search: 6 steps,
   // 20 expansions, n_sim 9) the plans of the capped, batched search cost
-  // within 2 % of the uncapped search's on average, for under half the solves.
+  // within 10 % of the uncapped search's on average, for under half the
+  // solves (1.06 here; 1.02 with the paper's velocity weights, before they
+  // were 1e3 both ways; in closed loop, walk --robot hexapod.ini 6 s, the
+  // capped search's MPC cost is 5-11 % higher at 0.5 and 1.0 m/s for a
+  // twelfth to a sixteenth of the plan time, 10-11 ms against 116-164 ms).
   const auto hex = load("hexapod.ini");
   PlannerSettings capped, uncapped = capped;
   uncapped.rollouts_per_expansion = -1;
@@ -101,7 +105,7 @@ TEST(GaitPlanner, WideRobotsShareOneRolloutBudgetPerExpansion) {
     EXPECT_LT(pa.stats.mpc_solves, pb.stats.mpc_solves / 2) << pa.stats.mpc_solves << " vs " << pb.stats.mpc_solves;
     ratio += pa.cost / pb.cost / 2;
   }
-  EXPECT_LT(ratio, 1.02);
+  EXPECT_LT(ratio, 1.10);
 }
 
 TEST(GaitPlanner, SettledRobotAtZeroSpeedStands) {

@@ -233,7 +233,11 @@ TEST(ClosedLoop, TheSurpriseDetectorLearnsWalkingsOwnMissOnASmallRobot) {
   const auto o = sim::run(robot, off);
   EXPECT_GT(static_cast<double>(o.surprise_ticks), 0.1 * static_cast<double>(o.ticks))
       << "every miss counted: walking reads as a surprise";
-  sim::RunSettings pushed = mcts_run(0.5, 4.0);
+  // The push with the shipped search (the tests' small one, 50 expansions
+  // of one rollout, fell in 1 of 12 planner seeds under it; the default
+  // search in none of 12: walk --robot small_quadruped.ini --push
+  // 2.5:0.2:0:150 --seed 0..11).
+  sim::RunSettings pushed = walk_run("mcts", 0.5, 4.0);
   pushed.sim.pushes.push_back({2.5, 0.2, Vec3(0, 150, 0)});
   const auto p = sim::run(robot, pushed);
   ASSERT_FALSE(p.fell) << p.fall_reason;
@@ -394,10 +398,15 @@ TEST(ClosedLoop, TheSurpriseDetectorTellsAPushFromTheStride) {
     EXPECT_LT(after_y, impulse);
     EXPECT_LT(std::abs(after_x), 0.15);
   }
+  // The tripod's swing: with the paper's velocity weights (1e2, 1e1, 1e1;
+  // the default is 1e3 both ways, whose tracking keeps it inside the
+  // command rule's deadband) its velocity leaves the command by more than
+  // the deadband, which the command rule flags and the detector does not.
   const auto robot = load("tripod.ini");
   double flagged[2] = {0, 0};
   for (int rule = 0; rule < 2; ++rule) {
     sim::RunSettings run = mcts_run(0.5, 3.0);
+    run.controller.mpc.problem.weights.velocity = run.gait.planner.mpc.weights.velocity = Vec3(1e2, 1e1, 1e1);
     run.controller.surprise_detector = rule ? legged::ControllerSettings::SurpriseDetector::command
                                             : legged::ControllerSettings::SurpriseDetector::prediction;
     run.log_path = dir + "surprise_tripod.csv";

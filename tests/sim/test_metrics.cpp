@@ -1,6 +1,7 @@
 // The run's figures: tracking is the time average of the heading-frame
 // velocity, so a robot driven exactly as commanded reports no error on a
-// turn as on a straight line, and one that drifts reports the drift.
+// turn as on a straight line, and one that drifts reports the drift; the
+// tick-by-tick RMS error adds the swing around the mean.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -47,6 +48,7 @@ TEST(Metrics, ARobotExactlyOnItsCircleTracksWithoutError) {
   EXPECT_NEAR(r.mean_lateral_speed, 0.0, 1e-3);
   EXPECT_NEAR(r.mean_yaw_rate, 1.0, 1e-3);
   EXPECT_LT(r.yaw_rate_error, 1e-3);
+  EXPECT_LT(r.velocity_rms_error, 1e-3);
 }
 
 TEST(Metrics, DriftIsReportedInTheHeadingFrame) {
@@ -63,6 +65,23 @@ TEST(Metrics, DriftIsReportedInTheHeadingFrame) {
   EXPECT_NEAR(r.mean_forward_speed, 0.0, 1e-9);
   EXPECT_NEAR(r.mean_lateral_speed, -0.3, 1e-9);
   EXPECT_NEAR(r.speed_error, std::hypot(0.5, 0.3), 1e-9);
+  // A steady error: its RMS is the error itself.
+  EXPECT_NEAR(r.velocity_rms_error, std::hypot(0.5, 0.3), 1e-9);
+}
+
+TEST(Metrics, AVelocitySwingAroundTheCommandIsNoBiasButAnRmsError) {
+  // Forward at 1 + 0.2 sin(2 pi t / 0.5) m/s for 5 s: the mean is the
+  // command (whole periods over [1, 5] s), the RMS error the swing's
+  // amplitude over sqrt(2).
+  const auto r = record({1.0, 0.0, 0.0}, 5.0, [](double t) {
+    legged::Measurement m;
+    m.time = t;
+    m.body.velocity = Vec3(1.0 + 0.2 * std::sin(2 * std::numbers::pi * t / 0.5), 0, 0);
+    m.body.position = Vec3(t, 0, 0.3);
+    return m;
+  });
+  EXPECT_LT(r.speed_error, 1e-3);
+  EXPECT_NEAR(r.velocity_rms_error, 0.2 / std::sqrt(2.0), 1e-3);
 }
 
 }  // namespace

@@ -155,8 +155,10 @@ struct ControllerSettings {
   /// explain (a CoM offset, a heavier body, the legs' own mass) is walked
   /// out. Integrated only while the command is steady, no surprise is
   /// reported and the station keeping is off (a ramp's lag, a push and a
-  /// walk back are not errors to learn).
-  double trim_time = 0;
+  /// walk back are not errors to learn). On by default since issue 23
+  /// (docs/design-notes.md, "Tracking: the velocity weights, the contact
+  /// cost and the trim").
+  double trim_time = 1.0;
   double trim_max_speed = 0.5;  ///< m/s
   /// How a velocity surprise (the part of the velocity error the reference
   /// lets decay, ReferenceSettings::recovery_time) is told from walking's

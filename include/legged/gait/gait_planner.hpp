@@ -36,8 +36,10 @@ struct PlannerSettings {
   /// s; 0: the robot's in tree steps (with dt 0 too, the robot's: 0.2 for the
   /// paper's robot, Table I; with dt set, 2 steps of it for the paper's robot).
   double min_swing_time = 0;
-  /// R_c, per leg in the air per step (the paper gives no value; ours, see docs/design-notes.md).
-  double contact_cost = 30.0;
+  /// R_c, per leg in the air per step (the paper gives no value; ours, see
+  /// docs/design-notes.md, "Tracking: the velocity weights, the contact cost
+  /// and the trim"; 30 before the velocity weights were made 1e3 both ways).
+  double contact_cost = 10.0;
   MpcProblemSettings mpc;          ///< the rollouts' MPC problem (weights, linearisation)
   MpcSolverSettings mpc_solver = ActiveSetSettings{};  ///< the rollouts' MPC solver
   /// The paper's search: c = 1.5 and n_sim = 9 as Table I; c scales with the

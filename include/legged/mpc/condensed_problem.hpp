@@ -38,10 +38,20 @@
 
 namespace legged {
 
-/// Diagonal weights of the squared errors (Table I of the paper).
+/// Diagonal weights of the squared errors (Table I of the paper, but the
+/// velocity's: see `velocity`).
 struct MpcWeights {
   Vec3 position{1e3, 1e3, 3e4};             ///< CoM position error, x, y, z
-  Vec3 velocity{1e2, 1e1, 1e1};             ///< CoM velocity error, x, y, z
+  /// CoM velocity error, x, y, z (world axes). The paper's (1e2, 1e1, 1e1)
+  /// weighs the world's x ten times its y: right for a robot walking along
+  /// x, but the planner then rates a gait that sways the body sideways (a
+  /// pace, 0.05-0.11 m/s RMS lateral) as nearly free, and a robot that has
+  /// turned 90 degrees tracks its forward speed with the weight of 10. 1e3
+  /// both ways is the same at every heading and makes the tick-by-tick
+  /// velocity error of MCTS gaits no worse than the trot's (measured in
+  /// docs/design-notes.md, "Tracking: the velocity weights, the contact
+  /// cost and the trim").
+  Vec3 velocity{1e3, 1e3, 1e1};
   Vec3 orientation{2e3, 2e3, 3e3};          ///< orientation error (xi), x, y, z
   Vec3 angular_velocity{1e1, 1e1, 1e1};     ///< angular velocity error (body frame), x, y, z
   Vec3 foot{1e3, 1e3, 0.0};                 ///< foot position error against its reference, x, y (z is not weighed)
