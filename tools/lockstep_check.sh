@@ -5,6 +5,7 @@
 #
 #   tools/lockstep_check.sh BUILD_DIR OUT        # e.g. build/release runs/lockstep-before
 #   diff -r runs/lockstep-before runs/lockstep-after && echo bit-identical
+#   LOCKSTEP_ARGS="--trim-time 0" tools/lockstep_check.sh ...   # options added to every case
 #
 # Lockstep runs are deterministic for a seed: equal files mean the same
 # states, forces, contacts, events and costs at every tick, to the log's
@@ -51,7 +52,8 @@ walk_case() {  # NAME ARGS...
   printf '%2d %-28s' "$n" "$name"
   local dir=$tmp/$name
   set +e
-  "$build/examples/walk" --quiet --out "$dir" "$@" > "$dir.stdout" 2>&1
+  # shellcheck disable=SC2086  # LOCKSTEP_ARGS: words
+  "$build/examples/walk" --quiet --out "$dir" "$@" ${LOCKSTEP_ARGS:-} > "$dir.stdout" 2>&1
   local rc=$?
   set -e
   {
@@ -69,7 +71,9 @@ experiment_case() {  # NAME EXPERIMENT CASE-ID [ARGS...]
   shift 3
   n=$((n + 1))
   printf '%2d %-28s' "$n" "$name"
-  "$build/bench/experiments" run "$experiment" --case "$id" --csv "$tmp/$name.csv" "$@" > "$tmp/$name.stdout" 2>&1
+  # shellcheck disable=SC2086
+  "$build/bench/experiments" run "$experiment" --case "$id" --csv "$tmp/$name.csv" "$@" ${LOCKSTEP_ARGS:-} \
+    > "$tmp/$name.stdout" 2>&1
   # (and the columns a run fed its estimate fills, which a truth-fed case leaves at "truth" and 0)
   strip_columns "$tmp/$name.csv" "$out/$name.csv" plan_ms mpc_ms realtime plan_p99_ms state estimator est_velocity_rmse \
     est_height_rmse est_roll_rms est_pitch_rms est_drift_per_metre est_yaw_drift
