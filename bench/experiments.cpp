@@ -539,6 +539,9 @@ void add_levels(const std::string& spec, std::map<double, std::vector<double>>& 
 
 int main(int argc, char** argv) {
   ExperimentSettings es;
+  // The controller is fed its estimate unless told --state truth (issue 23:
+  // the default once its targets held; docs/results.md, sixth part).
+  es.shared.run.state = sim::RunSettings::State::estimated;
   std::string command, shard = "1/1", config_dir = options::config_dir(), csv = "experiments.csv",
                        merged = "experiments.csv";
   std::vector<std::string> args;

@@ -11,8 +11,11 @@
 #include "sim/run.hpp"
 
 int main(int argc, char** argv) {
-  options::Settings s;  // the library's defaults, and walk's command:
+  options::Settings s;  // the library's defaults, and walk's command and state:
   s.run.command.vx = 0.5;
+  // Fed its estimate from simulated sensors unless told --state truth (issue
+  // 23: the default once its targets held; docs/results.md, sixth part).
+  s.run.state = sim::RunSettings::State::estimated;
   std::string out;
   bool quiet = false;
   options::Parser cli("walk",

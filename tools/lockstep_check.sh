@@ -53,7 +53,8 @@ walk_case() {  # NAME ARGS...
   local dir=$tmp/$name
   set +e
   # shellcheck disable=SC2086  # LOCKSTEP_ARGS: words
-  "$build/examples/walk" --quiet --out "$dir" "$@" ${LOCKSTEP_ARGS:-} > "$dir.stdout" 2>&1
+  # (--state: each case says what the controller is fed, whatever walk's default.)
+  "$build/examples/walk" --quiet --out "$dir" --state "${state:-truth}" "$@" ${LOCKSTEP_ARGS:-} > "$dir.stdout" 2>&1
   local rc=$?
   set -e
   {
@@ -72,7 +73,7 @@ experiment_case() {  # NAME EXPERIMENT CASE-ID [ARGS...]
   n=$((n + 1))
   printf '%2d %-28s' "$n" "$name"
   # shellcheck disable=SC2086
-  "$build/bench/experiments" run "$experiment" --case "$id" --csv "$tmp/$name.csv" "$@" ${LOCKSTEP_ARGS:-} \
+  "$build/bench/experiments" run "$experiment" --case "$id" --csv "$tmp/$name.csv" --state truth "$@" ${LOCKSTEP_ARGS:-} \
     > "$tmp/$name.stdout" 2>&1
   # (and the columns a run fed its estimate fills, which a truth-fed case leaves at "truth" and 0)
   strip_columns "$tmp/$name.csv" "$out/$name.csv" plan_ms mpc_ms realtime plan_p99_ms state estimator est_velocity_rmse \
@@ -102,6 +103,7 @@ walk_case slippery-trot --robot "$q" --gait trot --vx 0.5 --slippery 0.5:3:-1:1 
 walk_case instant-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --timing instant --duration 3 --seed 1
 walk_case latency-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --mpc-latency 30 --plan-latency 150 --duration 3 --seed 1
 walk_case ceres-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --mpc-solver ceres --duration 2 --seed 1
+state=estimated walk_case estimated-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --duration 3 --seed 1 --sensor-seed 1
 walk_case command-surprise-mcts --robot "$q" --gait mcts --vx 1.0 --surprise command --duration 3 --seed 2
 experiment_case push-robustness-500 push-robustness 500
 experiment_case push-robustness-4760 push-robustness 4760

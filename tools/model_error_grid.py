@@ -103,7 +103,7 @@ def main():
         for gait in gaits:
             for vx in speeds:
                 for seed in range(1, a.seeds + 1):
-                    state = ["--state", a.state, "--sensor-seed", str(seed)] if a.state == "estimated" else []
+                    state = ["--state", a.state] + (["--sensor-seed", str(seed)] if a.state == "estimated" else [])
                     r = run_walk(a.walk, gait, vx, seed, a.duration, CASES[case] + state + a.walk_args.split(), a.robot,
                                  measure_from(vx))
                     r.update({"case": case, "gait": gait, "vx": vx, "seed": seed})

@@ -48,7 +48,8 @@ def test_the_same_run_as_walk(tmp_path, config_dir, walk_executable, vx):
     ini = config_dir / "quadruped.ini"
     out = tmp_path / "walk"
     walk = subprocess.run([walk_executable, "--robot", str(ini), "--gait", "mcts", "--vx", str(vx), "--duration", "5",
-                           "--seed", "1", "--out", str(out), "-q"], capture_output=True, text=True, check=True)
+                           "--seed", "1", "--state", "truth", "--out", str(out), "-q"], capture_output=True, text=True,
+                          check=True)
     lines = walk.stdout.splitlines()
 
     robot = mg.RobotModel.from_file(str(ini))
