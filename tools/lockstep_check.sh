@@ -6,6 +6,7 @@
 #   tools/lockstep_check.sh BUILD_DIR OUT        # e.g. build/release runs/lockstep-before
 #   diff -r runs/lockstep-before runs/lockstep-after && echo bit-identical
 #   LOCKSTEP_ARGS="--trim-time 0" tools/lockstep_check.sh ...   # options added to every case
+#   (walk's and experiments' both, split into words; not --state, which each case sets)
 #
 # Lockstep runs are deterministic for a seed: equal files mean the same
 # states, forces, contacts, events and costs at every tick, to the log's
@@ -14,7 +15,7 @@
 # plan_ms, mpc_ms, realtime, plan_p99_ms).
 set -euo pipefail
 if [ $# -ne 2 ] || [ "$1" = "--help" ] || [ "$1" = "-h" ]; then
-  sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,15p' "$0" | sed 's/^# \{0,1\}//'
   [ $# -eq 2 ] || exit 2
   exit 0
 fi
@@ -54,7 +55,7 @@ walk_case() {  # NAME ARGS...
   set +e
   # shellcheck disable=SC2086  # LOCKSTEP_ARGS: words
   # (--state: each case says what the controller is fed, whatever walk's default.)
-  "$build/examples/walk" --quiet --out "$dir" --state "${state:-truth}" "$@" ${LOCKSTEP_ARGS:-} > "$dir.stdout" 2>&1
+  "$build/examples/walk" --quiet --out "$dir" --state "${case_state:-truth}" "$@" ${LOCKSTEP_ARGS:-} > "$dir.stdout" 2>&1
   local rc=$?
   set -e
   {
@@ -103,7 +104,7 @@ walk_case slippery-trot --robot "$q" --gait trot --vx 0.5 --slippery 0.5:3:-1:1 
 walk_case instant-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --timing instant --duration 3 --seed 1
 walk_case latency-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --mpc-latency 30 --plan-latency 150 --duration 3 --seed 1
 walk_case ceres-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --mpc-solver ceres --duration 2 --seed 1
-state=estimated walk_case estimated-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --duration 3 --seed 1 --sensor-seed 1
+case_state=estimated walk_case estimated-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --duration 3 --seed 1 --sensor-seed 1
 walk_case command-surprise-mcts --robot "$q" --gait mcts --vx 1.0 --surprise command --duration 3 --seed 2
 experiment_case push-robustness-500 push-robustness 500
 experiment_case push-robustness-4760 push-robustness 4760

@@ -42,7 +42,7 @@ CASES = {
 def run_walk(walk, gait, vx, seed, duration, extra, robot, measure_from):
     cmd = [walk, "--gait", gait, "--vx", str(vx), "--seed", str(seed), "--duration", str(duration), "-q"] + extra
     if measure_from is not None:
-        cmd += ["--measure-from", f"{measure_from:g}"]
+        cmd += [f"--measure-from={measure_from:g}"]
     if robot:
         cmd += ["--robot", robot]
     r = subprocess.run(cmd, capture_output=True, text=True)
@@ -77,7 +77,15 @@ def main():
     ap.add_argument("--csv", default="", help="every run's row")
     ap.add_argument("--state", default="truth", choices=["truth", "estimated"],
                     help="what the controller is fed (walk --state; estimated: data-sheet sensors, sensor seed = seed)")
-    ap.add_argument("--measure-from", default="ramp",
+    def window_start(text):
+        if text in ("ramp", "walk"):
+            return text
+        try:
+            return float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not ramp, walk or a number of seconds")
+
+    ap.add_argument("--measure-from", default="ramp", type=window_start,
                     help="s from which a run's figures are taken: a number, 'ramp' (default: 1 s after the command "
                          "shaper's ramp to the speed ends, |vx| / 1.5 m/s^2 + 1 s, so that the ramp, the same for "
                          "every gait, is not counted as tracking) or 'walk' (walk's own, 1 s)")
@@ -90,8 +98,14 @@ def main():
         if a.measure_from == "walk":
             return None
         if a.measure_from == "ramp":
-            return abs(vx) / 1.5 + 1.0
-        return float(a.measure_from)
+            return abs(vx) / 1.5 + 1.0  # the command shaper's ramp, ControllerSettings::max_acceleration
+        return a.measure_from
+
+    for vx in speeds:
+        start = measure_from(vx)
+        if start is not None and start >= a.duration:
+            sys.exit(f"model_error_grid: --measure-from: the figures at {vx:g} m/s would start at {start:g} s, "
+                     f"not before the run's end (--duration {a.duration:g})")
     gaits = a.gaits.split(",")
     cases = a.cases.split(",")
     for c in cases:
@@ -120,8 +134,10 @@ def main():
                                               "fall_reason", "command"])
             w.writeheader()
             w.writerows(rows)
-    window = {"ramp": "from 1 s after the ramp to the speed", "walk": "from 1 s"}.get(a.measure_from,
-                                                                                  f"from {a.measure_from} s")
+    if isinstance(a.measure_from, str):
+        window = {"ramp": "from 1 s after the ramp to the speed", "walk": "from 1 s"}[a.measure_from]
+    else:
+        window = f"from {a.measure_from:g} s"
     print(f"model-error grid: {a.duration:g} s runs, figures {window}, seeds 1..{a.seeds}, lockstep; per cell: "
           "falls/runs, then the "
           "mean speed error (largest) / mean forward speed / mean |lateral speed|, m/s, of the runs that stood "

@@ -388,7 +388,7 @@ std::vector<Option> settings_options(Settings& s) {
       },
       [&c] { return std::optional<std::string>(vec3_text(c.mpc.problem.weights.velocity)); },
       "x:y:z (or \"x y z\"): the MPCs' weights of the CoM velocity's error, world axes (the paper's 100:10:10)",
-      {"MpcWeights::velocity"}));
+      {"MpcProblemSettings::weights"}));
   t.push_back(value("hold-gain", c.hold_gain,
                     "1/s: station keeping while the commanded linear velocity is zero (walk back to where it became "
                     "zero; 0: off)",

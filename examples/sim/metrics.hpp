@@ -63,7 +63,9 @@ struct RunResult {
   double mean_lateral_speed = 0;
   // The same heading-frame velocity tick by tick against the command, RMS
   // over the settled part (m/s): the bias above and the gait's own swing
-  // around it together.
+  // around it together. Both are against the run's command
+  // (RunSettings::command): under RunSettings::command_changes they measure
+  // the distance from the first command, not tracking.
   double velocity_rms_error = 0;
   double mean_yaw_rate = 0;        // rad/s over the settled part
   double yaw_rate_error = 0;       // |mean yaw rate - commanded|, rad/s

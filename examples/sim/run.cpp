@@ -41,6 +41,9 @@ void RunSettings::validate() const {
           "RunSettings::command_changes.yaw_rate_max", "must be in [0, 5] rad/s");
   require(std::isfinite(progress_every) && progress_every > 0, "RunSettings::progress_every", "must be > 0 s");
   require(std::isfinite(measure_from), "RunSettings::measure_from", "must be a finite number of seconds");
+  // (a window that starts after the run ends has no sample: its figures would read 0, perfect tracking)
+  require(measure_from < duration, "RunSettings::measure_from",
+          "must be before the run's end (duration); negative: min(1 s, duration / 2)");
   require(state == State::truth || state == State::estimated, "RunSettings::state", "must be truth or estimated");
   sensors.validate();
   estimator.validate();

@@ -5,7 +5,8 @@
 
 Writes gait.png (which legs stand, tick by tick, and the trunk's forward
 velocity against the command) and prints walk's summary line. The run is
-walk's: lockstep timing, the controller fed the simulator's truth, ODE.
+`walk --state truth`'s: lockstep timing, the controller fed the simulator's
+truth (walk's own default is its estimate), ODE.
 """
 import argparse
 import pathlib

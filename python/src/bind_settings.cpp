@@ -43,9 +43,11 @@ void bind_settings(py::module_& m) {
              "one contact-aided right-invariant EKF of all of it (Hartley et al. 2020)");
 
   // ---- the MPC ----
-  Struct<MpcWeights>(m, "MpcWeights", "Diagonal weights of the MPC's squared errors (Table I of the paper).")
+  Struct<MpcWeights>(m, "MpcWeights", "Diagonal weights of the MPC's squared errors (Table I of the paper, "
+                           "but the velocity's: 1e3 both ways, the paper's 1e2, 1e1, 1e1 let the planner pick "
+                           "gaits that sway)")
       .field("position", &MpcWeights::position, "CoM position x, y, z, shape (3,)")
-      .field("velocity", &MpcWeights::velocity, "CoM velocity x, y, z")
+      .field("velocity", &MpcWeights::velocity, "CoM velocity x, y, z, world axes (default 1e3, 1e3, 1e1)")
       .field("orientation", &MpcWeights::orientation, "orientation error (xi) x, y, z")
       .field("angular_velocity", &MpcWeights::angular_velocity, "angular velocity (body frame) x, y, z")
       .field("foot", &MpcWeights::foot, "foot position x, y (z not weighed)")

@@ -85,8 +85,8 @@ TEST(GaitPlanner, WideRobotsShareOneRolloutBudgetPerExpansion) {
   // On the hexapod walking at 0.5 and 1.0 m/s (the default search: 6 steps,
   // 20 expansions, n_sim 9) the plans of the capped, batched search cost
   // within 10 % of the uncapped search's on average, for under half the
-  // solves (1.06 here; 1.02 with the paper's velocity weights, before they
-  // were 1e3 both ways; in closed loop, walk --robot hexapod.ini 6 s, the
+  // solves (1.06 here; 1.02 with the paper's velocity weights and R_c 30,
+  // the defaults before issue 23's tracking change; in closed loop, walk --robot hexapod.ini 6 s, the
   // capped search's MPC cost is 5-11 % higher at 0.5 and 1.0 m/s for a
   // twelfth to a sixteenth of the plan time, 10-11 ms against 116-164 ms).
   const auto hex = load("hexapod.ini");

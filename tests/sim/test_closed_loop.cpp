@@ -218,7 +218,8 @@ TEST(ClosedLoop, WalksOnMctsGaitsAtOneMeterPerSecondWithModelError) {
 // reported a surprise in 24 % of the ticks at 0.5 m/s (37 onsets in 20 s)
 // and in 80 % at 2.5 m/s (tools/surprise_table.sh: now 0 and 1 in 20 s);
 // here, with the tests' small search, at most one in 4 s at 0.5 and
-// 1.5 m/s (while speeding up from standing), and a 150 N push is one.
+// 1.5 m/s (while speeding up from standing), and a 150 N push (with the
+// shipped search, below) is one or two.
 TEST(ClosedLoop, TheSurpriseDetectorLearnsWalkingsOwnMissOnASmallRobot) {
   const auto robot = load("small_quadruped.ini");
   for (double vx : {0.5, 1.5}) {
@@ -235,8 +236,8 @@ TEST(ClosedLoop, TheSurpriseDetectorLearnsWalkingsOwnMissOnASmallRobot) {
       << "every miss counted: walking reads as a surprise";
   // The push with the shipped search (the tests' small one, 50 expansions
   // of one rollout, fell in 1 of 12 planner seeds under it; the default
-  // search in none of 12: walk --robot small_quadruped.ini --push
-  // 2.5:0.2:0:150 --seed 0..11).
+  // search in none of 12: walk --robot small_quadruped.ini --state truth
+  // --duration 4 --push 2.5:0.2:0:150 --seed 0..11).
   sim::RunSettings pushed = walk_run("mcts", 0.5, 4.0);
   pushed.sim.pushes.push_back({2.5, 0.2, Vec3(0, 150, 0)});
   const auto p = sim::run(robot, pushed);
@@ -285,7 +286,7 @@ TEST(ClosedLoop, AChangingCommandIsNotASurprise) {
 TEST(ClosedLoop, APushIsASurpriseWithTheVelocityTrimOn) {
   const auto robot = load("quadruped.ini");
   sim::RunSettings run = walk_run("trot", 0.5, 4.0);
-  run.controller.trim_time = 1.0;
+  run.controller.trim_time = 1.0;  // (the default since issue 23; said here, as it is what is tested)
   run.sim.pushes.push_back({2.5, 0.2, Vec3(0, 150, 0)});
   const auto r = sim::run(robot, run);
   ASSERT_FALSE(r.fell) << r.fall_reason;

@@ -52,7 +52,7 @@ TEST(Metrics, ARobotExactlyOnItsCircleTracksWithoutError) {
 }
 
 TEST(Metrics, DriftIsReportedInTheHeadingFrame) {
-  // Facing +y (yaw 90 degrees), moving sideways to its right (-x world) at
+  // Facing +y (yaw 90 degrees), moving sideways to its right (+x world) at
   // 0.3 m/s, commanded straight ahead at 0.5 m/s: 0.5 short forward, 0.3 off laterally.
   const auto r = record({0.5, 0.0, 0.0}, 3.0, [](double t) {
     legged::Measurement m;

@@ -17,10 +17,10 @@ import subprocess
 import sys
 
 NUMBERS = ["nan", "inf", "-inf", "1e308", "-1e308", "0", "-1", "1e-300", "abc", "", "99999999999999999999"]
-LISTS = {"--push": 4, "--slippery": 4, "--sim-com-offset": 3, "--sim-inertia-scale": 3}
+LISTS = {"--push": 4, "--slippery": 4, "--sim-com-offset": 3, "--sim-inertia-scale": 3, "--mpc-velocity-weight": 3}
 # A value each field of a list takes while another is fuzzed.
 GOOD = {"--push": ["1", "0.1", "10", "0"], "--slippery": ["0", "1", "0", "1"], "--sim-com-offset": ["0", "0", "0"],
-        "--sim-inertia-scale": ["1", "1", "1"]}
+        "--sim-inertia-scale": ["1", "1", "1"], "--mpc-velocity-weight": ["100", "10", "10"]}
 # (--robot, --config-dir: files, see the config fuzz test; --out, --csv, --log-dir: where the outputs go)
 SKIP = {"--help", "--out", "--robot", "--csv", "--config-dir", "--log-dir", "--command", "--args"}
 SWITCHES = {"--measured-latency", "--no-tree-reuse", "--no-cache", "--paper", "--quiet", "--quick", "--miqp",

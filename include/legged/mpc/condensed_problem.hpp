@@ -47,10 +47,11 @@ struct MpcWeights {
   /// x, but the planner then rates a gait that sways the body sideways (a
   /// pace, 0.05-0.11 m/s RMS lateral) as nearly free, and a robot that has
   /// turned 90 degrees tracks its forward speed with the weight of 10. 1e3
-  /// both ways is the same at every heading and makes the tick-by-tick
-  /// velocity error of MCTS gaits no worse than the trot's (measured in
-  /// docs/design-notes.md, "Tracking: the velocity weights, the contact
-  /// cost and the trim").
+  /// both ways is the same at every heading and, with R_c 10, brings the
+  /// tick-by-tick velocity error of MCTS gaits to the trot's: no worse in 21
+  /// of the 24 cells of the model-error grid, within 0.003 m/s in the other
+  /// three (docs/design-notes.md, "Tracking: the velocity weights, the
+  /// contact cost and the trim"; docs/results.md, sixth part).
   Vec3 velocity{1e3, 1e3, 1e1};
   Vec3 orientation{2e3, 2e3, 3e3};          ///< orientation error (xi), x, y, z
   Vec3 angular_velocity{1e1, 1e1, 1e1};     ///< angular velocity error (body frame), x, y, z
