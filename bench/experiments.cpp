@@ -44,6 +44,7 @@ struct ExperimentSettings {
   std::string gait;          // --gait: run only this gait's cases (ids kept, so shards still merge)
   std::vector<int> cases;    // --case: run only these case ids
   std::string log_dir;       // --log-dir: each case's log.csv, run.json and events.txt in DIR/case-ID/
+  bool sensor_seed_given = false;  // --sensor-seed: every case's sensors take it (else each case's own seed)
 };
 
 struct Case {
@@ -66,6 +67,9 @@ Case make_case(const ExperimentSettings& es, const std::string& experiment, cons
   c.seed = seed;
   c.run.gait.name = gait;
   c.run.gait.planner.search.seed = seed;
+  // A case's sensor noise is drawn from its own seed too, so that the
+  // trials of a point on the estimate do not share one noise sequence.
+  if (!es.sensor_seed_given) c.run.sensors.seed = seed;
   c.run.command.vx = speed;
   c.run.duration = duration;
   return c;
@@ -585,6 +589,7 @@ int main(int argc, char** argv) {
   cli.positional("command", 1);
   cli.positional("args", -1);
   if (const auto exit_code = cli.parse(argc, argv)) return *exit_code;
+  es.sensor_seed_given = cli.given("sensor-seed");
   if (!cli.given("command")) {
     cli.print_help(std::cout);
     return 2;
