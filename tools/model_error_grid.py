@@ -142,42 +142,39 @@ def main():
           "falls/runs, then the "
           "mean speed error (largest) / mean forward speed / mean |lateral speed|, m/s, of the runs that stood "
           "(and the MPC and plan failures, if any)")
-    print("| gait | case | " + " | ".join(f"vx {v:g}" for v in speeds) + " |")
-    print("|---|---|" + "---|" * len(speeds))
-    for gait in gaits:
-        for case in cases:
-            cells = []
-            for vx in speeds:
-                sel = [r for r in rows if r["case"] == case and r["gait"] == gait and r["vx"] == vx]
-                stood = [r for r in sel if not r["fell"]]
-                falls = len(sel) - len(stood)
-                if stood:
-                    err = sum(r["speed_error"] for r in stood) / len(stood)
-                    worst = max(r["speed_error"] for r in stood)
-                    fwd = sum(r["forward_speed"] for r in stood) / len(stood)
-                    lat = sum(r["lateral_speed"] for r in stood) / len(stood)
-                    failed = sum(r["mpc_failures"] + r["plan_failures"] for r in sel)
-                    cells.append(f"{falls}/{len(sel)}, {err:.3f} ({worst:.3f}) / {fwd:.2f} / {lat:.2f}" +
-                                 (f", {failed} failures" if failed else ""))
-                else:
-                    cells.append(f"{falls}/{len(sel)}, -")
-            print(f"| {gait} | {case} | " + " | ".join(cells) + " |")
+    def table(cell):
+        """One row per gait and case, one column per speed; cell(runs of the cell, the ones that stood)."""
+        print("| gait | case | " + " | ".join(f"vx {v:g}" for v in speeds) + " |")
+        print("|---|---|" + "---|" * len(speeds))
+        for gait in gaits:
+            for case in cases:
+                cells = []
+                for vx in speeds:
+                    sel = [r for r in rows if r["case"] == case and r["gait"] == gait and r["vx"] == vx]
+                    cells.append(cell(sel, [r for r in sel if not r["fell"]]))
+                print(f"| {gait} | {case} | " + " | ".join(cells) + " |")
+
+    def tracking(sel, stood):
+        falls = len(sel) - len(stood)
+        if not stood:
+            return f"{falls}/{len(sel)}, -"
+        err = sum(r["speed_error"] for r in stood) / len(stood)
+        worst = max(r["speed_error"] for r in stood)
+        fwd = sum(r["forward_speed"] for r in stood) / len(stood)
+        lat = sum(r["lateral_speed"] for r in stood) / len(stood)
+        failed = sum(r["mpc_failures"] + r["plan_failures"] for r in sel)
+        return (f"{falls}/{len(sel)}, {err:.3f} ({worst:.3f}) / {fwd:.2f} / {lat:.2f}" +
+                (f", {failed} failures" if failed else ""))
+
+    def rms_error(sel, stood):
+        rms = [r["velocity_rms_error"] for r in stood]
+        return f"{sum(rms) / len(rms):.3f} ({max(rms):.3f})" if rms else "-"
+
+    table(tracking)
     print()
     print("The velocity's RMS error, tick by tick (the bias and the gait's swing around it): mean (largest) of "
           "the runs that stood, m/s")
-    print("| gait | case | " + " | ".join(f"vx {v:g}" for v in speeds) + " |")
-    print("|---|---|" + "---|" * len(speeds))
-    for gait in gaits:
-        for case in cases:
-            cells = []
-            for vx in speeds:
-                stood = [r for r in rows if r["case"] == case and r["gait"] == gait and r["vx"] == vx and not r["fell"]]
-                if stood:
-                    rms = [r["velocity_rms_error"] for r in stood]
-                    cells.append(f"{sum(rms) / len(rms):.3f} ({max(rms):.3f})")
-                else:
-                    cells.append("-")
-            print(f"| {gait} | {case} | " + " | ".join(cells) + " |")
+    table(rms_error)
 
 
 if __name__ == "__main__":
