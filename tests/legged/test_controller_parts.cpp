@@ -176,7 +176,18 @@ TEST(JobRunner, MeasuredLockstepWaitsForTheComputationAndImmediateDoesNot) {
 TEST(JobRunner, ThreadedResultsAreCollectedAndALateOneIsDueAtOnce) {
   JobRunner<In, Out> r(RunMode::threaded, false, doubling(0.0), {.cpu = -1, .priority = 0,
                                                                   .poll = std::chrono::microseconds(100)});
-  ASSERT_TRUE(r.start({0.02, 5}, 0.0));
+  // start() never waits: while the idle thread holds its lock to look for an
+  // input, the post is refused (false, nothing started; the ThreadSanitizer
+  // build hit that on its first try), and the next tick tries again.
+  bool started = false;
+  for (int k = 0; k < 5000 && !started; ++k) {
+    started = r.start({0.02, 5}, 0.0);
+    if (!started) {
+      EXPECT_FALSE(r.busy()) << "a refused start starts nothing";
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  }
+  ASSERT_TRUE(started);
   EXPECT_TRUE(r.busy());
   EXPECT_FALSE(r.due(1.0));  // nothing collected yet
   bool got = false;
