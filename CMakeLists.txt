@@ -24,6 +24,9 @@ option(MCTS_GAIT_BUILD_TESTS "Build the tests" ${_top_level})
 option(MCTS_GAIT_BUILD_EXAMPLES "Build the examples" ${_top_level})
 option(MCTS_GAIT_BUILD_BENCH "Build the benchmarks" ${_top_level})
 option(MCTS_GAIT_WERROR "Treat warnings as errors" OFF)
+# The simulator library (sim/: ODE, and MuJoCo where found), installed as the
+# package's `sim` component.
+option(MCTS_GAIT_SIM "Build and install the simulator (mcts_gait::sim; needs ODE)" ON)
 # The Python module (python/, pybind11): built where Python's headers and
 # pybind11 are found (a message says which is missing otherwise).
 option(MCTS_GAIT_PYTHON "Build the Python module (import mcts_gait)" ON)
@@ -131,6 +134,17 @@ install(TARGETS mcts legged EXPORT mcts_gaitTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 set(MCTS_GAIT_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/mcts_gait)
 install(EXPORT mcts_gaitTargets NAMESPACE mcts_gait:: DESTINATION ${MCTS_GAIT_CMAKE_DIR})
+
+# ---- mcts_gait::sim: the simulator (sim/), the package's `sim` component ------
+# It needs ODE; the examples, tests, benchmarks and the Python module build on it.
+if(MCTS_GAIT_SIM)
+  add_subdirectory(sim)
+elseif(MCTS_GAIT_BUILD_EXAMPLES OR MCTS_GAIT_BUILD_TESTS OR MCTS_GAIT_BUILD_BENCH OR MCTS_GAIT_PYTHON)
+  message(FATAL_ERROR "mcts_gait: the examples, tests, benchmarks and the Python module need the simulator: "
+    "MCTS_GAIT_SIM=ON, or turn them off (MCTS_GAIT_BUILD_EXAMPLES, _TESTS, _BENCH, MCTS_GAIT_PYTHON)")
+endif()
+set(MCTS_GAIT_HAS_SIM ${MCTS_GAIT_SIM})
+
 configure_package_config_file(cmake/mcts_gaitConfig.cmake.in
   ${PROJECT_BINARY_DIR}/mcts_gaitConfig.cmake
   INSTALL_DESTINATION ${MCTS_GAIT_CMAKE_DIR})
@@ -145,8 +159,7 @@ if(MCTS_GAIT_BUILD_TESTS)
   enable_testing()
 endif()
 if(MCTS_GAIT_BUILD_EXAMPLES OR MCTS_GAIT_BUILD_TESTS OR MCTS_GAIT_BUILD_BENCH OR MCTS_GAIT_PYTHON)
-  add_subdirectory(examples/sim)
-  add_subdirectory(examples/options)
+  add_subdirectory(apps)  # walk, robot_info and the option table experiments and plan_bench share
 endif()
 if(MCTS_GAIT_BUILD_EXAMPLES)
   add_subdirectory(examples)

@@ -18,7 +18,7 @@ packages=(
   liburdfdom-dev                               # RobotModel::from_urdf (URDF import)
   doxygen                                      # the API reference (cmake --build ... --target docs)
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
-  libmujoco-dev libqhull-dev                   # the MuJoCo engine of examples/sim (walk --engine mujoco);
+  libmujoco-dev libqhull-dev                   # the MuJoCo engine of sim/ (walk --engine mujoco);
                                                # MuJoCo's CMake package needs qhull's headers
 )
 

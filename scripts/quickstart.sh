@@ -22,7 +22,7 @@ case "${1:-}" in
     scripts/install-deps.sh
     build release
     step "demo: the quadruped walks 5 s at 1.5 m/s on MCTS-planned gaits (ODE, fed its estimate)"
-    ./build/release/examples/walk --robot examples/config/quadruped.ini --gait mcts --vx 1.5 --duration 5 \
+    ./build/release/apps/walk --robot examples/config/quadruped.ini --gait mcts --vx 1.5 --duration 5 \
       --out runs/quadruped
     /usr/bin/python3 tools/plot_gait.py runs/quadruped/log.csv -o runs/quadruped/gait.png
     /usr/bin/python3 tools/replay.py runs/quadruped/log.csv -o runs/quadruped/replay.html

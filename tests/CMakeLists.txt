@@ -49,6 +49,8 @@ add_test(NAME package.find_package_consumer
     -DCXX_FLAGS=${CMAKE_CXX_FLAGS}
     -DLINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}
     -DGENERATOR=${CMAKE_GENERATOR}
+    -DWITH_SIM=${MCTS_GAIT_HAS_SIM}
+    -DWITH_MUJOCO=${MCTS_GAIT_HAS_MUJOCO}
     "-DPYTHON=$<$<BOOL:${MCTS_GAIT_HAS_PYTHON}>:${MCTS_GAIT_PYTHON_EXECUTABLE}>"
     -DPYTHON_DIR=${MCTS_GAIT_PYTHON_INSTALL_DIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
@@ -86,7 +88,7 @@ legged_test(test_legged_drive_output legged/test_drive_output.cpp)
 # Own binary: it replaces operator new and malloc to count allocations.
 legged_test(test_legged_controller_allocation legged/test_controller_allocation.cpp)
 
-# The ODE simulation and the closed loop (examples/sim).
+# The simulator (sim/): the engines, the sensors and the closed loop.
 function(sim_test name)
   legged_test(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE mcts_gait_sim)

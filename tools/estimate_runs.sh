@@ -25,7 +25,7 @@ printf '%-6s %-6s %-6s %-18s %s\n' vx runs falls "mean speed error" "mean veloci
 for v in "${speeds[@]}"; do
   falls=0; se=0; rm=0
   for s in $(seq 1 "$seeds"); do
-    out=$("$build/examples/walk" --robot "$robot" --gait mcts --state "${STATE:-estimated}" --estimator "${ESTIMATOR:-complementary}" --vx "$v" --duration "$duration" \
+    out=$("$build/apps/walk" --robot "$robot" --gait mcts --state "${STATE:-estimated}" --estimator "${ESTIMATOR:-complementary}" --vx "$v" --duration "$duration" \
           --seed "$s" --sensor-seed "$s" -q 2>&1 || true)
     grep -q '^fell' <<<"$out" && falls=$((falls + 1))
     e=$(grep -oE 'speed error [0-9.]+' <<<"$out" | head -1 | awk '{print $3}' || true)

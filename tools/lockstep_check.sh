@@ -26,6 +26,9 @@ cfg=$src/examples/config
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 tmp=$(mktemp -d)
+# walk: apps/walk in the build tree (examples/walk in builds older than apps/).
+walk=$build/apps/walk
+[ -x "$walk" ] || walk=$build/examples/walk
 trap 'rm -rf "$tmp"' EXIT
 
 # Keeps the columns whose header is not a wall-clock figure.
@@ -55,7 +58,7 @@ walk_case() {  # NAME ARGS...
   set +e
   # shellcheck disable=SC2086  # LOCKSTEP_ARGS: words
   # (--state: each case says what the controller is fed, whatever walk's default.)
-  "$build/examples/walk" --quiet --out "$dir" --state "${case_state:-truth}" "$@" ${LOCKSTEP_ARGS:-} > "$dir.stdout" 2>&1
+  "$walk" --quiet --out "$dir" --state "${case_state:-truth}" "$@" ${LOCKSTEP_ARGS:-} > "$dir.stdout" 2>&1
   local rc=$?
   set -e
   {

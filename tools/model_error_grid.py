@@ -2,7 +2,7 @@
 """The model-error grid of issue 23: walk with the simulated robot differing
 from the config the controller is given, and a table of falls and tracking.
 
-    tools/model_error_grid.py [--walk build/release/examples/walk] [--duration 6]
+    tools/model_error_grid.py [--walk build/release/apps/walk] [--duration 6]
         [--speeds 0.5,1.0,1.5,2.0] [--seeds 5] [--gaits mcts,trot] [--cases ...] [--csv runs.csv]
         [--state truth|estimated] [--measure-from ramp|walk|S] [--walk-args "..."]
 
@@ -67,7 +67,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     src = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    ap.add_argument("--walk", default=os.path.join(src, "build/release/examples/walk"))
+    ap.add_argument("--walk", default=os.path.join(src, "build/release/apps/walk"))
     ap.add_argument("--robot", default="", help="robot config (default: walk's, the quadruped)")
     ap.add_argument("--duration", type=float, default=6.0, help="s per run")
     ap.add_argument("--speeds", default="0.5,1.0,1.5,2.0", help="vx commands, m/s")

@@ -34,7 +34,7 @@ for robot in "${robots[@]}"; do
       label=${c%%|*}
       args=${c#*|}
       # shellcheck disable=SC2086
-      out=$("$build/examples/walk" --robot "$robot" --gait mcts --state "$state" --duration "$duration" --seed 1 -q $args 2>&1 || true)
+      out=$("$build/apps/walk" --robot "$robot" --gait mcts --state "$state" --duration "$duration" --seed 1 -q $args 2>&1 || true)
       s=$(grep -E '^surprises' <<<"$out" | sed 's/^surprises //')
       f=$(grep -E '^fell' <<<"$out" | sed 's/^fell: //' || true)
       printf '%-22s %-10s %-26s %s%s\n' "$name" "$state" "$label" "$s" "${f:+  FELL: $f}"

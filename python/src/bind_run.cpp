@@ -1,4 +1,4 @@
-// The simulator's closed-loop run (examples/sim): its settings, its result
+// The simulator's closed-loop run (sim/): its settings, its result
 // and run() itself, which releases the GIL while the robot walks.
 #include <pybind11/iostream.h>
 

@@ -1,4 +1,4 @@
-// The simulated sensors (examples/sim/sensors.hpp): their noise has the
+// The simulated sensors (sim/include/sim/sensors.hpp): their noise has the
 // datasheet's size, a seed repeats them, delays and rates hold, and a
 // perfect sensor reports the truth.
 #include <gtest/gtest.h>

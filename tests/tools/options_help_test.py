@@ -4,7 +4,7 @@
     options_help_test.py WALK EXPERIMENTS PLAN_BENCH
 
 Reads the three --help texts. An option that two programs list must have
-the same help in both (it is one entry of examples/options; only the
+the same help in both (it is one entry of apps/options; only the
 default may differ, a program may set its own), except the few options
 that are each program's own under one spelling (listed below). The
 spellings the options had before they were one table are no option's name

@@ -2,7 +2,7 @@
 /// The error every settings struct of the library throws for a value it
 /// cannot use: what() is `"<field>: <reason>"`, field() names the field
 /// ("PlannerSettings::horizon"), so a program can point at its own option
-/// for it (the examples' table of options, examples/options, maps fields
+/// for it (the programs. table of options, apps/options, maps fields
 /// to command-line options this way).
 #pragma once
 

@@ -55,7 +55,7 @@ Keys read_keys(std::istream& in, const std::string& source) {
   po::variables_map vm;
   try {
     // A [sensors] section is the robot's sensors' (the simulator reads it,
-    // examples/sim/sensors.hpp): not the model's, and not an error here.
+    // sim/include/sim/sensors.hpp): not the model's, and not an error here.
     const po::options_description known = schema();  // parsed_options points into it
     po::parsed_options parsed = po::parse_config_file(in, known, /*allow_unregistered=*/true);
     for (const auto& o : parsed.options)
@@ -425,7 +425,7 @@ GaitTiming RobotModel::gait_timing(double grid) const noexcept {
 namespace {
 
 // An MJCF model is read through MuJoCo, which the library does not link: the
-// simulator's import does (examples/sim, sim::load_robot).
+// simulator's import does (sim/, sim::load_robot).
 void refuse_mjcf(const Keys& k) {
   if (k.has("mjcf"))
     throw ConfigError(k.source, "mjcf",

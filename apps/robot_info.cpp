@@ -2,34 +2,37 @@
 // what the planner, the MPC and the simulator will use. For checking an
 // imported URDF before walking it.
 #include <algorithm>
-#include <boost/program_options.hpp>
 #include <cmath>
 #include <iomanip>
 #include <iostream>
 
 #include "legged/gait/gait_planner.hpp"
 #include "legged/model/robot_model.hpp"
+#include "options/options.hpp"
 #include "sim/simulation.hpp"
 
-#include "cli.hpp"
-
-namespace po = boost::program_options;
-
 int main(int argc, char** argv) {
-  po::options_description desc(
-      "robot_info: the robot model a config gives (mass, inertia, legs, limits)\n"
-      "Usage: robot_info --robot CONFIG.ini | --urdf ROBOT.urdf --robot REST.ini\nOptions");
-  desc.add_options()
-      ("help,h", "show this help")
-      ("robot", po::value<std::string>()->required(), "robot config (INI; may name a URDF with `urdf = FILE` or an MJCF model with `mjcf = FILE`)")
-      ("urdf", po::value<std::string>(), "a URDF to read with --robot as the INI of what it lacks");
-  po::variables_map vm;
-  if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "robot_info", vm)) return *exit_code;
+  std::string robot_path, urdf_path;
+  options::Parser cli("robot_info",
+                      "robot_info: the robot model a config gives (mass, inertia, legs, limits)\n"
+                      "Usage: robot_info --robot CONFIG.ini | --urdf ROBOT.urdf --robot REST.ini");
+  auto robot_option = options::value(
+      "robot", robot_path,
+      "robot config (INI; may name a URDF with `urdf = FILE` or an MJCF model with `mjcf = FILE`); required");
+  auto urdf_option = options::value("urdf", urdf_path, "a URDF to read with --robot as the INI of what it lacks");
+  robot_option.show = urdf_option.show = nullptr;  // no default to show
+  cli.add(std::move(robot_option));
+  cli.add(std::move(urdf_option));
+  if (const auto exit_code = cli.parse(argc, argv)) return *exit_code;
+  if (robot_path.empty()) {
+    std::cerr << "robot_info: --robot is required\n";
+    cli.print_help(std::cerr);
+    return 2;
+  }
   legged::RobotModel m;
   try {
     // sim::load_robot: a config naming an MJCF model reads it through MuJoCo.
-    m = vm.count("urdf") ? legged::RobotModel::from_urdf(vm["urdf"].as<std::string>(), vm["robot"].as<std::string>())
-                         : sim::load_robot(vm["robot"].as<std::string>()).model;
+    m = !urdf_path.empty() ? legged::RobotModel::from_urdf(urdf_path, robot_path) : sim::load_robot(robot_path).model;
   } catch (const std::exception& e) {
     std::cerr << "robot_info: " << e.what() << "\n";
     return 2;

@@ -19,8 +19,8 @@
 #include <sstream>
 #include <vector>
 
-#include "sim/mujoco_model.hpp"
-#include "sim/physics.hpp"
+#include "mujoco_model.hpp"
+#include "physics.hpp"
 
 namespace sim::detail {
 namespace {

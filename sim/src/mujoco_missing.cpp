@@ -1,6 +1,6 @@
 // The MuJoCo engine in a build that did not find MuJoCo: asking for it is
 // an error that says what to install.
-#include "sim/physics.hpp"
+#include "physics.hpp"
 
 namespace sim {
 

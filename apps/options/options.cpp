@@ -523,7 +523,7 @@ std::vector<Option> settings_options(Settings& s) {
       },
       [] { return std::optional<std::string>("datasheet"); },
       "--state estimated: the sensors' errors, datasheet (a Bosch BMI088 IMU, 14-bit motor encoders behind a 6:1 "
-      "gear: noise, bias, quantisation, 1 ms delay; see examples/sim/sensors.cpp) or ideal (none)",
+      "gear: noise, bias, quantisation, 1 ms delay; see sim/src/sensors.cpp) or ideal (none)",
       {}));
   t.push_back(custom(
       "sensor-config",
@@ -533,7 +533,7 @@ std::vector<Option> settings_options(Settings& s) {
       },
       [] { return std::optional<std::string>(); },
       "--state estimated: an INI whose [sensors] section sets the sensors' rates, delays, noise, biases, "
-      "resolution, the IMU's mount and contact switches (SI units; keys in examples/sim/sensors.hpp, README); the "
+      "resolution, the IMU's mount and contact switches (SI units; keys in sim/include/sim/sensors.hpp, README); the "
       "robot's own config may carry it; over --sensors, before the options below",
       {}));
   t.push_back(custom(

@@ -3,8 +3,8 @@
 // from the RobotModel and loaded from memory, stepped at the same dt. What
 // the two share, and where they differ (contact model, the torque-speed
 // limit), is in docs/mujoco-notes.md, "The generated model".
-#include "sim/physics.hpp"
-#include "sim/mujoco_model.hpp"
+#include "physics.hpp"
+#include "mujoco_model.hpp"
 
 #include <mujoco/mujoco.h>
 

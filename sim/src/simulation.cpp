@@ -1,6 +1,6 @@
 #include "sim/simulation.hpp"
 
-#include "sim/physics.hpp"
+#include "physics.hpp"
 
 #include "legged/model/leg_kinematics.hpp"
 
