@@ -41,7 +41,8 @@ int main(int argc, char** argv) {
   auto clean = [](auto x) { return x.unaryExpr([](double v) { return std::abs(v) < 1e-12 ? 0.0 : v; }).eval(); };
   std::cout << std::setprecision(6) << "name: " << m.name << "\n"
             << "mass: " << m.mass << " kg (weight " << m.weight() << " N)\n"
-            << "inertia about the CoM, body frame (kg m^2):\n" << clean(m.inertia) << "\n"
+            << "inertia about the CoM, body frame (kg m^2):\n"
+            << clean(m.inertia) << "\n"
             << "trunk box: " << m.body_size.transpose().format(row) << " m\n"
             << "standing CoM height: " << m.nominal_height << " m\n"
             << "links: upper " << m.upper_length << " m, lower " << m.lower_length << " m, foot radius "
@@ -57,7 +58,8 @@ int main(int argc, char** argv) {
   const int name_width = static_cast<int>(width) + 1;
   for (const auto& leg : m.legs) {
     std::cout << "  " << std::setw(name_width) << std::left << leg.name << clean(leg.hip.transpose()).format(row);
-    if (leg.abduction_offset != 0) std::cout << "  (the leg's plane " << leg.abduction_offset << " m from its ab/ad axis along y)";
+    if (leg.abduction_offset != 0)
+      std::cout << "  (the leg's plane " << leg.abduction_offset << " m from its ab/ad axis along y)";
     std::cout << "\n";
   }
   // The joint map: each library joint's robot index, name, sign and offset.
@@ -65,11 +67,16 @@ int main(int argc, char** argv) {
   for (int i = 0; i < m.leg_count(); ++i)
     for (int j = 0; j < 3; ++j) {
       const auto& mj = m.joint_map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
-      std::cout << "  " << std::setw(name_width) << std::left << m.legs[static_cast<std::size_t>(i)].name << std::setw(6)
-                << (j == 0 ? "abad" : j == 1 ? "hip" : "knee") << std::right << std::setw(3) << mj.index << "  "
-                << std::left << std::setw(20) << m.legs[static_cast<std::size_t>(i)].joint_names[static_cast<std::size_t>(j)]
-                << std::right << (mj.sign > 0 ? " +1" : " -1") << "  " << mj.offset;
-      if (j == 2) std::cout << (m.legs[static_cast<std::size_t>(i)].knee_direction < 0 ? "  (bends q <= 0)" : "  (bends q >= 0)");
+      std::cout << "  " << std::setw(name_width) << std::left << m.legs[static_cast<std::size_t>(i)].name
+                << std::setw(6)
+                << (j == 0   ? "abad"
+                    : j == 1 ? "hip"
+                             : "knee")
+                << std::right << std::setw(3) << mj.index << "  " << std::left << std::setw(20)
+                << m.legs[static_cast<std::size_t>(i)].joint_names[static_cast<std::size_t>(j)] << std::right
+                << (mj.sign > 0 ? " +1" : " -1") << "  " << mj.offset;
+      if (j == 2)
+        std::cout << (m.legs[static_cast<std::size_t>(i)].knee_direction < 0 ? "  (bends q <= 0)" : "  (bends q >= 0)");
       std::cout << "\n";
     }
   // The gait's scales: set in [gait], or derived (RobotModel::gait_timing()).
@@ -83,10 +90,11 @@ int main(int argc, char** argv) {
             << "gait timing: tree step " << t.tree_step << " s" << from(m.timing.tree_step) << ", min swing "
             << t.min_swing << " s" << from(m.timing.min_swing) << ", fixed-gait period " << t.period << " s"
             << from(m.timing.period) << ", stance duration " << t.stance_duration << " s"
-            << from(m.timing.stance_duration) << ", swing height " << t.swing_height << " m" << from(m.timing.swing_height)
-            << ", max foot offset " << t.max_foot_offset << " m" << from(m.timing.max_foot_offset) << ", recovery time "
-            << t.recovery_time << " s" << from(m.timing.recovery_time) << ", surprise velocity " << t.surprise_velocity
-            << " m/s" << from(m.timing.surprise_velocity) << "\n";
+            << from(m.timing.stance_duration) << ", swing height " << t.swing_height << " m"
+            << from(m.timing.swing_height) << ", max foot offset " << t.max_foot_offset << " m"
+            << from(m.timing.max_foot_offset) << ", recovery time " << t.recovery_time << " s"
+            << from(m.timing.recovery_time) << ", surprise velocity " << t.surprise_velocity << " m/s"
+            << from(m.timing.surprise_velocity) << "\n";
   const legged::PlannerSettings p = legged::PlannerSettings{}.for_robot(m);
   std::cout << "planner: reach rule " << m.reach_limit() << " m, tree dropped on a velocity surprise over "
             << p.reuse_max_velocity_error << " m/s\n";

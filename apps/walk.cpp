@@ -24,16 +24,75 @@ int main(int argc, char** argv) {
   const auto table = options::settings_options(s);
   cli.add(table, {"robot", "gait", "gait-period", "vx", "vy", "yaw-rate", "duration", "measure-from", "seed"});
   cli.add(options::value("out", out, "directory for log.csv and events.txt (none: no files)"));
-  cli.add(table, {"engine", "push", "treadmill-left", "treadmill-right", "slippery", "slippery-friction", "sim-mass-scale",
-                  "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",
-                  "sim-joint-friction", "sim-motor-max-speed", "plan-iterations",
-                  "plan-rollouts", "plan-expansion-batch", "plan-rollouts-per-expansion", "plan-stable", "plan-horizon",
-                  "plan-dt", "min-swing", "hold-gain", "trim-time", "trim-max-speed", "timing", "mpc-latency", "plan-latency", "measured-latency",
-                  "mpc-solver", "friction-fraction", "mpc-velocity-weight", "plan-mpc-solver", "plan-deadline", "threads", "contact-cost",
-                  "min-stance-legs", "max-reach", "reach-cost", "raibert-gain", "recovery-time", "surprise", "surprise-threshold", "surprise-bias-time", "surprise-on-command-change", "surprise-sigmas",
-                  "touchdown-depth", "swing-reach", "no-tree-reuse", "reuse-max-error", "paper", "output",
-                  "swing-kp", "swing-kd", "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "estimator", "sensors", "sensor-config",
-                  "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors", "command-every", "command-range", "command-seed"});
+  cli.add(table, {"engine",
+                  "push",
+                  "treadmill-left",
+                  "treadmill-right",
+                  "slippery",
+                  "slippery-friction",
+                  "sim-mass-scale",
+                  "sim-inertia-scale",
+                  "sim-com-offset",
+                  "sim-link-mass-scale",
+                  "sim-joint-damping",
+                  "sim-joint-friction",
+                  "sim-motor-max-speed",
+                  "plan-iterations",
+                  "plan-rollouts",
+                  "plan-expansion-batch",
+                  "plan-rollouts-per-expansion",
+                  "plan-stable",
+                  "plan-horizon",
+                  "plan-dt",
+                  "min-swing",
+                  "hold-gain",
+                  "trim-time",
+                  "trim-max-speed",
+                  "timing",
+                  "mpc-latency",
+                  "plan-latency",
+                  "measured-latency",
+                  "mpc-solver",
+                  "friction-fraction",
+                  "mpc-velocity-weight",
+                  "plan-mpc-solver",
+                  "plan-deadline",
+                  "threads",
+                  "contact-cost",
+                  "min-stance-legs",
+                  "max-reach",
+                  "reach-cost",
+                  "raibert-gain",
+                  "recovery-time",
+                  "surprise",
+                  "surprise-threshold",
+                  "surprise-bias-time",
+                  "surprise-on-command-change",
+                  "surprise-sigmas",
+                  "touchdown-depth",
+                  "swing-reach",
+                  "no-tree-reuse",
+                  "reuse-max-error",
+                  "paper",
+                  "output",
+                  "swing-kp",
+                  "swing-kd",
+                  "swing-joint-kp",
+                  "swing-joint-kd",
+                  "stance-joint-kd",
+                  "state",
+                  "estimator",
+                  "sensors",
+                  "sensor-config",
+                  "noise-scale",
+                  "sensor-seed",
+                  "imu-rate",
+                  "imu-delay",
+                  "joint-delay",
+                  "no-contact-sensors",
+                  "command-every",
+                  "command-range",
+                  "command-seed"});
   auto quiet_option = options::flag("quiet", quiet, "no progress lines");
   quiet_option.short_name = 'q';
   cli.add(std::move(quiet_option));
@@ -69,15 +128,18 @@ int main(int argc, char** argv) {
       run.log_path = out + "/log.csv";
     }
     if (!quiet) run.progress = &std::cout;
-    std::cout << "walk: " << robot.name << " (" << robot.leg_count() << " legs), gait " << run.gait.name
-              << " in " << (run.sim.engine == sim::Engine::mujoco ? "MuJoCo" : "ODE") << " (timing " << options::timing_name(run.controller.timing.mode) << ", MPC " << legged::solver_name(run.controller.mpc.solver)
-              << ", rollouts "
-              << legged::solver_name(run.gait.planner.mpc_solver) << "), command vx " << run.command.vx << " vy " << run.command.vy << " yaw rate " << run.command.yaw_rate
-              << ", " << run.duration << " s, fed " << (run.state == sim::RunSettings::State::truth ? "the truth" : "its estimate")
+    std::cout << "walk: " << robot.name << " (" << robot.leg_count() << " legs), gait " << run.gait.name << " in "
+              << (run.sim.engine == sim::Engine::mujoco ? "MuJoCo" : "ODE") << " (timing "
+              << options::timing_name(run.controller.timing.mode) << ", MPC "
+              << legged::solver_name(run.controller.mpc.solver) << ", rollouts "
+              << legged::solver_name(run.gait.planner.mpc_solver) << "), command vx " << run.command.vx << " vy "
+              << run.command.vy << " yaw rate " << run.command.yaw_rate << ", " << run.duration << " s, fed "
+              << (run.state == sim::RunSettings::State::truth ? "the truth" : "its estimate")
               << (run.controller.output == legged::DriveOutput::joint_pd ? ", drives joint_pd" : "") << "\n";
     // A reader of the output must know when the simulated robot was not the config's.
     if (!run.sim.mjcf.empty()) std::cout << "model: " << run.sim.mjcf << " (MJCF, simulated as written)\n";
-    if (!run.sim.model_error.none()) std::cout << "model error: the simulated robot has " << run.sim.model_error.describe() << "\n";
+    if (!run.sim.model_error.none())
+      std::cout << "model error: the simulated robot has " << run.sim.model_error.describe() << "\n";
     std::cout << std::flush;
     const sim::RunResult r = sim::run(robot, run);
     if (!out.empty()) {
@@ -88,7 +150,8 @@ int main(int argc, char** argv) {
     if (r.fell) std::cout << "fell: " << r.fall_reason << "\n";
     std::cout << "lift-offs per leg:";
     for (int i = 0; i < robot.leg_count(); ++i)
-      std::cout << ' ' << robot.legs[static_cast<std::size_t>(i)].name << ' ' << r.lift_offs[static_cast<std::size_t>(i)];
+      std::cout << ' ' << robot.legs[static_cast<std::size_t>(i)].name << ' '
+                << r.lift_offs[static_cast<std::size_t>(i)];
     std::cout << "  mean forward speed " << r.mean_forward_speed << " m/s  mean yaw rate " << r.mean_yaw_rate
               << " rad/s  velocity RMS error " << r.velocity_rms_error << " m/s  mean MPC cost " << r.mean_mpc_cost
               << "  MPC failures " << r.mpc_failures << "  plan failures " << r.plan_failures << "\n";

@@ -40,10 +40,10 @@ struct ExperimentSettings {
   // --levels V:F,F,...: push forces (N) at speed V (m/s) instead of the
   // defaults; the speeds given are the only ones run.
   std::map<double, std::vector<double>> levels;
-  int seeds = 5;             // --seeds: omnidirectional MCTS seeds per command
-  std::string gait;          // --gait: run only this gait's cases (ids kept, so shards still merge)
-  std::vector<int> cases;    // --case: run only these case ids
-  std::string log_dir;       // --log-dir: each case's log.csv, run.json and events.txt in DIR/case-ID/
+  int seeds = 5;                   // --seeds: omnidirectional MCTS seeds per command
+  std::string gait;                // --gait: run only this gait's cases (ids kept, so shards still merge)
+  std::vector<int> cases;          // --case: run only these case ids
+  std::string log_dir;             // --log-dir: each case's log.csv, run.json and events.txt in DIR/case-ID/
   bool sensor_seed_given = false;  // --sensor-seed: every case's sensors take it (else each case's own seed)
 };
 
@@ -145,7 +145,8 @@ void push_robustness(const ExperimentSettings& es, std::vector<Case>& out) {
 // executed contact pattern over the last 4 s of 10 s (0: none found up to 2 s).
 void limit_cycle(const ExperimentSettings& es, std::vector<Case>& out) {
   const bool quick = es.quick;
-  const std::vector<std::uint64_t> seeds = quick ? std::vector<std::uint64_t>{1} : std::vector<std::uint64_t>{1, 2, 3, 4, 5};
+  const std::vector<std::uint64_t> seeds =
+      quick ? std::vector<std::uint64_t>{1} : std::vector<std::uint64_t>{1, 2, 3, 4, 5};
   for (std::uint64_t s : seeds) out.push_back(make_case(es, "limit-cycle", "mcts", 1.5, s, quick ? 4.0 : 10.0));
   if (!quick) out.push_back(make_case(es, "limit-cycle", "trot", 1.5, 1, 10.0));  // a known period: 0.5 s
 }
@@ -157,7 +158,8 @@ void limit_cycle(const ExperimentSettings& es, std::vector<Case>& out) {
 void terrain(const ExperimentSettings& es, std::vector<Case>& out) {
   const bool quick = es.quick;
   const std::vector<std::uint64_t> seeds = quick ? std::vector<std::uint64_t>{1} : std::vector<std::uint64_t>{1, 2, 3};
-  const std::vector<std::string> spinners = quick ? std::vector<std::string>{"mcts"} : std::vector<std::string>{"mcts", "trot"};
+  const std::vector<std::string> spinners =
+      quick ? std::vector<std::string>{"mcts"} : std::vector<std::string>{"mcts", "trot"};
   const std::vector<std::string> standers =
       quick ? std::vector<std::string>{"mcts"} : std::vector<std::string>{"mcts", "trot", "stand"};
   for (const auto& g : spinners)
@@ -193,10 +195,12 @@ void tripod(const ExperimentSettings& es, std::vector<Case>& out) {
 // at 0.5-3.0 m/s, 20 seeds each, 5 s (quick: 0.5 and 1.5 m/s, one seed, 2 s).
 void closed_loop(const ExperimentSettings& es, std::vector<Case>& out) {
   const bool quick = es.quick;
-  const std::vector<double> speeds = quick ? std::vector<double>{0.5, 1.5} : std::vector<double>{0.5, 1.0, 1.5, 2.0, 2.5, 3.0};
+  const std::vector<double> speeds =
+      quick ? std::vector<double>{0.5, 1.5} : std::vector<double>{0.5, 1.0, 1.5, 2.0, 2.5, 3.0};
   const int seeds = quick ? 1 : 20;
   for (double v : speeds)
-    for (int s = 1; s <= seeds; ++s) out.push_back(make_case(es, "closed-loop", "mcts", v, static_cast<std::uint64_t>(s), quick ? 2.0 : 5.0));
+    for (int s = 1; s <= seeds; ++s)
+      out.push_back(make_case(es, "closed-loop", "mcts", v, static_cast<std::uint64_t>(s), quick ? 2.0 : 5.0));
 }
 
 // 7. Omnidirectional commands (issue 14): forward 0/0.5/1.0/1.5 m/s x
@@ -209,8 +213,8 @@ void omnidirectional(const ExperimentSettings& es, std::vector<Case>& out) {
   const std::vector<double> vxs = quick ? std::vector<double>{0.5, 1.5} : std::vector<double>{0.0, 0.5, 1.0, 1.5};
   const std::vector<double> vys = quick ? std::vector<double>{0.3} : std::vector<double>{0.0, 0.3, 0.6};
   const std::vector<double> yaws = quick ? std::vector<double>{0.5} : std::vector<double>{0.0, 0.5, 1.0};
-  const std::vector<std::string> gaits = quick ? std::vector<std::string>{"mcts", "trot"}
-                                               : std::vector<std::string>{"mcts", "trot", "pace"};
+  const std::vector<std::string> gaits =
+      quick ? std::vector<std::string>{"mcts", "trot"} : std::vector<std::string>{"mcts", "trot", "pace"};
   const int seeds = quick ? 1 : es.seeds;
   for (double vx : vxs)
     for (double vy : vys)
@@ -247,19 +251,27 @@ void robots(const ExperimentSettings& es, std::vector<Case>& out) {
       }
 }
 
-const std::vector<std::string> experiment_names{"cost-vs-speed", "push-robustness", "limit-cycle", "terrain", "tripod",
-                                                "closed-loop", "omnidirectional", "robots"};
+const std::vector<std::string> experiment_names{"cost-vs-speed", "push-robustness", "limit-cycle",     "terrain",
+                                                "tripod",        "closed-loop",     "omnidirectional", "robots"};
 
 std::vector<Case> cases_of(const std::string& experiment, const ExperimentSettings& es) {
   std::vector<Case> cases;
-  if (experiment == "cost-vs-speed") cost_vs_speed(es, cases);
-  else if (experiment == "push-robustness") push_robustness(es, cases);
-  else if (experiment == "limit-cycle") limit_cycle(es, cases);
-  else if (experiment == "terrain") terrain(es, cases);
-  else if (experiment == "tripod") tripod(es, cases);
-  else if (experiment == "closed-loop") closed_loop(es, cases);
-  else if (experiment == "omnidirectional") omnidirectional(es, cases);
-  else if (experiment == "robots") robots(es, cases);
+  if (experiment == "cost-vs-speed")
+    cost_vs_speed(es, cases);
+  else if (experiment == "push-robustness")
+    push_robustness(es, cases);
+  else if (experiment == "limit-cycle")
+    limit_cycle(es, cases);
+  else if (experiment == "terrain")
+    terrain(es, cases);
+  else if (experiment == "tripod")
+    tripod(es, cases);
+  else if (experiment == "closed-loop")
+    closed_loop(es, cases);
+  else if (experiment == "omnidirectional")
+    omnidirectional(es, cases);
+  else if (experiment == "robots")
+    robots(es, cases);
   else {
     std::string known;
     for (const auto& n : experiment_names) known += (known.empty() ? "" : ", ") + n;
@@ -321,8 +333,10 @@ const Column columns[] = {
     // What the controller was fed, and (fed its estimate) the estimate's errors.
     {"state", [](std::ostream& o, const Row& x) { o << sim::to_string(x.c.run.state); }},
     {"engine", [](std::ostream& o, const Row& x) { o << sim::to_string(x.c.run.sim.engine); }},
-    {"estimator", [](std::ostream& o, const Row& x) {
-       o << (x.c.run.state == sim::RunSettings::State::estimated ? legged::to_string(x.c.run.estimator.filter) : "none");
+    {"estimator",
+     [](std::ostream& o, const Row& x) {
+       o << (x.c.run.state == sim::RunSettings::State::estimated ? legged::to_string(x.c.run.estimator.filter)
+                                                                 : "none");
      }},
     {"est_velocity_rmse", [](std::ostream& o, const Row& x) { o << x.r.estimator.velocity_rmse; }},
     {"est_height_rmse", [](std::ostream& o, const Row& x) { o << x.r.estimator.height_rmse; }},
@@ -386,7 +400,8 @@ int run(const ExperimentSettings& es, const std::string& experiment, const std::
   for (const auto& c : cases) {
     if (!wanted(c)) continue;
     auto it = robots.find(c.robot);
-    if (it == robots.end()) it = robots.emplace(c.robot, legged::RobotModel::from_file(config_dir + "/" + c.robot)).first;
+    if (it == robots.end())
+      it = robots.emplace(c.robot, legged::RobotModel::from_file(config_dir + "/" + c.robot)).first;
     const auto& robot = it->second;
     sim::RunSettings settings = c.run;
     std::string dir;
@@ -435,7 +450,8 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
     std::string line;
     if (!std::getline(in, line) || line.rfind("id,", 0) != 0)
       throw std::runtime_error("merge: '" + path + "' does not start with an experiments header (id,...)");
-    if (first_header.empty()) first_header = line;
+    if (first_header.empty())
+      first_header = line;
     else if (line != first_header)
       throw std::runtime_error("merge: '" + path + "' has other columns than '" + inputs.front() +
                                "' (shards of different versions?)");
@@ -455,16 +471,16 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
   const std::size_t c_experiment = column("experiment"), c_robot = column("robot"), c_gait = column("gait"),
                     c_speed = column("speed"), c_param = column("param"), c_fell = column("fell"),
                     c_cost = column("mean_mpc_cost"), c_distance = column("distance"),
-                    c_yaw_rate = column("mean_yaw_rate"), c_period = column("period_s"),
-                    c_lifts = column("lift_offs"), c_speed_error = column("speed_error");
+                    c_yaw_rate = column("mean_yaw_rate"), c_period = column("period_s"), c_lifts = column("lift_offs"),
+                    c_speed_error = column("speed_error");
   std::ofstream out(out_path);
   if (!out) throw std::runtime_error("merge: cannot write '" + out_path + "'");
   out << first_header << "\n";
   for (const auto& [id, line] : rows) out << line << "\n";
   const int expected = rows.rbegin()->first + 1;
   if (static_cast<int>(rows.size()) != expected)
-    std::cerr << "merge: warning: " << expected - static_cast<int>(rows.size()) << " case ids below "
-              << expected << " are missing (a shard not merged?)\n";
+    std::cerr << "merge: warning: " << expected - static_cast<int>(rows.size()) << " case ids below " << expected
+              << " are missing (a shard not merged?)\n";
   // Table: per experiment, robot, gait, speed and param: runs, falls with a
   // 95 % Wilson interval of the fall fraction, mean cost and drift of the runs
   // that did not fall, the periods found, the lift-offs.
@@ -492,7 +508,8 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
     if (g.periods.size() < 60) g.periods += (g.periods.empty() ? "" : " ") + f[c_period];
     if (g.lifts.size() < 60) g.lifts += (g.lifts.empty() ? "" : " ") + f[c_lifts];
   }
-  std::cout << "group | runs | falls (95 % CI of the fraction) | mean cost | mean speed error m/s | mean drift m | mean yaw rate | period s | lift-offs\n";
+  std::cout << "group | runs | falls (95 % CI of the fraction) | mean cost | mean speed error m/s | mean drift m | "
+               "mean yaw rate | period s | lift-offs\n";
   for (const auto& [name, g] : groups) {
     const double n = g.runs, p = g.falls / n, z = 1.96;
     const double centre = (p + z * z / (2 * n)) / (1 + z * z / n);
@@ -501,9 +518,8 @@ int merge(const std::vector<std::string>& inputs, const std::string& out_path) {
     std::cout << name << " | " << g.runs << " | " << g.falls << " (" << std::fixed << std::setprecision(2)
               << std::max(0.0, centre - half) << "-" << std::min(1.0, centre + half) << ") | " << std::setprecision(0)
               << (ok ? g.cost / ok : 0.0) << " | " << std::setprecision(3) << (ok ? g.speed_error / ok : 0.0) << " | "
-              << (ok ? g.drift / ok : 0.0) << " | "
-              << (ok ? g.yaw_rate / ok : 0.0) << " | "
-              << g.periods << " | " << g.lifts << std::defaultfloat << "\n";
+              << (ok ? g.drift / ok : 0.0) << " | " << (ok ? g.yaw_rate / ok : 0.0) << " | " << g.periods << " | "
+              << g.lifts << std::defaultfloat << "\n";
   }
   std::cout << "experiments: merged " << rows.size() << " cases -> " << out_path << "\n";
   return 0;
@@ -549,13 +565,13 @@ int main(int argc, char** argv) {
   std::string command, shard = "1/1", config_dir = options::config_dir(), csv = "experiments.csv",
                        merged = "experiments.csv";
   std::vector<std::string> args;
-  options::Parser cli(
-      "experiments",
-      "experiments: the paper's closed-loop experiments, sharded\n"
-      "  experiments run EXPERIMENT [--quick] [--shard k/N] --csv F\n"
-      "    EXPERIMENT: cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, omnidirectional, robots\n"
-      "  experiments merge --out F a.csv b.csv ...\n"
-      "  (the options of the closed loop set every case; --timing: lockstep or instant)");
+  options::Parser cli("experiments",
+                      "experiments: the paper's closed-loop experiments, sharded\n"
+                      "  experiments run EXPERIMENT [--quick] [--shard k/N] --csv F\n"
+                      "    EXPERIMENT: cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, "
+                      "omnidirectional, robots\n"
+                      "  experiments merge --out F a.csv b.csv ...\n"
+                      "  (the options of the closed loop set every case; --timing: lockstep or instant)");
   cli.add(options::value("command", command, "run | merge"));
   cli.add(options::list(
       "args", [&args](const std::string& a) { args.push_back(a); }, "the experiment (run) or the CSVs (merge)", true));
@@ -570,18 +586,52 @@ int main(int argc, char** argv) {
   cli.add(options::value("gait", es.gait, "run only the cases of this gait (mcts, trot, ...; ids are kept)"));
   cli.add(options::list(
       "case",
-      [&es](const std::string& id) { es.cases.push_back(static_cast<int>(options::read_integer(id, INT_MIN, INT_MAX))); },
+      [&es](const std::string& id) {
+        es.cases.push_back(static_cast<int>(options::read_integer(id, INT_MIN, INT_MAX)));
+      },
       "run only these case ids (the CSV's id column)", true));
   cli.add(options::value("log-dir", es.log_dir,
                          "write each case's log.csv, run.json and events.txt into DIR/case-ID/ (for tools/replay.py, "
                          "plot_gait.py)"));
-  cli.add(options::settings_options(es.shared),
-          {"hold-gain", "trim-time", "trim-max-speed", "swing-reach", "plan-iterations", "contact-cost", "raibert-gain", "recovery-time", "surprise",
-           "surprise-threshold", "surprise-bias-time", "friction-fraction", "mpc-velocity-weight", "reuse-max-error", "timing", "mpc-latency", "plan-latency", "output",
-           "swing-joint-kp", "swing-joint-kd", "stance-joint-kd", "state", "estimator",
-           "sensors", "sensor-config", "noise-scale", "sensor-seed", "imu-rate", "imu-delay", "joint-delay", "no-contact-sensors",
-           "sim-mass-scale", "sim-inertia-scale", "sim-com-offset", "sim-link-mass-scale", "sim-joint-damping",
-           "sim-joint-friction", "sim-motor-max-speed", "engine"});
+  cli.add(options::settings_options(es.shared), {"hold-gain",
+                                                 "trim-time",
+                                                 "trim-max-speed",
+                                                 "swing-reach",
+                                                 "plan-iterations",
+                                                 "contact-cost",
+                                                 "raibert-gain",
+                                                 "recovery-time",
+                                                 "surprise",
+                                                 "surprise-threshold",
+                                                 "surprise-bias-time",
+                                                 "friction-fraction",
+                                                 "mpc-velocity-weight",
+                                                 "reuse-max-error",
+                                                 "timing",
+                                                 "mpc-latency",
+                                                 "plan-latency",
+                                                 "output",
+                                                 "swing-joint-kp",
+                                                 "swing-joint-kd",
+                                                 "stance-joint-kd",
+                                                 "state",
+                                                 "estimator",
+                                                 "sensors",
+                                                 "sensor-config",
+                                                 "noise-scale",
+                                                 "sensor-seed",
+                                                 "imu-rate",
+                                                 "imu-delay",
+                                                 "joint-delay",
+                                                 "no-contact-sensors",
+                                                 "sim-mass-scale",
+                                                 "sim-inertia-scale",
+                                                 "sim-com-offset",
+                                                 "sim-link-mass-scale",
+                                                 "sim-joint-damping",
+                                                 "sim-joint-friction",
+                                                 "sim-motor-max-speed",
+                                                 "engine"});
   cli.add(options::value("shard", shard, "k/N: run cases with id % N == k - 1"));
   cli.add(options::value("config-dir", config_dir, "where the robot configs are"));
   cli.add(options::value("csv", csv, "output CSV (run)"));
@@ -606,11 +656,13 @@ int main(int argc, char** argv) {
     es.shared.run.gait.validate();
     es.shared.run.sim.model_error.validate();  // its ranges; each robot's own when its case starts
     if (!es.shared.run.sim.model_error.none())
-      std::cerr << "experiments: model error: every case's simulated robot has " << es.shared.run.sim.model_error.describe()
-                << "\n";
+      std::cerr << "experiments: model error: every case's simulated robot has "
+                << es.shared.run.sim.model_error.describe() << "\n";
     if (command == "run") {
       if (args.size() != 1)
-        throw std::invalid_argument("run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, omnidirectional, robots)");
+        throw std::invalid_argument(
+            "run: name one experiment (cost-vs-speed, push-robustness, limit-cycle, terrain, tripod, closed-loop, "
+            "omnidirectional, robots)");
       return run(es, args[0], shard, config_dir, csv);
     }
     if (command == "merge") return merge(args, merged);

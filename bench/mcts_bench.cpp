@@ -43,20 +43,22 @@ void run_bench(benchmark::State& state, SearchT& search, std::uint64_t iteration
   }
   state.counters["evals/s"] = benchmark::Counter(static_cast<double>(evaluations), benchmark::Counter::kIsRate);
   // Wall time per evaluation, printed in seconds with an SI prefix (e.g. 11.2n = 11.2 ns).
-  state.counters["time/eval"] = benchmark::Counter(static_cast<double>(evaluations),
-                                                   benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["time/eval"] =
+      benchmark::Counter(static_cast<double>(evaluations), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["nodes"] = static_cast<double>(result.tree_nodes);
 }
 
 void BM_TreeOverheadPerEvaluation(benchmark::State& state) {
-  mcts::Search<Trivial> search(Trivial{}, mcts::Options{.exploration = 1.5, .rollouts_per_node = 9, .seed = 1, .threads = 1});
+  mcts::Search<Trivial> search(Trivial{},
+                               mcts::Options{.exploration = 1.5, .rollouts_per_node = 9, .seed = 1, .threads = 1});
   run_bench(state, search, static_cast<std::uint64_t>(state.range(0)));
 }
 BENCHMARK(BM_TreeOverheadPerEvaluation)->Arg(100)->Arg(1000)->Arg(5000)->Unit(benchmark::kMicrosecond);
 
 // One rollout per node: the overhead is then shared by fewer evaluations.
 void BM_TreeOverheadOneRolloutPerNode(benchmark::State& state) {
-  mcts::Search<Trivial> search(Trivial{}, mcts::Options{.exploration = 1.5, .rollouts_per_node = 1, .seed = 1, .threads = 1});
+  mcts::Search<Trivial> search(Trivial{},
+                               mcts::Options{.exploration = 1.5, .rollouts_per_node = 1, .seed = 1, .threads = 1});
   run_bench(state, search, static_cast<std::uint64_t>(state.range(0)));
 }
 BENCHMARK(BM_TreeOverheadOneRolloutPerNode)->Arg(1000)->Unit(benchmark::kMicrosecond);

@@ -147,12 +147,18 @@ class QpTminlp : public Bonmin::TMINLP {
 
 const char* to_string(Bonmin::TMINLP::SolverReturn s) {
   switch (s) {
-    case Bonmin::TMINLP::SUCCESS: return "optimal";
-    case Bonmin::TMINLP::INFEASIBLE: return "infeasible";
-    case Bonmin::TMINLP::CONTINUOUS_UNBOUNDED: return "unbounded";
-    case Bonmin::TMINLP::LIMIT_EXCEEDED: return "limit exceeded";
-    case Bonmin::TMINLP::USER_INTERRUPT: return "interrupted";
-    case Bonmin::TMINLP::MINLP_ERROR: return "error";
+    case Bonmin::TMINLP::SUCCESS:
+      return "optimal";
+    case Bonmin::TMINLP::INFEASIBLE:
+      return "infeasible";
+    case Bonmin::TMINLP::CONTINUOUS_UNBOUNDED:
+      return "unbounded";
+    case Bonmin::TMINLP::LIMIT_EXCEEDED:
+      return "limit exceeded";
+    case Bonmin::TMINLP::USER_INTERRUPT:
+      return "interrupted";
+    case Bonmin::TMINLP::MINLP_ERROR:
+      return "error";
   }
   return "?";
 }
@@ -168,8 +174,9 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
   if (settings.mpc.linearization != Linearization::fixed)
     throw std::invalid_argument("solve_miqp: PlannerSettings::mpc.linearization must be fixed (the MIQP's dynamics)");
   if (settings.max_reach >= 0 || settings.min_stance_legs >= 0)
-    throw std::invalid_argument("solve_miqp: the MIQP models no reach or support rule (set max_reach and "
-                                "min_stance_legs < 0)");
+    throw std::invalid_argument(
+        "solve_miqp: the MIQP models no reach or support rule (set max_reach and "
+        "min_stance_legs < 0)");
   const auto t0 = std::chrono::steady_clock::now();
   const int N = settings.horizon, L = robot.leg_count();
   const double dt = settings.dt, mg = robot.weight();
@@ -286,7 +293,7 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
       const auto ui = static_cast<std::size_t>(i);
       const bool in_air_now = !clock.mode.stance(i);
       if (in_air_now && clock.air_time[ui] + k * dt + 1e-9 < settings.min_swing_time) {
-        P.x_u[static_cast<std::size_t>(c)] = 0;  // (then it is up at every step before k too)
+        P.x_u[static_cast<std::size_t>(c)] = 0;    // (then it is up at every step before k too)
         P.start[static_cast<std::size_t>(c)] = 0;  // and starts in the air, carrying nothing
         P.start[static_cast<std::size_t>(fz)] = 0;
       }

@@ -29,15 +29,15 @@ struct MiqpOptions {
   // An upper bound on the optimum (e.g. the cost of a known sequence, such as
   // the MCTS plan's): Bonmin prunes every node whose relaxation is above it.
   // The optimum is still exact as long as the bound is not below it.
-  double cutoff = 0;               // 0: none
-  int log_level = 0;               // Bonmin's bb_log_level
+  double cutoff = 0;  // 0: none
+  int log_level = 0;  // Bonmin's bb_log_level
 };
 
 struct MiqpResult {
-  bool solved = false;            // an optimum was proven
-  std::string status;             // Bonmin's answer, or the error
+  bool solved = false;  // an optimum was proven
+  std::string status;   // Bonmin's answer, or the error
   std::vector<legged::ContactMode> best;
-  double cost = 0;                // the MIQP objective at its optimum
+  double cost = 0;  // the MIQP objective at its optimum
   std::chrono::nanoseconds time{0};
 };
 

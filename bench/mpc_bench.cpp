@@ -72,7 +72,8 @@ Case disturbed_start(mcts::Rng& rng, const RobotModel& robot, double dt, int ste
   const double speed = 0.5 + 1.5 * rng.uniform01();
   k.x0 = standing_state(robot);
   k.x0.velocity = Vec3(speed + 0.3 * (rng.uniform01() - 0.5), 0.3 * (rng.uniform01() - 0.5), 0.0);
-  k.x0.angular_velocity = Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), 0.2 * (rng.uniform01() - 0.5));
+  k.x0.angular_velocity =
+      Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), 0.2 * (rng.uniform01() - 0.5));
   k.ref = make_reference(robot, k.x0, {speed, 0.0, 0.0}, dt, steps);
   return k;
 }
@@ -106,8 +107,8 @@ std::vector<Case> rollout_cases(bool trot) {
 }
 
 void run_rollouts(benchmark::State& state, bool trot, bool warm,
-                  FrictionParameterization friction = FrictionParameterization::smooth,
-                  Solver solver = Solver::ceres, bool cost_only = false) {
+                  FrictionParameterization friction = FrictionParameterization::smooth, Solver solver = Solver::ceres,
+                  bool cost_only = false) {
   const auto& robot = quadruped();
   const auto cases = rollout_cases(trot);
   MpcSettings settings = MpcSettings::rollout();
@@ -221,7 +222,8 @@ void control_solves(benchmark::State& state, Solver solver, const RobotModel& ro
     if (sol.usable()) {
       have = true;
       x = sol.states[1];
-      x.velocity += Vec3(0.02 * (rng.uniform01() - 0.5), 0.02 * (rng.uniform01() - 0.5), 0.02 * (rng.uniform01() - 0.5));
+      x.velocity +=
+          Vec3(0.02 * (rng.uniform01() - 0.5), 0.02 * (rng.uniform01() - 0.5), 0.02 * (rng.uniform01() - 0.5));
       x.angular_velocity += Vec3(0.05 * (rng.uniform01() - 0.5), 0.05 * (rng.uniform01() - 0.5), 0.0);
     }
     t += 0.02;
@@ -309,8 +311,8 @@ void BM_PlanPythonCases(benchmark::State& state) {
       plans += 1;
     }
   }
-  state.counters["plan_s"] = benchmark::Counter(count, benchmark::Counter::kIsIterationInvariantRate |
-                                                         benchmark::Counter::kInvert);
+  state.counters["plan_s"] =
+      benchmark::Counter(count, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.counters["mean_cost"] = cost / plans;
 }
 BENCHMARK(BM_PlanPythonCases)->Unit(benchmark::kMillisecond);

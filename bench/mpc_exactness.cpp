@@ -134,8 +134,8 @@ void get(std::istream& in, M& m) {
 }
 
 void write(std::ostream& o, const Problem& p) {
-  o << "problem " << p.robot << ' ' << p.kind << ' ' << p.modes.size() << ' ' << p.ref.dt << ' '
-    << p.ref.command.vx << ' ' << p.ref.command.vy << ' ' << p.ref.command.yaw_rate << '\n';
+  o << "problem " << p.robot << ' ' << p.kind << ' ' << p.modes.size() << ' ' << p.ref.dt << ' ' << p.ref.command.vx
+    << ' ' << p.ref.command.vy << ' ' << p.ref.command.yaw_rate << '\n';
   o << "x0";
   put(o, p.x0.position);
   put(o, p.x0.velocity);
@@ -196,7 +196,8 @@ bool read(std::istream& in, Problem& p) {
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(std::min<double>(static_cast<double>(v.size() - 1), std::floor(q * static_cast<double>(v.size()))))];
+  return v[static_cast<std::size_t>(
+      std::min<double>(static_cast<double>(v.size() - 1), std::floor(q * static_cast<double>(v.size()))))];
 }
 
 }  // namespace
@@ -218,9 +219,12 @@ int main(int argc, char** argv) {
     double tolerance = 1e-6;
     for (std::size_t i = 2; i < args.size(); ++i) {
       const bool has = i + 1 < args.size();
-      if (args[i] == "--per-robot" && has) per_robot = std::stoi(args[++i]);
-      else if (args[i] == "--seed" && has) seed = std::stoull(args[++i]);
-      else if (args[i] == "--tolerance" && has) tolerance = std::stod(args[++i]);
+      if (args[i] == "--per-robot" && has)
+        per_robot = std::stoi(args[++i]);
+      else if (args[i] == "--seed" && has)
+        seed = std::stoull(args[++i]);
+      else if (args[i] == "--tolerance" && has)
+        tolerance = std::stod(args[++i]);
       else {
         std::cerr << "mpc_exactness: unknown or incomplete option '" << args[i] << "'\n" << usage;
         return 2;

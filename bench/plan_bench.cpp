@@ -49,8 +49,10 @@ int main(int argc, char** argv) {
   cli.add(table, {"plan-horizon", "plan-iterations", "plan-rollouts", "min-stance-legs", "plan-expansion-batch",
                   "plan-rollouts-per-expansion", "plan-stable", "threads", "no-cache"});
   // The spellings plan_bench had before the options were one table.
-  for (const auto& [name, old_name] : {std::pair{"plan-horizon", "horizon"}, {"plan-iterations", "iterations"},
-                                       {"plan-rollouts", "rollouts"}, {"plan-expansion-batch", "expansion-batch"},
+  for (const auto& [name, old_name] : {std::pair{"plan-horizon", "horizon"},
+                                       {"plan-iterations", "iterations"},
+                                       {"plan-rollouts", "rollouts"},
+                                       {"plan-expansion-batch", "expansion-batch"},
                                        {"plan-rollouts-per-expansion", "rollouts-per-expansion"},
                                        {"plan-stable", "stable"}})
     cli.alias(name, old_name);
@@ -68,7 +70,8 @@ int main(int argc, char** argv) {
                         "also solve each case as the paper's MIQP with Bonmin; every method then solves the paper's "
                         "problem (no reach or support rule, the mode-independent linearisation)"));
   cli.add(options::value("miqp-algorithm", miqp_algorithm, "Bonmin algorithm: B-BB or B-QG"));
-  cli.add(options::flag("miqp-cutoff", miqp_cutoff, "give Bonmin the MCTS plan's cost as an upper bound (prunes; still exact)"));
+  cli.add(options::flag("miqp-cutoff", miqp_cutoff,
+                        "give Bonmin the MCTS plan's cost as an upper bound (prunes; still exact)"));
   cli.add(options::value("miqp-time-limit", miqp_time_limit, "s per MIQP"));
   cli.add(options::value("miqp-log", miqp_log, "Bonmin's branch-and-bound log level (0-3)"));
   cli.add(options::value("csv", csv_path, "output CSV"));
@@ -79,12 +82,14 @@ int main(int argc, char** argv) {
     const bool compare_qp = std::holds_alternative<CeresSettings>(settings.mpc_solver);
     const bool exact = settings.horizon <= exact_max_horizon;
 #ifndef MCTS_GAIT_HAVE_BONMIN
-    if (miqp) throw std::invalid_argument("--miqp: this build has no Bonmin (install coinor-libbonmin-dev, reconfigure)");
+    if (miqp)
+      throw std::invalid_argument("--miqp: this build has no Bonmin (install coinor-libbonmin-dev, reconfigure)");
 #endif
     if (!(miqp_time_limit > 0)) throw std::invalid_argument("--miqp-time-limit: must be > 0 s");
     if (miqp_log < 0 || miqp_log > 3) throw std::invalid_argument("--miqp-log: must be 0..3");
     if (miqp_algorithm != "B-BB" && miqp_algorithm != "B-QG")
-      throw std::invalid_argument("--miqp-algorithm: '" + miqp_algorithm + "' is not B-BB or B-QG (the others abort "
+      throw std::invalid_argument("--miqp-algorithm: '" + miqp_algorithm +
+                                  "' is not B-BB or B-QG (the others abort "
                                   "with Debian's Cbc)");
     if (miqp) {
       settings.max_reach = -1;
@@ -114,7 +119,8 @@ int main(int argc, char** argv) {
         } catch (const std::exception&) {
           used = 0;
         }
-        if (used != item.size() || v < 1) throw std::invalid_argument("--expansion-limits: '" + item + "' is not a count >= 1");
+        if (used != item.size() || v < 1)
+          throw std::invalid_argument("--expansion-limits: '" + item + "' is not a count >= 1");
         limits.push_back(static_cast<std::uint64_t>(v));
       }
     }
@@ -151,7 +157,8 @@ int main(int argc, char** argv) {
     }
     std::vector<std::vector<double>> deadline_ratio(deadlines.size()), deadline_ms(deadlines.size());
     std::vector<int> deadline_cut(deadlines.size(), 0);
-    csv << "case,speed,push_x,push_y,mcts_cost,exact_cost,ratio,plan_ms,mpc_solves,cache_hits,iterations,exact_ms,sequences";
+    csv << "case,speed,push_x,push_y,mcts_cost,exact_cost,ratio,plan_ms,mpc_solves,cache_hits,iterations,exact_ms,"
+           "sequences";
     if (compare_qp) csv << ",qp_cost,qp_ms";
     if (miqp) csv << ",miqp_status,miqp_objective,miqp_cost,miqp_ms,miqp_sequence,exact_sequence";
     for (auto l : limits) csv << ",cost_cut" << l << ",ms_cut" << l;
@@ -236,9 +243,9 @@ int main(int argc, char** argv) {
       }
       for (std::size_t d = 0; d < deadlines.size(); ++d) {
         // The same planner, the same budget, a deadline on top.
-        const auto until = std::chrono::steady_clock::now() +
-                           std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                               std::chrono::duration<double, std::milli>(deadlines[d]));
+        const auto until =
+            std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                   std::chrono::duration<double, std::milli>(deadlines[d]));
         Plan p;
         planner.plan_into(x, SwingClock::standing(robot.leg_count()), cmd, {}, p, {.deadline = until});
         csv << ',' << p.cost << ',' << p.stats.time.count() * 1e-6;
@@ -281,12 +288,14 @@ int main(int argc, char** argv) {
     if (compare_qp) {
       double mean_cost = 0;
       for (double r : qp_cost_ratio) mean_cost += r / static_cast<double>(qp_cost_ratio.size());
-      std::cout << "ceres/qp: plan cost (both plans costed by the QP's MPC) mean " << mean_cost
-                << "  plan time median " << median(qp_time_ratio) << "x\n";
+      std::cout << "ceres/qp: plan cost (both plans costed by the QP's MPC) mean " << mean_cost << "  plan time median "
+                << median(qp_time_ratio) << "x\n";
     }
     std::ostringstream bonmin_ratio;
-    if (miqp) bonmin_ratio << median(miqp_ms) / median(plan_ms);
-    else bonmin_ratio << "n/a";
+    if (miqp)
+      bonmin_ratio << median(miqp_ms) / median(plan_ms);
+    else
+      bonmin_ratio << "n/a";
     std::cout << "cases " << cases << "  mcts/exact mean " << (exact || miqp ? mean_ratio : std::nan(""))
               << "  plan median " << median(plan_ms) << " ms  solves/plan " << mean_solves << "  bonmin/mcts time "
               << bonmin_ratio.str()

@@ -57,6 +57,9 @@ void engine_step(benchmark::State& state, sim::Engine engine) {
 
 // One simulated second an iteration: the time reported is per simulated second.
 BENCHMARK_CAPTURE(engine_step, ode, sim::Engine::ode)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(10);
-BENCHMARK_CAPTURE(engine_step, mujoco, sim::Engine::mujoco)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK_CAPTURE(engine_step, mujoco, sim::Engine::mujoco)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(10);
 
 BENCHMARK_MAIN();

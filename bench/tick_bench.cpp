@@ -73,7 +73,8 @@ void tick(benchmark::State& state, bool mcts) {
     while (t < due) {
       const auto before = t;
       t = std::chrono::steady_clock::now();
-      if (probing && t - before >= std::chrono::microseconds(1)) gaps.add(std::chrono::duration<double>(t - before).count());
+      if (probing && t - before >= std::chrono::microseconds(1))
+        gaps.add(std::chrono::duration<double>(t - before).count());
     }
     if (probing) watched += std::chrono::duration<double>(t - from).count();
     m.time = 0.001 * static_cast<double>(k);
@@ -101,7 +102,9 @@ void tick(benchmark::State& state, bool mcts) {
   }
   auto quantiles = [&](std::vector<double>& v, const std::string& prefix) {
     std::sort(v.begin(), v.end());
-    auto q = [&](double p) { return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))]; };
+    auto q = [&](double p) {
+      return v[std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size())))];
+    };
     state.counters[prefix + "p50_us"] = q(0.5);
     state.counters[prefix + "p99_us"] = q(0.99);
     state.counters[prefix + "p999_us"] = q(0.999);
@@ -154,7 +157,8 @@ void BM_EstimatorUpdate(benchmark::State& state) {
   const LegKinematics leg = LegKinematics::of(robot);
   for (int i = 0; i < robot.leg_count(); ++i) {
     const auto k = static_cast<std::size_t>(i);
-    leg.inverse(Vec3(start.feet.col(i)) + Vec3(0, 0, robot.foot_radius) - start.position - robot.legs[k].hip, r.joints.q[k]);
+    leg.inverse(Vec3(start.feet.col(i)) + Vec3(0, 0, robot.foot_radius) - start.position - robot.legs[k].hip,
+                r.joints.q[k]);
   }
   std::string a(static_cast<std::size_t>(robot.leg_count()), '1'), b = a;
   for (std::size_t i = 0; i < a.size(); ++i) (i % 2 ? a : b)[i] = '0';

@@ -10,7 +10,8 @@ namespace examples {
 
 // Parses argv into vm. Returns the exit code to return at once (0 after
 // --help, 2 after an error), or nothing to go on.
-inline std::optional<int> parse_command_line(int argc, char** argv, const boost::program_options::options_description& desc,
+inline std::optional<int> parse_command_line(int argc, char** argv,
+                                             const boost::program_options::options_description& desc,
                                              const char* program, boost::program_options::variables_map& vm) {
   namespace po = boost::program_options;
   try {

@@ -17,15 +17,14 @@ namespace c4 = examples::connect_four;
 
 int main(int argc, char** argv) {
   po::options_description desc("connect_four: MCTS plays Connect Four\nOptions");
-  desc.add_options()
-      ("help,h", "show this help")
-      ("iterations", po::value<std::uint64_t>()->default_value(2000), "MCTS iterations per move")
-      ("seed", po::value<std::uint64_t>()->default_value(1), "random seed (search and random player)")
-      ("opponent", po::value<std::string>()->default_value("random"), "random | mcts")
-      ("mcts-first", po::value<bool>()->default_value(true), "whether MCTS (X) moves first")
-      ("exploration", po::value<double>()->default_value(1.0), "UCB1 exploration constant c")
-      ("threads", po::value<std::size_t>()->default_value(1), "rollout threads")
-      ("dot", po::value<std::string>(), "write the search tree of MCTS's first move as Graphviz DOT here");
+  desc.add_options()("help,h", "show this help")("iterations", po::value<std::uint64_t>()->default_value(2000),
+                                                 "MCTS iterations per move")(
+      "seed", po::value<std::uint64_t>()->default_value(1), "random seed (search and random player)")(
+      "opponent", po::value<std::string>()->default_value("random"), "random | mcts")(
+      "mcts-first", po::value<bool>()->default_value(true), "whether MCTS (X) moves first")(
+      "exploration", po::value<double>()->default_value(1.0), "UCB1 exploration constant c")(
+      "threads", po::value<std::size_t>()->default_value(1), "rollout threads")(
+      "dot", po::value<std::string>(), "write the search tree of MCTS's first move as Graphviz DOT here");
   po::variables_map vm;
   if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "connect_four", vm)) return *exit_code;
   const auto iterations = vm["iterations"].as<std::uint64_t>();
@@ -42,7 +41,9 @@ int main(int argc, char** argv) {
 
   try {
     using Search = mcts::Search<c4::Domain, mcts::Ucb1, mcts::ExpandAll, mcts::RandomRollouts, mcts::NegamaxBackup>;
-    const mcts::Options options{.exploration = vm["exploration"].as<double>(), .rollouts_per_node = 1, .seed = seed,
+    const mcts::Options options{.exploration = vm["exploration"].as<double>(),
+                                .rollouts_per_node = 1,
+                                .seed = seed,
                                 .threads = vm["threads"].as<std::size_t>()};
     Search search(c4::Domain{}, options);
     const mcts::Budget budget{.max_iterations = iterations, .stop_at_full_depth = false};
@@ -79,10 +80,14 @@ int main(int argc, char** argv) {
       board = c4::play(board, col);
       std::cout << board;
     }
-    if (board.winner < 0) std::cout << "draw\n";
-    else std::cout << (board.winner == 0 ? 'X' : 'O') << " wins"
-                   << (opponent == "random" ? (static_cast<unsigned>(board.winner) == mcts_player ? " (mcts)" : " (random)") : "")
-                   << "\n";
+    if (board.winner < 0)
+      std::cout << "draw\n";
+    else
+      std::cout << (board.winner == 0 ? 'X' : 'O') << " wins"
+                << (opponent == "random"
+                        ? (static_cast<unsigned>(board.winner) == mcts_player ? " (mcts)" : " (random)")
+                        : "")
+                << "\n";
   } catch (const std::exception& e) {
     std::cerr << "connect_four: " << e.what() << "\n";
     return 1;

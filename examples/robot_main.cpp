@@ -32,15 +32,17 @@ namespace {
 class Hardware {
  public:
   explicit Hardware(const legged::RobotModel& robot)
-      : start_(legged::standing_state(robot)), map_(robot.joint_map), joints_(static_cast<std::size_t>(3 * robot.leg_count())) {
+      : start_(legged::standing_state(robot)),
+        map_(robot.joint_map),
+        joints_(static_cast<std::size_t>(3 * robot.leg_count())) {
     // The joint angles of that stance (the stand-in's encoders).
     for (int i = 0; i < robot.leg_count(); ++i) {
       const auto k = static_cast<std::size_t>(i);
       const auto leg = legged::LegKinematics::of(robot, i);
       const legged::Vec3 center = start_.feet.col(i) + legged::Vec3(0, 0, robot.foot_radius);
       const legged::Vec3 in_hip = start_.rotation.transpose() * (center - start_.position) - robot.legs[k].abad_axis();
-      if (!leg.inverse(in_hip, q_[k])) throw std::runtime_error("the standing foot of leg " + robot.legs[k].name +
-                                                                " is out of its reach");
+      if (!leg.inverse(in_hip, q_[k]))
+        throw std::runtime_error("the standing foot of leg " + robot.legs[k].name + " is out of its reach");
     }
     // ... as the robot's own encoders read them: its order, signs and zeros
     // (the config's joint map, RobotModel::joint_map).
@@ -57,8 +59,8 @@ class Hardware {
   void read(legged::Measurement& m) {
     m.time = static_cast<double>(ticks_) * 1e-3;
     m.body = start_;
-    map_.to_library(std::span<const double>(encoder_q_.data(), joints_), std::span<const double>(encoder_qd_.data(), joints_),
-                    m.q, m.qdot);
+    map_.to_library(std::span<const double>(encoder_q_.data(), joints_),
+                    std::span<const double>(encoder_qd_.data(), joints_), m.q, m.qdot);
   }
   // Send the torques (N m, library order) to the drives, in the robot's
   // order and signs (the map again); false stops the loop.
@@ -87,15 +89,14 @@ int main(int argc, char** argv) {
       "robot_main: the library's robot loop (1 kHz torque tick, MPC and planner threads) driving a stand-in robot\n"
       "  robot_main --robot examples/config/quadruped.ini --duration 2\n"
       "Options");
-  desc.add_options()("help,h", "show this help")
-      ("robot", po::value<std::string>()->default_value(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini"),
-       "robot config (INI)")
-      ("duration", po::value<double>()->default_value(2.0), "s of wall clock the loop runs")
-      ("rate", po::value<double>()->default_value(1000.0), "ticks a second")
-      ("loop-cpu", po::value<int>()->default_value(-1), "the torque loop's CPU (-1: any)")
-      ("jobs-cpu", po::value<int>()->default_value(-1), "the MPC's and the planner's CPU (-1: any)")
-      ("priority", po::value<int>()->default_value(0),
-       "SCHED_FIFO priority of the loop (the MPC gets 20 less, the planner 40 less; 0: the default scheduler)");
+  desc.add_options()("help,h", "show this help")(
+      "robot", po::value<std::string>()->default_value(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini"),
+      "robot config (INI)")("duration", po::value<double>()->default_value(2.0), "s of wall clock the loop runs")(
+      "rate", po::value<double>()->default_value(1000.0), "ticks a second")(
+      "loop-cpu", po::value<int>()->default_value(-1), "the torque loop's CPU (-1: any)")(
+      "jobs-cpu", po::value<int>()->default_value(-1), "the MPC's and the planner's CPU (-1: any)")(
+      "priority", po::value<int>()->default_value(0),
+      "SCHED_FIFO priority of the loop (the MPC gets 20 less, the planner 40 less; 0: the default scheduler)");
   po::variables_map vm;
   if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "robot_main", vm)) return *exit_code;
   try {

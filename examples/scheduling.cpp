@@ -15,17 +15,16 @@ namespace sch = examples::scheduling;
 
 int main(int argc, char** argv) {
   po::options_description desc("scheduling: MCTS orders jobs to minimise weighted tardiness\nOptions");
-  desc.add_options()
-      ("help,h", "show this help")
-      ("jobs", po::value<std::size_t>()->default_value(8), "number of jobs (1..10 to keep brute force quick)")
-      ("instance", po::value<std::uint64_t>()->default_value(1), "seed of the random instance")
-      ("seed", po::value<std::uint64_t>()->default_value(7), "search seed")
-      ("iterations", po::value<std::uint64_t>()->default_value(3000), "MCTS iteration budget")
-      ("exploration", po::value<double>()->default_value(mcts::Options{}.exploration),
-       "LCB exploration constant c, in units of the spread of the costs seen (with --raw: in cost units)")
-      ("raw", po::bool_switch(), "the paper's raw LCB: c in cost units, no scaling")
-      ("rollouts", po::value<std::size_t>()->default_value(9), "random completions per new node")
-      ("threads", po::value<std::size_t>()->default_value(1), "rollout threads");
+  desc.add_options()("help,h", "show this help")("jobs", po::value<std::size_t>()->default_value(8),
+                                                 "number of jobs (1..10 to keep brute force quick)")(
+      "instance", po::value<std::uint64_t>()->default_value(1), "seed of the random instance")(
+      "seed", po::value<std::uint64_t>()->default_value(7), "search seed")(
+      "iterations", po::value<std::uint64_t>()->default_value(3000), "MCTS iteration budget")(
+      "exploration", po::value<double>()->default_value(mcts::Options{}.exploration),
+      "LCB exploration constant c, in units of the spread of the costs seen (with --raw: in cost units)")(
+      "raw", po::bool_switch(), "the paper's raw LCB: c in cost units, no scaling")(
+      "rollouts", po::value<std::size_t>()->default_value(9), "random completions per new node")(
+      "threads", po::value<std::size_t>()->default_value(1), "rollout threads");
   po::variables_map vm;
   if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "scheduling", vm)) return *exit_code;
   const auto n = vm["jobs"].as<std::size_t>();
@@ -46,9 +45,9 @@ int main(int argc, char** argv) {
     std::cout << "\nbest evaluated order:";
     for (int j : r.best_evaluated) std::cout << ' ' << j;
     std::cout << "\nmcts cost " << domain.cost_of(r.actions) << "  best evaluated " << r.best_evaluated_value
-              << "  optimum " << domain.brute_force_optimum()
-              << "  iterations " << r.iterations << "  rollouts " << r.evaluations << "  stop "
-              << mcts::to_string(r.stop) << "  time " << r.elapsed.count() / 1e6 << " ms\n";
+              << "  optimum " << domain.brute_force_optimum() << "  iterations " << r.iterations << "  rollouts "
+              << r.evaluations << "  stop " << mcts::to_string(r.stop) << "  time " << r.elapsed.count() / 1e6
+              << " ms\n";
   } catch (const std::exception& e) {
     std::cerr << "scheduling: " << e.what() << "\n";
     return 1;

@@ -16,6 +16,7 @@ packages=(
   libjs-three                                  # tools/replay.py: three.js, inlined into the replay page
   chromium                                     # tests/tools/replay_test.py: the replay page in a real browser
   liburdfdom-dev                               # RobotModel::from_urdf (URDF import)
+  clang-format                                 # scripts/check-format.sh (the tree's format; CI fails on a change)
   doxygen                                      # the API reference (cmake --build ... --target docs)
   python3-dev pybind11-dev python3-numpy python3-pytest  # the Python module (python/) and its tests
   libmujoco-dev libqhull-dev                   # the MuJoCo engine of sim/ (walk --engine mujoco);

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's two commands:
 #   scripts/quickstart.sh demo   install what is missing, build, run the main demo
-#   scripts/quickstart.sh test   install what is missing, build with -Werror, run the
+#   scripts/quickstart.sh test   install what is missing, check the C++ format
+#                                (clang-format), build with -Werror, run the
 #                                tests and build the API reference (fails on any
 #                                Doxygen warning), then the tests again under
 #                                ASan+UBSan and (threaded tests) ThreadSanitizer
@@ -30,6 +31,8 @@ case "${1:-}" in
     ;;
   test)
     scripts/install-deps.sh
+    step "format (clang-format; a file it would change fails)"
+    scripts/check-format.sh
     build release
     step "tests (release, -Werror)"
     ctest --preset release -j "$jobs"

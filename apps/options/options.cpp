@@ -78,7 +78,8 @@ std::vector<double> read_numbers(const std::string& text, std::size_t count) {
 }
 
 Option flag(std::string name, bool& target, std::string help, std::vector<std::string> fields) {
-  return flag(std::move(name), [&target] { target = true; }, std::move(help), std::move(fields));
+  return flag(
+      std::move(name), [&target] { target = true; }, std::move(help), std::move(fields));
 }
 
 Option flag(std::string name, std::function<void()> act, std::string help, std::vector<std::string> fields) {
@@ -105,9 +106,12 @@ Option list(std::string name, std::function<void(const std::string&)> add, std::
 
 const char* timing_name(legged::Timing t) {
   switch (t) {
-    case legged::Timing::lockstep: return "lockstep";
-    case legged::Timing::instant: return "instant";
-    case legged::Timing::threaded: return "wall";
+    case legged::Timing::lockstep:
+      return "lockstep";
+    case legged::Timing::instant:
+      return "instant";
+    case legged::Timing::threaded:
+      return "wall";
   }
   return "unknown";
 }
@@ -137,7 +141,8 @@ legged::MpcSolverSettings solver_named(const std::string& name) {
 // A latency option: ms on the command line, s in the settings (< 0: one period, kept -1).
 Option latency(std::string name, double& seconds, std::string help, std::string field) {
   return custom(
-      std::move(name), [&seconds](const std::string& text) {
+      std::move(name),
+      [&seconds](const std::string& text) {
         const double ms = read_number(text);
         seconds = ms < 0 ? -1 : ms * 1e-3;
       },
@@ -175,7 +180,9 @@ std::vector<Option> settings_options(Settings& s) {
   auto& p = g.planner;
   auto& world = run.sim;
   std::vector<Option> t;
-  t.push_back(value("robot", s.robot, "robot config (INI; it may name a URDF, urdf = FILE, or an MJCF model, mjcf = FILE, which walk simulates in MuJoCo)"));
+  t.push_back(value("robot", s.robot,
+                    "robot config (INI; it may name a URDF, urdf = FILE, or an MJCF model, mjcf = FILE, which walk "
+                    "simulates in MuJoCo)"));
 
   // What drives the controller.
   t.push_back(value("gait", g.name, gait_names(), {"GaitChoice::name"}));
@@ -183,7 +190,8 @@ std::vector<Option> settings_options(Settings& s) {
                     {"GaitChoice::period", "FixedGait::period"}));
 
   // The run: command, duration, the world.
-  t.push_back(value("vx", run.command.vx, "forward speed command, m/s (heading frame)", {"RunSettings::command.vx/vy"}));
+  t.push_back(
+      value("vx", run.command.vx, "forward speed command, m/s (heading frame)", {"RunSettings::command.vx/vy"}));
   t.push_back(value("vy", run.command.vy, "lateral speed command, m/s", {"RunSettings::command.vx/vy"}));
   t.push_back(value("yaw-rate", run.command.yaw_rate, "turn rate command, rad/s", {"RunSettings::command.yaw_rate"}));
   t.push_back(value("duration", run.duration, "simulated time, s", {"RunSettings::duration"}));
@@ -197,13 +205,12 @@ std::vector<Option> settings_options(Settings& s) {
       std::string("the physics engine: ode or mujoco (") +
           (sim::engine_available(sim::Engine::mujoco) ? "this build has both" : "this build has no MuJoCo") + ")",
       {"engine"}));
-  t.push_back(list(
-      "push",
-      [&world](const std::string& text) {
-        const auto v = read_numbers(text, 4);
-        world.pushes.push_back({v[0], v[1], {v[2], v[3], 0.0}});
-      },
-      "push on the trunk, start:duration:fx:fy (s, s, N, N, world frame); repeatable", false, {"push"}));
+  t.push_back(list("push",
+                   [&world](const std::string& text) {
+                     const auto v = read_numbers(text, 4);
+                     world.pushes.push_back({v[0], v[1], {v[2], v[3], 0.0}});
+                   },
+                   "push on the trunk, start:duration:fx:fy (s, s, N, N, world frame); repeatable", false, {"push"}));
   auto belt = [&world](double sim::Treadmills::*side) {
     return [&world, side](const std::string& text) {
       if (!world.treadmills) world.treadmills = sim::Treadmills{};
@@ -214,20 +221,22 @@ std::vector<Option> settings_options(Settings& s) {
                      "belt speed under the left side (y > 0), m/s along +x", {"treadmill"}));
   t.push_back(custom("treadmill-right", belt(&sim::Treadmills::right_speed), {},
                      "belt speed under the right side (y <= 0), m/s along +x", {"treadmill"}));
-  t.push_back(custom(
-      "slippery",
-      [&world](const std::string& text) {
-        const auto v = read_numbers(text, 4);
-        world.slippery = sim::Patch{v[0], v[1], v[2], v[3], world.slippery ? world.slippery->friction : sim::Patch{}.friction};
-      },
-      {}, "zero-friction patch x_min:x_max:y_min:y_max (m, world)", {"slippery patch"}));
+  t.push_back(custom("slippery",
+                     [&world](const std::string& text) {
+                       const auto v = read_numbers(text, 4);
+                       world.slippery = sim::Patch{v[0], v[1], v[2], v[3],
+                                                   world.slippery ? world.slippery->friction : sim::Patch{}.friction};
+                     },
+                     {}, "zero-friction patch x_min:x_max:y_min:y_max (m, world)", {"slippery patch"}));
   t.push_back(custom(
       "slippery-friction",
       [&world](const std::string& text) {
         const double mu = read_number(text);
         if (world.slippery) world.slippery->friction = mu;
       },
-      [&world] { return std::optional<std::string>(text_of(world.slippery ? world.slippery->friction : sim::Patch{}.friction)); },
+      [&world] {
+        return std::optional<std::string>(text_of(world.slippery ? world.slippery->friction : sim::Patch{}.friction));
+      },
       "friction coefficient of the patch (--slippery)", {"slippery patch"}));
 
   // The simulated robot against the config the controller is given (sim::ModelError; none by default).
@@ -287,8 +296,10 @@ std::vector<Option> settings_options(Settings& s) {
                     {"PlannerSettings::rollouts_per_expansion"}));
   t.push_back(value("plan-stable", p.budget.stable_iterations,
                     "stop a plan once its recommended path has not changed for this many iterations (0: never)"));
-  t.push_back(value("plan-horizon", p.horizon, "tree steps of the planner's tree step (the robot's, 0.1 s for the paper's robot, or --plan-dt; the paper: 6)",
-                    {"PlannerSettings::horizon", "GaitSource::horizon"}));
+  t.push_back(value(
+      "plan-horizon", p.horizon,
+      "tree steps of the planner's tree step (the robot's, 0.1 s for the paper's robot, or --plan-dt; the paper: 6)",
+      {"PlannerSettings::horizon", "GaitSource::horizon"}));
   t.push_back(value("plan-dt", p.dt,
                     "s, the tree step: the planner replans every step (0: the robot's, see robot_info; the paper's "
                     "robot: 0.1)",
@@ -306,9 +317,13 @@ std::vector<Option> settings_options(Settings& s) {
       [&p](const std::string& text) {
         const double ms = read_number(text);
         if (!(ms >= 0) || ms > 1e6) throw std::invalid_argument("must be in [0, 1e6] ms");
-        p.budget.time_limit = std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double, std::milli>(ms));
+        p.budget.time_limit =
+            std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double, std::milli>(ms));
       },
-      [&p] { return std::optional<std::string>(text_of(std::chrono::duration<double, std::milli>(p.budget.time_limit).count())); },
+      [&p] {
+        return std::optional<std::string>(
+            text_of(std::chrono::duration<double, std::milli>(p.budget.time_limit).count()));
+      },
       "ms of wall clock per plan, the search stops there (0: none; runs then depend on the machine's speed)",
       {"PlannerSettings::budget.time_limit"}));
   t.push_back(value("threads", p.search.threads, "planner rollout threads", {"PlannerSettings::search.threads"}));
@@ -325,25 +340,31 @@ std::vector<Option> settings_options(Settings& s) {
                     "the planner's cost per leg and tree step that a stance foot stays beyond --max-reach (where the "
                     "support rule leaves no other choice; 0: none)",
                     {"PlannerSettings::reach_cost"}));
-  t.push_back(flag("no-tree-reuse", [&p] { p.reuse_tree = false; }, "plan every time from a fresh tree"));
+  t.push_back(flag(
+      "no-tree-reuse", [&p] { p.reuse_tree = false; }, "plan every time from a fresh tree"));
   t.push_back(value("reuse-max-error", p.reuse_max_velocity_error,
                     "m/s: reuse the tree only while the CoM velocity is within this of the last plan's prediction (0: "
                     "the robot's, see robot_info; < 0: always)",
                     {"PlannerSettings::reuse_max_velocity_error"}));
-  t.push_back(flag("no-cache", [&p] { p.cache = false; },
-                   "solve every rollout, even of a sequence already solved in the plan"));
-  t.push_back(flag("paper", [&p] { p.use_paper_search(); },
-                   "the paper's search as written: raw c = 1.5 (no cost scaling), answer = the tree's path"));
+  t.push_back(flag(
+      "no-cache", [&p] { p.cache = false; }, "solve every rollout, even of a sequence already solved in the plan"));
+  t.push_back(flag(
+      "paper", [&p] { p.use_paper_search(); },
+      "the paper's search as written: raw c = 1.5 (no cost scaling), answer = the tree's path"));
 
   // The controller.
   t.push_back(custom(
       "timing",
       [&run](const std::string& text) {
         auto& timing = run.controller.timing;
-        if (text == "lockstep") timing.mode = legged::Timing::lockstep;
-        else if (text == "instant") timing.mode = legged::Timing::instant;
-        else if (text == "wall" || text == "threaded") timing.mode = legged::Timing::threaded;
-        else throw std::invalid_argument("'" + text + "' is not lockstep, wall or instant");
+        if (text == "lockstep")
+          timing.mode = legged::Timing::lockstep;
+        else if (text == "instant")
+          timing.mode = legged::Timing::instant;
+        else if (text == "wall" || text == "threaded")
+          timing.mode = legged::Timing::threaded;
+        else
+          throw std::invalid_argument("'" + text + "' is not lockstep, wall or instant");
         if (timing.mode != legged::Timing::threaded) return;
         if (std::thread::hardware_concurrency() >= 2) {
           run.loop_cpu = 0;  // the simulator and the torque tick on one core, the MPC and the planner on the other
@@ -359,9 +380,10 @@ std::vector<Option> settings_options(Settings& s) {
       "wall (Timing::threaded): the simulation on the wall clock, the MPC and the planner on their own threads; "
       "instant: computation is free (the paper's idealisation)",
       {}));
-  t.push_back(flag("no-probe", [&run] { run.probe = false; },
-                   "with --timing wall: sleep between ticks (the robot loop's default) instead of busy-waiting as a "
-                   "steal probe that counts the gaps the machine takes from the loop's CPU"));
+  t.push_back(flag(
+      "no-probe", [&run] { run.probe = false; },
+      "with --timing wall: sleep between ticks (the robot loop's default) instead of busy-waiting as a "
+      "steal probe that counts the gaps the machine takes from the loop's CPU"));
   t.push_back(latency("mpc-latency", c.timing.mpc_latency,
                       "ms from an MPC input to its effect (< 0: one MPC period, 20 ms; --timing instant: none)",
                       "TimingSettings::mpc_latency"));
@@ -377,15 +399,15 @@ std::vector<Option> settings_options(Settings& s) {
       "the control MPC's solver: active_set (the exact QP) or ceres", {}));
   t.push_back(custom(
       "friction-fraction",
-      [&c, &p](const std::string& text) { c.mpc.problem.friction_fraction = p.mpc.friction_fraction = read_number(text); },
+      [&c, &p](const std::string& text) {
+        c.mpc.problem.friction_fraction = p.mpc.friction_fraction = read_number(text);
+      },
       [&c] { return std::optional<std::string>(text_of(c.mpc.problem.friction_fraction)); },
       "the MPCs' friction pyramid |f_x|, |f_y| <= this x mu x f_z (0.707: inside the Coulomb cone; 1: the paper's)",
       {"MpcProblemSettings::friction_fraction"}));
   t.push_back(custom(
       "mpc-velocity-weight",
-      [&c, &p](const std::string& text) {
-        c.mpc.problem.weights.velocity = p.mpc.weights.velocity = read_vec3(text);
-      },
+      [&c, &p](const std::string& text) { c.mpc.problem.weights.velocity = p.mpc.weights.velocity = read_vec3(text); },
       [&c] { return std::optional<std::string>(vec3_text(c.mpc.problem.weights.velocity)); },
       "x:y:z (or \"x y z\"): the MPCs' weights of the CoM velocity's error, world axes (the paper's 100:10:10)",
       {"MpcProblemSettings::weights"}));
@@ -419,15 +441,18 @@ std::vector<Option> settings_options(Settings& s) {
                     "m/s: --surprise prediction counts the part of the sum beyond this (0: half the robot's surprise "
                     "velocity)",
                     {"ControllerSettings::surprise_threshold"}));
-  t.push_back(value("surprise-bias-time", c.surprise_bias_time,
-                    "s: --surprise prediction learns the MPC's usual miss over this time and counts only what is beyond "
-                    "it (0: every miss counts)",
-                    {"ControllerSettings::surprise_bias_time"}));
-  t.push_back(value("surprise-sigmas", c.surprise_sigmas,
-                    "--surprise prediction: the learnt threshold, in standard deviations of walking's own sum of misses",
-                    {"ControllerSettings::surprise_sigmas"}));
-  t.push_back(flag("surprise-on-command-change", [&c] { c.surprise_holds_on_command_change = false; },
-                   "--surprise prediction also counts the misses while the command changes (the shaper's ramp)"));
+  t.push_back(
+      value("surprise-bias-time", c.surprise_bias_time,
+            "s: --surprise prediction learns the MPC's usual miss over this time and counts only what is beyond "
+            "it (0: every miss counts)",
+            {"ControllerSettings::surprise_bias_time"}));
+  t.push_back(
+      value("surprise-sigmas", c.surprise_sigmas,
+            "--surprise prediction: the learnt threshold, in standard deviations of walking's own sum of misses",
+            {"ControllerSettings::surprise_sigmas"}));
+  t.push_back(flag(
+      "surprise-on-command-change", [&c] { c.surprise_holds_on_command_change = false; },
+      "--surprise prediction also counts the misses while the command changes (the shaper's ramp)"));
   t.push_back(value("touchdown-depth", c.touchdown_depth,
                     "m: a foot late to touch down reaches this far below its touchdown point until it touches (< 0: "
                     "off, the stance force from the scheduled instant)",
@@ -506,8 +531,7 @@ std::vector<Option> settings_options(Settings& s) {
       "controller's state estimator inside the tick)",
       {"RunSettings::state"}));
   t.push_back(custom(
-      "estimator",
-      [&run](const std::string& text) { run.estimator.filter = legged::estimator_filter_named(text); },
+      "estimator", [&run](const std::string& text) { run.estimator.filter = legged::estimator_filter_named(text); },
       [&run] { return std::optional<std::string>(legged::to_string(run.estimator.filter)); },
       "--state estimated: the stock estimator's filter, complementary (an attitude filter and a linear Kalman "
       "filter) or invariant_ekf (one contact-aided invariant EKF, Hartley et al. 2020)",
@@ -516,9 +540,12 @@ std::vector<Option> settings_options(Settings& s) {
       "sensors",
       [&run](const std::string& text) {
         const std::uint64_t seed = run.sensors.seed;
-        if (text == "datasheet") run.sensors = sim::SensorSettings::datasheet();
-        else if (text == "ideal") run.sensors = sim::SensorSettings::ideal();
-        else throw std::invalid_argument("'" + text + "' is not datasheet or ideal");
+        if (text == "datasheet")
+          run.sensors = sim::SensorSettings::datasheet();
+        else if (text == "ideal")
+          run.sensors = sim::SensorSettings::ideal();
+        else
+          throw std::invalid_argument("'" + text + "' is not datasheet or ideal");
         run.sensors.seed = seed;
       },
       [] { return std::optional<std::string>("datasheet"); },
@@ -541,8 +568,8 @@ std::vector<Option> settings_options(Settings& s) {
       [&run](const std::string& text) {
         const double k = read_number(text);
         if (!(k >= 0 && k <= 1000)) throw std::invalid_argument("must be a factor in [0, 1000]");
-        for (sim::ChannelNoise* n : {&run.sensors.imu.gyro, &run.sensors.imu.accel, &run.sensors.joints.angle,
-                                     &run.sensors.joints.velocity}) {
+        for (sim::ChannelNoise* n :
+             {&run.sensors.imu.gyro, &run.sensors.imu.accel, &run.sensors.joints.angle, &run.sensors.joints.velocity}) {
           n->density *= k;
           n->bias_walk *= k;
           n->bias_initial *= k;
@@ -680,8 +707,12 @@ std::optional<int> Parser::parse(int argc, char** argv) {
       if (names.size() > 1) throw OptionError("--" + names[0] + " and --" + names[1] + " are one option: give it once");
       try {
         switch (e.option.kind) {
-          case Option::Kind::flag: e.option.set(""); break;
-          case Option::Kind::value: e.option.set(m.vm[names[0]].as<std::string>()); break;
+          case Option::Kind::flag:
+            e.option.set("");
+            break;
+          case Option::Kind::value:
+            e.option.set(m.vm[names[0]].as<std::string>());
+            break;
           case Option::Kind::list:
             for (const auto& v : m.vm[names[0]].as<std::vector<std::string>>()) e.option.set(v);
             break;
@@ -720,8 +751,10 @@ void Parser::print_help(std::ostream& out) const {
 std::string Parser::explain(const std::exception& e) const {
   const std::string what = e.what();
   std::string field;
-  if (const auto* s = dynamic_cast<const legged::SettingsError*>(&e)) field = s->field();
-  else if (dynamic_cast<const sim::SimError*>(&e)) field = what.substr(0, what.find(':'));  // "field: reason"
+  if (const auto* s = dynamic_cast<const legged::SettingsError*>(&e))
+    field = s->field();
+  else if (dynamic_cast<const sim::SimError*>(&e))
+    field = what.substr(0, what.find(':'));  // "field: reason"
   if (field.empty()) return what;
   std::string flags;
   for (const auto& entry : impl_->entries)

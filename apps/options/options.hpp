@@ -42,7 +42,7 @@ std::string config_dir();
 // What the shared options set.
 struct Settings {
   std::string robot = config_dir() + "/quadruped.ini";  // --robot
-  sim::RunSettings run;  // the closed loop; run.gait.planner: the planner's settings
+  sim::RunSettings run;                                 // the closed loop; run.gait.planner: the planner's settings
 };
 
 // A bad option value (the message names the option).
@@ -74,11 +74,11 @@ struct Option {
 };
 
 // Reading and writing values (the messages give the reason, not the option).
-double read_number(const std::string& text);                                        // a number (nan, inf too)
-long long read_integer(const std::string& text, long long min, long long max);     // a whole number in [min, max]
-unsigned long long read_count(const std::string& text, unsigned long long max);    // a whole number in [0, max]
-std::string text_of(double x);  // the shortest text that reads back as x
-std::vector<double> read_numbers(const std::string& text, std::size_t count);      // "a:b:c" -> count numbers
+double read_number(const std::string& text);                                     // a number (nan, inf too)
+long long read_integer(const std::string& text, long long min, long long max);   // a whole number in [min, max]
+unsigned long long read_count(const std::string& text, unsigned long long max);  // a whole number in [0, max]
+std::string text_of(double x);                                                 // the shortest text that reads back as x
+std::vector<double> read_numbers(const std::string& text, std::size_t count);  // "a:b:c" -> count numbers
 
 // An option that reads its value into `target` (a number, a whole number or
 // a string) and shows what `target` holds as its default.
@@ -89,16 +89,22 @@ Option value(std::string name, T& target, std::string help, std::vector<std::str
   o.help = std::move(help);
   o.fields = std::move(fields);
   o.set = [&target](const std::string& text) {
-    if constexpr (std::is_same_v<T, std::string>) target = text;
-    else if constexpr (std::is_floating_point_v<T>) target = static_cast<T>(read_number(text));
+    if constexpr (std::is_same_v<T, std::string>)
+      target = text;
+    else if constexpr (std::is_floating_point_v<T>)
+      target = static_cast<T>(read_number(text));
     else if constexpr (std::is_signed_v<T>)
       target = static_cast<T>(read_integer(text, std::numeric_limits<T>::min(), std::numeric_limits<T>::max()));
-    else target = static_cast<T>(read_count(text, std::numeric_limits<T>::max()));
+    else
+      target = static_cast<T>(read_count(text, std::numeric_limits<T>::max()));
   };
   o.show = [&target]() -> std::optional<std::string> {
-    if constexpr (std::is_same_v<T, std::string>) return target;
-    else if constexpr (std::is_floating_point_v<T>) return text_of(target);
-    else return std::to_string(target);
+    if constexpr (std::is_same_v<T, std::string>)
+      return target;
+    else if constexpr (std::is_floating_point_v<T>)
+      return text_of(target);
+    else
+      return std::to_string(target);
   };
   return o;
 }

@@ -46,7 +46,8 @@ struct Board {
 }
 
 [[nodiscard]] inline Board play(Board b, int col) {
-  if (!b.can_play(col)) throw std::invalid_argument("connect_four::play: column " + std::to_string(col) + " is not playable");
+  if (!b.can_play(col))
+    throw std::invalid_argument("connect_four::play: column " + std::to_string(col) + " is not playable");
   const auto c = static_cast<std::size_t>(col);
   b.stones[b.to_move] |= std::uint64_t{1} << (col * stride + b.height[c]);
   ++b.height[c];

@@ -40,13 +40,13 @@ template <class D>
 concept DomainHasStateAndAction = requires {
   typename D::State;
   typename D::Action;
-} && std::copyable<typename D::State> && std::copyable<typename D::Action> &&
-                                  std::equality_comparable<typename D::Action>;
+}
+&&std::copyable<typename D::State>&& std::copyable<typename D::Action>&& std::equality_comparable<typename D::Action>;
 
 /// `d.actions(state, out)` exists: it appends the feasible actions of `state` to `out`.
 template <class D>
 concept DomainHasActions = requires(const D& d, const typename D::State& s, std::vector<typename D::Action>& out) {
-  { d.actions(s, out) };
+  {d.actions(s, out)};
 };
 
 /// `d.apply(state, action)` exists and returns the successor state.
@@ -67,9 +67,11 @@ concept DomainRecordsRollouts = requires(const D& d, const typename D::State& s,
 template <class D>
 concept DomainHasRollout = requires(const D& d, const typename D::State& s, Rng& rng) {
   { d.rollout(s, rng) } -> std::convertible_to<double>;
-} || requires(const D& d, const typename D::State& s, Rng& rng, std::size_t worker) {
+}
+|| requires(const D& d, const typename D::State& s, Rng& rng, std::size_t worker) {
   { d.rollout(s, rng, worker) } -> std::convertible_to<double>;
-} || DomainRecordsRollouts<D>;
+}
+|| DomainRecordsRollouts<D>;
 
 /// A planning problem mcts::Search can run on: the members listed in domain.hpp, all present.
 template <class D>
@@ -92,7 +94,7 @@ double call_rollout(const D& domain, const typename D::State& state, Rng& rng, s
 
 /// Calls the recording rollout: `completion` is cleared, then filled.
 template <Domain D>
-  requires DomainRecordsRollouts<D>
+requires DomainRecordsRollouts<D>
 double call_recording_rollout(const D& domain, const typename D::State& state, Rng& rng, std::size_t worker,
                               std::vector<typename D::Action>& completion) {
   completion.clear();

@@ -19,7 +19,9 @@ namespace mcts {
 
 namespace detail {
 template <class T>
-concept Streamable = requires(std::ostream& os, const T& t) { os << t; };
+concept Streamable = requires(std::ostream& os, const T& t) {
+  os << t;
+};
 }  // namespace detail
 
 /// A vertex of the exported graph: one created node of the tree.
@@ -31,7 +33,7 @@ struct GraphvizVertex {
 };
 /// An edge of the exported graph: from a node to one of its children.
 struct GraphvizEdge {
-  std::string label;   ///< the action
+  std::string label;  ///< the action
 };
 // bidirectionalS keeps one edge list, whose iterator GCC 12 does not flag
 // (directedS's edge iterator trips a false -Wmaybe-uninitialized in Boost 1.74).

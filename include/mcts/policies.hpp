@@ -81,14 +81,22 @@ struct Ucb1 {
 template <class P>
 concept ExpandPolicy = requires(const P& p, std::size_t untried) {
   { p.batch(untried) } -> std::convertible_to<std::size_t>;
-} && (requires { { P::shuffle_actions } -> std::convertible_to<bool>; } ||
-      requires(const P& p) { { p.shuffle() } -> std::convertible_to<bool>; });
+}
+&&(
+    requires {
+      { P::shuffle_actions } -> std::convertible_to<bool>;
+    } ||
+    requires(const P& p) {
+      { p.shuffle() } -> std::convertible_to<bool>;
+    });
 
 /// Whether `p` creates children in a seeded random order (its shuffle(), or else its shuffle_actions).
 template <ExpandPolicy P>
 [[nodiscard]] bool shuffles(const P& p) noexcept {
-  if constexpr (requires { p.shuffle(); }) return p.shuffle();
-  else return P::shuffle_actions;
+  if constexpr (requires { p.shuffle(); })
+    return p.shuffle();
+  else
+    return P::shuffle_actions;
 }
 
 /// The paper's rule: every feasible child of the selected leaf at once.
@@ -127,8 +135,8 @@ struct ExpandOne {
 /// samples(): values drawn per new node (averaged into its statistics);
 /// sample(): one value, called concurrently from `worker` threads.
 template <class E, class D>
-concept EvaluatePolicy = Domain<D> && requires(const E& e, const D& d, const typename D::State& s, Rng& rng,
-                                               const Options& o, std::size_t worker) {
+concept EvaluatePolicy = Domain<D> &&
+    requires(const E& e, const D& d, const typename D::State& s, Rng& rng, const Options& o, std::size_t worker) {
   { e.samples(o) } -> std::convertible_to<std::size_t>;
   { e.sample(d, s, rng, worker) } -> std::convertible_to<double>;
 };
@@ -137,11 +145,11 @@ concept EvaluatePolicy = Domain<D> && requires(const E& e, const D& d, const typ
 ///   `double sample(d, s, rng, worker, std::vector<Action>& completion) const`
 /// that reports the actions its sample took (for Result::best_evaluated).
 template <class E, class D>
-concept RecordingEvaluatePolicy =
-    EvaluatePolicy<E, D> && requires(const E& e, const D& d, const typename D::State& s, Rng& rng, std::size_t worker,
-                                     std::vector<typename D::Action>& completion) {
-      { e.sample(d, s, rng, worker, completion) } -> std::convertible_to<double>;
-    };
+concept RecordingEvaluatePolicy = EvaluatePolicy<E, D> &&
+    requires(const E& e, const D& d, const typename D::State& s, Rng& rng, std::size_t worker,
+             std::vector<typename D::Action>& completion) {
+  { e.sample(d, s, rng, worker, completion) } -> std::convertible_to<double>;
+};
 
 /// The paper's simulation policy: Options::rollouts_per_node random completions.
 struct RandomRollouts {
@@ -154,7 +162,7 @@ struct RandomRollouts {
   }
   /// One recording rollout: `completion` receives the actions it took.
   template <Domain D>
-    requires DomainRecordsRollouts<D>
+  requires DomainRecordsRollouts<D>
   double sample(const D& d, const typename D::State& s, Rng& rng, std::size_t worker,
                 std::vector<typename D::Action>& completion) const {
     return call_recording_rollout(d, s, rng, worker, completion);

@@ -28,7 +28,7 @@ namespace mcts {
 /// The generic Monte Carlo Tree Search over a Domain `D`, with its four policies as type parameters.
 template <Domain D, SelectPolicy Select = Lcb, ExpandPolicy Expand = ExpandAll, class Evaluate = RandomRollouts,
           BackupPolicy Backup = MeanBackup>
-  requires EvaluatePolicy<Evaluate, D>
+requires EvaluatePolicy<Evaluate, D>
 class Search {
  public:
   using DomainType = D;                  ///< the domain type
@@ -82,10 +82,14 @@ class Search {
     try {
       for (;;) {
         StopReason why = StopReason::not_run;
-        if (budget.cancel.stop_requested()) why = StopReason::cancelled;
-        else if (budget.max_iterations && result.iterations >= budget.max_iterations) why = StopReason::iterations;
-        else if (budget.max_evaluations && result.evaluations >= budget.max_evaluations) why = StopReason::evaluations;
-        else if (has_deadline && result.iterations > 0 && clock::now() >= deadline) why = StopReason::time_limit;
+        if (budget.cancel.stop_requested())
+          why = StopReason::cancelled;
+        else if (budget.max_iterations && result.iterations >= budget.max_iterations)
+          why = StopReason::iterations;
+        else if (budget.max_evaluations && result.evaluations >= budget.max_evaluations)
+          why = StopReason::evaluations;
+        else if (has_deadline && result.iterations > 0 && clock::now() >= deadline)
+          why = StopReason::time_limit;
         if (why != StopReason::not_run) {
           result.stop = why;
           break;
@@ -108,8 +112,8 @@ class Search {
           }
           result.evaluations += evaluate_terminal(leaf);
         } else {
-          const std::size_t want = std::min<std::size_t>(expand_.batch(n.num_children - n.num_created),
-                                                         n.num_children - n.num_created);
+          const std::size_t want =
+              std::min<std::size_t>(expand_.batch(n.num_children - n.num_created), n.num_children - n.num_created);
           if (want == 0) throw std::logic_error("mcts::Search: the expansion policy created no child");
           result.evaluations += expand_and_evaluate(leaf, static_cast<std::uint32_t>(want));
         }
@@ -293,7 +297,8 @@ class Search {
 
     std::size_t per_node = evaluate_.samples(options_);
     if (options_.rollouts_per_expansion > 0)
-      per_node = std::clamp<std::size_t>(options_.rollouts_per_expansion / count, 1, std::max<std::size_t>(per_node, 1));
+      per_node =
+          std::clamp<std::size_t>(options_.rollouts_per_expansion / count, 1, std::max<std::size_t>(per_node, 1));
     if (per_node == 0) throw std::logic_error("mcts::Search: the evaluation policy draws no sample");
     evaluate_nodes(first, count, per_node);
 
@@ -371,9 +376,10 @@ class Search {
   }
 
   static constexpr bool minimizes() {
-    static_assert(!records_rollouts || requires { Select::minimizes; },
-                  "mcts::Search: a domain that records its rollouts needs a Select policy that says whether it "
-                  "minimizes (static constexpr bool minimizes), to keep the best evaluated sequence");
+    static_assert(
+        !records_rollouts || requires { Select::minimizes; },
+        "mcts::Search: a domain that records its rollouts needs a Select policy that says whether it "
+        "minimizes (static constexpr bool minimizes), to keep the best evaluated sequence");
     if constexpr (requires { Select::minimizes; }) {
       return Select::minimizes;
     } else {

@@ -24,15 +24,15 @@ inline constexpr NodeId no_node = std::numeric_limits<NodeId>::max();
 
 /// One slot of the arena: a node's statistics, its links and its state flags.
 struct Node {
-  Stats stats;                          ///< its value statistics (16 bytes)
-  std::uint64_t serial = 0;             ///< creation number: keys the node's random streams
-  NodeId parent = no_node;              ///< no_node for the root
-  NodeId first_child = no_node;         ///< block of num_children slots
-  std::uint32_t num_children = 0;       ///< feasible actions (slots allocated)
-  std::uint32_t num_created = 0;        ///< slots [0, num_created) hold real children
-  std::uint16_t depth = 0;              ///< actions from the root
-  bool generated = false;               ///< actions have been asked of the domain
-  bool created = false;                 ///< holds a state (false: an untried action's slot)
+  Stats stats;                     ///< its value statistics (16 bytes)
+  std::uint64_t serial = 0;        ///< creation number: keys the node's random streams
+  NodeId parent = no_node;         ///< no_node for the root
+  NodeId first_child = no_node;    ///< block of num_children slots
+  std::uint32_t num_children = 0;  ///< feasible actions (slots allocated)
+  std::uint32_t num_created = 0;   ///< slots [0, num_created) hold real children
+  std::uint16_t depth = 0;         ///< actions from the root
+  bool generated = false;          ///< actions have been asked of the domain
+  bool created = false;            ///< holds a state (false: an untried action's slot)
   /// Its actions have been asked for and there are none.
   [[nodiscard]] bool terminal() const noexcept { return generated && num_children == 0; }
   /// Its actions have been asked for and every one has its child created.
@@ -62,15 +62,18 @@ class Tree {
 
   /// The created children of a node, as a half-open index range.
   struct Children {
-    NodeId first;          ///< the first child's id
-    std::uint32_t count;   ///< how many children
+    NodeId first;         ///< the first child's id
+    std::uint32_t count;  ///< how many children
     /// Iterates over the children's ids.
     struct iterator {
       NodeId id;  ///< the current child's id
       /// The current child's id.
       NodeId operator*() const noexcept { return id; }
       /// The next child.
-      iterator& operator++() noexcept { ++id; return *this; }
+      iterator& operator++() noexcept {
+        ++id;
+        return *this;
+      }
       /// Whether both are at the same child.
       bool operator==(const iterator&) const = default;
     };
@@ -94,7 +97,10 @@ class Tree {
 
   // ---- mutation, for the search ----------------------------------------
   /// Drops every node, keeping the storage.
-  void clear() noexcept { used_ = 0; created_ = 0; }
+  void clear() noexcept {
+    used_ = 0;
+    created_ = 0;
+  }
 
   /// Clears the tree and makes a root holding `s`; returns its id.
   NodeId make_root(const State& s, std::uint64_t serial) {

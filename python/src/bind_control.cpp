@@ -79,7 +79,8 @@ class PythonGaitSource final : public legged::GaitSource {
       } catch (py::error_already_set& e) {
         error = std::string("Python gait source: ") + e.what();
       } catch (const py::cast_error& e) {
-        error = std::string("Python gait source: plan() must return a ContactSchedule (or (schedule, cost)): ") + e.what();
+        error =
+            std::string("Python gait source: plan() must return a ContactSchedule (or (schedule, cost)): ") + e.what();
       } catch (const std::exception& e) {
         error = std::string("Python gait source: ") + e.what();
       }
@@ -153,25 +154,29 @@ void require_source_methods(const py::handle& object, const std::string& what) {
 
 std::unique_ptr<legged::GaitSource> source_of(const legged::RobotModel& robot, const py::object& gait,
                                               const legged::ControllerSettings& settings) {
-  if (py::isinstance<legged::GaitChoice>(gait)) return legged::make_gait_source(robot, gait.cast<legged::GaitChoice>(), settings.mpc);
+  if (py::isinstance<legged::GaitChoice>(gait))
+    return legged::make_gait_source(robot, gait.cast<legged::GaitChoice>(), settings.mpc);
   if (py::isinstance<py::str>(gait)) {
     legged::GaitChoice choice;
     choice.name = gait.cast<std::string>();
     return legged::make_gait_source(robot, choice, settings.mpc);
   }
-  require_source_methods(gait, "Controller: gait must be a GaitChoice, a gait's name or a gait source (an object with "
-                               "period(), horizon() and plan(request)); it");
+  require_source_methods(gait,
+                         "Controller: gait must be a GaitChoice, a gait's name or a gait source (an object with "
+                         "period(), horizon() and plan(request)); it");
   return std::make_unique<PythonGaitSource>(gait);
 }
 
 // sim::run with a gait source written in Python (GaitChoice::custom), the GIL
 // released while the robot walks (the source takes it per question).
-sim::RunResult run_with_gait_source(const legged::RobotModel& robot, sim::RunSettings settings, const py::object& source) {
+sim::RunResult run_with_gait_source(const legged::RobotModel& robot, sim::RunSettings settings,
+                                    const py::object& source) {
   require_source_methods(source, "run: gait_source");
   // The lambda's copies (std::function copies in the run) share one
   // reference, dropped here with the GIL held.
   auto held = std::make_shared<py::object>(source);
-  settings.gait.custom = [held](const legged::RobotModel&, const legged::MpcSettings&) -> std::unique_ptr<legged::GaitSource> {
+  settings.gait.custom = [held](const legged::RobotModel&,
+                                const legged::MpcSettings&) -> std::unique_ptr<legged::GaitSource> {
     return std::make_unique<PythonGaitSource>(*held);
   };
   return run_released(robot, std::move(settings));
@@ -246,9 +251,10 @@ struct PySimulation {
 void bind_control(py::module_& m) {
   using namespace legged;
 
-  Struct<BodyState>(m, "BodyState",
-                    "The single rigid body: CoM position and velocity (world), orientation (body to world), angular "
-                    "velocity (body frame), feet (world, column i = leg i; 6 columns, those past the robot's legs unused).")
+  Struct<BodyState>(
+      m, "BodyState",
+      "The single rigid body: CoM position and velocity (world), orientation (body to world), angular "
+      "velocity (body frame), feet (world, column i = leg i; 6 columns, those past the robot's legs unused).")
       .field("position", &BodyState::position, "m, world, shape (3,)")
       .field("velocity", &BodyState::velocity, "m/s, world, shape (3,)")
       .field("rotation", &BodyState::rotation, "body to world, shape (3, 3)")
@@ -269,7 +275,8 @@ void bind_control(py::module_& m) {
                                      " entries for a mode of " + std::to_string(mode.legs()) + " legs");
              SwingClock c{mode, {}};
              for (std::size_t i = 0; i < air_time.size(); ++i) {
-               if (!(air_time[i] >= 0)) throw py::value_error("SwingClock: air_time[" + std::to_string(i) + "] must be >= 0 s");
+               if (!(air_time[i] >= 0))
+                 throw py::value_error("SwingClock: air_time[" + std::to_string(i) + "] must be >= 0 s");
                if (mode.stance(static_cast<int>(i)) && air_time[i] != 0)
                  throw py::value_error("SwingClock: air_time[" + std::to_string(i) + "] must be 0: leg " +
                                        std::to_string(i) + " is in stance");
@@ -299,7 +306,8 @@ void bind_control(py::module_& m) {
       .def(
           "at",
           [](const ContactSchedule& s, double t) {
-            if (!(std::isfinite(s.dt) && s.dt > 0)) throw py::value_error("ContactSchedule.at: dt must be a finite number > 0 s");
+            if (!(std::isfinite(s.dt) && s.dt > 0))
+              throw py::value_error("ContactSchedule.at: dt must be a finite number > 0 s");
             if (s.modes.empty()) throw py::index_error("ContactSchedule.at: the schedule is empty");
             if (!std::isfinite(t)) throw py::value_error("ContactSchedule.at: t must be finite");
             return s.at(t);
@@ -330,7 +338,8 @@ void bind_control(py::module_& m) {
       .value("not_converged", MpcStatus::not_converged, "stopped feasible but not optimal (usable)")
       .value("solver_failed", MpcStatus::solver_failed, "the solver found no usable answer")
       .value("invalid_input", MpcStatus::invalid_input, "the question was bad (a NaN, a wrong count of modes)");
-  py::class_<ControllerStatus>(m, "ControllerStatus", "What the controller did in the last tick, and counts since it started (a copy).")
+  py::class_<ControllerStatus>(m, "ControllerStatus",
+                               "What the controller did in the last tick, and counts since it started (a copy).")
       .def_readonly("mode", &ControllerStatus::mode, "the ContactMode executed")
       .def_readonly("forces", &ControllerStatus::forces, "N, world, the stance forces commanded, shape (3, 6)")
       .def_readonly("mpc_cost", &ControllerStatus::mpc_cost, "J of the last MPC solve")
@@ -345,7 +354,8 @@ void bind_control(py::module_& m) {
       .def_readonly("mpc_solves", &ControllerStatus::mpc_solves, "MPC solutions taken up")
       .def_readonly("mpc_failures", &ControllerStatus::mpc_failures, "of them, failed (bridged or fallen back from)")
       .def_readonly("plans", &ControllerStatus::plans, "plans taken up")
-      .def_readonly("plan_failures", &ControllerStatus::plan_failures, "plans that failed (the last schedule followed on)")
+      .def_readonly("plan_failures", &ControllerStatus::plan_failures,
+                    "plans that failed (the last schedule followed on)")
       .def_readonly("late_mpc", &ControllerStatus::late_mpc, "MPC solutions taken up after their instant")
       .def_readonly("late_plans", &ControllerStatus::late_plans, "plans taken up after their instant")
       .def_readonly("skipped_mpc", &ControllerStatus::skipped_mpc, "MPC starts skipped (the job busy)")
@@ -357,11 +367,12 @@ void bind_control(py::module_& m) {
       .def_readonly("estimator_fault", &ControllerStatus::estimator_fault,
                     "the state estimator's EstimatorFault this tick (a tick fed SensorReadings; none otherwise)");
 
-  py::class_<PyController>(m, "Controller",
-                           "The paper's control framework at its rates: the gait source, the MPC and the torque law. Build it "
-                           "with a robot, settings and a gait, set a command, call update() at the torque rate (1 kHz). "
-                           "Use it in a with block, or close() it: that stops its threads. One call at a time (another "
-                           "meanwhile, from another Python thread, is a RuntimeError).")
+  py::class_<PyController>(
+      m, "Controller",
+      "The paper's control framework at its rates: the gait source, the MPC and the torque law. Build it "
+      "with a robot, settings and a gait, set a command, call update() at the torque rate (1 kHz). "
+      "Use it in a with block, or close() it: that stops its threads. One call at a time (another "
+      "meanwhile, from another Python thread, is a RuntimeError).")
       .def(py::init<const RobotModel&, const ControllerSettings&, const py::object&>(), py::arg("robot"),
            py::arg_v("settings", ControllerSettings{}, "ControllerSettings()"), py::arg("gait") = py::str("mcts"),
            "robot: the RobotModel to control (copied); settings: ControllerSettings ('the robot's' where 0); "
@@ -374,11 +385,13 @@ void bind_control(py::module_& m) {
             c.get().set_command(v);
           },
           py::arg("command"),
-          "`command`, a VelocityCommand (heading frame), to track from the next tick (ValueError for a non-finite one).")
+          "`command`, a VelocityCommand (heading frame), to track from the next tick (ValueError for a non-finite "
+          "one).")
       .def_property_readonly(
           "command", [](PyController& c) { return c.get().command(); }, "the user's command, as last set")
       .def_property_readonly(
-          "tracked_command", [](PyController& c) { return c.get().tracked_command(); }, "the command tracked now (rate limited)")
+          "tracked_command", [](PyController& c) { return c.get().tracked_command(); },
+          "the command tracked now (rate limited)")
       .def(
           "update",
           [](PyController& c, const py::object& input) {
@@ -416,7 +429,8 @@ void bind_control(py::module_& m) {
             if (const char* method = missing_method(estimator, {"reset", "update"}))
               throw py::type_error(std::string("Controller.use_estimator: takes EstimatorSettings or a state "
                                                "estimator with reset(initial, time) and update(readings, "
-                                               "scheduled); it has no ") + method + "()");
+                                               "scheduled); it has no ") +
+                                   method + "()");
             controller.set_estimator(std::make_unique<PythonEstimator>(estimator));
           },
           py::arg("estimator"),
@@ -457,16 +471,19 @@ void bind_control(py::module_& m) {
           },
           "ControllerStatus of the last tick (a copy)")
       .def_property_readonly(
-          "settings", [](PyController& c) { return c.get().settings(); }, "the settings in use, 'the robot's' resolved (a copy)")
+          "settings", [](PyController& c) { return c.get().settings(); },
+          "the settings in use, 'the robot's' resolved (a copy)")
       .def("close", &PyController::close, "Stops the job threads (a plan in progress is asked to stop). Idempotent.")
-      .def("__enter__", [](PyController& c) -> PyController& { return c; }, py::return_value_policy::reference)
+      .def(
+          "__enter__", [](PyController& c) -> PyController& { return c; }, py::return_value_policy::reference)
       .def("__exit__", [](PyController& c, const py::args&) { c.close(); });
 
   py::class_<PySimulation>(m, "Simulation",
                            "The simulated robot stepped from Python: set_torques, step, measure (the truth). One call "
                            "at a time (another meanwhile, from another Python thread, is a RuntimeError).")
       .def(py::init<const RobotModel&, const sim::SimSettings&, double, double, double>(), py::arg("robot"),
-           py::arg_v("settings", sim::SimSettings{}, "SimSettings()"), py::arg("x") = 0.0, py::arg("y") = 0.0, py::arg("yaw") = 0.0,
+           py::arg_v("settings", sim::SimSettings{}, "SimSettings()"), py::arg("x") = 0.0, py::arg("y") = 0.0,
+           py::arg("yaw") = 0.0,
            "`robot` (a RobotModel) standing at (x, y) m heading `yaw` rad, simulated as `settings` (SimSettings) say. "
            "Raises SimError naming a bad setting.")
       .def(
@@ -475,7 +492,8 @@ void bind_control(py::module_& m) {
             const BusyGuard guard(s.busy, "Simulation");
             s.sim.set_torques(legs_from(tau, "Simulation.set_torques"));
           },
-          py::arg("torques"), "`torques`: N m, shape (legs, 3), row i = leg i (ab/ad, hip, knee), applied from the next step on.")
+          py::arg("torques"),
+          "`torques`: N m, shape (legs, 3), row i = leg i (ab/ad, hip, knee), applied from the next step on.")
       .def(
           "step",
           [](PySimulation& s) {

@@ -20,7 +20,8 @@ void bind_model(py::module_& m) {
                           "stance, '0' in the air, leg 0 first (\"1001\").")
       .def(py::init<std::uint8_t, int>(), py::arg("bits"), py::arg("legs"),
            "Bit i of `bits` set: leg i in stance; `legs` 1..6 (ValueError otherwise, or for bits beyond it).")
-      .def_static("parse", &ContactMode::parse, py::arg("text"), "From `text`, a string of '0' and '1', leg 0 first (ValueError otherwise).")
+      .def_static("parse", &ContactMode::parse, py::arg("text"),
+                  "From `text`, a string of '0' and '1', leg 0 first (ValueError otherwise).")
       .def_static("all_stance", &ContactMode::all_stance, py::arg("legs"), "Every one of `legs` legs down.")
       .def("stance", &ContactMode::stance, py::arg("leg"), "Whether leg `leg` is in stance.")
       .def_property_readonly("legs", &ContactMode::legs, "The robot's leg count.")
@@ -61,16 +62,19 @@ void bind_model(py::module_& m) {
                          "A robot: trunk, legs, limits and gait timing, validated. Build it with from_file, "
                          "from_string or from_urdf (ConfigError naming the key otherwise). A copy in C++: "
                          "changing it does not change a controller built from it.")
-      .def_static("from_file", &RobotModel::from_file, py::arg("path"),
-                  "The INI config at `path` (which may name a URDF: `urdf = robot.urdf`). Raises ConfigError naming the key.")
+      .def_static(
+          "from_file", &RobotModel::from_file, py::arg("path"),
+          "The INI config at `path` (which may name a URDF: `urdf = robot.urdf`). Raises ConfigError naming the key.")
       .def_static("from_string", &RobotModel::from_string, py::arg("text"), py::arg("source") = "<string>",
                   "An INI config's text; `source` names it in the errors.")
-      .def_static("from_urdf", &RobotModel::from_urdf, py::arg("urdf_path"), py::arg("ini_path"),
-                  "The URDF at `urdf_path` for what it carries (masses, inertia, hips, links, torque limits) and the INI at "
-                  "`ini_path` for the rest. Raises ConfigError naming the key or the URDF element.")
-      .def_static("from_urdf_xml", &RobotModel::from_urdf_xml, py::arg("urdf_xml"), py::arg("ini_text"),
-                  py::arg("source") = "<string>",
-                  "from_urdf from the texts: `urdf_xml` the URDF, `ini_text` the INI; `source` names them in the errors.")
+      .def_static(
+          "from_urdf", &RobotModel::from_urdf, py::arg("urdf_path"), py::arg("ini_path"),
+          "The URDF at `urdf_path` for what it carries (masses, inertia, hips, links, torque limits) and the INI at "
+          "`ini_path` for the rest. Raises ConfigError naming the key or the URDF element.")
+      .def_static(
+          "from_urdf_xml", &RobotModel::from_urdf_xml, py::arg("urdf_xml"), py::arg("ini_text"),
+          py::arg("source") = "<string>",
+          "from_urdf from the texts: `urdf_xml` the URDF, `ini_text` the INI; `source` names them in the errors.")
       .def_readonly("name", &RobotModel::name, "the robot's name")
       .def_readonly("mass", &RobotModel::mass, "kg")
       .def_readonly("inertia", &RobotModel::inertia, "kg m^2, body frame about the CoM, shape (3, 3)")
@@ -87,18 +91,21 @@ void bind_model(py::module_& m) {
       .def_readonly("joint_map", &RobotModel::joint_map, "the robot's JointMap: its joints' order, signs and zeros")
       .def_property_readonly("leg_count", &RobotModel::leg_count, "number of legs")
       .def_property_readonly("weight", &RobotModel::weight, "mass x gravity, N")
-      .def("horizontal_reach", &RobotModel::horizontal_reach, "m, a straight leg's horizontal reach at the nominal height")
+      .def("horizontal_reach", &RobotModel::horizontal_reach,
+           "m, a straight leg's horizontal reach at the nominal height")
       .def("gait_timing", &RobotModel::gait_timing, py::arg("grid") = GaitTiming::mpc_grid,
            "The gait timing with what the config leaves out derived, the tree step on a grid of `grid` s.")
       .def("__repr__", [](const RobotModel& r) {
-        return "<RobotModel " + r.name + ": " + std::to_string(r.leg_count()) + " legs, " + py::repr(py::float_(r.mass)).cast<std::string>() + " kg>";
+        return "<RobotModel " + r.name + ": " + std::to_string(r.leg_count()) + " legs, " +
+               py::repr(py::float_(r.mass)).cast<std::string>() + " kg>";
       });
 
   py::class_<sim::LoadedRobot>(m, "LoadedRobot", "A config as the simulator reads it (load_robot).")
       .def_readonly("model", &sim::LoadedRobot::model, "the RobotModel")
       .def_readonly("mjcf", &sim::LoadedRobot::mjcf, "the MJCF model the config names (MuJoCo simulates it), or ''");
   m.def("load_robot", &sim::load_robot, py::arg("config_path"),
-        "The robot config at `config_path` as `walk --robot` reads it: RobotModel.from_file, or, for a config naming an MJCF model "
+        "The robot config at `config_path` as `walk --robot` reads it: RobotModel.from_file, or, for a config naming "
+        "an MJCF model "
         "(`mjcf = robot.xml`), the model read through MuJoCo. Raises ConfigError or SimError naming the key.");
 }
 

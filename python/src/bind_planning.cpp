@@ -75,7 +75,8 @@ struct PyPlanner {
   int legs;
   bool planned = false;
   std::atomic<bool> busy{false};
-  PyPlanner(const RobotModel& robot, const PlannerSettings& settings) : planner(robot, settings), legs(robot.leg_count()) {}
+  PyPlanner(const RobotModel& robot, const PlannerSettings& settings)
+      : planner(robot, settings), legs(robot.leg_count()) {}
 
   Plan plan(const BodyState& state, const SwingClock& clock, const VelocityCommand& command,
             const ReferenceSettings& reference, double time_limit) {
@@ -87,8 +88,9 @@ struct PyPlanner {
     py::gil_scoped_release release;
     // Beyond a year (or infinite) is no deadline: the nanosecond clock would overflow.
     if (time_limit > 0 && time_limit < 3.2e7)
-      limits.deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(time_limit));
+      limits.deadline =
+          std::chrono::steady_clock::now() +
+          std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(time_limit));
     planner.plan_into(state, clock, command, reference, out, limits);
     planned = true;
     return out;
@@ -98,8 +100,8 @@ struct PyPlanner {
     if (!planned) throw py::value_error("GaitPlanner.evaluate: no plan yet (it scores from the last plan's state)");
     const auto horizon = static_cast<std::size_t>(planner.settings().horizon);
     if (sequence.size() != horizon)
-      throw py::value_error("GaitPlanner.evaluate: sequence needs " + std::to_string(horizon) + " modes (the horizon), got " +
-                            std::to_string(sequence.size()));
+      throw py::value_error("GaitPlanner.evaluate: sequence needs " + std::to_string(horizon) +
+                            " modes (the horizon), got " + std::to_string(sequence.size()));
     for (std::size_t k = 0; k < sequence.size(); ++k)
       if (sequence[k].legs() != legs)
         throw py::value_error("GaitPlanner.evaluate: sequence[" + std::to_string(k) + "] has " +
@@ -131,7 +133,8 @@ void bind_planning(py::module_& m) {
       .field("rotation", &StepReference::rotation, "orientation, body to world, shape (3, 3)")
       .field("angular_velocity", &StepReference::angular_velocity, "rad/s, body frame, shape (3,)")
       .field("feet", &StepReference::feet, "m, foothold references, world, shape (3, 6): column i = leg i")
-      .field("foot_offset", &StepReference::foot_offset, "m, the Raibert offset of the footholds, world x, y, shape (2,)")
+      .field("foot_offset", &StepReference::foot_offset,
+             "m, the Raibert offset of the footholds, world x, y, shape (2,)")
       .finish();
   Struct<Reference>(m, "Reference", "What the MPC tracks: steps[k] at t_k = k dt, k = 0..N (N + 1 entries).")
       .field("dt", &Reference::dt, "s between steps")
@@ -149,7 +152,8 @@ void bind_planning(py::module_& m) {
       },
       py::arg("robot"), py::arg("state"), py::arg("command"), py::arg("dt") = 0.02, py::arg("steps") = 20,
       py::arg_v("settings", ReferenceSettings{}, "ReferenceSettings()"),
-      "The references of `robot` (a RobotModel) from `state` (a BodyState) for `command` (a VelocityCommand), `steps` + 1 of them `dt` s "
+      "The references of `robot` (a RobotModel) from `state` (a BodyState) for `command` (a VelocityCommand), `steps` "
+      "+ 1 of them `dt` s "
       "apart: start at the state's x, y and yaw, at the nominal height, level; move with the command; footholds "
       "under the hips, shifted by Raibert's rule (`settings`, a ReferenceSettings).");
 
@@ -170,7 +174,8 @@ void bind_planning(py::module_& m) {
       .def_readonly("inputs", &MpcSolution::inputs, "u_0 .. u_{N-1} (a list of BodyInput)")
       .def_readonly("modes", &MpcSolution::modes, "the contact sequence solved for (a list of ContactMode)")
       .def_property_readonly(
-          "positions", [](const MpcSolution& s) { return stacked(s.states, [](const BodyState& x) { return x.position; }); },
+          "positions",
+          [](const MpcSolution& s) { return stacked(s.states, [](const BodyState& x) { return x.position; }); },
           "m, predicted CoM positions, world, shape (N + 1, 3)")
       .def_property_readonly(
           "velocities",
@@ -180,7 +185,8 @@ void bind_planning(py::module_& m) {
           "forces",
           [](const MpcSolution& s) {
             const int legs = s.modes.empty() ? 0 : s.modes.front().legs();
-            py::array_t<double> a({static_cast<py::ssize_t>(s.inputs.size()), static_cast<py::ssize_t>(legs), py::ssize_t{3}});
+            py::array_t<double> a(
+                {static_cast<py::ssize_t>(s.inputs.size()), static_cast<py::ssize_t>(legs), py::ssize_t{3}});
             auto w = a.mutable_unchecked<3>();
             for (std::size_t k = 0; k < s.inputs.size(); ++k)
               for (int i = 0; i < legs; ++i)
@@ -193,7 +199,8 @@ void bind_planning(py::module_& m) {
   py::class_<PyMpc>(m, "Mpc",
                     "The paper's single-rigid-body MPC on one time grid (MpcSettings: steps x dt, the problem, the "
                     "solver: the exact QP by default, or Ceres). Built once, solved many times.")
-      .def(py::init<const RobotModel&, const MpcSettings&>(), py::arg("robot"), py::arg_v("settings", MpcSettings{}, "MpcSettings()"),
+      .def(py::init<const RobotModel&, const MpcSettings&>(), py::arg("robot"),
+           py::arg_v("settings", MpcSettings{}, "MpcSettings()"),
            "robot: a RobotModel (copied); settings: MpcSettings (SettingsError naming a bad field).")
       .def("solve", &PyMpc::solve, py::arg("state"), py::arg("modes"), py::arg("reference"),
            py::arg_v("reference_settings", ReferenceSettings{}, "ReferenceSettings()"),
@@ -201,7 +208,8 @@ void bind_planning(py::module_& m) {
            "[k dt, (k+1) dt), or a ContactSchedule, sampled at each step's start) tracking `reference`: a Reference "
            "(settings.steps + 1 entries) or a VelocityCommand, from which the references are made with "
            "`reference_settings`. A schedule shorter than the horizon holds its last mode to the end. One call at a "
-           "time per Mpc (another meanwhile is a RuntimeError). Returns an MpcSolution; bad numbers (a NaN state, a wrong count of modes) come back "
+           "time per Mpc (another meanwhile is a RuntimeError). Returns an MpcSolution; bad numbers (a NaN state, a "
+           "wrong count of modes) come back "
            "as its status, not an exception. The GIL is released while it solves.")
       .def_property_readonly(
           "settings", [](const PyMpc& p) { return p.mpc.settings(); }, "the MpcSettings, as validated (a copy)");
@@ -212,8 +220,10 @@ void bind_planning(py::module_& m) {
       .def_readonly("rollouts", &PlanStats::rollouts, "rollouts")
       .def_readonly("mpc_solves", &PlanStats::mpc_solves, "MPC solves (a cache hit is not one)")
       .def_readonly("cache_hits", &PlanStats::cache_hits, "sequences whose cost came from the cache")
-      .def_readonly("failed_solves", &PlanStats::failed_solves, "MPC solves that failed (each scored failed_solve_cost)")
-      .def_readonly("tree_path_cost", &PlanStats::tree_path_cost, "J of the tree's recommended path (the paper's answer)")
+      .def_readonly("failed_solves", &PlanStats::failed_solves,
+                    "MPC solves that failed (each scored failed_solve_cost)")
+      .def_readonly("tree_path_cost", &PlanStats::tree_path_cost,
+                    "J of the tree's recommended path (the paper's answer)")
       .def_readonly("reused_tree", &PlanStats::reused_tree, "the search went on from the previous plan's subtree")
       .def_property_readonly(
           "time", [](const PlanStats& s) { return seconds(s.time); }, "s, wall-clock time of the plan")
@@ -245,7 +255,8 @@ void bind_planning(py::module_& m) {
           "the PlannerSettings plans are made on ('the robot's' resolved; a copy)");
 
   // ---- fixed gaits -----------------------------------------------------------
-  py::class_<FixedGait>(m, "FixedGait", "A periodic gait: leg i in stance while frac(t / period - offsets[i]) < duty_factor.")
+  py::class_<FixedGait>(m, "FixedGait",
+                        "A periodic gait: leg i in stance while frac(t / period - offsets[i]) < duty_factor.")
       .def_static("named", &FixedGait::named, py::arg("name"), py::arg("robot"), py::arg("period") = 0.0,
                   "A named gait for the robot's leg layout (fixed_gait_names(); period 0: the robot's). ValueError "
                   "for an unknown name.")

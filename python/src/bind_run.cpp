@@ -94,7 +94,8 @@ void bind_run(py::module_& m) {
       .field("slippery", &sim::SimSettings::slippery, "Patch or None")
       .field("model_error", &sim::SimSettings::model_error, "ModelError")
       .finish()
-      .def("validate", &sim::SimSettings::validate, py::arg("robot"), "Raises SimError naming the field; `robot` (a RobotModel) is the one simulated.");
+      .def("validate", &sim::SimSettings::validate, py::arg("robot"),
+           "Raises SimError naming the field; `robot` (a RobotModel) is the one simulated.");
   Struct<RunSettings::CommandChanges>(m, "CommandChanges",
                                       "A command drawn anew every `every` s (0: never), seeded, within the ranges.")
       .field("every", &RunSettings::CommandChanges::every, "s (0: never)")
@@ -116,7 +117,8 @@ void bind_run(py::module_& m) {
       .field("x", &RunSettings::x, "m, start position")
       .field("y", &RunSettings::y, "m")
       .field("yaw", &RunSettings::yaw, "rad, start heading")
-      .field("log_path", &RunSettings::log_path, "a CSV log, one row per ms ('': none; run(..., log=True) reads one back)")
+      .field("log_path", &RunSettings::log_path,
+             "a CSV log, one row per ms ('': none; run(..., log=True) reads one back)")
       .property(
           "progress", [](const RunSettings& s) { return s.progress != nullptr; },
           [](RunSettings& s, bool on) { s.progress = on ? &std::cout : nullptr; },
@@ -133,7 +135,8 @@ void bind_run(py::module_& m) {
       .finish()
       .def("validate", &RunSettings::validate, "Raises SettingsError naming the field (the run's own ones).");
 
-  py::class_<sim::EstimatorErrors>(m, "EstimatorErrors", "How far the estimate was from the truth (a run fed its estimate).")
+  py::class_<sim::EstimatorErrors>(m, "EstimatorErrors",
+                                   "How far the estimate was from the truth (a run fed its estimate).")
       .def_readonly("measured", &sim::EstimatorErrors::measured, "the run was fed an estimate")
       .def_readonly("velocity_rmse", &sim::EstimatorErrors::velocity_rmse, "m/s, horizontal CoM velocity")
       .def_readonly("height_rmse", &sim::EstimatorErrors::height_rmse, "m")
@@ -144,7 +147,8 @@ void bind_run(py::module_& m) {
       .def_readonly("yaw_drift", &sim::EstimatorErrors::yaw_drift, "rad")
       .def_readonly("fault_ticks", &sim::EstimatorErrors::fault_ticks, "ticks the estimator reported a fault");
 
-  py::class_<RunResult>(m, "RunResult", "What a run measured (its figures; the log, if asked for, as numpy arrays in `log`).",
+  py::class_<RunResult>(m, "RunResult",
+                        "What a run measured (its figures; the log, if asked for, as numpy arrays in `log`).",
                         py::dynamic_attr())
       .def_readonly("fell", &RunResult::fell, "the robot fell (the run stopped there)")
       .def_readonly("fall_reason", &RunResult::fall_reason, "why it fell ('' when it did not)")
@@ -161,23 +165,26 @@ void bind_run(py::module_& m) {
       .def_readonly("yaw_rate_error", &RunResult::yaw_rate_error, "rad/s")
       .def_readonly("height_error_max", &RunResult::height_error_max, "m")
       .def_readonly("mean_mpc_cost", &RunResult::mean_mpc_cost, "mean J of the MPC solves over the settled part")
-      .def_property_readonly("plan_times", [](const RunResult& r) { return array_of(r.plan_times); }, "s per plan (wall)")
-      .def_property_readonly("plan_solves", [](const RunResult& r) { return array_of(r.plan_solves); }, "MPC solves per plan")
-      .def_property_readonly("mpc_times", [](const RunResult& r) { return array_of(r.mpc_times); }, "s per MPC solve (wall)")
-      .def_property_readonly("tick_times", [](const RunResult& r) { return array_of(r.tick_times); },
-                             "s per tick: Controller::update's wall time")
+      .def_property_readonly(
+          "plan_times", [](const RunResult& r) { return array_of(r.plan_times); }, "s per plan (wall)")
+      .def_property_readonly(
+          "plan_solves", [](const RunResult& r) { return array_of(r.plan_solves); }, "MPC solves per plan")
+      .def_property_readonly(
+          "mpc_times", [](const RunResult& r) { return array_of(r.mpc_times); }, "s per MPC solve (wall)")
+      .def_property_readonly(
+          "tick_times", [](const RunResult& r) { return array_of(r.tick_times); },
+          "s per tick: Controller::update's wall time")
       .def_readonly("late_plans", &RunResult::late_plans, "plans taken up after the instant they were computed for")
       .def_readonly("late_mpc", &RunResult::late_mpc, "MPC solutions taken up late")
       .def_readonly("skipped_plans", &RunResult::skipped_plans, "plan starts skipped (the job still busy)")
       .def_readonly("skipped_mpc", &RunResult::skipped_mpc, "MPC starts skipped (the job still busy)")
-      .def_readonly("overruns", &RunResult::overruns, "wall-clock ticks that began more than one tick late (threaded timing)")
+      .def_readonly("overruns", &RunResult::overruns,
+                    "wall-clock ticks that began more than one tick late (threaded timing)")
       .def_property_readonly(
-          "lift_offs",
-          [](const RunResult& r) {
-            return std::vector<int>(r.lift_offs.begin(), r.lift_offs.end());
-          },
+          "lift_offs", [](const RunResult& r) { return std::vector<int>(r.lift_offs.begin(), r.lift_offs.end()); },
           "lift-offs per leg slot (max_legs of them; the robot's legs first)")
-      .def_readonly("knee_crossings", &RunResult::knee_crossings, "times a knee passed through zero (straightened and bent the other way)")
+      .def_readonly("knee_crossings", &RunResult::knee_crossings,
+                    "times a knee passed through zero (straightened and bent the other way)")
       .def_readonly("max_leg_extension", &RunResult::max_leg_extension, "hip-to-foot over the leg's length, max")
       .def_readonly("mpc_failures", &RunResult::mpc_failures, "MPC solves that failed (bridged or fallen back from)")
       .def_readonly("plan_failures", &RunResult::plan_failures, "plans that failed (the last schedule followed on)")
@@ -186,7 +193,8 @@ void bind_run(py::module_& m) {
       .def_readonly("surprises", &RunResult::surprises, "times the surprise detector started reporting one")
       .def_readonly("surprise_ticks", &RunResult::surprise_ticks, "ticks with a surprise reported")
       .def_readonly("ticks", &RunResult::ticks, "controller ticks")
-      .def_readonly("tree_drops", &RunResult::tree_drops, "plans whose search did not go on from the last plan's tree (first plan not counted)")
+      .def_readonly("tree_drops", &RunResult::tree_drops,
+                    "plans whose search did not go on from the last plan's tree (first plan not counted)")
       .def_readonly("modes", &RunResult::modes, "the ContactMode executed at each MPC solve")
       .def_readonly("estimator", &RunResult::estimator, "EstimatorErrors")
       .def_readonly("wall_clock", &RunResult::wall_clock, "paced by the wall clock (threaded timing)");
@@ -194,15 +202,22 @@ void bind_run(py::module_& m) {
   m.def("run", &run_released, py::arg("robot"), py::arg("settings"),
         "The closed loop: `robot` (a RobotModel) walks as `settings` (RunSettings) say; returns a RunResult. "
         "mcts_gait.run wraps it and can read the log back. The GIL is released while it runs.");
-  m.def("summary_line", &sim::summary_line, py::arg("result"), "The last line `walk` prints (before its engine) for `result`, a RunResult.");
-  m.def("surprise_line", &sim::surprise_line, py::arg("result"), "The surprise detector's counts in `result` (a RunResult), in one line.");
-  m.def("estimator_line", &sim::estimator_line, py::arg("errors"), "The estimator's `errors` (RunResult.estimator, an EstimatorErrors) in one line.");
-  m.def("tick_line", &sim::tick_line, py::arg("result"), "The ticks' wall and CPU times and the probe's gaps in `result` (a RunResult).");
+  m.def("summary_line", &sim::summary_line, py::arg("result"),
+        "The last line `walk` prints (before its engine) for `result`, a RunResult.");
+  m.def("surprise_line", &sim::surprise_line, py::arg("result"),
+        "The surprise detector's counts in `result` (a RunResult), in one line.");
+  m.def("estimator_line", &sim::estimator_line, py::arg("errors"),
+        "The estimator's `errors` (RunResult.estimator, an EstimatorErrors) in one line.");
+  m.def("tick_line", &sim::tick_line, py::arg("result"),
+        "The ticks' wall and CPU times and the probe's gaps in `result` (a RunResult).");
   m.def("log_columns", &sim::run_log_columns, py::arg("legs"), py::arg("estimate") = false,
-        "The CSV log's columns for a robot of `legs` legs; `estimate`: with the estimate's columns (a run fed its estimate).");
+        "The CSV log's columns for a robot of `legs` legs; `estimate`: with the estimate's columns (a run fed its "
+        "estimate).");
   m.def("write_run_description", &sim::write_run_description, py::arg("path"), py::arg("robot"), py::arg("settings"),
-        "Writes run.json at `path` (beside a log, for tools/replay.py): the `robot` (RobotModel) and the `settings` (RunSettings) of the run.");
-  m.def("write_events", &sim::write_events, py::arg("path"), py::arg("result"), "Writes the events of `result` (a RunResult) to `path` (events.txt beside a log).");
+        "Writes run.json at `path` (beside a log, for tools/replay.py): the `robot` (RobotModel) and the `settings` "
+        "(RunSettings) of the run.");
+  m.def("write_events", &sim::write_events, py::arg("path"), py::arg("result"),
+        "Writes the events of `result` (a RunResult) to `path` (events.txt beside a log).");
 }
 
 }  // namespace mcts_gait_python

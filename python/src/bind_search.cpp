@@ -100,8 +100,8 @@ struct PyDomain {
     try {
       return value.cast<double>();
     } catch (const py::cast_error&) {
-      throw py::type_error("Search: the domain's rollout() must return a number (got " +
-                           std::string(py::repr(value)) + ")");
+      throw py::type_error("Search: the domain's rollout() must return a number (got " + std::string(py::repr(value)) +
+                           ")");
     }
   }
 };
@@ -130,7 +130,9 @@ class SearchOf final : public AnySearch {
  public:
   SearchOf(PyDomain domain, const mcts::Options& options, const mcts::ExpandBatch& expand)
       : search_(std::move(domain), options, Select{}, expand, mcts::RandomRollouts{}, Backup{}) {}
-  mcts::Result<PyDomain> run(const PyValue& root, const mcts::Budget& budget) override { return search_.run(root, budget); }
+  mcts::Result<PyDomain> run(const PyValue& root, const mcts::Budget& budget) override {
+    return search_.run(root, budget);
+  }
   mcts::Result<PyDomain> run(const mcts::Budget& budget) override { return search_.run(budget); }
   bool advance(const PyValue& action) override { return search_.advance(action); }
   void reset(const PyValue& root) override { search_.reset(root); }
@@ -199,11 +201,15 @@ class PySearch {
       throw py::value_error("Search: backup must be 'mean' or 'negamax' (got '" + backup + "')");
     try {
       if (select == "lcb") {
-        if (negamax) search_ = std::make_unique<SearchOf<mcts::Lcb, mcts::NegamaxBackup>>(d, options, expand);
-        else search_ = std::make_unique<SearchOf<mcts::Lcb, mcts::MeanBackup>>(d, options, expand);
+        if (negamax)
+          search_ = std::make_unique<SearchOf<mcts::Lcb, mcts::NegamaxBackup>>(d, options, expand);
+        else
+          search_ = std::make_unique<SearchOf<mcts::Lcb, mcts::MeanBackup>>(d, options, expand);
       } else if (select == "ucb1") {
-        if (negamax) search_ = std::make_unique<SearchOf<mcts::Ucb1, mcts::NegamaxBackup>>(d, options, expand);
-        else search_ = std::make_unique<SearchOf<mcts::Ucb1, mcts::MeanBackup>>(d, options, expand);
+        if (negamax)
+          search_ = std::make_unique<SearchOf<mcts::Ucb1, mcts::NegamaxBackup>>(d, options, expand);
+        else
+          search_ = std::make_unique<SearchOf<mcts::Ucb1, mcts::MeanBackup>>(d, options, expand);
       } else {
         throw py::value_error("Search: select must be 'lcb' (least cost) or 'ucb1' (greatest value) (got '" + select +
                               "')");
@@ -288,9 +294,10 @@ class PySearch {
 }  // namespace
 
 void bind_search(py::module_& m) {
-  py::class_<mcts::Rng>(m, "Rng",
-                        "The search's random generator (xoshiro256**): a rollout gets its own, seeded from the seed and "
-                        "the node, so a search's answers depend on its seed only.")
+  py::class_<mcts::Rng>(
+      m, "Rng",
+      "The search's random generator (xoshiro256**): a rollout gets its own, seeded from the seed and "
+      "the node, so a search's answers depend on its seed only.")
       .def(py::init<std::uint64_t>(), py::arg("seed") = 0x9e3779b97f4a7c15ULL, "A generator started from `seed`.")
       .def(
           "random", [](mcts::Rng& r) { return r.uniform01(); }, "A float uniform in [0, 1).")
@@ -344,7 +351,8 @@ void bind_search(py::module_& m) {
                        "run and reaches the caller unchanged. One call at a time per Search (another meanwhile, "
                        "from a thread or from the domain, is a RuntimeError); the tree's values are released as "
                        "soon as no node holds them.")
-      .def(py::init<const py::object&, const mcts::Options&, const std::string&, const std::string&, std::size_t, bool>(),
+      .def(py::init<const py::object&, const mcts::Options&, const std::string&, const std::string&, std::size_t,
+                    bool>(),
            py::arg("domain"), py::arg_v("options", mcts::Options{}, "SearchOptions()"), py::arg("select") = "lcb",
            py::arg("backup") = "mean", py::arg("expand_most") = 0, py::arg("expand_random_order") = true,
            "domain: the problem (see the class); options: SearchOptions (exploration, rollouts_per_node, seed, "
@@ -375,7 +383,8 @@ void bind_search(py::module_& m) {
       .def_property_readonly(
           "minimizes", [](PySearch& s) { return s.get().minimizes(); }, "True for 'lcb' (costs), False for 'ucb1'")
       .def("close", &PySearch::close, "Drop the tree and stop the threads. Idempotent.")
-      .def("__enter__", [](PySearch& s) -> PySearch& { return s; }, py::return_value_policy::reference)
+      .def(
+          "__enter__", [](PySearch& s) -> PySearch& { return s; }, py::return_value_policy::reference)
       .def("__exit__", [](PySearch& s, const py::args&) { s.close(); });
 }
 

@@ -26,7 +26,8 @@ py::array_t<double> legs_array(const LegArray& v, int legs) {
 
 LegArray legs_from(const InArray& a, const char* what) {
   if (a.ndim() != 2 || a.shape(1) != 3 || a.shape(0) > max_legs)
-    throw py::value_error(std::string(what) + ": needs an array of shape (legs, 3), legs <= " + std::to_string(max_legs));
+    throw py::value_error(std::string(what) +
+                          ": needs an array of shape (legs, 3), legs <= " + std::to_string(max_legs));
   LegArray v;
   v.fill(legged::Vec3::Zero());
   auto r = a.unchecked<2>();
@@ -83,9 +84,11 @@ void bind_sensors(py::module_& m) {
       .field("feet", &SensorReadings::feet, "the ContactReading")
       .finish();
 
-  py::enum_<EstimatorFault>(m, "EstimatorFault", "What went wrong with a tick's readings (the estimator then falls back).")
+  py::enum_<EstimatorFault>(m, "EstimatorFault",
+                            "What went wrong with a tick's readings (the estimator then falls back).")
       .value("none", EstimatorFault::none, "every reading used")
-      .value("imu_not_finite", EstimatorFault::imu_not_finite, "a NaN or infinite IMU sample: coasting on the last good one")
+      .value("imu_not_finite", EstimatorFault::imu_not_finite,
+             "a NaN or infinite IMU sample: coasting on the last good one")
       .value("imu_stale", EstimatorFault::imu_stale, "the IMU's timestamp did not advance for longer than stale_time")
       .value("encoders_not_finite", EstimatorFault::encoders_not_finite,
              "a NaN or infinite joint sample: the legs are not used")
@@ -101,7 +104,8 @@ void bind_sensors(py::module_& m) {
       .def_property_readonly(
           "slipping", [](const EstimatorStatus& s) { return bools_of(s.slipping); },
           "per leg slot: a stance leg left out as slipping this tick")
-      .def_readonly("gyro_bias", &EstimatorStatus::gyro_bias, "rad/s, the attitude filter's gyro bias estimate, body frame");
+      .def_readonly("gyro_bias", &EstimatorStatus::gyro_bias,
+                    "rad/s, the attitude filter's gyro bias estimate, body frame");
 
   py::class_<sim::SimulatedSensors>(m, "SimulatedSensors",
                                     "The simulator's sensors: noisy, delayed, rate-limited readings of its true state "
@@ -128,21 +132,24 @@ void bind_sensors(py::module_& m) {
                        "feed-forward torque, tau = kp (q_des - q) + kd (qd_des - qdot) + tau_ff. Arrays of shape "
                        "(legs, 3): row i = leg i (ab/ad, hip, knee), the library's joint order and signs (a copy).")
       .def_property_readonly(
-          "q_des", [](const PyDrives& d) { return drive_array(d, &JointCommand::q_des); }, "rad, the angles the PD pulls towards")
+          "q_des", [](const PyDrives& d) { return drive_array(d, &JointCommand::q_des); },
+          "rad, the angles the PD pulls towards")
       .def_property_readonly(
-          "qd_des", [](const PyDrives& d) { return drive_array(d, &JointCommand::qd_des); }, "rad/s, the rates it damps towards")
+          "qd_des", [](const PyDrives& d) { return drive_array(d, &JointCommand::qd_des); },
+          "rad/s, the rates it damps towards")
       .def_property_readonly(
           "kp", [](const PyDrives& d) { return drive_array(d, &JointCommand::kp); }, "N m/rad, the stiffness per joint")
       .def_property_readonly(
           "kd", [](const PyDrives& d) { return drive_array(d, &JointCommand::kd); }, "N m s/rad, the damping per joint")
       .def_property_readonly(
-          "tau_ff", [](const PyDrives& d) { return drive_array(d, &JointCommand::tau_ff); }, "N m, the feed-forward torque")
+          "tau_ff", [](const PyDrives& d) { return drive_array(d, &JointCommand::tau_ff); },
+          "N m, the feed-forward torque")
       .def(
           "torques",
           [](const PyDrives& d, const InArray& q, const InArray& qdot) {
             JointTorques tau{};
-            drive_torques(d.commands, legs_from(q, "DriveCommands.torques: q"), legs_from(qdot, "DriveCommands.torques: qdot"),
-                          tau, d.legs);
+            drive_torques(d.commands, legs_from(q, "DriveCommands.torques: q"),
+                          legs_from(qdot, "DriveCommands.torques: qdot"), tau, d.legs);
             return legs_array(tau, d.legs);
           },
           py::arg("q"), py::arg("qdot"),
@@ -154,7 +161,8 @@ void bind_sensors(py::module_& m) {
   auto flat_in = [](const JointMap& map, const InArray& a, const char* what) {
     const auto n = static_cast<py::ssize_t>(3 * map.legs);
     if (a.ndim() != 1 || a.shape(0) != n)
-      throw py::value_error(std::string(what) + ": needs " + std::to_string(n) + " values (3 a leg, the robot's order)");
+      throw py::value_error(std::string(what) + ": needs " + std::to_string(n) +
+                            " values (3 a leg, the robot's order)");
     return Flat(a.data(), a.data() + n);
   };
   py::class_<JointMap>(m, "JointMap",
@@ -181,7 +189,8 @@ void bind_sensors(py::module_& m) {
            py::arg("legs"),
            "`legs`: per leg, its 3 joints (ab/ad, hip, knee) as (index, sign, offset): the robot's joint index, +1 "
            "or -1, the robot's reading (rad) at the library's zero. SettingsError naming a bad one.")
-      .def_static("identity", &JointMap::identity, py::arg("legs"), "The library's own order, signs and zeros for `legs` legs.")
+      .def_static("identity", &JointMap::identity, py::arg("legs"),
+                  "The library's own order, signs and zeros for `legs` legs.")
       .def_readonly("legs", &JointMap::legs, "legs mapped")
       .def_property_readonly(
           "joints",
@@ -189,7 +198,8 @@ void bind_sensors(py::module_& m) {
             py::list out;
             for (int i = 0; i < map.legs; ++i) {
               py::list leg;
-              for (const auto& j : map.joints[static_cast<std::size_t>(i)]) leg.append(py::make_tuple(j.index, j.sign, j.offset));
+              for (const auto& j : map.joints[static_cast<std::size_t>(i)])
+                leg.append(py::make_tuple(j.index, j.sign, j.offset));
               out.append(leg);
             }
             return out;

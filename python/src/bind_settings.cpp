@@ -43,9 +43,10 @@ void bind_settings(py::module_& m) {
              "one contact-aided right-invariant EKF of all of it (Hartley et al. 2020)");
 
   // ---- the MPC ----
-  Struct<MpcWeights>(m, "MpcWeights", "Diagonal weights of the MPC's squared errors (Table I of the paper, "
-                           "but the velocity's: 1e3 both ways, the paper's 1e2, 1e1, 1e1 let the planner pick "
-                           "gaits that sway)")
+  Struct<MpcWeights>(m, "MpcWeights",
+                     "Diagonal weights of the MPC's squared errors (Table I of the paper, "
+                     "but the velocity's: 1e3 both ways, the paper's 1e2, 1e1, 1e1 let the planner pick "
+                     "gaits that sway)")
       .field("position", &MpcWeights::position, "CoM position x, y, z, shape (3,)")
       .field("velocity", &MpcWeights::velocity, "CoM velocity x, y, z, world axes (default 1e3, 1e3, 1e1)")
       .field("orientation", &MpcWeights::orientation, "orientation error (xi) x, y, z")
@@ -63,7 +64,8 @@ void bind_settings(py::module_& m) {
       .finish()
       .def("validate", &MpcProblemSettings::validate, "Raises SettingsError naming the field.");
   Struct<ActiveSetSettings>(m, "ActiveSetSettings", "The MPC's exact QP solver (the default).")
-      .field("max_iterations", &ActiveSetSettings::max_iterations, "active-set steps; < 0: 10 (variables + constraints) + 10")
+      .field("max_iterations", &ActiveSetSettings::max_iterations,
+             "active-set steps; < 0: 10 (variables + constraints) + 10")
       .finish()
       .def("validate", &ActiveSetSettings::validate, "Raises SettingsError naming the field.");
   Struct<CeresSettings>(m, "CeresSettings", "The MPC as a Ceres bounded least-squares problem.")
@@ -87,7 +89,8 @@ void bind_settings(py::module_& m) {
   Struct<mcts::Options>(m, "SearchOptions", "The generic MCTS's options (mcts::Options).")
       .field("exploration", &mcts::Options::exploration, "c of the confidence bound (in units of the values' spread)")
       .field("rollouts_per_node", &mcts::Options::rollouts_per_node, "random completions averaged per new node (n_sim)")
-      .field("rollouts_per_expansion", &mcts::Options::rollouts_per_expansion, "rollouts of one expansion at most (0: no cap)")
+      .field("rollouts_per_expansion", &mcts::Options::rollouts_per_expansion,
+             "rollouts of one expansion at most (0: no cap)")
       .field("seed", &mcts::Options::seed, "same seed, same search")
       .field("threads", &mcts::Options::threads, "rollouts of one expansion run on this many threads")
       .field("max_nodes", &mcts::Options::max_nodes, "the tree's node cap")
@@ -98,8 +101,10 @@ void bind_settings(py::module_& m) {
   Struct<mcts::Budget>(m, "Budget", "When a search stops; the first rule that fires ends it (0: no limit).")
       .field("max_iterations", &mcts::Budget::max_iterations, "expansions")
       .field("max_evaluations", &mcts::Budget::max_evaluations, "rollouts")
-      .field("stop_at_full_depth", &mcts::Budget::stop_at_full_depth, "the paper's rule: stop when selection reaches the horizon")
-      .field("stable_iterations", &mcts::Budget::stable_iterations, "stop when the recommended path holds this many iterations")
+      .field("stop_at_full_depth", &mcts::Budget::stop_at_full_depth,
+             "the paper's rule: stop when selection reaches the horizon")
+      .field("stable_iterations", &mcts::Budget::stable_iterations,
+             "stop when the recommended path holds this many iterations")
       .property(
           "time_limit", [](const mcts::Budget& b) { return std::chrono::duration<double>(b.time_limit).count(); },
           [](mcts::Budget& b, double seconds) {
@@ -107,7 +112,8 @@ void bind_settings(py::module_& m) {
           },
           "s, wall-clock deadline (anytime; 0: none)")
       .finish();
-  Struct<PlannerSettings>(m, "PlannerSettings", "The MCTS gait planner's settings (Table I's defaults where it gives them).")
+  Struct<PlannerSettings>(m, "PlannerSettings",
+                          "The MCTS gait planner's settings (Table I's defaults where it gives them).")
       .field("horizon", &PlannerSettings::horizon, "tree steps (1..10)")
       .field("dt", &PlannerSettings::dt, "s per tree step (0: the robot's)")
       .field("min_swing_time", &PlannerSettings::min_swing_time, "s (0: the robot's)")
@@ -125,12 +131,14 @@ void bind_settings(py::module_& m) {
       .field("answer_best_evaluated", &PlannerSettings::answer_best_evaluated,
              "answer the cheapest sequence evaluated (False: the tree's path, the paper's)")
       .field("failed_solve_cost", &PlannerSettings::failed_solve_cost, "J of a sequence whose MPC failed")
-      .field("max_reach", &PlannerSettings::max_reach, "m, a stance foot's reach from its hip (0: the robot's; negative: none)")
+      .field("max_reach", &PlannerSettings::max_reach,
+             "m, a stance foot's reach from its hip (0: the robot's; negative: none)")
       .field("reach_cost", &PlannerSettings::reach_cost, "added to J per step a stance foot is beyond max_reach")
       .field("min_stance_legs", &PlannerSettings::min_stance_legs, "legs down at every step at least (0: the robot's)")
       .finish()
       .def("validate", &PlannerSettings::validate, "Raises SettingsError naming the field.")
-      .def("use_paper_search", &PlannerSettings::use_paper_search, "The paper's planner as written (raw c, the tree's path).");
+      .def("use_paper_search", &PlannerSettings::use_paper_search,
+           "The paper's planner as written (raw c, the tree's path).");
   Struct<GaitChoice>(m, "GaitChoice", "Which gait source drives the controller: a fixed gait by name, or \"mcts\".")
       .field("name", &GaitChoice::name, "\"mcts\" or a fixed gait's name (fixed_gait_names())")
       .field("period", &GaitChoice::period, "s, a fixed gait's period (0: the robot's)")
@@ -153,7 +161,8 @@ void bind_settings(py::module_& m) {
       .finish()
       .def("validate", &TimingSettings::validate, "Raises SettingsError naming the field.");
   Struct<ReferenceSettings>(m, "ReferenceSettings", "The references the MPC tracks and the planner plans against.")
-      .field("stance_duration", &ReferenceSettings::stance_duration, "s, T_stance of the foothold rule (0: the robot's)")
+      .field("stance_duration", &ReferenceSettings::stance_duration,
+             "s, T_stance of the foothold rule (0: the robot's)")
       .field("raibert_gain", &ReferenceSettings::raibert_gain, "s, k in k (v - v_cmd)")
       .field("max_foot_offset", &ReferenceSettings::max_foot_offset, "m, the foothold offset's clip (0: the robot's)")
       .field("ground_height", &ReferenceSettings::ground_height, "m, the ground's z")
@@ -169,12 +178,14 @@ void bind_settings(py::module_& m) {
       .field("swing_kd", &JointPdGains::swing_kd, "N m s/rad, shape (3,)")
       .field("stance_kd", &JointPdGains::stance_kd, "N m s/rad, shape (3,)")
       .finish();
-  Struct<ControllerSettings>(m, "ControllerSettings", "Everything the controller is set with (0: the robot's, where noted).")
+  Struct<ControllerSettings>(m, "ControllerSettings",
+                             "Everything the controller is set with (0: the robot's, where noted).")
       .field("mpc", &ControllerSettings::mpc, "MpcSettings, solved every mpc.dt s (20 x 0.02 s)")
       .field("timing", &ControllerSettings::timing, "TimingSettings")
       .field("reference", &ControllerSettings::reference, "ReferenceSettings")
       .field("swing_height", &ControllerSettings::swing_height, "m, a swing's apex (0: the robot's)")
-      .field("touchdown_depth", &ControllerSettings::touchdown_depth, "m below the touchdown a late foot is held (negative: off)")
+      .field("touchdown_depth", &ControllerSettings::touchdown_depth,
+             "m below the touchdown a late foot is held (negative: off)")
       .field("max_swing_reach", &ControllerSettings::max_swing_reach, "m (0: the robot's reach rule; negative: none)")
       .field("gains", &ControllerSettings::gains, "LegGains")
       .field("output", &ControllerSettings::output, "DriveOutput")
@@ -201,7 +212,8 @@ void bind_settings(py::module_& m) {
       .field("position", &ImuMount::position, "m, body frame from the CoM, shape (3,)")
       .field("rotation", &ImuMount::rotation, "body from IMU, shape (3, 3)")
       .finish();
-  Struct<LegKinematicEstimatorSettings>(m, "EstimatorSettings", "The stock state estimator's settings (LegKinematicEstimator).")
+  Struct<LegKinematicEstimatorSettings>(m, "EstimatorSettings",
+                                        "The stock state estimator's settings (LegKinematicEstimator).")
       .field("filter", &LegKinematicEstimatorSettings::filter, "EstimatorFilter")
       .field("imu", &LegKinematicEstimatorSettings::imu, "ImuMount")
       .field("ground_height", &LegKinematicEstimatorSettings::ground_height, "m")

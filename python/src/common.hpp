@@ -38,9 +38,10 @@ class Struct {
   template <class M>
   Struct& field(const char* name, M T::*member, const char* doc) {
     if constexpr (std::is_base_of_v<Eigen::MatrixBase<M>, M>) {
-      cls_.def_property(
-          name, py::cpp_function([member](T& self) -> M& { return self.*member; }, py::return_value_policy::reference_internal),
-          py::cpp_function([member](T& self, const M& value) { self.*member = value; }), doc);
+      cls_.def_property(name,
+                        py::cpp_function([member](T& self) -> M& { return self.*member; },
+                                         py::return_value_policy::reference_internal),
+                        py::cpp_function([member](T& self, const M& value) { self.*member = value; }), doc);
     } else {
       cls_.def_readwrite(name, member, doc);
     }
@@ -59,8 +60,8 @@ class Struct {
   py::class_<T>& finish() {
     auto fields = fields_;
     const std::string name = name_;
-    std::string doc = "Every field at the library's default unless given as a keyword: " + name + "(" + join(*fields, "=..., ") +
-                      (fields->empty() ? "" : "=...") + ").";
+    std::string doc = "Every field at the library's default unless given as a keyword: " + name + "(" +
+                      join(*fields, "=..., ") + (fields->empty() ? "" : "=...") + ").";
     cls_.def(py::init([fields, name](const py::kwargs& kw) {
                T value{};
                py::object view = py::cast(&value, py::return_value_policy::reference);
@@ -82,7 +83,8 @@ class Struct {
       return s + ")";
     });
     cls_.def("__copy__", [](const T& self) { return T(self); });
-    cls_.def("__deepcopy__", [](const T& self, const py::dict&) { return T(self); }, py::arg("memo"));
+    cls_.def(
+        "__deepcopy__", [](const T& self, const py::dict&) { return T(self); }, py::arg("memo"));
     py::tuple names(fields->size());
     for (std::size_t i = 0; i < fields->size(); ++i) names[i] = py::str((*fields)[i]);
     cls_.attr("fields") = names;

@@ -27,8 +27,8 @@ void raise(py::handle type, const char* message, const std::vector<std::pair<con
 PYBIND11_MODULE(_core, m) {
   using namespace mcts_gait_python;
   m.doc() = "mcts_gait's compiled core (import mcts_gait, not this)";
-  m.attr("__version__") = std::to_string(MCTS_GAIT_VERSION_MAJOR) + "." + std::to_string(MCTS_GAIT_VERSION_MINOR) + "." +
-                         std::to_string(MCTS_GAIT_VERSION_PATCH);
+  m.attr("__version__") = std::to_string(MCTS_GAIT_VERSION_MAJOR) + "." + std::to_string(MCTS_GAIT_VERSION_MINOR) +
+                          "." + std::to_string(MCTS_GAIT_VERSION_PATCH);
 
   // Subclasses of ValueError: a bad value the caller gave. Each carries what
   // names the culprit, as the C++ exception does.

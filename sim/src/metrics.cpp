@@ -127,8 +127,8 @@ void MetricsRecorder::finish(const legged::Measurement& last, double sim_time, c
 
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
-  const auto k = static_cast<std::size_t>(std::clamp(std::ceil(q * static_cast<double>(v.size())) - 1, 0.0,
-                                                     static_cast<double>(v.size() - 1)));
+  const auto k = static_cast<std::size_t>(
+      std::clamp(std::ceil(q * static_cast<double>(v.size())) - 1, 0.0, static_cast<double>(v.size() - 1)));
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
   return v[k];
 }
@@ -148,19 +148,19 @@ int limit_cycle_period(const std::vector<legged::ContactMode>& modes, double dt,
 
 std::string summary_line(const RunResult& r) {
   char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "distance %.2f m  speed error %.3f m/s  falls %d  plan median %.1f ms  mpc median %.2f ms  realtime %.2f"
-                "  |  tick p50/p99/p99.9/max %.0f/%.0f/%.0f/%.0f us  plan p50/p99/max %.1f/%.1f/%.1f ms"
-                "  mpc p50/p99/max %.2f/%.2f/%.2f ms  late plans %llu/%zu  late mpc %llu/%zu  overruns %llu"
-                "  knee crossings %d  max leg extension %.2f",
-                r.distance, r.speed_error, r.fell ? 1 : 0, median(r.plan_times) * 1e3, median(r.mpc_times) * 1e3,
-                r.realtime, quantile(r.tick_times, 0.5) * 1e6, quantile(r.tick_times, 0.99) * 1e6,
-                quantile(r.tick_times, 0.999) * 1e6, quantile(r.tick_times, 1.0) * 1e6, quantile(r.plan_times, 0.5) * 1e3,
-                quantile(r.plan_times, 0.99) * 1e3, quantile(r.plan_times, 1.0) * 1e3, quantile(r.mpc_times, 0.5) * 1e3,
-                quantile(r.mpc_times, 0.99) * 1e3, quantile(r.mpc_times, 1.0) * 1e3,
-                static_cast<unsigned long long>(r.late_plans), r.plan_times.size(),
-                static_cast<unsigned long long>(r.late_mpc), r.mpc_times.size(),
-                static_cast<unsigned long long>(r.overruns), r.knee_crossings, r.max_leg_extension);
+  std::snprintf(
+      buf, sizeof buf,
+      "distance %.2f m  speed error %.3f m/s  falls %d  plan median %.1f ms  mpc median %.2f ms  realtime %.2f"
+      "  |  tick p50/p99/p99.9/max %.0f/%.0f/%.0f/%.0f us  plan p50/p99/max %.1f/%.1f/%.1f ms"
+      "  mpc p50/p99/max %.2f/%.2f/%.2f ms  late plans %llu/%zu  late mpc %llu/%zu  overruns %llu"
+      "  knee crossings %d  max leg extension %.2f",
+      r.distance, r.speed_error, r.fell ? 1 : 0, median(r.plan_times) * 1e3, median(r.mpc_times) * 1e3, r.realtime,
+      quantile(r.tick_times, 0.5) * 1e6, quantile(r.tick_times, 0.99) * 1e6, quantile(r.tick_times, 0.999) * 1e6,
+      quantile(r.tick_times, 1.0) * 1e6, quantile(r.plan_times, 0.5) * 1e3, quantile(r.plan_times, 0.99) * 1e3,
+      quantile(r.plan_times, 1.0) * 1e3, quantile(r.mpc_times, 0.5) * 1e3, quantile(r.mpc_times, 0.99) * 1e3,
+      quantile(r.mpc_times, 1.0) * 1e3, static_cast<unsigned long long>(r.late_plans), r.plan_times.size(),
+      static_cast<unsigned long long>(r.late_mpc), r.mpc_times.size(), static_cast<unsigned long long>(r.overruns),
+      r.knee_crossings, r.max_leg_extension);
   return buf;
 }
 
@@ -246,8 +246,9 @@ std::string estimator_line(const EstimatorErrors& e) {
   std::snprintf(buf, sizeof buf,
                 "estimator: velocity RMSE %.3f m/s  height RMSE %.1f mm  roll/pitch RMS %.2f/%.2f deg  drift %.3f m "
                 "(%.1f %% of the path)  yaw drift %.2f deg  fault ticks %llu",
-                e.velocity_rmse, e.height_rmse * 1e3, e.roll_rms * 180 / std::numbers::pi, e.pitch_rms * 180 / std::numbers::pi, e.drift,
-                e.drift_per_metre * 100, e.yaw_drift * 180 / std::numbers::pi, static_cast<unsigned long long>(e.fault_ticks));
+                e.velocity_rmse, e.height_rmse * 1e3, e.roll_rms * 180 / std::numbers::pi,
+                e.pitch_rms * 180 / std::numbers::pi, e.drift, e.drift_per_metre * 100,
+                e.yaw_drift * 180 / std::numbers::pi, static_cast<unsigned long long>(e.fault_ticks));
   return std::string(buf) + "  filter " + e.filter +
          (e.imu_site.empty() ? "  imu from the true state" : "  imu the model's site '" + e.imu_site + "'");
 }

@@ -67,11 +67,16 @@ std::string body_name(const mjModel* m, int b) {
 std::string xml(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '"') out += "&quot;";
-    else if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else out += c;
+    if (c == '"')
+      out += "&quot;";
+    else if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else
+      out += c;
   }
   return out;
 }
@@ -110,11 +115,12 @@ mjModel* load_model_file(const std::string& path, double friction) {
   const std::string dir = slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
   const std::string file = slash == std::string::npos ? path : path.substr(slash + 1);
   const std::string scene = "mcts_gait_scene_of_" + file;
-  const std::string text = "<mujoco model=\"mcts_gait scene\">\n  <include file=\"" + xml(file) +
-                           "\"/>\n  <worldbody>\n    <geom name=\"mcts_gait_floor\" type=\"plane\" size=\"0 0 1\" friction=\"" +
-                           num(friction) +
-                           " 0.005 0.0001\" condim=\"3\" contype=\"2147483647\" conaffinity=\"2147483647\"/>\n"
-                           "  </worldbody>\n</mujoco>\n";
+  const std::string text =
+      "<mujoco model=\"mcts_gait scene\">\n  <include file=\"" + xml(file) +
+      "\"/>\n  <worldbody>\n    <geom name=\"mcts_gait_floor\" type=\"plane\" size=\"0 0 1\" friction=\"" +
+      num(friction) +
+      " 0.005 0.0001\" condim=\"3\" contype=\"2147483647\" conaffinity=\"2147483647\"/>\n"
+      "  </worldbody>\n</mujoco>\n";
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());
   if (mj_makeEmptyFileVFS(vfs.get(), scene.c_str(), static_cast<int>(text.size())) != 0)
@@ -159,21 +165,23 @@ Drive torque_drive(const mjModel* m, int joint, const std::string& path) {
     std::string an = name(m, mjOBJ_ACTUATOR, a);
     if (an.empty()) an = "number " + std::to_string(a);
     if (d.actuator >= 0)
-      throw SimError("mjcf: " + path + ": joint '" + jn + "' has two actuators (" + name(m, mjOBJ_ACTUATOR, d.actuator) +
-                     ", " + an + "): give it one torque motor");
+      throw SimError("mjcf: " + path + ": joint '" + jn + "' has two actuators (" +
+                     name(m, mjOBJ_ACTUATOR, d.actuator) + ", " + an + "): give it one torque motor");
     const mjtNum* bias = m->actuator_biasprm + mjNBIAS * a;
     const mjtNum* gain = m->actuator_gainprm + mjNGAIN * a;
     const bool servo = m->actuator_biastype[a] != mjBIAS_NONE && (bias[1] != 0 || bias[2] != 0);
     if (servo)
-      throw SimError("mjcf: " + path + ": actuator '" + an + "' on joint '" + jn + "' is a " +
-                     (bias[1] != 0 ? "position servo (kp = " + num(gain[0]) + ")" : "velocity servo (kv = " + num(gain[0]) + ")") +
-                     "; mcts_gait commands joint torques: make it <motor joint=\"" + jn +
-                     "\" gear=\"1\" ctrlrange=\"-tau tau\"/> with the joint's torque limit");
+      throw SimError(
+          "mjcf: " + path + ": actuator '" + an + "' on joint '" + jn + "' is a " +
+          (bias[1] != 0 ? "position servo (kp = " + num(gain[0]) + ")" : "velocity servo (kv = " + num(gain[0]) + ")") +
+          "; mcts_gait commands joint torques: make it <motor joint=\"" + jn +
+          "\" gear=\"1\" ctrlrange=\"-tau tau\"/> with the joint's torque limit");
     if (m->actuator_dyntype[a] != mjDYN_NONE || m->actuator_gaintype[a] != mjGAIN_FIXED ||
         m->actuator_biastype[a] == mjBIAS_MUSCLE || m->actuator_biastype[a] == mjBIAS_USER)
-      throw SimError("mjcf: " + path + ": actuator '" + an + "' on joint '" + jn +
-                     "' is not a torque motor (it has activation dynamics or a non-constant gain): make it <motor joint=\"" +
-                     jn + "\"/>");
+      throw SimError(
+          "mjcf: " + path + ": actuator '" + an + "' on joint '" + jn +
+          "' is not a torque motor (it has activation dynamics or a non-constant gain): make it <motor joint=\"" + jn +
+          "\"/>");
     const double gear = m->actuator_gear[6 * a] * gain[0];
     if (!(std::abs(gear) > 0))
       throw SimError("mjcf: " + path + ": actuator '" + an + "' on joint '" + jn + "' has a zero gear or gain");
@@ -181,7 +189,8 @@ Drive torque_drive(const mjModel* m, int joint, const std::string& path) {
     d.gear = gear;
     double limit = 0;
     if (m->actuator_ctrllimited[a])
-      limit = std::abs(gear) * std::max(std::abs(m->actuator_ctrlrange[2 * a]), std::abs(m->actuator_ctrlrange[2 * a + 1]));
+      limit =
+          std::abs(gear) * std::max(std::abs(m->actuator_ctrlrange[2 * a]), std::abs(m->actuator_ctrlrange[2 * a + 1]));
     if (m->actuator_forcelimited[a]) {
       const double f = std::max(std::abs(m->actuator_forcerange[2 * a]), std::abs(m->actuator_forcerange[2 * a + 1]));
       limit = limit > 0 ? std::min(limit, f) : f;
@@ -257,7 +266,8 @@ std::string urdf_of(const mjModel* m, int trunk, const std::string& path) {
       const mjtNum* i = m->body_inertia + 3 * b;
       u << "    <inertial><origin xyz=\"" << vec(vec3(m->body_ipos + 3 * b) - o) << "\" rpy=\""
         << rpy(rotation(m->body_iquat + 4 * b)) << "\"/><mass value=\"" << num(m->body_mass[b]) << "\"/><inertia ixx=\""
-        << num(i[0]) << "\" iyy=\"" << num(i[1]) << "\" izz=\"" << num(i[2]) << "\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial>\n";
+        << num(i[0]) << "\" iyy=\"" << num(i[1]) << "\" izz=\"" << num(i[2])
+        << "\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial>\n";
     }
     for (int g = 0; g < m->ngeom; ++g) {
       if (m->geom_bodyid[g] != b) continue;
@@ -278,7 +288,8 @@ std::string urdf_of(const mjModel* m, int trunk, const std::string& path) {
     const Vec3 origin = vec3(m->body_pos + 3 * b) + r * o - at[static_cast<std::size_t>(p)];
     if (m->body_jntnum[b] == 0) {
       u << "  <joint name=\"" << xml(bn) << "_weld\" type=\"fixed\"><parent link=\"" << xml(body_name(m, p))
-        << "\"/><child link=\"" << xml(bn) << "\"/><origin xyz=\"" << vec(origin) << "\" rpy=\"" << rpy(r) << "\"/></joint>\n";
+        << "\"/><child link=\"" << xml(bn) << "\"/><origin xyz=\"" << vec(origin) << "\" rpy=\"" << rpy(r)
+        << "\"/></joint>\n";
       continue;
     }
     const int j = m->body_jntadr[b];
@@ -350,7 +361,8 @@ MassAtPose standing_mass(const mjModel* m, int trunk, const legged::RobotModel& 
   return out;
 }
 
-legged::RobotModel robot_from_mjcf(const std::string& mjcf_path, const std::string& ini_text, const std::string& source) {
+legged::RobotModel robot_from_mjcf(const std::string& mjcf_path, const std::string& ini_text,
+                                   const std::string& source) {
   install_handlers();
   mjModel* m = load(mjcf_path, nullptr, mjcf_path);  // as written (no floor: the robot is what is read)
   std::string urdf;

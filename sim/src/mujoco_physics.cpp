@@ -145,7 +145,8 @@ std::string MujocoPhysics::mjcf() const {
   const double trunk_mass = trunk_body.mass;
   const Mat3& inertia = trunk_body.inertia;
   const double l1 = r.upper_length, l2 = r.lower_length, link_radius = 0.015;
-  const Vec3 upper = capsule_inertia(links.upper, link_radius, l1), lower = capsule_inertia(links.lower, link_radius, l2);
+  const Vec3 upper = capsule_inertia(links.upper, link_radius, l1),
+             lower = capsule_inertia(links.lower, link_radius, l2);
   const double hip_inertia = 0.4 * hip_mass * 0.03 * 0.03;  // a sphere of 3 cm, as ODE's
   const std::string friction = num(r.friction) + " 0.005 0.0001";
 
@@ -184,8 +185,7 @@ std::string MujocoPhysics::mjcf() const {
     << num(inertia(0, 0)) << " " << num(inertia(1, 1)) << " " << num(inertia(2, 2)) << " " << num(inertia(0, 1)) << " "
     << num(inertia(0, 2)) << " " << num(inertia(1, 2)) << "\"/>\n"
     << "      <geom name=\"trunk\" type=\"box\" size=\"" << vec(r.body_size / 2) << "\" friction=\"" << friction
-    << "\" priority=\"1\" contype=\"" << robot_type
-    << "\" conaffinity=\"" << robot_affinity << "\"/>\n";
+    << "\" priority=\"1\" contype=\"" << robot_type << "\" conaffinity=\"" << robot_affinity << "\"/>\n";
   auto joint = [&](const std::string& name, const Vec3& axis) {
     x << "<joint name=\"" << name << "\" type=\"hinge\" pos=\"0 0 0\" axis=\"" << vec(axis) << "\"";
     if (error.joint_damping > 0) x << " damping=\"" << num(error.joint_damping) << "\"";
@@ -207,22 +207,24 @@ std::string MujocoPhysics::mjcf() const {
     const std::string offset = vec(Vec3(0, leg.abduction_offset, 0));
     x << "      <body name=\"" << p << "hip\" pos=\"" << vec(leg.abad_axis()) << "\">\n        ";
     joint(p + "abad", Vec3(mapped[0].sign, 0, 0));
-    x << "        <inertial pos=\"" << offset << "\" mass=\"" << num(hip_mass) << "\" diaginertia=\"" << num(hip_inertia) << " "
-      << num(hip_inertia) << " " << num(hip_inertia) << "\"/>\n"
+    x << "        <inertial pos=\"" << offset << "\" mass=\"" << num(hip_mass) << "\" diaginertia=\""
+      << num(hip_inertia) << " " << num(hip_inertia) << " " << num(hip_inertia) << "\"/>\n"
       << "        <body name=\"" << p << "thigh\" pos=\"" << offset << "\">\n          ";
     joint(p + "hip", Vec3(0, mapped[1].sign, 0));
     x << "          <inertial pos=\"0 0 " << num(-l1 / 2) << "\" mass=\"" << num(links.upper) << "\" diaginertia=\""
       << vec(upper) << "\"/>\n"
       << "          <geom name=\"" << p << "knee\" type=\"sphere\" size=\"0.025\" pos=\"0 0 " << num(-l1 / 2)
-      << "\" friction=\"" << friction << "\" priority=\"1\" contype=\"" << robot_type << "\" conaffinity=\"" << robot_affinity << "\"/>\n"
+      << "\" friction=\"" << friction << "\" priority=\"1\" contype=\"" << robot_type << "\" conaffinity=\""
+      << robot_affinity << "\"/>\n"
       << "          <body name=\"" << p << "shank\" pos=\"0 0 " << num(-l1) << "\">\n            ";
     joint(p + "knee", Vec3(0, mapped[2].sign, 0));
     x << "            <inertial pos=\"0 0 " << num(-l2 / 2) << "\" mass=\"" << num(links.lower) << "\" diaginertia=\""
-      << vec(lower) << "\"/>\n"
+      << vec(lower)
+      << "\"/>\n"
       // priority 1 (the robot's geoms): theirs is the contact's friction (step() lowers it on the slippery patch).
       << "            <geom name=\"" << p << "foot\" type=\"sphere\" size=\"" << num(r.foot_radius) << "\" pos=\"0 0 "
-      << num(-l2) << "\" friction=\"" << friction << "\" priority=\"1\" contype=\"" << robot_type
-      << "\" conaffinity=\"" << robot_affinity << "\"/>\n"
+      << num(-l2) << "\" friction=\"" << friction << "\" priority=\"1\" contype=\"" << robot_type << "\" conaffinity=\""
+      << robot_affinity << "\"/>\n"
       << "          </body>\n        </body>\n      </body>\n";
   }
   x << "    </body>\n  </worldbody>\n  <actuator>\n";
@@ -242,8 +244,9 @@ std::string MujocoPhysics::mjcf() const {
 void MujocoPhysics::build(double px, double py, double yaw) {
   install_handlers();
   if (settings.model_error.motor_max_speed > 0)
-    throw SimError("model_error.motor_max_speed: the mujoco engine does not simulate the motors' torque-speed limit "
-                   "(the ode engine does)");
+    throw SimError(
+        "model_error.motor_max_speed: the mujoco engine does not simulate the motors' torque-speed limit "
+        "(the ode engine does)");
   const std::string xml = mjcf();
   // 2.2.2 loads only files: the text goes into a virtual file system (2 MB: on the heap).
   auto vfs = std::make_unique<mjVFS>();
@@ -271,7 +274,8 @@ void MujocoPhysics::build(double px, double py, double yaw) {
   const char* kinds[3] = {"abad", "hip", "knee"};
   for (int i = 0; i < robot.leg_count(); ++i) {
     const std::string p = "leg" + std::to_string(i) + "_";
-    for (int j = 0; j < 3; ++j) joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = id(mjOBJ_JOINT, p + kinds[j]);
+    for (int j = 0; j < 3; ++j)
+      joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = id(mjOBJ_JOINT, p + kinds[j]);
     foot_geom[static_cast<std::size_t>(i)] = id(mjOBJ_GEOM, p + "foot");
     knee_geom[static_cast<std::size_t>(i)] = id(mjOBJ_GEOM, p + "knee");
     for (int j = 0; j < 3; ++j) {
@@ -289,7 +293,8 @@ void MujocoPhysics::build(double px, double py, double yaw) {
     robot_geom[static_cast<std::size_t>(g)] = in_robot(model->geom_bodyid[g]);
     ground_geom[static_cast<std::size_t>(g)] = !robot_geom[static_cast<std::size_t>(g)];
   }
-  for (int i = 0; i < robot.leg_count(); ++i) foot_of[static_cast<std::size_t>(foot_geom[static_cast<std::size_t>(i)])] = static_cast<char>(i);
+  for (int i = 0; i < robot.leg_count(); ++i)
+    foot_of[static_cast<std::size_t>(foot_geom[static_cast<std::size_t>(i)])] = static_cast<char>(i);
   if (settings.treadmills)
     for (int side = 0; side < 2; ++side) {
       const char* name = side == 0 ? "belt_left" : "belt_right";
@@ -330,8 +335,10 @@ void MujocoPhysics::place(const Vec3& p, const Mat3& r, const std::array<Vec3, l
   // Positions, velocities and contacts of this state (mj_step2 continues
   // from here); with a model's IMU also the accelerations its accelerometer
   // reads (mj_forward: step1's work and the acceleration sensors').
-  if (imu_site >= 0) mj_forward(model, data);
-  else mj_step1(model, data);
+  if (imu_site >= 0)
+    mj_forward(model, data);
+  else
+    mj_step1(model, data);
   after_step();
 }
 
@@ -383,9 +390,12 @@ void MujocoPhysics::after_step() {
     const auto g1 = static_cast<std::size_t>(k.geom1), g2 = static_cast<std::size_t>(k.geom2);
     // A robot geom on the ground: a foot's is a contact, any other's a fall.
     std::size_t part;
-    if (robot_geom[g1] && ground_geom[g2]) part = g1;
-    else if (robot_geom[g2] && ground_geom[g1]) part = g2;
-    else continue;
+    if (robot_geom[g1] && ground_geom[g2])
+      part = g1;
+    else if (robot_geom[g2] && ground_geom[g1])
+      part = g2;
+    else
+      continue;
     if (foot_of[part] >= 0) {
       foot_contact[static_cast<std::size_t>(foot_of[part])] = true;
       continue;
@@ -405,11 +415,15 @@ void MujocoPhysics::after_step() {
     if (!fallen) {
       const int g = static_cast<int>(part);
       std::string what;
-      if (g == trunk_geom) what = "the trunk";
-      else if (std::find(knee_geom.begin(), knee_geom.begin() + robot.leg_count(), g) != knee_geom.begin() + robot.leg_count())
+      if (g == trunk_geom)
+        what = "the trunk";
+      else if (std::find(knee_geom.begin(), knee_geom.begin() + robot.leg_count(), g) !=
+               knee_geom.begin() + robot.leg_count())
         what = "a knee";
-      else if (const char* body = mj_id2name(model, mjOBJ_BODY, model->geom_bodyid[g])) what = std::string("the body '") + body + "'";
-      else what = "body " + std::to_string(model->geom_bodyid[g]);
+      else if (const char* body = mj_id2name(model, mjOBJ_BODY, model->geom_bodyid[g]))
+        what = std::string("the body '") + body + "'";
+      else
+        what = "body " + std::to_string(model->geom_bodyid[g]);
       fall(what + " touched the ground at t = " + std::to_string(time) + " s");
     }
   }
@@ -467,8 +481,8 @@ void MujocoPhysics::find_imu() {
   }
   if (imu_site < 0) return;
   // The controller's body frame is the trunk body's, its origin moved to the believed CoM.
-  imu_mount.position = Vec3(model->site_pos[3 * imu_site], model->site_pos[3 * imu_site + 1],
-                            model->site_pos[3 * imu_site + 2]) - com0;
+  imu_mount.position =
+      Vec3(model->site_pos[3 * imu_site], model->site_pos[3 * imu_site + 1], model->site_pos[3 * imu_site + 2]) - com0;
   const mjtNum* q = model->site_quat + 4 * imu_site;  // w x y z
   imu_mount.rotation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]).normalized().toRotationMatrix();
 }
@@ -483,7 +497,8 @@ void MujocoPhysics::build_user(double px, double py, double yaw) {
   user_model = true;
   const std::string& path = settings.mjcf;
   // What the generated model has and the user's does not.
-  if (settings.treadmills) throw SimError("treadmill: the belts are the generated model's; not with an MJCF model (mjcf)");
+  if (settings.treadmills)
+    throw SimError("treadmill: the belts are the generated model's; not with an MJCF model (mjcf)");
   if (settings.slippery) throw SimError("slippery patch: the generated model's; not with an MJCF model (mjcf)");
   if (!settings.model_error.none())
     throw SimError("model_error: an MJCF model is the simulated robot as its file says (" +
@@ -528,7 +543,8 @@ void MujocoPhysics::build_user(double px, double py, double yaw) {
     robot_geom[static_cast<std::size_t>(g)] = in_robot(model->geom_bodyid[g]);
     ground_geom[static_cast<std::size_t>(g)] = model->geom_bodyid[g] == 0;  // the world's (the floor)
   }
-  for (int i = 0; i < robot.leg_count(); ++i) foot_of[static_cast<std::size_t>(foot_geom[static_cast<std::size_t>(i)])] = static_cast<char>(i);
+  for (int i = 0; i < robot.leg_count(); ++i)
+    foot_of[static_cast<std::size_t>(foot_geom[static_cast<std::size_t>(i)])] = static_cast<char>(i);
   find_imu();
   beside_foot.assign(static_cast<std::size_t>(model->ngeom), -1);
   for (int g = 0; g < model->ngeom; ++g)
@@ -545,8 +561,10 @@ void MujocoPhysics::build_user(double px, double py, double yaw) {
 std::unique_ptr<Physics> make_mujoco(const legged::RobotModel& robot, const SimSettings& settings,
                                      const legged::JointMap& map, double x, double y, double yaw) {
   auto mujoco = std::make_unique<MujocoPhysics>(robot, settings, map);
-  if (settings.mjcf.empty()) mujoco->build(x, y, yaw);
-  else mujoco->build_user(x, y, yaw);
+  if (settings.mjcf.empty())
+    mujoco->build(x, y, yaw);
+  else
+    mujoco->build_user(x, y, yaw);
   return mujoco;
 }
 

@@ -103,6 +103,7 @@ std::unique_ptr<Physics> make_mujoco(const legged::RobotModel& robot, const SimS
 // `mjcf_path` and the config text `ini_text` (without its mjcf key).
 // Throws ConfigError or SimError naming what is wrong; in a build without
 // MuJoCo, SimError saying what to install.
-legged::RobotModel robot_from_mjcf(const std::string& mjcf_path, const std::string& ini_text, const std::string& source);
+legged::RobotModel robot_from_mjcf(const std::string& mjcf_path, const std::string& ini_text,
+                                   const std::string& source);
 
 }  // namespace sim::detail

@@ -15,7 +15,6 @@
 #include <sstream>
 #include <thread>
 
-
 namespace sim {
 
 void RunSettings::validate() const {
@@ -74,7 +73,8 @@ void print_progress(std::ostream& out, double t, const legged::Measurement& m, c
 RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   settings.validate();
   Simulation sim(robot, settings.sim, settings.x, settings.y, settings.yaw);
-  legged::Controller controller(robot, settings.controller, legged::make_gait_source(robot, settings.gait, settings.controller.mpc));
+  legged::Controller controller(robot, settings.controller,
+                                legged::make_gait_source(robot, settings.gait, settings.controller.mpc));
   controller.set_command(settings.command);
   const bool estimated = settings.state == RunSettings::State::estimated;
   std::optional<RunLog> log;
@@ -126,8 +126,9 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
     const auto& st = controller.status();
     metrics.observe(truth, st, tick);
     if (estimated) estimator_errors.observe(truth, controller.estimate(), st.estimator_fault);
-    if (log) log->write(truth, st, controller.tracked_command(), sim.push_force(), tick,
-                        estimated ? &controller.estimate() : nullptr);
+    if (log)
+      log->write(truth, st, controller.tracked_command(), sim.push_force(), tick,
+                 estimated ? &controller.estimate() : nullptr);
     sim.set_torques(tau);
     sim.step();
     if (sim.fallen() && !fell) {
@@ -186,8 +187,10 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
           out, ticks);
     }
   };
-  if (settings.controller.output == legged::DriveOutput::joint_pd) run_loop(drive);
-  else run_loop(write);
+  if (settings.controller.output == legged::DriveOutput::joint_pd)
+    run_loop(drive);
+  else
+    run_loop(write);
   const std::uint64_t overruns = loop.stats().overruns;
   RunResult r;
   metrics.finish(sim.measure(), sim.time(), controller.status(), r);

@@ -33,8 +33,8 @@ std::vector<std::string> run_log_columns(int legs, bool estimate) {
   c.emplace_back("surprise_x");
   c.emplace_back("surprise_y");
   if (estimate)
-    for (const char* s : {"est_x", "est_y", "est_z", "est_vx", "est_vy", "est_vz", "est_roll", "est_pitch", "est_yaw",
-                          "est_fault"})
+    for (const char* s :
+         {"est_x", "est_y", "est_z", "est_vx", "est_vy", "est_vz", "est_roll", "est_pitch", "est_yaw", "est_fault"})
       c.emplace_back(s);
   return c;
 }
@@ -46,9 +46,8 @@ RunLog::RunLog(const std::string& path, int legs, bool estimate) : out_(path), l
   out_ << '\n' << std::setprecision(6);
 }
 
-void RunLog::write(const legged::Measurement& m, const legged::ControllerStatus& st,
-                   const legged::VelocityCommand& c, const legged::Vec3& push, double tick,
-                   const legged::Measurement* estimate) {
+void RunLog::write(const legged::Measurement& m, const legged::ControllerStatus& st, const legged::VelocityCommand& c,
+                   const legged::Vec3& push, double tick, const legged::Measurement* estimate) {
   const int n = legs_;
   const legged::Vec3 rpy = roll_pitch_yaw(m.body.rotation);
   out_ << m.time << ',' << m.body.position.x() << ',' << m.body.position.y() << ',' << m.body.position.z() << ','
@@ -70,17 +69,23 @@ void RunLog::write(const legged::Measurement& m, const legged::ControllerStatus&
   }
   // When the results taken up this tick were computed from and for.
   out_ << ',' << tick * 1e6 << ',';
-  if (st.solved) out_ << st.mpc_timing.input << ',' << st.mpc_timing.effect;
-  else out_ << ',';
+  if (st.solved)
+    out_ << st.mpc_timing.input << ',' << st.mpc_timing.effect;
+  else
+    out_ << ',';
   out_ << ',';
-  if (st.planned) out_ << st.plan_timing.input << ',' << st.plan_timing.effect;
-  else out_ << ',';
+  if (st.planned)
+    out_ << st.plan_timing.input << ',' << st.plan_timing.effect;
+  else
+    out_ << ',';
   for (int i = 0; i < n; ++i) {
     const auto& q = m.q[static_cast<std::size_t>(i)];
     out_ << ',' << q.x() << ',' << q.y() << ',' << q.z();
   }
-  if (st.planned) out_ << ',' << st.plan_stats.iterations << ',' << (st.plan_stats.reused_tree ? 1 : 0);
-  else out_ << ",,";
+  if (st.planned)
+    out_ << ',' << st.plan_stats.iterations << ',' << (st.plan_stats.reused_tree ? 1 : 0);
+  else
+    out_ << ",,";
   out_ << ',' << st.surprise.x() << ',' << st.surprise.y();
   if (estimate_) {
     const legged::BodyState& e = (estimate ? *estimate : m).body;
@@ -100,9 +105,12 @@ void write_run_description(const std::string& path, const legged::RobotModel& ro
   auto text = [&](const std::string& s) {
     out << '"';
     for (char ch : s) {
-      if (ch == '"' || ch == '\\') out << '\\' << ch;
-      else if (static_cast<unsigned char>(ch) < 0x20) out << ' ';
-      else out << ch;
+      if (ch == '"' || ch == '\\')
+        out << '\\' << ch;
+      else if (static_cast<unsigned char>(ch) < 0x20)
+        out << ' ';
+      else
+        out << ch;
     }
     out << '"';
   };
@@ -137,8 +145,10 @@ void write_run_description(const std::string& path, const legged::RobotModel& ro
     out << '}';
   }
   out << "],\n  \"treadmills\": ";
-  if (run.sim.treadmills) out << "{\"left\": " << run.sim.treadmills->left_speed << ", \"right\": " << run.sim.treadmills->right_speed << '}';
-  else out << "null";
+  if (run.sim.treadmills)
+    out << "{\"left\": " << run.sim.treadmills->left_speed << ", \"right\": " << run.sim.treadmills->right_speed << '}';
+  else
+    out << "null";
   out << ",\n  \"slippery\": ";
   if (run.sim.slippery) {
     const auto& s = *run.sim.slippery;

@@ -80,10 +80,10 @@ void SensorSettings::validate() const {
   check(imu.gyro, "SensorSettings::imu.gyro");
   check(imu.accel, "SensorSettings::imu.accel");
   require(imu.mount.position.allFinite() && imu.mount.position.norm() <= 10, "SensorSettings::imu.mount.position",
-                  "must be finite, within 10 m of the CoM");
+          "must be finite, within 10 m of the CoM");
   require((imu.mount.rotation.transpose() * imu.mount.rotation - legged::Mat3::Identity()).norm() < 1e-6 &&
-                      imu.mount.rotation.determinant() > 0,
-                  "SensorSettings::imu.mount.rotation", "must be a rotation matrix");
+              imu.mount.rotation.determinant() > 0,
+          "SensorSettings::imu.mount.rotation", "must be a rotation matrix");
   check_timing(joints.rate, joints.delay, "SensorSettings::joints");
   check(joints.angle, "SensorSettings::joints.angle");
   check(joints.velocity, "SensorSettings::joints.velocity");
@@ -147,12 +147,13 @@ void SimulatedSensors::read(const legged::Measurement& truth, legged::SensorRead
     // tangential and centripetal parts, in the IMU's axes.
     const Vec3& r = is.mount.position;
     const Vec3& w = b.angular_velocity;
-    const Vec3 f_body = b.rotation.transpose() * (a_world + Vec3(0, 0, robot_.gravity)) + alpha.cross(r) +
-                        w.cross(w.cross(r));
+    const Vec3 f_body =
+        b.rotation.transpose() * (a_world + Vec3(0, 0, robot_.gravity)) + alpha.cross(r) + w.cross(w.cross(r));
     legged::ImuReading s;
     s.time = t;
     const bool model = model_gyro != nullptr && model_accel != nullptr;
-    s.gyro = noisy(model ? *model_gyro : Vec3(is.mount.rotation.transpose() * w), is.gyro, gyro_bias_, is.rate, 1.0 / is.rate);
+    s.gyro = noisy(model ? *model_gyro : Vec3(is.mount.rotation.transpose() * w), is.gyro, gyro_bias_, is.rate,
+                   1.0 / is.rate);
     s.accel = noisy(model ? *model_accel : Vec3(is.mount.rotation.transpose() * f_body), is.accel, accel_bias_, is.rate,
                     1.0 / is.rate);
     imu_.push(s);
@@ -208,8 +209,9 @@ std::vector<double> numbers(const std::string& source, const std::string& key, c
     out.push_back(v);
   }
   if (out.size() != count)
-    throw legged::ConfigError(source, key, "expected " + std::to_string(count) + " number" + (count > 1 ? "s" : "") +
-                                               ", got " + std::to_string(out.size()));
+    throw legged::ConfigError(source, key,
+                              "expected " + std::to_string(count) + " number" + (count > 1 ? "s" : "") + ", got " +
+                                  std::to_string(out.size()));
   return out;
 }
 
@@ -219,11 +221,15 @@ void read_sensor_config_text(const std::string& text, const std::string& source,
   SensorSettings s = settings;
   std::map<std::string, std::function<void(const std::string&, const std::string&)>> keys;
   auto number = [&](const char* name, double& field) {
-    keys[name] = [&field, &source](const std::string& key, const std::string& v) { field = numbers(source, key, v, 1)[0]; };
+    keys[name] = [&field, &source](const std::string& key, const std::string& v) {
+      field = numbers(source, key, v, 1)[0];
+    };
   };
   auto channel = [&](const std::string& prefix, ChannelNoise& n) {
-    for (auto [suffix, field] : {std::pair<const char*, double*>{"_density", &n.density}, {"_bias_walk", &n.bias_walk},
-                                 {"_bias_initial", &n.bias_initial}, {"_quantum", &n.quantum}})
+    for (auto [suffix, field] : {std::pair<const char*, double*>{"_density", &n.density},
+                                 {"_bias_walk", &n.bias_walk},
+                                 {"_bias_initial", &n.bias_initial},
+                                 {"_quantum", &n.quantum}})
       keys[prefix + suffix] = [field, &source](const std::string& key, const std::string& v) {
         *field = numbers(source, key, v, 1)[0];
       };
@@ -250,14 +256,18 @@ void read_sensor_config_text(const std::string& text, const std::string& source,
   channel("angle", s.joints.angle);
   channel("velocity", s.joints.velocity);
   keys["contact"] = [&](const std::string& key, const std::string& v) {
-    if (v == "true" || v == "1") s.feet.present = true;
-    else if (v == "false" || v == "0") s.feet.present = false;
-    else throw legged::ConfigError(source, key, "must be true or false (the feet have contact switches), got '" + v + "'");
+    if (v == "true" || v == "1")
+      s.feet.present = true;
+    else if (v == "false" || v == "0")
+      s.feet.present = false;
+    else
+      throw legged::ConfigError(source, key, "must be true or false (the feet have contact switches), got '" + v + "'");
   };
   number("contact_delay", s.feet.delay);
   keys["seed"] = [&](const std::string& key, const std::string& v) {
     const double x = numbers(source, key, v, 1)[0];
-    if (!(x >= 0 && x <= 1e15 && x == std::floor(x))) throw legged::ConfigError(source, key, "must be a whole number >= 0");
+    if (!(x >= 0 && x <= 1e15 && x == std::floor(x)))
+      throw legged::ConfigError(source, key, "must be a whole number >= 0");
     s.seed = static_cast<std::uint64_t>(x);
   };
 

@@ -136,8 +136,8 @@ void OdePhysics::build(double x, double y, double yaw) {
   const Vec3 p0(0, 0, 2.0);
   trunk = dBodyCreate(world);
   dMass m;
-  dMassSetParameters(&m, trunk_mass, 0, 0, 0, inertia(0, 0), inertia(1, 1), inertia(2, 2), inertia(0, 1),
-                     inertia(0, 2), inertia(1, 2));
+  dMassSetParameters(&m, trunk_mass, 0, 0, 0, inertia(0, 0), inertia(1, 1), inertia(2, 2), inertia(0, 1), inertia(0, 2),
+                     inertia(1, 2));
   dBodySetMass(trunk, &m);
   const Vec3 com0 = has_com_offset ? Vec3(p0 + error.com_offset) : p0;
   dBodySetPosition(trunk, com0.x(), com0.y(), com0.z());
@@ -254,8 +254,10 @@ void OdePhysics::place(const Vec3& p, const Mat3& rot, const std::array<Vec3, le
 
 void OdePhysics::near_callback(void* data, dGeomID a, dGeomID b) {
   auto* self = static_cast<OdePhysics*>(data);
-  if (a == self->ground) self->collide(b, a);
-  else if (b == self->ground) self->collide(a, b);
+  if (a == self->ground)
+    self->collide(b, a);
+  else if (b == self->ground)
+    self->collide(a, b);
   // robot-robot pairs are ignored: the legs may pass through each other
 }
 
@@ -313,8 +315,10 @@ std::string ModelError::describe() const {
   if (mass_scale != 1) item() << "mass x" << mass_scale;
   if (inertia_scale != Vec3::Ones()) {
     item() << "trunk inertia x";
-    if (inertia_scale.x() == inertia_scale.y() && inertia_scale.y() == inertia_scale.z()) out << inertia_scale.x();
-    else vec3(inertia_scale);
+    if (inertia_scale.x() == inertia_scale.y() && inertia_scale.y() == inertia_scale.z())
+      out << inertia_scale.x();
+    else
+      vec3(inertia_scale);
   }
   if (com_offset != Vec3::Zero()) {
     item() << "CoM offset ";
@@ -356,15 +360,18 @@ void SimSettings::validate(const legged::RobotModel& robot) const {
   for (const auto& p : settings.pushes)
     if (!(p.duration > 0 && p.duration <= 3600) || !(std::isfinite(p.start) && p.start >= 0 && p.start <= 3600) ||
         !p.force.allFinite() || !(p.force.norm() <= 100 * weight))
-      throw SimError("push: start in [0, 3600] s, duration in (0, 3600] s, force finite and at most 100 times the "
-                     "robot's weight (" + std::to_string(100 * weight) + " N)");
+      throw SimError(
+          "push: start in [0, 3600] s, duration in (0, 3600] s, force finite and at most 100 times the "
+          "robot's weight (" +
+          std::to_string(100 * weight) + " N)");
   if (settings.slippery) {
     const auto& s = *settings.slippery;
     if (!(s.x_max > s.x_min && s.y_max > s.y_min && s.friction >= 0 && s.friction <= 5 && std::abs(s.x_min) <= 1e4 &&
           std::abs(s.x_max) <= 1e4 && std::abs(s.y_min) <= 1e4 && std::abs(s.y_max) <= 1e4))
       throw SimError("slippery patch: needs x_min < x_max, y_min < y_max within 10 km, and friction in [0, 5]");
   }
-  if (settings.treadmills && !(std::abs(settings.treadmills->left_speed) <= 10 && std::abs(settings.treadmills->right_speed) <= 10))
+  if (settings.treadmills &&
+      !(std::abs(settings.treadmills->left_speed) <= 10 && std::abs(settings.treadmills->right_speed) <= 10))
     throw SimError("treadmill: belt speeds must be finite and within +-10 m/s");
 
   // The model error: its own ranges, then those of this robot.
@@ -375,8 +382,8 @@ void SimSettings::validate(const legged::RobotModel& robot) const {
   const double legs = robot.leg_count() * ((links.upper + links.lower) + links.hip);
   if (!(total - legs > 0.2 * total))
     throw SimError(std::string(e.link_mass_scale != 1 ? "model_error.link_mass_scale"
-                               : e.mass_scale != 1  ? "model_error.mass_scale"
-                                                    : "link_mass") +
+                               : e.mass_scale != 1    ? "model_error.mass_scale"
+                                                      : "link_mass") +
                    ": the legs (" + num(legs) + " kg) leave the trunk less than 20 % of " + num(total) + " kg");
   const Vec3 half_box = robot.body_size / 2;
   if (!(e.com_offset.cwiseAbs().array() <= half_box.array()).all())
@@ -606,8 +613,9 @@ void Simulation::set_drive_torques(std::span<const double> tau) {
     const double lim = s.robot.max_joint_torque[j];
     const double t = tau[static_cast<std::size_t>(r)];
     s.drive_torques[static_cast<std::size_t>(r)] = std::isfinite(t) ? std::clamp(t, -lim, lim) : 0.0;
-    s.torques[static_cast<std::size_t>(i)][j] = s.map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].sign *
-                                                s.drive_torques[static_cast<std::size_t>(r)];
+    s.torques[static_cast<std::size_t>(i)][j] =
+        s.map.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].sign *
+        s.drive_torques[static_cast<std::size_t>(r)];
   }
 }
 
@@ -653,7 +661,8 @@ legged::Measurement Simulation::measure() const {
   std::array<double, 3 * legged::max_legs> q{}, qdot{};
   const auto joints = static_cast<std::size_t>(3 * s.robot.leg_count());
   read_encoders(std::span(q.data(), joints), std::span(qdot.data(), joints));
-  s.map.to_library(std::span<const double>(q.data(), joints), std::span<const double>(qdot.data(), joints), m.q, m.qdot);
+  s.map.to_library(std::span<const double>(q.data(), joints), std::span<const double>(qdot.data(), joints), m.q,
+                   m.qdot);
   return m;
 }
 

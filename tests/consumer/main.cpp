@@ -27,7 +27,8 @@ struct Countdown {
 static_assert(mcts::Domain<Countdown>);
 
 int main() {
-  mcts::Search<Countdown> search(Countdown{}, mcts::Options{.exploration = 1.0, .rollouts_per_node = 4, .seed = 3, .threads = 1});
+  mcts::Search<Countdown> search(Countdown{},
+                                 mcts::Options{.exploration = 1.0, .rollouts_per_node = 4, .seed = 3, .threads = 1});
   const auto r = search.run(Countdown::State{0, 0.0}, mcts::Budget{.max_iterations = 200, .stop_at_full_depth = false});
   std::printf("consumer: path");
   for (int a : r.actions) std::printf(" %d", a);

@@ -31,8 +31,7 @@ int main(int argc, char** argv) {
     const std::string outcome = r.fell ? "fell: " + r.fall_reason : "stood";
     std::printf("consumer_sim: %s, %d legs, %.2f kg, engine %s%s: %s, %.3f m forward\n", loaded.model.name.c_str(),
                 loaded.model.leg_count(), loaded.model.mass, sim::to_string(run.sim.engine),
-                loaded.mjcf.empty() ? "" : " (MJCF import)", outcome.c_str(),
-                r.distance);
+                loaded.mjcf.empty() ? "" : " (MJCF import)", outcome.c_str(), r.distance);
     const bool ok = !r.fell && r.distance > 0.05 && loaded.model.mass > 0 && loaded.model.leg_count() >= 2;
     std::printf("consumer_sim: %s\n", ok ? "ok" : "WRONG");
     return ok ? 0 : 1;

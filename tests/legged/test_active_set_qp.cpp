@@ -163,8 +163,8 @@ TEST(ActiveSetQp, RedundantCopiesGiveTheSameOptimum) {
     std::vector<QpConstraint> cs, copies;
     for (int f = 0; f < forces; ++f) {
       const int x = 3 * f, y = x + 1, z = x + 2;
-      for (const QpConstraint& c : {two(z, 0.7, x, -1, 0), two(z, 0.7, x, 1, 0), two(z, 0.7, y, -1, 0),
-                                    two(z, 0.7, y, 1, 0), one(z, -1, -5)}) {
+      for (const QpConstraint& c :
+           {two(z, 0.7, x, -1, 0), two(z, 0.7, x, 1, 0), two(z, 0.7, y, -1, 0), two(z, 0.7, y, 1, 0), one(z, -1, -5)}) {
         cs.push_back(c);
         copies.push_back(c);
         copies.push_back(c);

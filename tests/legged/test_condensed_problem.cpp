@@ -72,49 +72,49 @@ TEST(CondensedProblem, CostOfAnyInputEqualsTheDirectCostOfItsPrediction) {
     const auto robot = load(name);
     // The rollout's grid and the controller's (the Riccati factor over 20 steps).
     for (const auto& [steps, dt] : {std::pair{6, 0.1}, std::pair{20, 0.02}})
-    for (auto lin : {Linearization::per_mode, Linearization::fixed}) {
-      MpcProblemSettings ps;
-      ps.linearization = lin;
-      CondensedProblem problem(robot, steps, dt, ps);
-      const Case s = turning_trot(robot, steps, dt);
-      std::string why;
-      ASSERT_EQ(problem.build(s.x0, s.modes, s.ref, why), MpcStatus::ok) << why;
-      // Inputs near the optimum, disturbed: forces off by up to 10 N, foot
-      // velocities by 0.5 m/s.
-      mcts::Rng rng(3);
-      Eigen::VectorXd u(problem.variables());
-      problem.unconstrained_minimum(u);
-      for (int k = 0; k < steps; ++k)
-        for (int i = 0; i < robot.leg_count(); ++i) {
-          const InputBlock b = problem.block(k, i);
-          for (int a = 0; a < 3 && b.force >= 0; ++a) u[b.force + a] += 20.0 * (rng.uniform01() - 0.5);
-          for (int a = 0; a < 2 && b.velocity >= 0; ++a) u[b.velocity + a] += rng.uniform01() - 0.5;
-        }
-      MpcSolution sol;
-      problem.extract(u, sol);
-      const double direct = direct_cost(robot, ps.weights, s.ref, sol);
-      EXPECT_NEAR(sol.cost, direct, 1e-9 * direct) << name;
-      EXPECT_NEAR(problem.cost(u), direct, 1e-9 * direct) << name;
-      // The square-root form: J = u'Hu + 2 g'u + ||q||^2 + constant.
-      const Eigen::MatrixXd H = problem.factor().transpose() * problem.factor();
-      const double quadratic = u.dot(H * u) + 2 * problem.gradient().dot(u) +
-                               problem.residual_offset().squaredNorm() + problem.constant();
-      EXPECT_NEAR(quadratic, direct, 1e-8 * direct) << name;
-      // Inactive inputs are zero in the solution: swing legs carry nothing,
-      // stance feet do not move.
-      for (int k = 0; k < steps; ++k)
-        for (int i = 0; i < robot.leg_count(); ++i) {
-          const InputBlock b = problem.block(k, i);
-          EXPECT_EQ(b.force >= 0, s.modes[static_cast<std::size_t>(k)].stance(i));
-          EXPECT_EQ(b.velocity >= 0, !s.modes[static_cast<std::size_t>(k)].stance(i));
-          if (b.force < 0) {
-            EXPECT_EQ(sol.inputs[static_cast<std::size_t>(k)].forces.col(i).norm(), 0.0);
+      for (auto lin : {Linearization::per_mode, Linearization::fixed}) {
+        MpcProblemSettings ps;
+        ps.linearization = lin;
+        CondensedProblem problem(robot, steps, dt, ps);
+        const Case s = turning_trot(robot, steps, dt);
+        std::string why;
+        ASSERT_EQ(problem.build(s.x0, s.modes, s.ref, why), MpcStatus::ok) << why;
+        // Inputs near the optimum, disturbed: forces off by up to 10 N, foot
+        // velocities by 0.5 m/s.
+        mcts::Rng rng(3);
+        Eigen::VectorXd u(problem.variables());
+        problem.unconstrained_minimum(u);
+        for (int k = 0; k < steps; ++k)
+          for (int i = 0; i < robot.leg_count(); ++i) {
+            const InputBlock b = problem.block(k, i);
+            for (int a = 0; a < 3 && b.force >= 0; ++a) u[b.force + a] += 20.0 * (rng.uniform01() - 0.5);
+            for (int a = 0; a < 2 && b.velocity >= 0; ++a) u[b.velocity + a] += rng.uniform01() - 0.5;
           }
-          if (b.velocity < 0) {
-            EXPECT_EQ(sol.inputs[static_cast<std::size_t>(k)].foot_velocities.col(i).norm(), 0.0);
+        MpcSolution sol;
+        problem.extract(u, sol);
+        const double direct = direct_cost(robot, ps.weights, s.ref, sol);
+        EXPECT_NEAR(sol.cost, direct, 1e-9 * direct) << name;
+        EXPECT_NEAR(problem.cost(u), direct, 1e-9 * direct) << name;
+        // The square-root form: J = u'Hu + 2 g'u + ||q||^2 + constant.
+        const Eigen::MatrixXd H = problem.factor().transpose() * problem.factor();
+        const double quadratic =
+            u.dot(H * u) + 2 * problem.gradient().dot(u) + problem.residual_offset().squaredNorm() + problem.constant();
+        EXPECT_NEAR(quadratic, direct, 1e-8 * direct) << name;
+        // Inactive inputs are zero in the solution: swing legs carry nothing,
+        // stance feet do not move.
+        for (int k = 0; k < steps; ++k)
+          for (int i = 0; i < robot.leg_count(); ++i) {
+            const InputBlock b = problem.block(k, i);
+            EXPECT_EQ(b.force >= 0, s.modes[static_cast<std::size_t>(k)].stance(i));
+            EXPECT_EQ(b.velocity >= 0, !s.modes[static_cast<std::size_t>(k)].stance(i));
+            if (b.force < 0) {
+              EXPECT_EQ(sol.inputs[static_cast<std::size_t>(k)].forces.col(i).norm(), 0.0);
+            }
+            if (b.velocity < 0) {
+              EXPECT_EQ(sol.inputs[static_cast<std::size_t>(k)].foot_velocities.col(i).norm(), 0.0);
+            }
           }
-        }
-    }
+      }
   }
 }
 
@@ -138,14 +138,16 @@ TEST(CondensedProblem, RebuiltOnRandomSequencesTheCostIsStillTheDirectCost) {
         for (int trial = 0; trial < 8; ++trial) {
           BodyState x0 = standing_state(robot, Vec3(0.1, -0.1, 0.0), 0.2);
           x0.velocity = Vec3(1.5 * rng.uniform01(), rng.uniform01() - 0.5, 0.0);
-          x0.angular_velocity = Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), rng.uniform01() - 0.5);
+          x0.angular_velocity =
+              Vec3(0.4 * (rng.uniform01() - 0.5), 0.4 * (rng.uniform01() - 0.5), rng.uniform01() - 0.5);
           const Reference ref = make_reference(robot, x0, {1.0, 0.2, 0.4}, dt, steps);
           std::vector<ContactMode> modes, options;
           if (trial == 0) {
             modes.assign(static_cast<std::size_t>(steps), ContactMode::all_stance(L));
           } else if (trial == 1) {
             modes.assign(static_cast<std::size_t>(steps), ContactMode::all_stance(L));
-            for (int k = steps / 3; k < 2 * steps / 3; ++k) modes[static_cast<std::size_t>(k)] = ContactMode::all_swing(L);
+            for (int k = steps / 3; k < 2 * steps / 3; ++k)
+              modes[static_cast<std::size_t>(k)] = ContactMode::all_swing(L);
           } else {
             SwingClock clock = SwingClock::standing(L);
             for (int k = 0; k < steps; ++k) {
@@ -184,7 +186,8 @@ TEST(CondensedProblem, RebuiltOnRandomSequencesTheCostIsStillTheDirectCost) {
           MpcSolution sol;
           problem.extract(u, sol);
           const double direct = direct_cost(robot, ps.weights, ref, sol);
-          const std::string where = std::string(name) + " " + std::to_string(steps) + " steps, trial " + std::to_string(trial);
+          const std::string where =
+              std::string(name) + " " + std::to_string(steps) + " steps, trial " + std::to_string(trial);
           EXPECT_NEAR(problem.cost(u), direct, 1e-9 * direct) << where;
           const Eigen::MatrixXd H = problem.factor().transpose() * problem.factor();
           const double quadratic = u.dot(H * u) + 2 * problem.gradient().dot(u) +
@@ -301,10 +304,14 @@ TEST(Cholesky, EqualsEigensFactorAndFindsTheFailingPivot) {
       auto factor = [&](Eigen::MatrixXd& m) {
         auto block = m.topLeftCorner(n, n);
         switch (path) {
-          case Path::unblocked: return detail::cholesky_lower_unblocked(block);
-          case Path::blocked: return detail::cholesky_lower_blocked(block);
-          case Path::panels: return detail::cholesky_lower_panels(block);
-          case Path::chosen: break;
+          case Path::unblocked:
+            return detail::cholesky_lower_unblocked(block);
+          case Path::blocked:
+            return detail::cholesky_lower_blocked(block);
+          case Path::panels:
+            return detail::cholesky_lower_panels(block);
+          case Path::chosen:
+            break;
         }
         return detail::cholesky_lower_in_place(block);
       };
@@ -405,8 +412,9 @@ TEST(CeresBackend, SolvesTheProblemAndWarmStartsHelp) {
   x.velocity = Vec3(1.2, 0.25, 0.0);
   x.angular_velocity = Vec3(0.3, -0.2, 0.1);
   const auto rref = make_reference(robot, x, {1.0, 0, 0}, 0.1, 6);
-  const std::vector<ContactMode> seq{ContactMode::parse("0111"), ContactMode::parse("0110"), ContactMode::parse("1110"),
-                                     ContactMode::parse("1001"), ContactMode::parse("1001"), ContactMode::parse("1111")};
+  const std::vector<ContactMode> seq{ContactMode::parse("0111"), ContactMode::parse("0110"),
+                                     ContactMode::parse("1110"), ContactMode::parse("1001"),
+                                     ContactMode::parse("1001"), ContactMode::parse("1111")};
   MpcSolution cold, warm;
   rollout.solve(x, seq, rref, {}, cold);
   ASSERT_TRUE(cold.usable()) << cold.message;

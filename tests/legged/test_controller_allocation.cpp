@@ -84,8 +84,10 @@ void warm_ticks_allocate_nothing(Timing timing, const char* gait, DriveOutput ou
     m.body.feet.row(0).array() += 0.5 * m.time;
     m.body.velocity.x() = 0.5;
     for (int i = 0; i < 4; ++i) m.q[static_cast<std::size_t>(i)] = Vec3(0.0, 0.7, -1.4 + 0.001 * (k % 7));
-    if (output == DriveOutput::joint_pd && k % 2 == 0) c.update(m, commands);
-    else c.update(m, tau);
+    if (output == DriveOutput::joint_pd && k % 2 == 0)
+      c.update(m, commands);
+    else
+      c.update(m, tau);
   };
   int k = 0;
   for (; k < 1200; ++k) tick(k);
@@ -204,8 +206,10 @@ TEST(ControllerAllocation, SensorTicksAllocateNothing) {
     DriveCommands commands{};
     auto tick = [&](int k) {
       r.time = r.imu.time = r.joints.time = 1e-3 * k;
-      if (output == DriveOutput::joint_pd) c.update(r, commands);
-      else c.update(r, tau);
+      if (output == DriveOutput::joint_pd)
+        c.update(r, commands);
+      else
+        c.update(r, tau);
     };
     int k = 1;
     for (; k <= 1200; ++k) tick(k);

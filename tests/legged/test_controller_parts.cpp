@@ -100,8 +100,12 @@ TEST(CommandShaper, NoStationKeepingWhileTheTrackedCommandStillMoves) {
 // 0.025 and 0.01 m/s), at most the trim speed; nothing is learnt while the
 // command ramps or a surprise is reported.
 TEST(CommandShaper, TheVelocityTrimIntegratesASteadyErrorOnly) {
-  CommandShaper shaper({.max_acceleration = 1.5, .max_yaw_acceleration = 3.0, .hold_gain = 2.0, .hold_max_speed = 0.3,
-                        .trim_time = 2.0, .trim_max_speed = 0.1});
+  CommandShaper shaper({.max_acceleration = 1.5,
+                        .max_yaw_acceleration = 3.0,
+                        .hold_gain = 2.0,
+                        .hold_max_speed = 0.3,
+                        .trim_time = 2.0,
+                        .trim_max_speed = 0.1});
   BodyState body;
   body.rotation = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ()).toRotationMatrix();  // facing +y
   shaper.set({1.0, 0, 0});
@@ -174,8 +178,8 @@ TEST(JobRunner, MeasuredLockstepWaitsForTheComputationAndImmediateDoesNot) {
 }
 
 TEST(JobRunner, ThreadedResultsAreCollectedAndALateOneIsDueAtOnce) {
-  JobRunner<In, Out> r(RunMode::threaded, false, doubling(0.0), {.cpu = -1, .priority = 0,
-                                                                  .poll = std::chrono::microseconds(100)});
+  JobRunner<In, Out> r(RunMode::threaded, false, doubling(0.0),
+                       {.cpu = -1, .priority = 0, .poll = std::chrono::microseconds(100)});
   // start() never waits: while the idle thread holds its lock to look for an
   // input, the post is refused (false, nothing started; the ThreadSanitizer
   // build hit that on its first try), and the next tick tries again.
@@ -369,8 +373,9 @@ TEST(BalanceLaw, ForcesStayInsideTheirPyramidAndLimit) {
 TEST(SwingPlanner, ASwingAimsAtTheSolutionsFootAtTouchdownWithinReach) {
   const RobotModel robot = quadruped();
   const double dt = 0.02;
-  SwingPlanner swings(robot, {.dt = dt, .mpc_steps = 20, .height = 0.08, .max_reach = 0.1, .ground_height = 0,
-                              .touchdown_depth = 0.03});
+  SwingPlanner swings(
+      robot,
+      {.dt = dt, .mpc_steps = 20, .height = 0.08, .max_reach = 0.1, .ground_height = 0, .touchdown_depth = 0.03});
   const BodyState b = standing_state(robot);
   swings.execute(b, 0.0, mode("0111"));  // leg 0 lifts
   ASSERT_TRUE(swings[0].active);
@@ -382,7 +387,9 @@ TEST(SwingPlanner, ASwingAimsAtTheSolutionsFootAtTouchdownWithinReach) {
   MpcSolution sol = good_solution(20);
   for (auto& x : sol.states) x = b;
   sol.states[5].feet.col(0) += Vec3(0.05, 0, 0.02);
-  const auto schedule = [](double t) { return t < 0.1 - 1e-9 ? ContactMode::parse("0111") : ContactMode::parse("1111"); };
+  const auto schedule = [](double t) {
+    return t < 0.1 - 1e-9 ? ContactMode::parse("0111") : ContactMode::parse("1111");
+  };
   swings.aim(0.0, 1.0, &sol, 0.0, Reference{}, schedule);
   EXPECT_NEAR(swings[0].trajectory.duration, 0.1, 1e-12);
   EXPECT_NEAR(swings[0].trajectory.target.x(), b.feet(0, 0) + 0.05, 1e-12);
@@ -440,8 +447,9 @@ TEST(TorqueLaw, SaturatedStanceTorquesKeepTheForceDirection) {
 
 TEST(TorqueLaw, ALateTouchdownReachesDownInsteadOfPushing) {
   const RobotModel robot = quadruped();
-  SwingPlanner swings(robot, {.dt = 0.02, .mpc_steps = 20, .height = 0.08, .max_reach = -1, .ground_height = 0,
-                              .touchdown_depth = 0.03});
+  SwingPlanner swings(
+      robot,
+      {.dt = 0.02, .mpc_steps = 20, .height = 0.08, .max_reach = -1, .ground_height = 0, .touchdown_depth = 0.03});
   TorqueLaw law(robot, LegGains{}, 0.03);
   Measurement m;
   m.body = standing_state(robot);
@@ -472,8 +480,9 @@ TEST(TorqueLaw, ALateTouchdownReachesDownInsteadOfPushing) {
 TEST(TorqueLaw, DriveCommandsTargetTheSwingFootAndFeedTheStanceForward) {
   const RobotModel robot = quadruped();
   const double dt = 0.02, depth = 0.03;
-  SwingPlanner swings(robot, {.dt = dt, .mpc_steps = 20, .height = 0.08, .max_reach = -1, .ground_height = 0,
-                              .touchdown_depth = depth});
+  SwingPlanner swings(
+      robot,
+      {.dt = dt, .mpc_steps = 20, .height = 0.08, .max_reach = -1, .ground_height = 0, .touchdown_depth = depth});
   const JointPdGains gains = nominal_joint_gains(robot, LegGains{});
   TorqueLaw law(robot, LegGains{}, depth, gains);
   Measurement m;
@@ -492,7 +501,9 @@ TEST(TorqueLaw, DriveCommandsTargetTheSwingFootAndFeedTheStanceForward) {
   MpcSolution sol = good_solution(20);
   for (auto& x : sol.states) x = m.body;
   sol.states[5].feet.col(0) += Vec3(0.05, 0, 0);
-  const auto schedule = [](double t) { return t < 0.1 - 1e-9 ? ContactMode::parse("0011") : ContactMode::parse("1111"); };
+  const auto schedule = [](double t) {
+    return t < 0.1 - 1e-9 ? ContactMode::parse("0011") : ContactMode::parse("1111");
+  };
   swings.aim(0.0, 1.0, &sol, 0.0, Reference{}, schedule);
   swings.execute(m.body, 0.04, mode("0111"));  // leg 1 down (scheduled), not landed
   std::array<bool, max_legs> contact{};
@@ -520,8 +531,8 @@ TEST(TorqueLaw, DriveCommandsTargetTheSwingFootAndFeedTheStanceForward) {
   Vec3 p, pd;
   // Swing.
   const auto& s0 = swings[0];
-  wanted(0, s0.trajectory.position(t - s0.lift_off) + Vec3(0, 0, robot.foot_radius), s0.trajectory.velocity(t - s0.lift_off),
-         p, pd);
+  wanted(0, s0.trajectory.position(t - s0.lift_off) + Vec3(0, 0, robot.foot_radius),
+         s0.trajectory.velocity(t - s0.lift_off), p, pd);
   EXPECT_LT((leg.foot(cmd[0].q_des) - p).norm(), 1e-9);
   EXPECT_LT((leg.jacobian(cmd[0].q_des) * cmd[0].qd_des - pd).norm(), 1e-9);
   EXPECT_GT(pd.norm(), 0.1);  // a moving target
@@ -552,7 +563,8 @@ TEST(TorqueLaw, DriveCommandsTargetTheSwingFootAndFeedTheStanceForward) {
     const Vec3& qd = cmd[k].qd_des;
     const Vec3 rel = rot * (robot.legs[k].hip + leg.foot(q));
     const Vec3 centre = m.body.velocity + omega.cross(rel) + rot * (leg.jacobian(q) * qd);
-    const Vec3 shank = omega + rot * (qd.x() * Vec3::UnitX() + (qd.y() + qd.z()) * Vec3(0, std::cos(q.x()), std::sin(q.x())));
+    const Vec3 shank =
+        omega + rot * (qd.x() * Vec3::UnitX() + (qd.y() + qd.z()) * Vec3(0, std::cos(q.x()), std::sin(q.x())));
     const Vec3 contact_point = centre + shank.cross(Vec3(0, 0, -robot.foot_radius));
     EXPECT_LT(contact_point.norm(), 1e-9) << "leg " << i;
     EXPECT_GT(centre.norm(), 1e-3) << "leg " << i;  // the centre rolls along

@@ -75,7 +75,8 @@ TEST(Dynamics, AngularMomentumIsConservedWithoutTorque) {
     BodyState s = standing_state(robot);
     s.angular_velocity = Vec3(2.0, -1.0, 3.0);
     const Vec3 l0 = s.rotation * robot.inertia * s.angular_velocity;
-    for (int k = 0; k < static_cast<int>(std::lround(0.5 / dt)); ++k) s = dyn.step(s, ContactMode::all_swing(4), BodyInput{}, dt);
+    for (int k = 0; k < static_cast<int>(std::lround(0.5 / dt)); ++k)
+      s = dyn.step(s, ContactMode::all_swing(4), BodyInput{}, dt);
     return (s.rotation * robot.inertia * s.angular_velocity - l0).norm() / l0.norm();
   };
   const double coarse = drift(1e-3), fine = drift(5e-4);
@@ -145,7 +146,8 @@ TEST(Dynamics, LinearisationHasTheBlockStructureTheCondensingUses) {
         const bool force = fixed || mode.stance(i), velocity = fixed || !mode.stance(i);
         const auto f = B.middleCols<3>(lay.force(i));
         EXPECT_EQ(f.middleRows<3>(p).cwiseAbs().maxCoeff(), 0.0) << what << ": B(p, f" << i << ")";
-        const Eigen::Matrix3d fv = force ? Eigen::Matrix3d(dt / robot.mass * Eigen::Matrix3d::Identity()) : Eigen::Matrix3d::Zero();
+        const Eigen::Matrix3d fv =
+            force ? Eigen::Matrix3d(dt / robot.mass * Eigen::Matrix3d::Identity()) : Eigen::Matrix3d::Zero();
         EXPECT_EQ((f.middleRows<3>(v) - fv).cwiseAbs().maxCoeff(), 0.0) << what << ": B(v, f" << i << ")";
         EXPECT_EQ(f.bottomRows(nx - StateLayout::feet).cwiseAbs().maxCoeff(), 0.0) << what << ": B(feet, f" << i << ")";
         const auto u = B.middleCols<2>(lay.foot_velocity(i));

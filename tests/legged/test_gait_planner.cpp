@@ -28,7 +28,8 @@ TEST(SequenceCache, StoresFindsForgetsAndGrows) {
   detail::SequenceCache c;
   EXPECT_EQ(c.find(42), nullptr);
   std::vector<std::uint64_t> keys;
-  for (std::uint64_t k = 0; k < 5000; ++k) keys.push_back((k * 2654435761ULL) ^ (k << 40));  // spread and clustered bits
+  for (std::uint64_t k = 0; k < 5000; ++k)
+    keys.push_back((k * 2654435761ULL) ^ (k << 40));  // spread and clustered bits
   for (std::size_t i = 0; i < keys.size(); ++i) c.insert(keys[i], static_cast<double>(i));
   EXPECT_EQ(c.size(), keys.size());
   EXPECT_GE(c.capacity(), keys.size());
@@ -194,8 +195,10 @@ TEST(GaitPlanner, StanceFeetStayWithinReach) {
       for (int i = 0; i < 4; ++i) {
         if (!m.stance(i)) continue;
         if (!before.stance(i)) feet.col(i) = ref.steps[k].feet.col(i);
-        const Vec3 hip = ref.steps[k + 1].position + ref.steps[k + 1].rotation * robot.legs[static_cast<std::size_t>(i)].hip;
-        EXPECT_LE((feet.col(i) - hip).head<2>().norm(), reach + 1e-9) << "speed " << speed << " step " << k << " leg " << i;
+        const Vec3 hip =
+            ref.steps[k + 1].position + ref.steps[k + 1].rotation * robot.legs[static_cast<std::size_t>(i)].hip;
+        EXPECT_LE((feet.col(i) - hip).head<2>().norm(), reach + 1e-9)
+            << "speed " << speed << " step " << k << " leg " << i;
       }
       before = m;
     }
@@ -203,8 +206,10 @@ TEST(GaitPlanner, StanceFeetStayWithinReach) {
     off.max_reach = -1;
     const auto pruned = enumerate_optimum(robot, settings, x, SwingClock::standing(4), cmd);
     const auto all = enumerate_optimum(robot, off, x, SwingClock::standing(4), cmd);
-    if (speed < 1.0) EXPECT_EQ(pruned.sequences, all.sequences);  // 0.15 m in 0.3 s: all in reach
-    else EXPECT_LT(pruned.sequences, all.sequences) << "speed " << speed;
+    if (speed < 1.0)
+      EXPECT_EQ(pruned.sequences, all.sequences);  // 0.15 m in 0.3 s: all in reach
+    else
+      EXPECT_LT(pruned.sequences, all.sequences) << "speed " << speed;
     EXPECT_GE(pruned.cost, all.cost - 1e-9) << "a rule can only remove sequences";
   }
 }
@@ -257,7 +262,8 @@ TEST(GaitPlanner, AStanceFootBeyondReachPaysEachStep) {
     int over = 0;
     for (std::size_t k = 0; k < stand.size(); ++k)
       for (int i = 0; i < 4; ++i) {
-        const Vec3 hip = ref.steps[k + 1].position + ref.steps[k + 1].rotation * robot.legs[static_cast<std::size_t>(i)].hip;
+        const Vec3 hip =
+            ref.steps[k + 1].position + ref.steps[k + 1].rotation * robot.legs[static_cast<std::size_t>(i)].hip;
         if ((x.feet.col(i) - hip).head<2>().norm() > reach) ++over;
       }
     EXPECT_NEAR(b.evaluate(stand) - a.evaluate(stand), 1000.0 * over, 1e-6 * a.evaluate(stand)) << "speed " << speed;

@@ -20,8 +20,8 @@ JointMap scrambled(int legs) {
   for (int i = 0; i < legs; ++i)
     for (int j = 0; j < 3; ++j) {
       const int leg = legs - 1 - i;
-      m.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = {(2 - j) * legs + leg,
-                                                                            (i + j) % 2 ? -1.0 : 1.0, 0.1 * (j + 1) - 0.05 * i};
+      m.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = {
+          (2 - j) * legs + leg, (i + j) % 2 ? -1.0 : 1.0, 0.1 * (j + 1) - 0.05 * i};
     }
   return m;
 }
@@ -91,7 +91,8 @@ TEST(JointMap, DriveCommandsGoToTheRobotsDrives) {
   std::array<Vec3, max_legs> q{}, qd{};
   for (int i = 0; i < legs; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    c[k] = {Vec3(0.1, 0.8 - 0.1 * i, -1.5), Vec3(0.5, -1.0, 2.0 * i), Vec3(30, 40, 20 + i), Vec3(1, 2, 0.5), Vec3(-3, 4, 1.5 * i)};
+    c[k] = {Vec3(0.1, 0.8 - 0.1 * i, -1.5), Vec3(0.5, -1.0, 2.0 * i), Vec3(30, 40, 20 + i), Vec3(1, 2, 0.5),
+            Vec3(-3, 4, 1.5 * i)};
     q[k] = Vec3(0.05 * i, 0.7, -1.3);
     qd[k] = Vec3(0.2, 0.1 * i, -0.4);
   }
@@ -105,8 +106,10 @@ TEST(JointMap, DriveCommandsGoToTheRobotsDrives) {
       const RobotJointCommand& r = out[static_cast<std::size_t>(m.index)];
       const double robot_tau = r.kp * (r.q_des - qr[static_cast<std::size_t>(m.index)]) +
                                r.kd * (r.qd_des - qdr[static_cast<std::size_t>(m.index)]) + r.tau_ff;
-      EXPECT_NEAR(robot_tau, m.sign * drive_torque(c[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i)],
-                                                   qd[static_cast<std::size_t>(i)])[j], 1e-9)
+      EXPECT_NEAR(robot_tau,
+                  m.sign * drive_torque(c[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i)],
+                                        qd[static_cast<std::size_t>(i)])[j],
+                  1e-9)
           << "leg " << i << " joint " << j;
       EXPECT_GE(r.kp, 0);
     }

@@ -63,7 +63,7 @@ TEST(LegController, SaturatedStanceForceKeepsItsDirection) {
   const Vec3 f(-40.0, -119.0, 249.0);
   const Vec3 limit(40, 40, 40);
   const Vec3 tau = stance_torques(leg, q, Mat3::Identity(), f, limit);
-  ASSERT_NEAR(tau.cwiseAbs().maxCoeff(), 40.0, 1e-9);  // it did saturate
+  ASSERT_NEAR(tau.cwiseAbs().maxCoeff(), 40.0, 1e-9);                // it did saturate
   const Vec3 made = -(leg.jacobian(q).transpose().inverse() * tau);  // ground force on the foot
   EXPECT_LT(made.norm(), f.norm());
   EXPECT_NEAR(made.normalized().dot(f.normalized()), 1.0, 1e-12);

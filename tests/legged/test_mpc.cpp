@@ -168,9 +168,10 @@ TEST(Mpc, CostOnlySolveAgreesWithTheWholeSolve) {
     }
     // A failed cost-only solve into a solution a whole solve filled leaves
     // no states behind either.
-    MpcSolution bad = mpc.solve(standing_state(robot),
-                                std::vector<ContactMode>(static_cast<std::size_t>(settings.steps), ContactMode::all_stance(4)),
-                                make_reference(robot, standing_state(robot), {}, settings.dt, settings.steps));
+    MpcSolution bad =
+        mpc.solve(standing_state(robot),
+                  std::vector<ContactMode>(static_cast<std::size_t>(settings.steps), ContactMode::all_stance(4)),
+                  make_reference(robot, standing_state(robot), {}, settings.dt, settings.steps));
     ASSERT_FALSE(bad.states.empty());
     BodyState x0 = standing_state(robot);
     x0.position.z() = std::nan("");

@@ -67,14 +67,15 @@ TEST(RobotLoop, AWriteThatSaysStopEndsTheLoopAndSoDoesTheStopToken) {
   Standing r;
   Controller c = r.standing_controller();
   RobotLoop loop(at_rate(0));
-  EXPECT_EQ(loop.run(
-                c, [&](Measurement& m) { r.read(m); },
-                [&](const JointTorques&, double) { return ++r.ticks < 7; }, 1000)
-                .ticks,
-            7u);
+  EXPECT_EQ(
+      loop.run(
+              c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) { return ++r.ticks < 7; }, 1000)
+          .ticks,
+      7u);
   std::stop_source stop;
   stop.request_stop();
-  EXPECT_EQ(loop.run(c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) {}, 0, stop.get_token())
+  EXPECT_EQ(loop.run(
+                    c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) {}, 0, stop.get_token())
                 .ticks,
             0u);
 }
@@ -84,8 +85,8 @@ TEST(RobotLoop, PacesTicksAtItsRate) {
   Controller c = r.standing_controller();
   RobotLoop loop(at_rate(500));  // 2 ms a tick
   const auto t0 = std::chrono::steady_clock::now();
-  const LoopStats& st =
-      loop.run(c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) { ++r.ticks; }, 26);
+  const LoopStats& st = loop.run(
+      c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) { ++r.ticks; }, 26);
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // Tick k begins no earlier than k periods after the first: 25 periods at least.
   EXPECT_GE(elapsed, 0.050);
@@ -102,8 +103,8 @@ TEST(RobotLoop, TheProbeWatchesTheWaitsAndEveryTickHasItsCpuTime) {
   RobotLoopSettings s = at_rate(500);
   s.probe = true;
   RobotLoop loop(s);
-  const LoopStats& st =
-      loop.run(c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) { ++r.ticks; }, 26);
+  const LoopStats& st = loop.run(
+      c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) { ++r.ticks; }, 26);
   // 25 waits of 2 ms less the ticks' own time (slow under a sanitizer),
   // all watched, and no more than the 50 ms they span.
   EXPECT_GT(st.probe_time, 0.020);
@@ -115,7 +116,11 @@ TEST(RobotLoop, TheProbeWatchesTheWaitsAndEveryTickHasItsCpuTime) {
 #endif
   // Without the probe nothing is watched.
   RobotLoop quiet(at_rate(500));
-  EXPECT_EQ(quiet.run(c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) {}, 3).probe_time, 0.0);
+  EXPECT_EQ(quiet
+                .run(
+                    c, [&](Measurement& m) { r.read(m); }, [&](const JointTorques&, double) {}, 3)
+                .probe_time,
+            0.0);
 }
 
 TEST(ThreadCpuTime, AdvancesWithWorkAndNotWithSleep) {

@@ -159,7 +159,8 @@ INSTANTIATE_TEST_SUITE_P(
         Bad{"max force zero", edit("max_normal_force", "max_normal_force = 0"), "legs.max_normal_force", "> 0"},
         Bad{"torque negative", edit("max_joint_torque", "max_joint_torque = 40 -1 40"), "legs.max_joint_torque", "> 0"},
         Bad{"link zero", edit("upper_length", "upper_length = 0"), "legs.upper_length", "> 0"},
-        Bad{"height unreachable", edit("nominal_height", "nominal_height = 0.5"), "body.nominal_height", "stretched leg"},
+        Bad{"height unreachable", edit("nominal_height", "nominal_height = 0.5"), "body.nominal_height",
+            "stretched leg"},
         Bad{"size missing", edit("size", ""), "body.size", "missing"},
         Bad{"key twice", good + "[body]\nmass = 20\n", "body.mass", "more than once"},
         Bad{"tree step off the MPC grid", good + "[gait]\ntree_step = 0.05\n", "gait.tree_step", "multiple"},
@@ -181,8 +182,9 @@ INSTANTIATE_TEST_SUITE_P(
                    "leg2_knee leg3_abad leg3_hip leg0_hip\n",
             "joints.order", "listed twice"},
         Bad{"joint keys beyond count",
-            replace_all(edit("count", "count = 3"), "[leg3]\nhip = -0.3 -0.1 0.0\n", "") + "[leg3]\njoint_sign = 1 1 1\n", "leg3.joint_sign",
-            "legs.count is 3"}),
+            replace_all(edit("count", "count = 3"), "[leg3]\nhip = -0.3 -0.1 0.0\n", "") +
+                "[leg3]\njoint_sign = 1 1 1\n",
+            "leg3.joint_sign", "legs.count is 3"}),
     [](const ::testing::TestParamInfo<Bad>& info) {
       std::string n = info.param.what;
       for (char& c : n)
@@ -207,30 +209,46 @@ void expect_timing(const legged::GaitTiming& t, const legged::GaitTiming& want) 
 TEST(GaitTiming, ThePapersRobotDerivesTableI) {
   const auto m = RobotModel::from_file(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
   EXPECT_NEAR(m.gait_length(), 0.3, 1e-12);  // half the hips' spread; the reach is 0.322 m
-  expect_timing(m.gait_timing(), {.tree_step = 0.1, .min_swing = 0.2, .period = 0.5, .stance_duration = 0.25,
-                                  .swing_height = 0.08, .max_foot_offset = 0.25, .recovery_time = 0.5,
+  expect_timing(m.gait_timing(), {.tree_step = 0.1,
+                                  .min_swing = 0.2,
+                                  .period = 0.5,
+                                  .stance_duration = 0.25,
+                                  .swing_height = 0.08,
+                                  .max_foot_offset = 0.25,
+                                  .recovery_time = 0.5,
                                   .surprise_velocity = 0.2});
 }
 
 // Dynamic similarity: a robot 4 times the size walks on times twice as long
 // and lengths 4 times as long; on 4 g its times are the paper robot's again.
 TEST(GaitTiming, TimesScaleWithTheSquareRootOfLengthOverGravity) {
-  const std::string big = replace_each(
-      good, {{"size = 0.6 0.2 0.1", "size = 2.4 0.8 0.4"}, {"nominal_height = 0.32", "nominal_height = 1.28"},
-             {"upper_length = 0.22", "upper_length = 0.88"}, {"lower_length = 0.22", "lower_length = 0.88"},
-             {"hip = 0.3 ", "hip = 1.2 "}, {"hip = -0.3 ", "hip = -1.2 "}, {" 0.1 0.0", " 0.4 0.0"},
-             {" -0.1 0.0", " -0.4 0.0"}, {"max_normal_force = 250", "max_normal_force = 1000"}});
+  const std::string big = replace_each(good, {{"size = 0.6 0.2 0.1", "size = 2.4 0.8 0.4"},
+                                              {"nominal_height = 0.32", "nominal_height = 1.28"},
+                                              {"upper_length = 0.22", "upper_length = 0.88"},
+                                              {"lower_length = 0.22", "lower_length = 0.88"},
+                                              {"hip = 0.3 ", "hip = 1.2 "},
+                                              {"hip = -0.3 ", "hip = -1.2 "},
+                                              {" 0.1 0.0", " 0.4 0.0"},
+                                              {" -0.1 0.0", " -0.4 0.0"},
+                                              {"max_normal_force = 250", "max_normal_force = 1000"}});
   const auto m = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n");
   EXPECT_NEAR(m.gait_length(), 1.2, 1e-12);
-  expect_timing(m.gait_timing(), {.tree_step = 0.2, .min_swing = 0.4, .period = 1.0, .stance_duration = 0.5,
-                                  .swing_height = 0.32, .max_foot_offset = 1.0, .recovery_time = 1.0,
+  expect_timing(m.gait_timing(), {.tree_step = 0.2,
+                                  .min_swing = 0.4,
+                                  .period = 1.0,
+                                  .stance_duration = 0.5,
+                                  .swing_height = 0.32,
+                                  .max_foot_offset = 1.0,
+                                  .recovery_time = 1.0,
                                   .surprise_velocity = 0.4});
   const auto heavy = RobotModel::from_string(big + "[legs]\nfoot_radius = 0.08\n[world]\ngravity = 39.24\n");
   EXPECT_NEAR(heavy.gait_timing().tree_step, 0.1, 1e-12);
   // Velocities as sqrt(g l): the surprise velocity (the planner's tree-drop
   // bound), 0.2 m/s on the paper's robot, twice that on the big one, 4 times
   // on 4 g.
-  const auto bound = [](const RobotModel& r) { return legged::PlannerSettings{}.for_robot(r).reuse_max_velocity_error; };
+  const auto bound = [](const RobotModel& r) {
+    return legged::PlannerSettings{}.for_robot(r).reuse_max_velocity_error;
+  };
   EXPECT_NEAR(bound(RobotModel::from_string(good)), 0.2, 1e-12);
   EXPECT_NEAR(bound(m), 0.4, 1e-12);
   EXPECT_NEAR(bound(heavy), 0.8, 1e-12);
@@ -266,10 +284,11 @@ TEST(GaitTiming, EverySwingTippingTheBodyShortensTheMinimumSwing) {
   EXPECT_NEAR(tripod.gait_timing().min_swing, 0.1, 1e-12);
   EXPECT_NEAR(tripod.gait_timing().tree_step, 0.1, 1e-12);
   // A tripod with its single leg in front: the same by symmetry.
-  const auto mirrored = RobotModel::from_string(replace_each(
-      good, {{"count = 4", "count = 3"}, {"[leg2]\nhip = -0.3 0.1 0.0\n[leg3]\nhip = -0.3 -0.1 0.0\n", ""},
-             {"[leg0]\nhip = 0.3 0.1 0.0\n[leg1]\nhip = 0.3 -0.1 0.0\n",
-              "[leg0]\nhip = 0.3 0.0 0.0\n[leg1]\nhip = -0.3 0.1 0.0\n[leg2]\nhip = -0.3 -0.1 0.0\n"}}));
+  const auto mirrored = RobotModel::from_string(
+      replace_each(good, {{"count = 4", "count = 3"},
+                          {"[leg2]\nhip = -0.3 0.1 0.0\n[leg3]\nhip = -0.3 -0.1 0.0\n", ""},
+                          {"[leg0]\nhip = 0.3 0.1 0.0\n[leg1]\nhip = 0.3 -0.1 0.0\n",
+                           "[leg0]\nhip = 0.3 0.0 0.0\n[leg1]\nhip = -0.3 0.1 0.0\n[leg2]\nhip = -0.3 -0.1 0.0\n"}}));
   ASSERT_EQ(mirrored.leg_count(), 3);
   EXPECT_NEAR(mirrored.swing_support_margin(), 0.03 / std::sqrt(0.37), 1e-12);
   EXPECT_NEAR(mirrored.gait_timing().min_swing, 0.1, 1e-12);
@@ -282,7 +301,8 @@ TEST(GaitTiming, EverySwingTippingTheBodyShortensTheMinimumSwing) {
   // Its hips 2 cm forward of the CoM: the rear legs' swings tip it, a front
   // leg lifted leaves the CoM inside the triangle, 0.004 / sqrt(0.4) m from
   // its FR-RL diagonal (the margin is minus that depth).
-  const auto forward = RobotModel::from_string(replace_each(good, {{"hip = 0.3 ", "hip = 0.32 "}, {"hip = -0.3 ", "hip = -0.28 "}}));
+  const auto forward =
+      RobotModel::from_string(replace_each(good, {{"hip = 0.3 ", "hip = 0.32 "}, {"hip = -0.3 ", "hip = -0.28 "}}));
   EXPECT_NEAR(forward.swing_support_margin(), -0.004 / std::sqrt(0.4), 1e-12);
   EXPECT_NEAR(forward.gait_timing().min_swing, 0.2, 1e-12);
   // The hexapod: five feet around the CoM whichever leg lifts; a middle leg
@@ -307,8 +327,13 @@ TEST(GaitTiming, EverySwingTippingTheBodyShortensTheMinimumSwing) {
 TEST(GaitTiming, AConfigSetsWhatItGives) {
   const auto m = RobotModel::from_string(good + "[gait]\ntree_step = 0.06\nswing_height = 0.05\n");
   // The foothold clip derives from the length, not the step.
-  expect_timing(m.gait_timing(), {.tree_step = 0.06, .min_swing = 0.12, .period = 0.3, .stance_duration = 0.15,
-                                  .swing_height = 0.05, .max_foot_offset = 0.25, .recovery_time = 0.3,
+  expect_timing(m.gait_timing(), {.tree_step = 0.06,
+                                  .min_swing = 0.12,
+                                  .period = 0.3,
+                                  .stance_duration = 0.15,
+                                  .swing_height = 0.05,
+                                  .max_foot_offset = 0.25,
+                                  .recovery_time = 0.3,
                                   .surprise_velocity = 0.2});
 }
 
@@ -320,9 +345,10 @@ TEST(RobotModel, TheJointMapIsTheConfigs) {
   for (int r = 0; r < 12; ++r) EXPECT_EQ(plain.joint_map.library_joint(r), (std::array<int, 2>{r / 3, r % 3}));
   EXPECT_EQ(plain.legs[1].joint_names[2], "leg1_knee");
   const auto m = RobotModel::from_string(
-      good + "[leg0]\njoints = fl_a fl_h fl_k\njoint_sign = -1 1 -1\njoint_offset = 0.1 -0.2 0.3\n"
-             "[joints]\norder = leg1_abad leg1_hip leg1_knee fl_a fl_h fl_k leg3_abad leg3_hip leg3_knee leg2_abad "
-             "leg2_hip leg2_knee\n");
+      good +
+      "[leg0]\njoints = fl_a fl_h fl_k\njoint_sign = -1 1 -1\njoint_offset = 0.1 -0.2 0.3\n"
+      "[joints]\norder = leg1_abad leg1_hip leg1_knee fl_a fl_h fl_k leg3_abad leg3_hip leg3_knee leg2_abad "
+      "leg2_hip leg2_knee\n");
   EXPECT_EQ(m.legs[0].joint_names[1], "fl_h");
   const auto& fl = m.joint_map.joints[0];
   EXPECT_EQ(fl[0].index, 3);

@@ -10,8 +10,12 @@ namespace {
 using namespace legged::so3;
 
 std::vector<Vec3> samples() {
-  return {Vec3(0.3, -0.2, 0.5), Vec3(1e-7, 2e-7, -1e-7), Vec3(0, 0, 0), Vec3(-1.2, 0.4, 2.0),
-          Vec3(0, 0, std::numbers::pi - 1e-6), Vec3(2.0, -1.0, 0.5).normalized() * 3.1}; 
+  return {Vec3(0.3, -0.2, 0.5),
+          Vec3(1e-7, 2e-7, -1e-7),
+          Vec3(0, 0, 0),
+          Vec3(-1.2, 0.4, 2.0),
+          Vec3(0, 0, std::numbers::pi - 1e-6),
+          Vec3(2.0, -1.0, 0.5).normalized() * 3.1};
 }
 
 TEST(So3, HatIsTheCrossProduct) {

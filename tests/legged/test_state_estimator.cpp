@@ -63,8 +63,8 @@ struct Motion {
       EXPECT_TRUE(leg.inverse(in_hip, q)) << "leg " << i << " out of reach at t " << t;
       r.joints.q[k] = q;
       // d/dt of the foot in the body frame: R^T (v_foot - v - w x (f - p)).
-      const Vec3 rate = b.rotation.transpose() *
-                        (Vec3(foot_velocity.col(i)) - velocity - omega_world.cross(center - b.position));
+      const Vec3 rate =
+          b.rotation.transpose() * (Vec3(foot_velocity.col(i)) - velocity - omega_world.cross(center - b.position));
       r.joints.qdot[k] = leg.jacobian(q).inverse() * rate;
     }
     return r;
@@ -228,7 +228,8 @@ TEST_P(StateEstimator, AnImuOffTheCentreOfMassFeelsNoFalseAcceleration) {
     const double t = 1e-3 * k;
     SensorReadings r = motion.readings(t);  // the joints of a still trunk; rotation replaced below
     const Mat3 rot = rotation(t);
-    const Vec3 omega = Vec3(amplitude * w * std::cos(w * t), 0, 0), omega_dot = Vec3(-amplitude * w * w * std::sin(w * t), 0, 0);
+    const Vec3 omega = Vec3(amplitude * w * std::cos(w * t), 0, 0),
+               omega_dot = Vec3(-amplitude * w * w * std::sin(w * t), 0, 0);
     r.imu.gyro = omega;
     r.imu.accel = rot.transpose() * Vec3(0, 0, motion.robot.gravity) + omega_dot.cross(s.imu.position) +
                   omega.cross(omega.cross(s.imu.position));
@@ -263,7 +264,8 @@ TEST_P(StateEstimator, AnImuThatGivesItsOrientationIsBelievedThroughItsMount) {
   // the IMU's own orientation says so, through its mount. The estimator
   // starts from the right place but the old heading (the EKF turns about
   // the trunk, not about the world's origin, so the trunk stays put).
-  const Mat3 truth = (Eigen::AngleAxisd(0.3, Vec3::UnitZ()) * Eigen::AngleAxisd(0.05, Vec3::UnitX())).toRotationMatrix();
+  const Mat3 truth =
+      (Eigen::AngleAxisd(0.3, Vec3::UnitZ()) * Eigen::AngleAxisd(0.05, Vec3::UnitX())).toRotationMatrix();
   const Vec3 away(20, -15, 0);
   BodyState believed = motion.start;
   believed.position += away;
@@ -329,7 +331,9 @@ TEST_P(StateEstimator, LearnsTheGyroBias) {
 
 INSTANTIATE_TEST_SUITE_P(BothFilters, StateEstimator,
                          ::testing::Values(EstimatorFilter::complementary, EstimatorFilter::invariant_ekf),
-                         [](const ::testing::TestParamInfo<EstimatorFilter>& i) { return std::string(to_string(i.param)); });
+                         [](const ::testing::TestParamInfo<EstimatorFilter>& i) {
+                           return std::string(to_string(i.param));
+                         });
 
 // The EKF takes a foot in touchdown_time after it touches down (its
 // touchdown's slide left out), and drops it when it lifts.

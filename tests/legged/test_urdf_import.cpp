@@ -25,10 +25,10 @@ using test_files::read;
 // A URDF written from parts: a body and legs of three revolute joints.
 struct LegSpec {
   std::string name;
-  std::string hip = "0.2 0.1 0";          // ab/ad joint origin in the body
-  std::string thigh_origin = "0 0 0";     // hip flexion joint in the ab/ad link
-  std::string knee_origin = "0 0 -0.2";   // in the thigh
-  std::string foot_origin = "0 0 -0.2";   // fixed foot link in the shank
+  std::string hip = "0.2 0.1 0";         // ab/ad joint origin in the body
+  std::string thigh_origin = "0 0 0";    // hip flexion joint in the ab/ad link
+  std::string knee_origin = "0 0 -0.2";  // in the thigh
+  std::string foot_origin = "0 0 -0.2";  // fixed foot link in the shank
   std::string axes[3] = {"1 0 0", "0 1 0", "0 1 0"};
   std::string knee_rpy = "0 0 0";
   std::string types[3] = {"revolute", "revolute", "revolute"};
@@ -40,9 +40,10 @@ struct LegSpec {
   std::string knee_range = "";  // "lower upper" (rad) for the knee's limit; empty: -1 1
 };
 
-std::string urdf(const std::vector<LegSpec>& legs, const std::string& body_inertial =
-                                                      "<inertial><mass value=\"10\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" "
-                                                      "iyy=\"2\" iyz=\"0\" izz=\"3\"/></inertial>") {
+std::string urdf(const std::vector<LegSpec>& legs,
+                 const std::string& body_inertial =
+                     "<inertial><mass value=\"10\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" "
+                     "iyy=\"2\" iyz=\"0\" izz=\"3\"/></inertial>") {
   std::ostringstream u;
   u << "<?xml version=\"1.0\"?>\n<robot name=\"parts\">\n<link name=\"body\">" << body_inertial
     << "<collision><geometry><box size=\"0.5 0.25 0.1\"/></geometry></collision></link>\n";
@@ -56,8 +57,9 @@ std::string urdf(const std::vector<LegSpec>& legs, const std::string& body_inert
                                     "<origin xyz=\"" + l.knee_origin + "\" rpy=\"" + l.knee_rpy + "\"/>"};
     const std::string parents[3] = {"body", links[0], links[1]};
     for (int i = 0; i < l.joints; ++i) {
-      u << "<joint name=\"" << joints[i] << "\" type=\"" << (l.effort ? l.types[i] : std::string("continuous")) << "\">" << origins[i] << "<parent link=\""
-        << parents[i] << "\"/><child link=\"" << links[i] << "\"/><axis xyz=\"" << l.axes[i] << "\"/>";
+      u << "<joint name=\"" << joints[i] << "\" type=\"" << (l.effort ? l.types[i] : std::string("continuous")) << "\">"
+        << origins[i] << "<parent link=\"" << parents[i] << "\"/><child link=\"" << links[i] << "\"/><axis xyz=\""
+        << l.axes[i] << "\"/>";
       if (i == 2 && l.effort && !l.knee_range.empty()) {
         std::istringstream range(l.knee_range);
         std::string lo, hi;
@@ -75,11 +77,11 @@ std::string urdf(const std::vector<LegSpec>& legs, const std::string& body_inert
     }
     const std::string last = links[l.joints - 1];
     if (l.fourth_joint)
-      u << "<joint name=\"" << n << "_ankle\" type=\"revolute\"><parent link=\"" << last << "\"/><child link=\"" << links[3]
-        << "\"/><axis xyz=\"0 1 0\"/>" << limit << "</joint><link name=\"" << links[3] << "\"/>\n";
+      u << "<joint name=\"" << n << "_ankle\" type=\"revolute\"><parent link=\"" << last << "\"/><child link=\""
+        << links[3] << "\"/><axis xyz=\"0 1 0\"/>" << limit << "</joint><link name=\"" << links[3] << "\"/>\n";
     if (l.foot)
-      u << "<joint name=\"" << n << "_foot_fixed\" type=\"fixed\"><origin xyz=\"" << l.foot_origin << "\"/><parent link=\""
-        << last << "\"/><child link=\"" << n << "_foot\"/></joint><link name=\"" << n
+      u << "<joint name=\"" << n << "_foot_fixed\" type=\"fixed\"><origin xyz=\"" << l.foot_origin
+        << "\"/><parent link=\"" << last << "\"/><child link=\"" << n << "_foot\"/></joint><link name=\"" << n
         << "_foot\"><collision><geometry><sphere radius=\"0.015\"/></geometry></collision></link>\n";
   }
   u << "</robot>\n";
@@ -169,8 +171,9 @@ TEST(UrdfImport, MassesCentresAndInertiasComposeAsRigidBodies) {
 
   // An inertia given in a frame turned 90 degrees about z swaps ixx and iyy.
   const auto turned = RobotModel::from_urdf_xml(
-      urdf(two_legs(), "<inertial><origin rpy=\"0 0 1.5707963267948966\"/><mass value=\"10\"/><inertia ixx=\"2\" "
-                       "ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"3\"/></inertial>"),
+      urdf(two_legs(),
+           "<inertial><origin rpy=\"0 0 1.5707963267948966\"/><mass value=\"10\"/><inertia ixx=\"2\" "
+           "ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"3\"/></inertial>"),
       ini);
   EXPECT_LT((turned.inertia - want).cwiseAbs().maxCoeff(), 1e-12) << turned.inertia;
 }
@@ -191,7 +194,7 @@ TEST(UrdfImport, LegsAreOrderedFrontToBackLeftToRightWhateverTheFileOrder) {
 TEST(UrdfImport, AxesAreReadInTheJointFrameAndAnAbductionOffsetIsFolded) {
   auto legs = two_legs();
   for (auto& l : legs) {
-    l.axes[1] = "0 -1 0";            // the other sign: accepted
+    l.axes[1] = "0 -1 0";                   // the other sign: accepted
     l.knee_rpy = "0 0 1.5707963267948966";  // the knee's frame turned: its x axis is the body's y
     l.axes[2] = "1 0 0";
   }
@@ -213,7 +216,7 @@ TEST(UrdfImport, TheJointMapTakesTheUrdfsAxesAndZeros) {
   const double a = 30.0 * 3.14159265358979323846 / 180;
   for (auto& l : legs) {
     l.knee_origin = "0.1 0 -0.17320508075688773";  // the thigh, 0.2 m, 30 deg forward of straight down
-    l.axes[2] = "0 -1 0";  // the knee turns the other way
+    l.axes[2] = "0 -1 0";                          // the knee turns the other way
   }
   const auto m = RobotModel::from_urdf_xml(urdf(legs), ini);
   const auto& map = m.joint_map;
@@ -242,8 +245,10 @@ TEST(UrdfImport, TheJointMapTakesTheUrdfsAxesAndZeros) {
     // Leg i's joints are the robot's 3i..3i+2 (the library's order: no joints.order).
     const Eigen::Matrix3d r_thigh = rx(r[0]) * ry(r[1]);
     const Eigen::Matrix3d r_shank = r_thigh * ry(-r[2]);  // about -y
-    const Eigen::Vector3d foot = r_thigh * Eigen::Vector3d(0.1, 0, -0.17320508075688773) + r_shank * Eigen::Vector3d(0, 0, -0.2);
-    EXPECT_LT((foot - kin.foot(q[static_cast<std::size_t>(i)])).norm(), 1e-9) << "leg " << i << ": " << foot.transpose();
+    const Eigen::Vector3d foot =
+        r_thigh * Eigen::Vector3d(0.1, 0, -0.17320508075688773) + r_shank * Eigen::Vector3d(0, 0, -0.2);
+    EXPECT_LT((foot - kin.foot(q[static_cast<std::size_t>(i)])).norm(), 1e-9)
+        << "leg " << i << ": " << foot.transpose();
   }
 }
 
@@ -270,7 +275,8 @@ TEST(UrdfImport, TheKneesDirectionComesFromItsLimits) {
   const auto told = RobotModel::from_urdf_xml(urdf(legs), std::string(ini) + "[leg0]\nknee_direction = 1\n");
   EXPECT_EQ(told.legs[0].knee_direction, 1);
   EXPECT_EQ(told.legs[1].knee_direction, -1);
-  const auto e = refusal([&] { (void)RobotModel::from_urdf_xml(urdf(legs), std::string(ini) + "[leg1]\nknee_direction = 0.5\n"); });
+  const auto e = refusal(
+      [&] { (void)RobotModel::from_urdf_xml(urdf(legs), std::string(ini) + "[leg1]\nknee_direction = 0.5\n"); });
   EXPECT_EQ(e.key(), "leg1.knee_direction");
   EXPECT_NE(std::string(e.what()).find("must be 1"), std::string::npos) << e.what();
 }
@@ -305,12 +311,15 @@ TEST(UrdfImport, ShapesItCannotDriveAreRefusedNamingTheJointOrLink) {
       {"no foot", with([](LegSpec& l) { l.foot = false; }), "joint R_knee_joint", "no foot"},
       {"one thigh longer (the knee ahead of the hip)", with([](LegSpec& l) { l.knee_origin = "0.1 0 -0.2"; }),
        "joint R_knee_joint", "different lengths"},
-      {"longer shank", with([](LegSpec& l) { l.foot_origin = "0 0 -0.25"; }), "joint R_knee_joint", "different lengths"},
+      {"longer shank", with([](LegSpec& l) { l.foot_origin = "0 0 -0.25"; }), "joint R_knee_joint",
+       "different lengths"},
       {"thigh joint far from ab/ad", with([](LegSpec& l) { l.thigh_origin = "0 -0.25 0"; }), "joint R_thigh_joint",
        "more than the thigh's length"},
       {"not XML", "<robot name=\"x\"><link name=\"a\">", "<urdf>", "could not parse"},
-      {"no limits on a revolute joint", "<robot name=\"x\"><link name=\"a\"/><link name=\"b\"/><joint name=\"j\" "
-       "type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/></joint></robot>", "<urdf>", "does not specify limits"},
+      {"no limits on a revolute joint",
+       "<robot name=\"x\"><link name=\"a\"/><link name=\"b\"/><joint name=\"j\" "
+       "type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/></joint></robot>",
+       "<urdf>", "does not specify limits"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.what);
@@ -347,15 +356,17 @@ TEST(UrdfImport, TheConfigGivesOnlyWhatTheUrdfLacks) {
   // A URDF value out of the physical ranges: refused, and said to come from the URDF.
   e = refusal([&] {
     (void)RobotModel::from_urdf_xml(
-        urdf(two_legs(), "<inertial><mass value=\"1e6\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"2\" iyz=\"0\" "
-                         "izz=\"3\"/></inertial>"),
+        urdf(two_legs(),
+             "<inertial><mass value=\"1e6\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"2\" iyz=\"0\" "
+             "izz=\"3\"/></inertial>"),
         ini);
   });
   EXPECT_EQ(e.key(), "body.mass") << e.what();
   EXPECT_NE(std::string(e.what()).find("comes from the URDF"), std::string::npos) << e.what();
   // Seven legs.
   std::vector<LegSpec> seven;
-  for (int i = 0; i < 7; ++i) seven.push_back(LegSpec{.name = "L" + std::to_string(i), .hip = std::to_string(0.3 - 0.1 * i) + " 0.1 0"});
+  for (int i = 0; i < 7; ++i)
+    seven.push_back(LegSpec{.name = "L" + std::to_string(i), .hip = std::to_string(0.3 - 0.1 * i) + " 0.1 0"});
   e = refusal([&] { (void)RobotModel::from_urdf_xml(urdf(seven), ini); });
   EXPECT_EQ(e.key(), "legs.count") << e.what();
   // A config naming a URDF that is not there.

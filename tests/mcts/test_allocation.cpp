@@ -41,13 +41,20 @@ std::size_t allocations_during(const std::function<void()>& fn) {
 }
 
 TEST(Allocation, CountingWorks) {
-  EXPECT_GE(allocations_during([] { auto* v = new std::vector<int>(100); delete v; }), 2u);
+  EXPECT_GE(allocations_during([] {
+              auto* v = new std::vector<int>(100);
+              delete v;
+            }),
+            2u);
 }
 
 TEST(Allocation, WarmSearchAllocatesNothing) {
   for (std::size_t threads : {1u, 2u}) {
     sch::Domain d(sch::random_instance(9, 5));
-    mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 9, .seed = 3, .threads = threads, .normalize_exploration = false});
+    mcts::Search<sch::Domain> s(
+        d,
+        mcts::Options{
+            .exploration = 20, .rollouts_per_node = 9, .seed = 3, .threads = threads, .normalize_exploration = false});
     const mcts::Budget budget{.max_iterations = 500, .stop_at_full_depth = false};
     mcts::Result<sch::Domain> result;
     // Warm-up: two plan-and-advance cycles grow both tree buffers (advance

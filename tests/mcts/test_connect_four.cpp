@@ -15,8 +15,8 @@ int best_move(const c4::Board& b, std::uint64_t seed, std::uint64_t iterations =
 }
 
 TEST(ConnectFour, RulesDetectFourInARow) {
-  EXPECT_EQ(c4::from_moves({0, 6, 1, 6, 2, 6, 3}).winner, 0);       // horizontal
-  EXPECT_EQ(c4::from_moves({0, 1, 0, 1, 0, 1, 0}).winner, 0);       // vertical
+  EXPECT_EQ(c4::from_moves({0, 6, 1, 6, 2, 6, 3}).winner, 0);              // horizontal
+  EXPECT_EQ(c4::from_moves({0, 1, 0, 1, 0, 1, 0}).winner, 0);              // vertical
   EXPECT_EQ(c4::from_moves({0, 1, 1, 2, 2, 3, 2, 3, 3, 6, 3}).winner, 0);  // diagonal
   EXPECT_EQ(c4::from_moves({0, 1, 0, 1, 0, 1}).winner, -1);
   EXPECT_THROW((void)c4::from_moves({0, 0, 0, 0, 0, 0, 0}), std::invalid_argument);
@@ -40,7 +40,8 @@ TEST(ConnectFour, BeatsARandomPlayer) {
   const int games = 100;
   for (int g = 0; g < games; ++g) {
     mcts::Rng random_player(1000 + static_cast<std::uint64_t>(g));
-    Search s(c4::Domain{}, mcts::Options{.exploration = 1.0, .rollouts_per_node = 1, .seed = static_cast<std::uint64_t>(g)});
+    Search s(c4::Domain{},
+             mcts::Options{.exploration = 1.0, .rollouts_per_node = 1, .seed = static_cast<std::uint64_t>(g)});
     const unsigned mcts_side = static_cast<unsigned>(g % 2);  // alternate who starts
     c4::Board b;
     while (!b.over()) {

@@ -16,7 +16,8 @@ namespace test_domains {
 struct Tiny {
   using State = std::string;  // the path, e.g. "01"
   using Action = int;
-  std::map<std::string, double> value{{"", 0.0}, {"0", 4.0}, {"1", 6.0}, {"00", 5.0}, {"01", 1.0}, {"10", 7.0}, {"11", 3.0}};
+  std::map<std::string, double> value{{"", 0.0},   {"0", 4.0},  {"1", 6.0}, {"00", 5.0},
+                                      {"01", 1.0}, {"10", 7.0}, {"11", 3.0}};
   void actions(const State& s, std::vector<Action>& out) const {
     if (s.size() < 2) out.insert(out.end(), {0, 1});
   }

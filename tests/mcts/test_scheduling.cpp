@@ -31,7 +31,8 @@ Outcome solve_instances(std::size_t n, int instances, double exploration, std::u
     const double optimum = d.brute_force_optimum();
     // The paper's raw LCB: c in cost units, no scaling.
     mcts::Search<sch::Domain> s(
-        d, mcts::Options{.exploration = exploration, .rollouts_per_node = 9, .seed = 7, .normalize_exploration = false});
+        d,
+        mcts::Options{.exploration = exploration, .rollouts_per_node = 9, .seed = 7, .normalize_exploration = false});
     const auto r = s.run(sch::State{}, mcts::Budget{.max_iterations = iterations, .stop_at_full_depth = false});
     EXPECT_EQ(r.actions.size(), n);
     const double cost = d.cost_of(r.actions);
@@ -156,7 +157,8 @@ TEST(GenericDefaults, BothPoliciesFindNearOptimaOfDomainsInCostUnits) {
   // The paper's raw c = 1.5 and its stop at full depth, against these costs,
   // recorded beside it (the reason for the change of defaults).
   RandomChain costs(100);
-  mcts::Search<RandomChain> raw(costs, mcts::Options{.exploration = 1.5, .rollouts_per_node = 9, .normalize_exploration = false});
+  mcts::Search<RandomChain> raw(
+      costs, mcts::Options{.exploration = 1.5, .rollouts_per_node = 9, .normalize_exploration = false});
   const auto c = raw.run(RandomChain::State{}, mcts::Budget{.stop_at_full_depth = true});
   RecordProperty("paper_raw_iterations", std::to_string(c.iterations));
 }

@@ -32,7 +32,8 @@ void for_each_node(const Tree& t, Fn fn) {
 TEST(Search, InfeasibleActionsNeverEnterTheTree) {
   NoRepeat domain{.width = 4, .depth = 5};
   // Exploration large against costs of 0..15, so the tree grows wide.
-  mcts::Search<NoRepeat> search(domain, mcts::Options{.exploration = 30.0, .rollouts_per_node = 3, .seed = 11, .normalize_exploration = false});
+  mcts::Search<NoRepeat> search(
+      domain, mcts::Options{.exploration = 30.0, .rollouts_per_node = 3, .seed = 11, .normalize_exploration = false});
   search.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 300, .stop_at_full_depth = false});
   const auto& t = search.tree();
   std::size_t checked = 0;
@@ -53,7 +54,8 @@ TEST(Search, DeadlineStopsAnytimeWithinOneIteration) {
   test_domains::Slow domain;  // 200 us a rollout, 4 children x 2 rollouts = ~1.6 ms an iteration
   mcts::Search<test_domains::Slow> search(domain, mcts::Options{.rollouts_per_node = 2});
   const auto limit = std::chrono::milliseconds(20);
-  const auto r = search.run(0, mcts::Budget{.max_iterations = 1'000'000, .stop_at_full_depth = false, .time_limit = limit});
+  const auto r =
+      search.run(0, mcts::Budget{.max_iterations = 1'000'000, .stop_at_full_depth = false, .time_limit = limit});
   EXPECT_EQ(r.stop, mcts::StopReason::time_limit);
   EXPECT_GE(r.elapsed, limit);
   // At most one iteration past the deadline; generous slack for a loaded CI machine.
@@ -64,7 +66,8 @@ TEST(Search, DeadlineStopsAnytimeWithinOneIteration) {
 
 TEST(Search, EvaluationCap) {
   mcts::Search<NoRepeat> search(NoRepeat{}, mcts::Options{.rollouts_per_node = 3});
-  const auto r = search.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 0, .max_evaluations = 50, .stop_at_full_depth = false});
+  const auto r = search.run(NoRepeat::State{},
+                            mcts::Budget{.max_iterations = 0, .max_evaluations = 50, .stop_at_full_depth = false});
   EXPECT_EQ(r.stop, mcts::StopReason::evaluations);
   EXPECT_GE(r.evaluations, 50u);
   EXPECT_LT(r.evaluations, 50u + 4 * 3);  // overshoot: at most one expansion
@@ -74,8 +77,8 @@ TEST(Search, RolloutsPerExpansionShareOneBudgetAmongTheChildren) {
   // Root: 6 children; below it 5 each. n_sim 9, at most 12 rollouts an
   // expansion: the root's children get 12 / 6 = 2 each, their children
   // 12 / 5 = 2; with a cap of 100 (above 6 x 9) every child gets 9.
-  for (const auto& [cap, root_each, below_each] :
-       std::vector<std::tuple<std::size_t, std::uint32_t, std::uint32_t>>{{12, 2, 2}, {100, 9, 9}, {0, 9, 9}, {3, 1, 1}}) {
+  for (const auto& [cap, root_each, below_each] : std::vector<std::tuple<std::size_t, std::uint32_t, std::uint32_t>>{
+           {12, 2, 2}, {100, 9, 9}, {0, 9, 9}, {3, 1, 1}}) {
     SCOPED_TRACE(cap);
     mcts::Search<NoRepeat> search(NoRepeat{.width = 6, .depth = 4},
                                   mcts::Options{.rollouts_per_node = 9, .rollouts_per_expansion = cap});
@@ -99,8 +102,8 @@ TEST(Search, ExpandBatchOpensAWideNodeOverSeveralIterations) {
   // Root: 6 children, 4 a batch: the first iteration opens 4, the second
   // the other 2 (the root stays selected until it is full), the third goes
   // below. Batch 0 is ExpandAll: 6 at once, in the domain's order.
-  mcts::Search<NoRepeat, mcts::Lcb, mcts::ExpandBatch> s(NoRepeat{.width = 6, .depth = 3},
-                                                          mcts::Options{.rollouts_per_node = 1}, {}, mcts::ExpandBatch{4});
+  mcts::Search<NoRepeat, mcts::Lcb, mcts::ExpandBatch> s(
+      NoRepeat{.width = 6, .depth = 3}, mcts::Options{.rollouts_per_node = 1}, {}, mcts::ExpandBatch{4});
   s.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 1, .stop_at_full_depth = false});
   EXPECT_EQ(s.tree().node(s.tree().root()).num_created, 4u);
   EXPECT_FALSE(s.tree().node(s.tree().root()).fully_expanded());
@@ -112,7 +115,7 @@ TEST(Search, ExpandBatchOpensAWideNodeOverSeveralIterations) {
   EXPECT_EQ(below, 4u);  // one child opened 4 of its 5
   // Batch 0: all six at once, in the domain's order (0..5), as ExpandAll.
   mcts::Search<NoRepeat, mcts::Lcb, mcts::ExpandBatch> all(NoRepeat{.width = 6, .depth = 3},
-                                                            mcts::Options{.rollouts_per_node = 1});
+                                                           mcts::Options{.rollouts_per_node = 1});
   all.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 1, .stop_at_full_depth = false});
   int expect = 0;
   for (auto c : all.tree().children(all.tree().root())) EXPECT_EQ(all.tree().action(c), expect++);
@@ -121,8 +124,8 @@ TEST(Search, ExpandBatchOpensAWideNodeOverSeveralIterations) {
 
 TEST(Search, ConvergenceRule) {
   mcts::Search<NoRepeat> search(NoRepeat{}, mcts::Options{.exploration = 0.5, .rollouts_per_node = 3});
-  const auto r = search.run(NoRepeat::State{},
-                            mcts::Budget{.max_iterations = 100000, .stop_at_full_depth = false, .stable_iterations = 25});
+  const auto r = search.run(
+      NoRepeat::State{}, mcts::Budget{.max_iterations = 100000, .stop_at_full_depth = false, .stable_iterations = 25});
   EXPECT_EQ(r.stop, mcts::StopReason::converged);
   EXPECT_LT(r.iterations, 100000u);
 }
@@ -135,8 +138,9 @@ TEST(Search, RootWithoutActions) {
 }
 
 TEST(Search, NodeLimitStopsCleanly) {
-  mcts::Search<NoRepeat> search(NoRepeat{.width = 4, .depth = 8},
-                                mcts::Options{.exploration = 50.0, .rollouts_per_node = 1, .max_nodes = 64, .normalize_exploration = false});
+  mcts::Search<NoRepeat> search(
+      NoRepeat{.width = 4, .depth = 8},
+      mcts::Options{.exploration = 50.0, .rollouts_per_node = 1, .max_nodes = 64, .normalize_exploration = false});
   const auto r = search.run(NoRepeat::State{}, mcts::Budget{.max_iterations = 1000, .stop_at_full_depth = false});
   EXPECT_EQ(r.stop, mcts::StopReason::node_limit);
   EXPECT_LE(search.tree().slots(), 64u);
@@ -147,7 +151,8 @@ TEST(Search, SameSeedSameResultDifferentSeedDifferentTree) {
   sch::Domain d(sch::random_instance(7, 3));
   const mcts::Budget b{.max_iterations = 200, .stop_at_full_depth = false};
   auto run = [&](std::uint64_t seed) {
-    mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 5, .seed = seed, .normalize_exploration = false});
+    mcts::Search<sch::Domain> s(
+        d, mcts::Options{.exploration = 20, .rollouts_per_node = 5, .seed = seed, .normalize_exploration = false});
     auto r = s.run(sch::State{}, b);
     return std::pair{r, s.tree().stats(s.tree().root()).value_sum};
   };
@@ -166,7 +171,10 @@ TEST(Search, ThreadCountDoesNotChangeTheResult) {
   double root_sum_one = 0;
   std::vector<int> path_one;
   for (std::size_t threads : {1u, 2u, 3u, 4u}) {
-    mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 9, .seed = 42, .threads = threads, .normalize_exploration = false});
+    mcts::Search<sch::Domain> s(
+        d,
+        mcts::Options{
+            .exploration = 20, .rollouts_per_node = 9, .seed = 42, .threads = threads, .normalize_exploration = false});
     const auto r = s.run(sch::State{}, b);
     std::ostringstream dot;
     mcts::write_graphviz(dot, s);
@@ -184,7 +192,8 @@ TEST(Search, ThreadCountDoesNotChangeTheResult) {
 
 TEST(Search, AdvanceKeepsTheSubtreeAndItsStatistics) {
   sch::Domain d(sch::random_instance(7, 9));
-  mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 4, .seed = 1, .normalize_exploration = false});
+  mcts::Search<sch::Domain> s(
+      d, mcts::Options{.exploration = 20, .rollouts_per_node = 4, .seed = 1, .normalize_exploration = false});
   const auto r = s.run(sch::State{}, mcts::Budget{.max_iterations = 400, .stop_at_full_depth = false});
   const auto& t = s.tree();
   // Snapshot the chosen child's subtree: size and per-depth visit sums.
@@ -316,7 +325,7 @@ TEST(Search, ReleaseUnusedDestroysWhatNoNodeHolds) {
       s.clear();
       EXPECT_EQ(Counted::State::live - before, 7);  // clear() keeps the storage for reuse...
       s.release_unused();
-      EXPECT_EQ(Counted::State::live, before);  // ...release_unused() gives it up
+      EXPECT_EQ(Counted::State::live, before);                                     // ...release_unused() gives it up
       const auto r = s.run(Counted::State{}, mcts::Budget{.max_iterations = 50});  // and the search goes on
       EXPECT_EQ(r.actions, (std::vector<int>{0, 0, 0}));
     }
@@ -335,7 +344,8 @@ TEST(Search, NanRolloutIsAnError) {
 
 TEST(Graphviz, DotParsesBackWithBoost) {
   sch::Domain d(sch::random_instance(5, 2));
-  mcts::Search<sch::Domain> s(d, mcts::Options{.exploration = 20, .rollouts_per_node = 3, .seed = 1, .normalize_exploration = false});
+  mcts::Search<sch::Domain> s(
+      d, mcts::Options{.exploration = 20, .rollouts_per_node = 3, .seed = 1, .normalize_exploration = false});
   s.run(sch::State{}, mcts::Budget{.max_iterations = 20, .stop_at_full_depth = false});
   std::ostringstream dot;
   mcts::write_graphviz(dot, s);

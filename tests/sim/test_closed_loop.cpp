@@ -118,7 +118,8 @@ std::string scrambled_joints(const RobotModel& plain) {
   const int n = plain.leg_count();
   ini << "\n[joints]\norder =";
   for (int j = 2; j >= 0; --j)
-    for (int i = n - 1; i >= 0; --i) ini << " " << plain.legs[static_cast<std::size_t>(i)].joint_names[static_cast<std::size_t>(j)];
+    for (int i = n - 1; i >= 0; --i)
+      ini << " " << plain.legs[static_cast<std::size_t>(i)].joint_names[static_cast<std::size_t>(j)];
   ini << "\n";
   for (int i = 0; i < n; ++i)
     ini << "[leg" << i << "]\njoint_sign = " << (i % 2 ? "-1 1 -1" : "1 -1 1") << "\njoint_offset = " << 0.1 * i
@@ -186,8 +187,10 @@ TEST(ClosedLoop, TrotsAndWalksOnMctsOnJointPdDrives) {
 // the left of where the config puts it. At 1 m/s for 3 s the quadruped
 // neither trots nor walks on MCTS gaits into a fall, and it moves on.
 sim::RunSettings with_model_error(sim::RunSettings run, int which) {
-  if (which == 0) run.sim.model_error.mass_scale = 1.2;
-  else run.sim.model_error.com_offset = Vec3(0.03, 0.02, 0.0);
+  if (which == 0)
+    run.sim.model_error.mass_scale = 1.2;
+  else
+    run.sim.model_error.com_offset = Vec3(0.03, 0.02, 0.0);
   return run;
 }
 
@@ -339,7 +342,8 @@ TEST(ClosedLoop, TheTripodFollowsAChangingCommand) {
   };
   for (const Case c : {Case{66, sim::RunSettings::State::truth}, Case{1, sim::RunSettings::State::estimated}}) {
     sim::RunSettings run = walk_run("mcts", 0.5, 6.0);  // walk's first command
-    run.command_changes = {.every = 1.5, .vx_min = 0.0, .vx_max = 1.0, .vy_max = 0.3, .yaw_rate_max = 0.5, .seed = c.seed};
+    run.command_changes = {
+        .every = 1.5, .vx_min = 0.0, .vx_max = 1.0, .vy_max = 0.3, .yaw_rate_max = 0.5, .seed = c.seed};
     run.gait.planner.search.seed = c.seed;
     run.state = c.state;
     run.sensors.seed = c.seed;
@@ -415,7 +419,8 @@ TEST(ClosedLoop, TheSurpriseDetectorTellsAPushFromTheStride) {
     ASSERT_FALSE(r.fell) << r.fall_reason;
     auto log = read_log(run.log_path);
     for (std::size_t i = 0; i < log["t"].size(); ++i)
-      if (log["t"][i] > 1.0) flagged[rule] = std::max(flagged[rule], std::hypot(log["surprise_x"][i], log["surprise_y"][i]));
+      if (log["t"][i] > 1.0)
+        flagged[rule] = std::max(flagged[rule], std::hypot(log["surprise_x"][i], log["surprise_y"][i]));
   }
   EXPECT_EQ(flagged[0], 0.0) << "the detector: walking is no surprise";
   EXPECT_GT(flagged[1], 0.0) << "the command rule flags the tripod's swing";
@@ -491,7 +496,8 @@ class Crawl final : public legged::GaitSource {
         next = i;
       }
     }
-    for (std::size_t j = 0; j < 10 && k + j < out.modes.size(); ++j) out.modes[k + j] = out.modes[k + j].with(next, false);
+    for (std::size_t j = 0; j < 10 && k + j < out.modes.size(); ++j)
+      out.modes[k + j] = out.modes[k + j].with(next, false);
     legged::GaitOutcome o;
     o.ok = true;
     return o;
@@ -614,7 +620,9 @@ TEST(ClosedLoop, FailedMpcSolvesFallBackToTheLastGoodSolutionThenSafeStance) {
     events.push_back(c.status().event.text());
     for (const auto& t : tau) EXPECT_TRUE(t.allFinite());
   }
-  for (int k = 0; k < 3; ++k) EXPECT_NE(events[static_cast<std::size_t>(k)].find("last good solution"), std::string::npos) << events[static_cast<std::size_t>(k)];
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NE(events[static_cast<std::size_t>(k)].find("last good solution"), std::string::npos)
+        << events[static_cast<std::size_t>(k)];
   EXPECT_NE(events[3].find("safe stance"), std::string::npos) << events[3];
   EXPECT_TRUE(c.status().safe_stance);
   EXPECT_EQ(c.status().mode, legged::ContactMode::all_stance(4));
@@ -676,7 +684,8 @@ TEST(ClosedLoop, ALateTouchdownReachesDownInsteadOfPushing) {
   legged::ControllerSettings s;
   s.timing.mode = legged::Timing::instant;
   const auto trot = legged::FixedGait::named("trot", robot);
-  legged::Controller on_time(robot, s, legged::fixed_gait_source(trot, s)), late(robot, s, legged::fixed_gait_source(trot, s));
+  legged::Controller on_time(robot, s, legged::fixed_gait_source(trot, s)),
+      late(robot, s, legged::fixed_gait_source(trot, s));
   legged::Measurement m;
   m.body = legged::standing_state(robot);
   m.has_contact = true;
@@ -701,7 +710,8 @@ TEST(ClosedLoop, ALateTouchdownReachesDownInsteadOfPushing) {
       const Vec3 ground = on_time.status().forces.col(0);
       ASSERT_GT(ground.z(), 10.0);
       const legged::Mat3 jt_inv = leg.jacobian(m.q[0]).transpose().inverse();
-      const Vec3 pushed_on_time = jt_inv * a[0], pushed_late = jt_inv * b[0];  // force of the leg on its foot (body frame)
+      const Vec3 pushed_on_time = jt_inv * a[0],
+                 pushed_late = jt_inv * b[0];  // force of the leg on its foot (body frame)
       EXPECT_TRUE(pushed_on_time.isApprox(-(m.body.rotation.transpose() * ground), 1e-9));
       EXPECT_GT((pushed_late - pushed_on_time).norm(), 0.5 * ground.norm());
       EXPECT_LT(pushed_late.z(), 0.0);  // downwards, towards the ground

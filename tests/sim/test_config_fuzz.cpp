@@ -30,7 +30,8 @@ std::string trim(const std::string& s) {
 // `text` with `key` (section.key) set to `value` (its line replaced, or
 // added). Plain string parsing: std::regex trips a false
 // -Wmaybe-uninitialized in GCC 12's <regex> under the sanitizer preset.
-std::string with(const std::string& text, const std::string& section, const std::string& key, const std::string& value) {
+std::string with(const std::string& text, const std::string& section, const std::string& key,
+                 const std::string& value) {
   std::istringstream in(text);
   std::ostringstream out;
   std::string line, current;
@@ -87,16 +88,34 @@ TEST(ConfigFuzz, EveryKeyIsRefusedByNameOrRunsWithoutASignal) {
     const char* key;
     std::size_t words;
   };
-  const std::vector<Key> keys{{"", "name", 1},           {"body", "mass", 1},         {"body", "inertia", 3},
-                              {"body", "size", 3},       {"body", "nominal_height", 1}, {"legs", "count", 1},
-                              {"legs", "upper_length", 1}, {"legs", "lower_length", 1}, {"legs", "foot_radius", 1},
-                              {"legs", "friction", 1},   {"legs", "max_normal_force", 1}, {"legs", "max_joint_torque", 3},
-                              {"world", "gravity", 1},   {"leg0", "hip", 3},          {"leg3", "hip", 3},
-                              {"leg0", "name", 1},       {"gait", "tree_step", 1},    {"gait", "min_swing", 1},
-                              {"gait", "period", 1},     {"gait", "stance_duration", 1}, {"gait", "swing_height", 1},
-                              {"gait", "max_foot_offset", 1}, {"gait", "recovery_time", 1},
-                              {"gait", "surprise_velocity", 1}, {"leg1", "joint_sign", 3},
-                              {"leg2", "joint_offset", 3}, {"leg0", "joints", 3},      {"joints", "order", 12}};
+  const std::vector<Key> keys{{"", "name", 1},
+                              {"body", "mass", 1},
+                              {"body", "inertia", 3},
+                              {"body", "size", 3},
+                              {"body", "nominal_height", 1},
+                              {"legs", "count", 1},
+                              {"legs", "upper_length", 1},
+                              {"legs", "lower_length", 1},
+                              {"legs", "foot_radius", 1},
+                              {"legs", "friction", 1},
+                              {"legs", "max_normal_force", 1},
+                              {"legs", "max_joint_torque", 3},
+                              {"world", "gravity", 1},
+                              {"leg0", "hip", 3},
+                              {"leg3", "hip", 3},
+                              {"leg0", "name", 1},
+                              {"gait", "tree_step", 1},
+                              {"gait", "min_swing", 1},
+                              {"gait", "period", 1},
+                              {"gait", "stance_duration", 1},
+                              {"gait", "swing_height", 1},
+                              {"gait", "max_foot_offset", 1},
+                              {"gait", "recovery_time", 1},
+                              {"gait", "surprise_velocity", 1},
+                              {"leg1", "joint_sign", 3},
+                              {"leg2", "joint_offset", 3},
+                              {"leg0", "joints", 3},
+                              {"joints", "order", 12}};
   mcts::Rng rng(17);
   int refused = 0, ran = 0;
   for (const auto& k : keys) {
@@ -131,8 +150,8 @@ TEST(ConfigFuzz, EveryKeyIsRefusedByNameOrRunsWithoutASignal) {
         p.budget.max_iterations = 3;
         p.search.rollouts_per_node = 2;
         legged::GaitPlanner planner(robot, p);
-        const auto plan = planner.plan(legged::standing_state(robot), legged::SwingClock::standing(robot.leg_count()),
-                                       {0.5, 0, 0});
+        const auto plan =
+            planner.plan(legged::standing_state(robot), legged::SwingClock::standing(robot.leg_count()), {0.5, 0, 0});
         EXPECT_EQ(plan.schedule.modes.size(), 3u) << full << " = '" << v << "'";
       } catch (const std::exception& e) {
         ADD_FAILURE() << full << " = '" << v << "' was accepted, then: " << e.what();

@@ -43,7 +43,8 @@ std::string replace_all(std::string text, const std::string& from, const std::st
 // A variant of the hand-written model (its XML edited by `edit`) with the
 // same INI, in a fresh directory; returns the INI's path.
 std::string variant(const std::string& name, const std::function<std::string(std::string)>& edit) {
-  const auto dir = std::filesystem::temp_directory_path() / ("mcts_gait_mjcf_" + name + "_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("mcts_gait_mjcf_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   std::ofstream(dir / "robot.xml") << edit(read(MCTS_GAIT_CONFIG_DIR "/mujoco_quadruped.xml"));
   std::string ini = read(config);
@@ -164,9 +165,8 @@ TEST(Mjcf, TheModelsImuIsReadInItsOwnAxes) {
   ASSERT_TRUE(s.read_imu(gyro, accel));
   EXPECT_LT(accel.norm(), 0.05) << accel.transpose();
   // Without the sensors: no IMU, and the sensors derive it from the true state.
-  const auto bare = sim::load_robot(variant("no_imu", [](std::string x) {
-    return replace_all(x, "<accelerometer name=\"imu_accel\" site=\"imu\"/>", "");
-  }));
+  const auto bare = sim::load_robot(variant(
+      "no_imu", [](std::string x) { return replace_all(x, "<accelerometer name=\"imu_accel\" site=\"imu\"/>", ""); }));
   settings.mjcf = bare.mjcf;
   sim::Simulation without(bare.model, settings);
   EXPECT_FALSE(without.imu().has_value());
@@ -180,7 +180,8 @@ TEST(Mjcf, TheModelsImuIsReadInItsOwnAxes) {
 TEST(Mjcf, TheFeetAreWhereTheKinematicsPutThem) {
   if (!sim::engine_available(sim::Engine::mujoco)) GTEST_SKIP() << "no MuJoCo in this build";
   const sim::LoadedRobot r = sim::load_robot(config);
-  for (int i = 0; i < 4; ++i) EXPECT_NEAR(std::abs(r.model.legs[static_cast<std::size_t>(i)].abduction_offset), 0.06, 1e-9) << i;
+  for (int i = 0; i < 4; ++i)
+    EXPECT_NEAR(std::abs(r.model.legs[static_cast<std::size_t>(i)].abduction_offset), 0.06, 1e-9) << i;
   EXPECT_GT(r.model.legs[0].abduction_offset, 0.0);  // left legs' planes outboard, +y
   EXPECT_LT(r.model.legs[1].abduction_offset, 0.0);
   sim::SimSettings settings;
@@ -196,8 +197,8 @@ TEST(Mjcf, TheFeetAreWhereTheKinematicsPutThem) {
     const Vec3 predicted = m.body.position + m.body.rotation * (r.model.legs[k].abad_axis() +
                                                                 legged::LegKinematics::of(r.model, i).foot(m.q[k]));
     const Vec3 measured = m.body.feet.col(i) + Vec3(0, 0, r.model.foot_radius);
-    EXPECT_LT((predicted - measured).norm(), 1e-6) << "leg " << i << ": " << predicted.transpose() << " vs "
-                                                  << measured.transpose();
+    EXPECT_LT((predicted - measured).norm(), 1e-6)
+        << "leg " << i << ": " << predicted.transpose() << " vs " << measured.transpose();
   }
 }
 
@@ -234,20 +235,26 @@ TEST(Mjcf, AModelTheLibraryCannotDriveIsRefusedNamingWhatToChange) {
     return [from, to](std::string x) { return replace_all(std::move(x), from, to); };
   };
   const std::vector<Case> cases{
-      {"servo", replace("<motor name=\"m_fl_knee\" joint=\"front_left_knee\" ctrlrange=\"-3.5 3.5\"/>",
-                        "<position name=\"m_fl_knee\" joint=\"front_left_knee\" kp=\"50\" ctrlrange=\"-3 3\"/>"),
+      {"servo",
+       replace("<motor name=\"m_fl_knee\" joint=\"front_left_knee\" ctrlrange=\"-3.5 3.5\"/>",
+               "<position name=\"m_fl_knee\" joint=\"front_left_knee\" kp=\"50\" ctrlrange=\"-3 3\"/>"),
        {"m_fl_knee", "front_left_knee", "position servo", "<motor"}},
-      {"no_actuator", replace("<motor name=\"m_rr_hip\" joint=\"rear_right_hip\" ctrlrange=\"-3 3\"/>", ""),
+      {"no_actuator",
+       replace("<motor name=\"m_rr_hip\" joint=\"rear_right_hip\" ctrlrange=\"-3 3\"/>", ""),
        {"rear_right_hip", "has no actuator"}},
-      {"no_limit", replace("<motor name=\"m_rl_abd\" joint=\"rear_left_abduction\" ctrlrange=\"-2.5 2.5\"/>",
-                           "<motor name=\"m_rl_abd\" joint=\"rear_left_abduction\" ctrllimited=\"false\"/>"),
+      {"no_limit",
+       replace("<motor name=\"m_rl_abd\" joint=\"rear_left_abduction\" ctrlrange=\"-2.5 2.5\"/>",
+               "<motor name=\"m_rl_abd\" joint=\"rear_left_abduction\" ctrllimited=\"false\"/>"),
        {"m_rl_abd", "no torque limit"}},
       {"no_float", replace("<freejoint name=\"floating_base\"/>", ""), {"freejoint"}},
-      {"two_joints", replace("<joint name=\"front_left_knee\" class=\"knee\"/>",
-                             "<joint name=\"front_left_knee\" class=\"knee\"/><joint name=\"front_left_twist\" axis=\"0 0 1\" range=\"-10 10\"/>"),
+      {"two_joints",
+       replace("<joint name=\"front_left_knee\" class=\"knee\"/>",
+               "<joint name=\"front_left_knee\" class=\"knee\"/><joint name=\"front_left_twist\" axis=\"0 0 1\" "
+               "range=\"-10 10\"/>"),
        {"front_left_lower", "2 joints"}},
-      {"slide", replace("<joint name=\"rear_left_knee\" class=\"knee\"/>",
-                        "<joint name=\"rear_left_knee\" type=\"slide\" axis=\"0 0 1\" range=\"-0.1 0\"/>"),
+      {"slide",
+       replace("<joint name=\"rear_left_knee\" class=\"knee\"/>",
+               "<joint name=\"rear_left_knee\" type=\"slide\" axis=\"0 0 1\" range=\"-0.1 0\"/>"),
        {"rear_left_knee", "not a hinge"}},
       {"two_link_leg",
        [&](std::string x) {
@@ -255,12 +262,14 @@ TEST(Mjcf, AModelTheLibraryCannotDriveIsRefusedNamingWhatToChange) {
          return replace("<motor name=\"m_rr_knee\" joint=\"rear_right_knee\" ctrlrange=\"-3.5 3.5\"/>", "")(x);
        },
        {"rear_right_abduction", "a leg has 3"}},
-      {"no_foot", replace("<geom name=\"front_right_toe\" type=\"sphere\" pos=\"0 0 -0.2\" size=\"0.02\" mass=\"0.02\"/>",
-                          "<geom name=\"front_right_toe\" type=\"box\" pos=\"0 0 -0.2\" size=\"0.02 0.02 0.02\" mass=\"0.02\"/>"),
+      {"no_foot",
+       replace("<geom name=\"front_right_toe\" type=\"sphere\" pos=\"0 0 -0.2\" size=\"0.02\" mass=\"0.02\"/>",
+               "<geom name=\"front_right_toe\" type=\"box\" pos=\"0 0 -0.2\" size=\"0.02 0.02 0.02\" mass=\"0.02\"/>"),
        {"front_right_knee", "foot"}},
       {"bad_xml", replace("</worldbody>", ""), {"MuJoCo does not load it"}},
       // A moving body without mass (every leg's shank and toe): MuJoCo's own refusal, naming the body.
-      {"massless", [](std::string x) {
+      {"massless",
+       [](std::string x) {
          x = replace_all(std::move(x), "size=\"0.015\" mass=\"0.18\"", "size=\"0.015\" mass=\"0\"");
          return replace_all(std::move(x), "size=\"0.02\" mass=\"0.02\"", "size=\"0.02\" mass=\"0\"");
        },

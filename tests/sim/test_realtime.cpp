@@ -116,9 +116,7 @@ class FailingSource final : public legged::GaitSource {
 TEST(Realtime, AThrowingPlannerEndsInTheLastPlansTailThenStanding) {
   const auto robot = quadruped();
   sim::RunSettings run = mcts_run(0.5, 2.0);
-  run.gait.custom = [](const RobotModel& r, const legged::MpcSettings&) {
-    return std::make_unique<FailingSource>(r);
-  };
+  run.gait.custom = [](const RobotModel& r, const legged::MpcSettings&) { return std::make_unique<FailingSource>(r); };
   const auto r = sim::run(robot, run);
   ASSERT_FALSE(r.fell) << r.fall_reason;
   EXPECT_GE(r.plan_failures, 10u);

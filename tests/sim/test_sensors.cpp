@@ -164,14 +164,13 @@ TEST(SensorConfig, ASectionSetsWhatItNamesAndTheRobotConfigMayCarryIt) {
   struct Bad {
     std::string line, key, reason;
   };
-  for (const Bad& b : {Bad{"imu_rat = 100", "sensors.imu_rat", "unknown key"},
-                       Bad{"imu_rate = fast", "sensors.imu_rate", "not a finite number"},
-                       Bad{"imu_position = 0 0", "sensors.imu_position", "expected 3"},
-                       Bad{"contact = maybe", "sensors.contact", "true or false"},
-                       Bad{"imu_rate = 0", "sensors", "imu.rate"},
-                       Bad{"gyro_density = -1", "sensors", "gyro.density"},
-                       Bad{"imu_delay = 5", "sensors", "imu.delay"},
-                       Bad{"seed = 1.5", "sensors.seed", "whole number"}}) {
+  for (const Bad& b :
+       {Bad{"imu_rat = 100", "sensors.imu_rat", "unknown key"},
+        Bad{"imu_rate = fast", "sensors.imu_rate", "not a finite number"},
+        Bad{"imu_position = 0 0", "sensors.imu_position", "expected 3"},
+        Bad{"contact = maybe", "sensors.contact", "true or false"}, Bad{"imu_rate = 0", "sensors", "imu.rate"},
+        Bad{"gyro_density = -1", "sensors", "gyro.density"}, Bad{"imu_delay = 5", "sensors", "imu.delay"},
+        Bad{"seed = 1.5", "sensors.seed", "whole number"}}) {
     sim::SensorSettings t = before;
     try {
       sim::read_sensor_config_text("[sensors]\n" + b.line + "\n", "s.ini", t);

@@ -59,32 +59,32 @@ TEST_P(Engine, JointAnglesAndFeetFollowTheKinematicsConventions) {
   for (int i = 0; i < 4; ++i)
     offset_ini += "\n[leg" + std::to_string(i) + "]\nabduction_offset = " + (i % 2 ? "-0.03" : "0.03") + "\n";
   for (int variant = 0; variant < 2; ++variant) {
-  SCOPED_TRACE(variant ? "ab/ad offset 0.03 m" : "quadruped.ini");
-  const auto robot = variant ? RobotModel::from_string(offset_ini) : load("quadruped.ini");
-  if (variant) {
-    ASSERT_EQ(robot.legs[1].abduction_offset, -0.03);
-  }
-  sim::Simulation s(robot, base());
-  std::array<Vec3, legged::max_legs> q{};
-  q[0] = Vec3(0.1, 0.4, 0.9);
-  q[1] = Vec3(-0.2, -0.3, 1.2);
-  q[2] = Vec3(0.05, 0.7, 0.3);
-  q[3] = Vec3(0.3, -0.1, 0.6);
-  const Vec3 p(0.2, -0.1, 1.5);
-  const Eigen::Matrix3d r = Eigen::AngleAxisd(0.3, Vec3::UnitZ()).toRotationMatrix() *
-                            Eigen::AngleAxisd(0.1, Vec3::UnitX()).toRotationMatrix();
-  s.set_posture(p, r, q);
-  const auto m = s.measure();
-  for (int i = 0; i < 4; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    EXPECT_LT((m.q[k] - q[k]).norm(), 1e-9) << "leg " << i;
-    // The foot contact point: the ab/ad axis + R FK(q) - r z.
-    const legged::LegKinematics kin = legged::LegKinematics::of(robot, i);
-    const Vec3 expected = p + r * (robot.legs[k].abad_axis() + kin.foot(q[k])) - Vec3(0, 0, robot.foot_radius);
-    EXPECT_LT((m.body.feet.col(i) - expected).norm(), 1e-9) << "leg " << i;
-  }
-  EXPECT_LT((m.body.position - p).norm(), 1e-12);
-  EXPECT_LT((m.body.rotation - r).norm(), 1e-12);
+    SCOPED_TRACE(variant ? "ab/ad offset 0.03 m" : "quadruped.ini");
+    const auto robot = variant ? RobotModel::from_string(offset_ini) : load("quadruped.ini");
+    if (variant) {
+      ASSERT_EQ(robot.legs[1].abduction_offset, -0.03);
+    }
+    sim::Simulation s(robot, base());
+    std::array<Vec3, legged::max_legs> q{};
+    q[0] = Vec3(0.1, 0.4, 0.9);
+    q[1] = Vec3(-0.2, -0.3, 1.2);
+    q[2] = Vec3(0.05, 0.7, 0.3);
+    q[3] = Vec3(0.3, -0.1, 0.6);
+    const Vec3 p(0.2, -0.1, 1.5);
+    const Eigen::Matrix3d r = Eigen::AngleAxisd(0.3, Vec3::UnitZ()).toRotationMatrix() *
+                              Eigen::AngleAxisd(0.1, Vec3::UnitX()).toRotationMatrix();
+    s.set_posture(p, r, q);
+    const auto m = s.measure();
+    for (int i = 0; i < 4; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      EXPECT_LT((m.q[k] - q[k]).norm(), 1e-9) << "leg " << i;
+      // The foot contact point: the ab/ad axis + R FK(q) - r z.
+      const legged::LegKinematics kin = legged::LegKinematics::of(robot, i);
+      const Vec3 expected = p + r * (robot.legs[k].abad_axis() + kin.foot(q[k])) - Vec3(0, 0, robot.foot_radius);
+      EXPECT_LT((m.body.feet.col(i) - expected).norm(), 1e-9) << "leg " << i;
+    }
+    EXPECT_LT((m.body.position - p).norm(), 1e-12);
+    EXPECT_LT((m.body.rotation - r).norm(), 1e-12);
   }
 }
 
@@ -113,7 +113,8 @@ TEST_P(Engine, PositiveTorqueTurnsTheJointPositively) {
 // positive drive torque turns the robot's joint its own positive way.
 TEST_P(Engine, EncodersAndDrivesAreTheRobotsOwnJoints) {
   const std::string extra =
-      "\n[joints]\norder = RR_knee RR_hip RR_abad RL_knee RL_hip RL_abad FR_knee FR_hip FR_abad FL_knee FL_hip FL_abad\n"
+      "\n[joints]\norder = RR_knee RR_hip RR_abad RL_knee RL_hip RL_abad FR_knee FR_hip FR_abad FL_knee FL_hip "
+      "FL_abad\n"
       "[leg0]\njoint_sign = -1 -1 -1\njoint_offset = 0.2 0.3 -0.4\n[leg3]\njoint_sign = 1 -1 1\n";
   std::ifstream in(MCTS_GAIT_CONFIG_DIR "/quadruped.ini");
   std::stringstream text;
@@ -135,7 +136,8 @@ TEST_P(Engine, EncodersAndDrivesAreTheRobotsOwnJoints) {
   EXPECT_NEAR(enc[0], 1.05, 1e-9);
   // The truth in the library's angles, through the map.
   const auto m = s.measure();
-  for (int i = 0; i < 4; ++i) EXPECT_LT((m.q[static_cast<std::size_t>(i)] - q[static_cast<std::size_t>(i)]).norm(), 1e-9);
+  for (int i = 0; i < 4; ++i)
+    EXPECT_LT((m.q[static_cast<std::size_t>(i)] - q[static_cast<std::size_t>(i)]).norm(), 1e-9);
   // In free fall a positive drive torque on FL's knee (robot joint 9,
   // flipped) turns it positively as the robot counts: the library's knee
   // closes the other way.
@@ -459,17 +461,21 @@ TEST(ModelError, BadValuesNameTheField) {
   const std::vector<std::pair<std::string, std::function<void(sim::SimSettings&)>>> bad{
       {"model_error.mass_scale", [](sim::SimSettings& s) { s.model_error.mass_scale = 2.5; }},
       {"model_error.mass_scale", [](sim::SimSettings& s) { s.model_error.mass_scale = std::nan(""); }},
-      {"model_error.mass_scale", [](sim::SimSettings& s) {  // legs 4 x 2.1 kg of 9.5 kg
+      {"model_error.mass_scale",
+       [](sim::SimSettings& s) {  // legs 4 x 2.1 kg of 9.5 kg
          s.model_error.mass_scale = 0.5;
          s.link_mass = 1.0;
        }},
       {"model_error.inertia_scale", [](sim::SimSettings& s) { s.model_error.inertia_scale = Vec3(1, 0.1, 1); }},
-      {"model_error.com_offset", [](sim::SimSettings& s) { s.model_error.com_offset = Vec3(0.31, 0, 0); }},  // outside the box
+      {"model_error.com_offset",
+       [](sim::SimSettings& s) { s.model_error.com_offset = Vec3(0.31, 0, 0); }},  // outside the box
       {"model_error.com_offset", [](sim::SimSettings& s) { s.model_error.com_offset = Vec3(0, std::nan(""), 0); }},
       {"model_error.link_mass_scale", [](sim::SimSettings& s) { s.model_error.link_mass_scale = 0; }},
-      {"model_error.link_mass_scale", [](sim::SimSettings& s) { s.model_error.link_mass_scale = 10; }},  // legs 16 of 19 kg
+      {"model_error.link_mass_scale",
+       [](sim::SimSettings& s) { s.model_error.link_mass_scale = 10; }},  // legs 16 of 19 kg
       {"model_error.joint_damping", [](sim::SimSettings& s) { s.model_error.joint_damping = -0.1; }},
-      {"model_error.joint_damping", [](sim::SimSettings& s) { s.model_error.joint_damping = 2; }},  // unstable explicitly
+      {"model_error.joint_damping",
+       [](sim::SimSettings& s) { s.model_error.joint_damping = 2; }},  // unstable explicitly
       {"model_error.joint_friction", [](sim::SimSettings& s) { s.model_error.joint_friction = 41; }},
       {"model_error.motor_max_speed", [](sim::SimSettings& s) { s.model_error.motor_max_speed = 0.5; }},
       {"model_error.motor_max_speed", [](sim::SimSettings& s) { s.model_error.motor_max_speed = -1; }},

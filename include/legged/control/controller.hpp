@@ -73,7 +73,7 @@ struct TimingSettings {
   /// is the caller's: legged::RobotLoop places it.)
   int mpc_cpu = -1;
   int mpc_priority = 0;   ///< the MPC thread's SCHED_FIFO priority (0: none)
-  int plan_cpu = -1;     ///< the plan thread's CPU (-1: none)
+  int plan_cpu = -1;      ///< the plan thread's CPU (-1: none)
   int plan_priority = 0;  ///< the plan thread's SCHED_FIFO priority (0: none)
   /// Called at the start of every MPC and plan job, on the thread that runs
   /// it: instrumentation, and the tests' fault injection (a throw or a
@@ -103,11 +103,11 @@ DriveOutput drive_output_of(const std::string& name);
 /// Everything the controller is set with; 0 means "the robot's" where a comment says so.
 struct ControllerSettings {
   MpcSettings mpc = MpcSettings::control();  ///< solved every mpc.dt seconds
-  TimingSettings timing;  ///< where the jobs run and their latencies
+  TimingSettings timing;                     ///< where the jobs run and their latencies
   /// The references the MPC tracks, and that the gait source is asked to
   /// plan against (GaitRequest::reference): one setting for both.
   ReferenceSettings reference;
-  double swing_height = 0;           ///< m, apex above the higher end of the swing (0: the robot's, 0.08 for the paper's)
+  double swing_height = 0;  ///< m, apex above the higher end of the swing (0: the robot's, 0.08 for the paper's)
   /// A late touchdown (stance scheduled, foot still in the air): the swing
   /// law holds the foot this far below its touchdown point, at rest in the
   /// world, until the foot touches. Measured without it: at 2.5 m/s the
@@ -133,7 +133,7 @@ struct ControllerSettings {
   /// Consecutive failed MPC solves that are bridged with the last good
   /// solution before the controller switches to a safe stance.
   int max_mpc_failures = 5;
-  double safe_stance_time = 1.0;     ///< s the safe stance lasts
+  double safe_stance_time = 1.0;  ///< s the safe stance lasts
   /// The command the MPC and the planner track moves towards the user's at
   /// most this fast (m/s^2, rad/s^2): a step from 0 to 1 m/s otherwise asks
   /// for forces the joints cannot make (measured: the knees saturate at 40 N m
@@ -188,11 +188,10 @@ struct ControllerSettings {
   /// While the command the MPC tracks changes between solves (the shaper's
   /// ramp towards a new command; not the station keeping's or the velocity
   /// trim's corrections), the detector adds no miss and learns none: the
-  /// body is then doing what it was told, not what it was pushed to. A push during the ramp is then not followed by the reference (the
-  /// MPC still starts from the measured state). Measured (small quadruped,
-  /// a command every 1.5 s, 20 s, seeds 1-2): every surprise began 0.2-0.55
-  /// s after a command change, 5 and 4 in 20 s; 3 and 1 with the hold.
-  /// False: every miss counts whatever the command does.
+  /// body is then doing what it was told, not what it was pushed to. A push during the ramp is then not followed by the
+  /// reference (the MPC still starts from the measured state). Measured (small quadruped, a command every 1.5 s, 20 s,
+  /// seeds 1-2): every surprise began 0.2-0.55 s after a command change, 5 and 4 in 20 s; 3 and 1 with the hold. False:
+  /// every miss counts whatever the command does.
   bool surprise_holds_on_command_change = true;
   /// The learnt threshold: this many standard deviations of walking's own
   /// decaying sum of misses (with surprise_bias_time > 0). The detector
@@ -219,22 +218,22 @@ ControllerSettings::SurpriseDetector surprise_detector_of(const std::string& nam
 /// When a job's result was computed from and when it took effect
 /// (controller time, s), and how long it computed (wall clock, s).
 struct ResultTiming {
-  double input = 0;     ///< the snapshot's time
-  double effect = 0;    ///< the instant it was computed for
-  double adopted = 0;   ///< the tick that took it up (> effect: it came late)
-  double compute = 0;   ///< wall time of the computation
+  double input = 0;    ///< the snapshot's time
+  double effect = 0;   ///< the instant it was computed for
+  double adopted = 0;  ///< the tick that took it up (> effect: it came late)
+  double compute = 0;  ///< wall time of the computation
 };
 
 /// What the controller did in the last tick, and counts since it started.
 struct ControllerStatus {
-  ContactMode mode;                 ///< the contact mode being executed
-  Feet forces = Feet::Zero();       ///< the stance forces commanded (world, N)
-  double mpc_cost = 0;              ///< J~ of the last MPC solve
+  ContactMode mode;                                 ///< the contact mode being executed
+  Feet forces = Feet::Zero();                       ///< the stance forces commanded (world, N)
+  double mpc_cost = 0;                              ///< J~ of the last MPC solve
   MpcStatus mpc_status = MpcStatus::invalid_input;  ///< the last MPC solve's status
-  int mpc_iterations = 0;           ///< the last MPC solve's solver iterations
-  double mpc_time = 0;              ///< s, the last MPC solve's computation (= mpc_timing.compute)
-  double plan_time = 0;             ///< s, the last plan's computation (the gait source's answer)
-  double plan_cost = 0;             ///< what the source scored its last schedule at
+  int mpc_iterations = 0;                           ///< the last MPC solve's solver iterations
+  double mpc_time = 0;                              ///< s, the last MPC solve's computation (= mpc_timing.compute)
+  double plan_time = 0;                             ///< s, the last plan's computation (the gait source's answer)
+  double plan_cost = 0;                             ///< what the source scored its last schedule at
   PlanStats plan_stats;             ///< the last plan's statistics (MPC solves, iterations, stop reason)
   ResultTiming mpc_timing;          ///< of the last MPC solution taken up
   ResultTiming plan_timing;         ///< of the last plan taken up

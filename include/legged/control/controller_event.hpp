@@ -42,10 +42,10 @@ const char* to_string(FallbackEvent e);
 struct ControllerEvent {
   static constexpr std::size_t detail_capacity = 255;  ///< characters of detail() kept
 
-  FallbackEvent kind = FallbackEvent::none;       ///< what happened
-  EventCause cause = EventCause::none;            ///< why
+  FallbackEvent kind = FallbackEvent::none;         ///< what happened
+  EventCause cause = EventCause::none;              ///< why
   MpcStatus mpc_status = MpcStatus::invalid_input;  ///< the solve's status, with EventCause::mpc_failed
-  double safe_stance_time = 0;                    ///< s, with FallbackEvent::safe_stance_entered
+  double safe_stance_time = 0;                      ///< s, with FallbackEvent::safe_stance_entered
 
   /// True when something happened.
   explicit operator bool() const noexcept { return kind != FallbackEvent::none; }

@@ -89,8 +89,8 @@ struct Measurement {
     return a;
   }
 
-  double time = 0;                         ///< s
-  BodyState body;                          ///< trunk; body.feet = foot contact points (world)
+  double time = 0;  ///< s
+  BodyState body;   ///< trunk; body.feet = foot contact points (world)
   /// Zero, not left to Eigen's default constructor (which leaves a Vec3
   /// uninitialised: a measurement filled for fewer legs than max_legs, or
   /// without rates, was read as NaN).

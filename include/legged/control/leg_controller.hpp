@@ -22,8 +22,8 @@ namespace legged {
 struct SwingTrajectory {
   Vec3 start = Vec3::Zero();   ///< where the foot lifted off (m)
   Vec3 target = Vec3::Zero();  ///< where it touches down (m)
-  double duration = 0.2;  ///< s
-  double height = 0.08;   ///< m
+  double duration = 0.2;       ///< s
+  double height = 0.08;        ///< m
 
   /// The foot at t seconds after lift-off (clamped to [0, duration]).
   [[nodiscard]] Vec3 position(double t) const;
@@ -101,8 +101,8 @@ bool joint_rates(const LegKinematics& leg, const Vec3& q, const Vec3& v, Vec3& q
 /// posture), qd_des = J(q_des)^-1 of the target velocity (zero where J(q_des)
 /// is singular, joint_rates()), the gains, and tau_ff = 0 (the swing law has
 /// no feed-forward term; the drive saturates its own torque).
-JointCommand swing_command(const LegKinematics& leg, const Vec3& foot_target_body, const Vec3& foot_velocity_target_body,
-                           const Vec3& kp, const Vec3& kd);
+JointCommand swing_command(const LegKinematics& leg, const Vec3& foot_target_body,
+                           const Vec3& foot_velocity_target_body, const Vec3& kp, const Vec3& kd);
 /// The joint rates at angles q that keep a standing foot still while the
 /// trunk moves as `body` says (its velocity, rotation and angular velocity;
 /// the leg kinematics' origin, Leg::abad_axis(), at `hip`, body frame): the foot, a ball of radius

@@ -70,10 +70,10 @@ class LatencyHistogram {
 
 /// What a robot loop measured.
 struct LoopStats {
-  std::uint64_t ticks = 0;     ///< ticks run
+  std::uint64_t ticks = 0;  ///< ticks run
   /// Ticks that began more than one period after their instant (the loop fell behind).
   std::uint64_t overruns = 0;
-  LatencyHistogram update;     ///< the controller's update() of each tick (wall time): what the robot waits for
+  LatencyHistogram update;  ///< the controller's update() of each tick (wall time): what the robot waits for
   /// The same update()'s CPU time on the loop thread (CLOCK_THREAD_CPUTIME_ID):
   /// the controller's own cost, without the time the thread was not running
   /// (preempted, or its virtual CPU descheduled, where the kernel accounts
@@ -83,7 +83,7 @@ struct LoopStats {
   /// bound of update()'s own CPU time tighter than either. Empty where the
   /// clock is missing.
   LatencyHistogram update_cpu;
-  LatencyHistogram lateness;   ///< how long after its instant each tick began (wall time)
+  LatencyHistogram lateness;  ///< how long after its instant each tick began (wall time)
   /// With RobotLoopSettings::probe: the gaps of at least 1 us between two
   /// reads of the clock in the busy wait between ticks, a loop that does
   /// nothing else: time the machine took from the loop's thread, not the
@@ -142,9 +142,12 @@ class RobotLoop {
     static_assert(torques || std::is_invocable_v<Write&, const DriveCommands&, double>,
                   "write takes (const JointTorques&, double) or (const DriveCommands&, double)");
     auto& out = [this]() -> auto& {
-      if constexpr (torques) return torques_;
-      else return commands_;
-    }();
+      if constexpr (torques)
+        return torques_;
+      else
+        return commands_;
+    }
+    ();
     begin();
     for (std::uint64_t k = 0; (ticks == 0 || k < ticks) && !stop.stop_requested(); ++k) {
       wait_for(k);

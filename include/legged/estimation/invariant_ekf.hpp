@@ -86,12 +86,12 @@ class InvariantEkf {
   /// Applies the tick's measurements: X <- exp(xi) X, biases += their part.
   void apply();
 
-  [[nodiscard]] const Mat3& rotation() const noexcept { return rotation_; }      ///< world from body
-  [[nodiscard]] const Vec3& velocity() const noexcept { return velocity_; }      ///< world, m/s
-  [[nodiscard]] const Vec3& position() const noexcept { return position_; }      ///< world, m
+  [[nodiscard]] const Mat3& rotation() const noexcept { return rotation_; }                   ///< world from body
+  [[nodiscard]] const Vec3& velocity() const noexcept { return velocity_; }                   ///< world, m/s
+  [[nodiscard]] const Vec3& position() const noexcept { return position_; }                   ///< world, m
   [[nodiscard]] const Vec3& foot(int i) const { return feet_[static_cast<std::size_t>(i)]; }  ///< world, m
-  [[nodiscard]] const Vec3& gyro_bias() const noexcept { return gyro_bias_; }    ///< body, rad/s
-  [[nodiscard]] const Vec3& accel_bias() const noexcept { return accel_bias_; }  ///< body, m/s^2
+  [[nodiscard]] const Vec3& gyro_bias() const noexcept { return gyro_bias_; }                 ///< body, rad/s
+  [[nodiscard]] const Vec3& accel_bias() const noexcept { return accel_bias_; }               ///< body, m/s^2
   /// The error's covariance (orientation, velocity, position, feet, gyro bias, accel bias).
   [[nodiscard]] const Covariance& covariance() const noexcept { return P_; }
   /// States in use: 15 + 3 legs.

@@ -23,12 +23,12 @@ struct ImuMount {
 
 /// One IMU sample, in the IMU's own axes.
 struct ImuReading {
-  double time = 0;                   ///< s, when it was sampled
-  Vec3 gyro = Vec3::Zero();          ///< angular velocity, rad/s
+  double time = 0;           ///< s, when it was sampled
+  Vec3 gyro = Vec3::Zero();  ///< angular velocity, rad/s
   /// Specific force (what an accelerometer measures: acceleration minus
   /// gravity, so +g up at rest), m/s^2.
   Vec3 accel = Vec3::Zero();
-  bool has_orientation = false;      ///< `orientation` holds the IMU's own attitude estimate
+  bool has_orientation = false;         ///< `orientation` holds the IMU's own attitude estimate
   Mat3 orientation = Mat3::Identity();  ///< world from IMU, when has_orientation
 };
 
@@ -36,7 +36,7 @@ struct ImuReading {
 /// leg: hip ab/adduction, hip flexion, knee) and sign convention: a robot's
 /// own order, signs and zero offsets are mapped before (a joint map).
 struct EncoderReading {
-  double time = 0;                                               ///< s, when it was sampled
+  double time = 0;                                   ///< s, when it was sampled
   std::array<Vec3, max_legs> q = zero_vectors();     ///< joint angles, rad
   std::array<Vec3, max_legs> qdot = zero_vectors();  ///< joint rates, rad/s
 
@@ -50,9 +50,9 @@ struct EncoderReading {
 
 /// Foot contact sensing, if the robot has any.
 struct ContactReading {
-  double time = 0;                        ///< s, when it was sampled
-  bool has_contact = false;               ///< `contact` holds measured contacts
-  std::array<bool, max_legs> contact{};   ///< the foot touches the ground
+  double time = 0;                       ///< s, when it was sampled
+  bool has_contact = false;              ///< `contact` holds measured contacts
+  std::array<bool, max_legs> contact{};  ///< the foot touches the ground
 };
 
 /// Everything the sensors said since the last tick (the latest sample of each).

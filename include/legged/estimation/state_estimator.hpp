@@ -99,10 +99,10 @@ EstimatorFilter estimator_filter_named(const std::string& name);
 /// The stock estimator's settings; every noise is a standard deviation.
 struct LegKinematicEstimatorSettings {
   EstimatorFilter filter = EstimatorFilter::complementary;  ///< the filter (see this file's description)
-  ImuMount imu;                    ///< where the IMU sits on the trunk
-  double ground_height = 0;        ///< m, the height of the ground stance feet stand on
-  double attitude_gain = 2.0;      ///< 1/s, the complementary filter's pull towards the accelerometer
-  double bias_gain = 0.05;         ///< 1/s^2, its gyro bias integrator
+  ImuMount imu;                                             ///< where the IMU sits on the trunk
+  double ground_height = 0;                                 ///< m, the height of the ground stance feet stand on
+  double attitude_gain = 2.0;  ///< 1/s, the complementary filter's pull towards the accelerometer
+  double bias_gain = 0.05;     ///< 1/s^2, its gyro bias integrator
   /// The accelerometer corrects the attitude only while its magnitude is
   /// within this fraction of g (a trunk accelerating harder is not measuring
   /// gravity).
@@ -111,19 +111,19 @@ struct LegKinematicEstimatorSettings {
   /// velocity estimate) taken out of the accelerometer's reading before it
   /// corrects the attitude.
   double accel_filter_time = 0.02;
-  double accel_noise = 0.3;        ///< m/s^2 (per sqrt(s) of prediction), the acceleration's
-  double position_noise = 1e-3;    ///< m/sqrt(s), the trunk position's process noise
-  double stance_foot_noise = 2e-3;  ///< m/sqrt(s), a standing foot's drift
-  double swing_foot_noise = 10.0;  ///< m/sqrt(s), a foot in the air: free
-  double kinematic_noise = 5e-3;   ///< m, a foot's position relative to the trunk by the leg's kinematics
+  double accel_noise = 0.3;                ///< m/s^2 (per sqrt(s) of prediction), the acceleration's
+  double position_noise = 1e-3;            ///< m/sqrt(s), the trunk position's process noise
+  double stance_foot_noise = 2e-3;         ///< m/sqrt(s), a standing foot's drift
+  double swing_foot_noise = 10.0;          ///< m/sqrt(s), a foot in the air: free
+  double kinematic_noise = 5e-3;           ///< m, a foot's position relative to the trunk by the leg's kinematics
   double kinematic_velocity_noise = 0.05;  ///< m/s, the trunk's velocity from a standing foot's kinematics
-  double foot_height_noise = 5e-3;  ///< m, a standing foot's height (the ground's)
-  double slip_speed = 0.3;         ///< m/s: a standing foot whose velocity reading disagrees by more slips
+  double foot_height_noise = 5e-3;         ///< m, a standing foot's height (the ground's)
+  double slip_speed = 0.3;                 ///< m/s: a standing foot whose velocity reading disagrees by more slips
   /// s: when every standing foot disagrees, the prediction is trusted this
   /// long; after it, the feet's median velocity is taken as the reference.
   double disagree_time = 0.05;
-  double stale_time = 0.01;        ///< s a sensor's timestamp may stand still before it is stale
-  double lost_time = 0.1;          ///< s of faults before the estimate is given up
+  double stale_time = 0.01;  ///< s a sensor's timestamp may stand still before it is stale
+  double lost_time = 0.1;    ///< s of faults before the estimate is given up
   /// Carry the estimate (made at the samples' instants) on to the tick's
   /// time by the last rates: the sensors' delay is not passed on.
   bool predict_delay = true;
@@ -182,7 +182,7 @@ class LegKinematicEstimator final : public StateEstimator {
   RobotModel robot_;
   LegKinematicEstimatorSettings settings_;
   std::array<LegKinematics, max_legs> legs_{};  // each leg's own (ab/ad offset, knee direction)
-  int n_ = 0;  // states: p (3), v (3), feet (3 each)
+  int n_ = 0;                                   // states: p (3), v (3), feet (3 each)
   StateVector x_;
   Covariance P_;
   Mat3 rotation_ = Mat3::Identity();
@@ -195,9 +195,9 @@ class LegKinematicEstimator final : public StateEstimator {
   bool started_ = false;
   std::array<Vec3, max_legs> q_{}, qdot_{};  // the last good joints
   Vec3 accel_world_ = Vec3::Zero();
-  Vec3 linear_accel_ = Vec3::Zero();  // world, the trunk's acceleration from the velocity estimate, low-passed
+  Vec3 linear_accel_ = Vec3::Zero();    // world, the trunk's acceleration from the velocity estimate, low-passed
   Vec3 specific_force_ = Vec3::Zero();  // world, the accelerometer's specific force at the CoM, low-passed alike
-  double disagreeing_ = 0;  // s every standing foot has disagreed with the estimate
+  double disagreeing_ = 0;              // s every standing foot has disagreed with the estimate
   // The body rate's derivative, differenced between IMU samples (the lever
   // arm's tangential part), and the sample it was differenced from.
   Vec3 omega_dot_ = Vec3::Zero(), last_gyro_ = Vec3::Zero();

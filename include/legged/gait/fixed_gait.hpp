@@ -13,10 +13,10 @@ namespace legged {
 
 /// A periodic gait: each leg in stance for duty_factor of every period, from its own phase offset.
 struct FixedGait {
-  std::string name;                 ///< the gait's name ("trot", ...)
-  double period = 0.5;              ///< s
-  double duty_factor = 0.5;         ///< fraction of the period in stance
-  std::vector<double> offsets;      ///< per leg, fraction of the period in [0, 1)
+  std::string name;             ///< the gait's name ("trot", ...)
+  double period = 0.5;          ///< s
+  double duty_factor = 0.5;     ///< fraction of the period in stance
+  std::vector<double> offsets;  ///< per leg, fraction of the period in [0, 1)
 
   /// Leg i is in stance while frac(t / period - offset_i) < duty_factor.
   [[nodiscard]] ContactMode mode_at(double t) const;

@@ -29,7 +29,7 @@ inline constexpr int max_horizon = 10;
 
 /// The gait planner's settings, with the paper's Table I defaults where it gives them.
 struct PlannerSettings {
-  int horizon = 6;                 ///< tree steps (paper: 6)
+  int horizon = 6;  ///< tree steps (paper: 6)
   /// s per tree step; the rollouts' MPC grid is horizon x dt. 0: the robot's
   /// (RobotModel::gait_timing(): 0.1 for the paper's robot, Table I).
   double dt = 0;
@@ -40,13 +40,14 @@ struct PlannerSettings {
   /// docs/design-notes.md, "Tracking: the velocity weights, the contact cost
   /// and the trim"; 30 before the velocity weights were made 1e3 both ways).
   double contact_cost = 10.0;
-  MpcProblemSettings mpc;          ///< the rollouts' MPC problem (weights, linearisation)
+  MpcProblemSettings mpc;                              ///< the rollouts' MPC problem (weights, linearisation)
   MpcSolverSettings mpc_solver = ActiveSetSettings{};  ///< the rollouts' MPC solver
   /// The paper's search: c = 1.5 and n_sim = 9 as Table I; c scales with the
   /// spread of the costs seen (mcts::Options::normalize_exploration): the
   /// paper's raw c = 1.5 against costs of hundreds is greedy (measured: at
   /// 0 m/s it never found standing still, J 213 instead of 0).
-  mcts::Options search{.exploration = 1.5, .rollouts_per_node = 9, .seed = 0, .threads = 1, .normalize_exploration = true};
+  mcts::Options search{
+      .exploration = 1.5, .rollouts_per_node = 9, .seed = 0, .threads = 1, .normalize_exploration = true};
   /// 20 expansions, and the paper's stop when selection reaches the horizon:
   /// on plan_bench's 50 cases at the paper's horizon (6) the same plans as 50
   /// (mean cost ratio 0.99994, none worse) with 384 MPC solves a plan
@@ -72,7 +73,7 @@ struct PlannerSettings {
   /// average, 6 +0.12 / +0.80 %, with 250 instead of 300 solves a plan; in the
   /// closed loop at 0.5 m/s 246 instead of 515 (docs/results.md).
   int expansion_batch = 0;
-  bool cache = true;               ///< remember the cost of every full sequence solved in a plan
+  bool cache = true;  ///< remember the cost of every full sequence solved in a plan
   /// Keep the subtree under the step just executed for the next plan (its
   /// statistics, from the previous state, act as a prior), when the measured
   /// contact mode is the one that plan's first step commanded.
@@ -147,14 +148,14 @@ struct PlannerSettings {
 
 /// What a plan cost: the search's work and the MPC solves behind it.
 struct PlanStats {
-  std::uint64_t iterations = 0;     ///< search iterations (mcts::Result::iterations)
-  std::uint64_t rollouts = 0;       ///< rollouts (mcts::Result::evaluations)
-  std::uint64_t mpc_solves = 0;     ///< MPC solves (a cache hit is not one)
-  std::uint64_t cache_hits = 0;     ///< sequences whose cost came from the cache
-  std::uint64_t failed_solves = 0;  ///< MPC solves that failed (each scored PlannerSettings::failed_solve_cost)
-  double tree_path_cost = 0;  ///< J of the tree's recommended path (the paper's answer)
-  bool reused_tree = false;   ///< the search went on from the previous plan's subtree
-  std::chrono::nanoseconds time{0};                   ///< wall-clock time of the plan
+  std::uint64_t iterations = 0;      ///< search iterations (mcts::Result::iterations)
+  std::uint64_t rollouts = 0;        ///< rollouts (mcts::Result::evaluations)
+  std::uint64_t mpc_solves = 0;      ///< MPC solves (a cache hit is not one)
+  std::uint64_t cache_hits = 0;      ///< sequences whose cost came from the cache
+  std::uint64_t failed_solves = 0;   ///< MPC solves that failed (each scored PlannerSettings::failed_solve_cost)
+  double tree_path_cost = 0;         ///< J of the tree's recommended path (the paper's answer)
+  bool reused_tree = false;          ///< the search went on from the previous plan's subtree
+  std::chrono::nanoseconds time{0};  ///< wall-clock time of the plan
   mcts::StopReason stop = mcts::StopReason::not_run;  ///< why the search stopped
 };
 

@@ -19,11 +19,11 @@ namespace legged {
 
 /// One question: the schedule from `time` on.
 struct GaitRequest {
-  double time = 0;             ///< s, controller time at which the schedule starts
-  BodyState state;             ///< the body at `time`
-  SwingClock clock;            ///< the contact clock at `time`
-  VelocityCommand command;     ///< the command being tracked
-  ReferenceSettings reference; ///< the references the executing MPC tracks
+  double time = 0;              ///< s, controller time at which the schedule starts
+  BodyState state;              ///< the body at `time`
+  SwingClock clock;             ///< the contact clock at `time`
+  VelocityCommand command;      ///< the command being tracked
+  ReferenceSettings reference;  ///< the references the executing MPC tracks
   /// When the answer is needed (wall clock; max: no deadline) and a stop
   /// request (the controller shutting down): a source that computes for long
   /// must answer by the one and return promptly on the other.
@@ -33,10 +33,10 @@ struct GaitRequest {
 
 /// What a source says of its answer (a fixed gait: only ok).
 struct GaitOutcome {
-  bool ok = false;     ///< the schedule is usable
-  std::string error;   ///< why, when not ok
-  double cost = 0;     ///< what the source scored the schedule at (0 if it does not score)
-  PlanStats stats;     ///< a planner's statistics (zero for a fixed gait)
+  bool ok = false;    ///< the schedule is usable
+  std::string error;  ///< why, when not ok
+  double cost = 0;    ///< what the source scored the schedule at (0 if it does not score)
+  PlanStats stats;    ///< a planner's statistics (zero for a fixed gait)
 };
 
 /// What the controller asks for contact schedules; implement it for a gait source of your own.

@@ -35,8 +35,10 @@ class ContactMode {
   static ContactMode parse(const std::string& s) {
     std::uint8_t b = 0;
     for (std::size_t i = 0; i < s.size(); ++i) {
-      if (s[i] == '1') b = static_cast<std::uint8_t>(b | (1u << i));
-      else if (s[i] != '0') throw std::invalid_argument("ContactMode::parse: '" + s + "' is not a string of 0 and 1");
+      if (s[i] == '1')
+        b = static_cast<std::uint8_t>(b | (1u << i));
+      else if (s[i] != '0')
+        throw std::invalid_argument("ContactMode::parse: '" + s + "' is not a string of 0 and 1");
     }
     return {b, static_cast<int>(s.size())};
   }
@@ -122,7 +124,7 @@ struct MinSwingRule {
 
 /// Modes on a fixed grid: modes[k] holds over [k dt, (k+1) dt).
 struct ContactSchedule {
-  double dt = 0.1;  ///< s
+  double dt = 0.1;                 ///< s
   std::vector<ContactMode> modes;  ///< modes[k] holds over [k dt, (k+1) dt)
   /// The schedule's length in seconds: dt times the number of modes.
 

@@ -26,14 +26,14 @@ namespace legged {
 
 /// One library joint's place on the robot.
 struct MappedJoint {
-  int index = 0;       ///< the robot's joint index (0 .. 3 x legs - 1)
-  double sign = 1;     ///< +1 or -1: the robot's positive direction against the library's
-  double offset = 0;   ///< rad: the robot's reading when the library's angle is zero
+  int index = 0;      ///< the robot's joint index (0 .. 3 x legs - 1)
+  double sign = 1;    ///< +1 or -1: the robot's positive direction against the library's
+  double offset = 0;  ///< rad: the robot's reading when the library's angle is zero
 };
 
 /// The map for a robot of `legs` legs (see this file's description).
 struct JointMap {
-  int legs = 0;                                          ///< legs mapped
+  int legs = 0;                                               ///< legs mapped
   std::array<std::array<MappedJoint, 3>, max_legs> joints{};  ///< [leg][ab/ad, hip, knee]
 
   /// The library's own order, signs and zeros: robot index 3 x leg + joint.

@@ -18,7 +18,6 @@
 /// planner, leg kinematics and the controller.
 namespace legged {
 
-
 /// A config error: what() is `"<source>: <key>: <reason>"`; key() names the key.
 class ConfigError : public std::runtime_error {
  public:
@@ -37,8 +36,8 @@ class ConfigError : public std::runtime_error {
 
 /// One leg: its name and where its hip is.
 struct Leg {
-  std::string name;            ///< e.g. "FL"
-  Eigen::Vector3d hip;         ///< hip (ab/adduction axis) position in the body frame, m
+  std::string name;     ///< e.g. "FL"
+  Eigen::Vector3d hip;  ///< hip (ab/adduction axis) position in the body frame, m
   /// The robot's names of the leg's joints (ab/ad, hip flexion, knee): the
   /// URDF's, the config's leg<i>.joints, else name + "_abad", "_hip", "_knee".
   std::array<std::string, 3> joint_names;
@@ -71,7 +70,7 @@ struct Leg {
 /// and our period, stance time, swing height and foothold clip. See
 /// docs/design-notes.md, "Gait timing from the robot".
 struct GaitTiming {
-  double tree_step = 0;        ///< s, the planner's step (Table I: 0.1); derived: rounded to the MPC grid
+  double tree_step = 0;  ///< s, the planner's step (Table I: 0.1); derived: rounded to the MPC grid
   /// s, a swing's shortest duration (Table I: 0.2); derived: 2 tree steps,
   /// or 1 where no leg can swing with the CoM over the other feet
   /// (RobotModel::swing_support_margin() over 1 % of the gait length: the
@@ -108,18 +107,18 @@ struct GaitTiming {
 
 /// A robot as its config describes it (the README's "Robot config").
 struct RobotModel {
-  std::string name;                         ///< the robot's name
-  double mass = 0;                          ///< kg
-  Eigen::Matrix3d inertia;                  ///< body frame, about the CoM, kg m^2
-  Eigen::Vector3d body_size;                ///< trunk box length, width, height, m
-  double nominal_height = 0;                ///< CoM height when standing, m
-  std::vector<Leg> legs;                    ///< the legs, 2 to 6
-  double upper_length = 0;                  ///< hip-to-knee, m
-  double lower_length = 0;                  ///< knee-to-foot, m
-  double foot_radius = 0.02;                ///< m
-  double friction = 0;                      ///< Coulomb coefficient mu
-  double max_normal_force = 0;              ///< per foot, N
-  Eigen::Vector3d max_joint_torque;         ///< hip ab/ad, hip flexion, knee, N m
+  std::string name;                  ///< the robot's name
+  double mass = 0;                   ///< kg
+  Eigen::Matrix3d inertia;           ///< body frame, about the CoM, kg m^2
+  Eigen::Vector3d body_size;         ///< trunk box length, width, height, m
+  double nominal_height = 0;         ///< CoM height when standing, m
+  std::vector<Leg> legs;             ///< the legs, 2 to 6
+  double upper_length = 0;           ///< hip-to-knee, m
+  double lower_length = 0;           ///< knee-to-foot, m
+  double foot_radius = 0.02;         ///< m
+  double friction = 0;               ///< Coulomb coefficient mu
+  double max_normal_force = 0;       ///< per foot, N
+  Eigen::Vector3d max_joint_torque;  ///< hip ab/ad, hip flexion, knee, N m
   /// kg, one leg's links: the hip (between the ab/ad and hip flexion
   /// joints), the thigh and the shank (with the foot), each taken at its
   /// link's middle (legs.link_masses; the MJCF import sets it). Zero (the
@@ -127,8 +126,8 @@ struct RobotModel {
   /// not compensate it (right for light legs). Part of `mass`: the MPC still
   /// treats the whole robot as one rigid body.
   Eigen::Vector3d link_masses = Eigen::Vector3d::Zero();
-  double gravity = 9.81;                    ///< m/s^2
-  GaitTiming timing;                        ///< as the config sets it; 0: derived (gait_timing())
+  double gravity = 9.81;  ///< m/s^2
+  GaitTiming timing;      ///< as the config sets it; 0: derived (gait_timing())
   /// The robot's joint order, signs and zeros against the library's (the
   /// config's joints.order and leg<i>.joint_sign / joint_offset, or the
   /// URDF's axes and zero pose; identity when the config gives none).

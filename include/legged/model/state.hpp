@@ -11,9 +11,9 @@
 
 namespace legged {
 
-using Vec3 = Eigen::Vector3d;                           ///< a 3-vector of doubles
-using Mat3 = Eigen::Matrix3d;                           ///< a 3 x 3 matrix of doubles
-using Feet = Eigen::Matrix<double, 3, max_legs>;        ///< column i = leg i, world frame
+using Vec3 = Eigen::Vector3d;                               ///< a 3-vector of doubles
+using Mat3 = Eigen::Matrix3d;                               ///< a 3 x 3 matrix of doubles
+using Feet = Eigen::Matrix<double, 3, max_legs>;            ///< column i = leg i, world frame
 using FootVelocities = Eigen::Matrix<double, 2, max_legs>;  ///< column i = leg i's (x, y) velocity, world frame
 
 /// Single-rigid-body state: CoM position and velocity (world), orientation

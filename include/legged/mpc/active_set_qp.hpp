@@ -24,9 +24,9 @@ namespace legged {
 
 /// One constraint c' x >= bound on at most two variables.
 struct QpConstraint {
-  int index[2] = {0, -1};        ///< variables (index[1] = -1: a one-variable constraint)
+  int index[2] = {0, -1};              ///< variables (index[1] = -1: a one-variable constraint)
   double coefficient[2] = {1.0, 0.0};  ///< the entries of c for index[0] and index[1]
-  double bound = 0.0;            ///< c' x >= bound
+  double bound = 0.0;                  ///< c' x >= bound
 };
 
 /// How a solve ended. optimal: no constraint is violated, x is the exact optimum; infeasible: a violated constraint
@@ -71,8 +71,9 @@ class ActiveSetQp {
     return s;
   }
   void drop(int l, int n);
-  QpStatus run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eigen::Ref<const Eigen::VectorXd>& linear, bool square_root,
-               const std::vector<QpConstraint>& constraints, Eigen::Ref<Eigen::VectorXd> x, int max_iterations);
+  QpStatus run(const Eigen::Ref<const Eigen::MatrixXd>& U, const Eigen::Ref<const Eigen::VectorXd>& linear,
+               bool square_root, const std::vector<QpConstraint>& constraints, Eigen::Ref<Eigen::VectorXd> x,
+               int max_iterations);
   [[nodiscard]] static double tolerance(const std::vector<QpConstraint>& constraints);
 
   Eigen::MatrixXd Q_, R_, Us_;

@@ -41,7 +41,7 @@ namespace legged {
 /// Diagonal weights of the squared errors (Table I of the paper, but the
 /// velocity's: see `velocity`).
 struct MpcWeights {
-  Vec3 position{1e3, 1e3, 3e4};             ///< CoM position error, x, y, z
+  Vec3 position{1e3, 1e3, 3e4};  ///< CoM position error, x, y, z
   /// CoM velocity error, x, y, z (world axes). The paper's (1e2, 1e1, 1e1)
   /// weighs the world's x ten times its y: right for a robot walking along
   /// x, but the planner then rates a gait that sways the body sideways (a
@@ -71,8 +71,8 @@ enum class Linearization { per_mode, fixed };
 
 /// What the problem is, apart from its grid (steps, dt) and its solver.
 struct MpcProblemSettings {
-  MpcWeights weights;         ///< the weights of the squared errors
-  double max_foot_speed = 5;  ///< m/s, bound on a swing foot's horizontal speed
+  MpcWeights weights;                                     ///< the weights of the squared errors
+  double max_foot_speed = 5;                              ///< m/s, bound on a swing foot's horizontal speed
   Linearization linearization = Linearization::per_mode;  ///< how each step is linearised
   /// The friction pyramid is |f_x|, |f_y| <= friction_fraction x mu x f_z
   /// (mu: RobotModel::friction). 1/sqrt(2), the default, inscribes it in the
@@ -144,7 +144,8 @@ class CondensedProblem {
   /// condensed densely, the whole factor at once; the Riccati factor's
   /// blocks off the diagonal wait for the first factor() call.
   [[nodiscard]] bool factored() const noexcept;
-  /// g = U^T q: J(u) = u^T H u + 2 g^T u + ||q||^2 + constant(). Formed (with the factor) at its first call after a build; the exact QP takes q instead.
+  /// g = U^T q: J(u) = u^T H u + 2 g^T u + ||q||^2 + constant(). Formed (with the factor) at its first call after a
+  /// build; the exact QP takes q instead.
   [[nodiscard]] Eigen::VectorBlock<const Eigen::VectorXd> gradient() const;
   [[nodiscard]] Eigen::VectorBlock<const Eigen::VectorXd> residual_offset() const;  ///< q
   /// The constant of J: J(u) = ||U u + q||^2 + constant().
@@ -161,7 +162,8 @@ class CondensedProblem {
   /// stance foot nothing for it; a MIQP subtracts it per contact binary).
   [[nodiscard]] double zero_velocity_cost(int step) const;
 
-  /// J(u), from the prediction u makes (never below 0: rounding; NaN where u or the problem is not a number). Not for concurrent calls on one problem (it uses scratch).
+  /// J(u), from the prediction u makes (never below 0: rounding; NaN where u or the problem is not a number). Not for
+  /// concurrent calls on one problem (it uses scratch).
   [[nodiscard]] double cost(const Eigen::Ref<const Eigen::VectorXd>& u) const;
   /// u = argmin J without the constraint rows: the Riccati feedback run
   /// forwards, O(N) (the factor's blocks off the diagonal are not needed).

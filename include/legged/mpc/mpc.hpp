@@ -22,12 +22,12 @@ namespace legged {
 
 /// The MPC's grid (steps of dt), its problem and its solver.
 struct MpcSettings {
-  int steps = 20;     ///< horizon length N
-  double dt = 0.02;   ///< s
-  MpcProblemSettings problem;  ///< what the problem is (weights, limits, linearisation)
+  int steps = 20;                                  ///< horizon length N
+  double dt = 0.02;                                ///< s
+  MpcProblemSettings problem;                      ///< what the problem is (weights, limits, linearisation)
   MpcSolverSettings solver = ActiveSetSettings{};  ///< the solver and its settings (the exact QP by default)
 
-  void validate() const;  ///< throws SettingsError naming the field
+  void validate() const;                       ///< throws SettingsError naming the field
   static MpcSettings control() { return {}; }  ///< 20 x 0.02 s
   /// 6 x 0.1 s (the tree grid).
   static MpcSettings rollout() {

@@ -28,10 +28,10 @@ struct ReferenceSettings {
   /// s: the T_stance of the Raibert term v * T_stance / 2. 0: the robot's
   /// (RobotModel::gait_timing(): 0.25 for the paper's robot).
   double stance_duration = 0;
-  double raibert_gain = 0.03;     ///< s: k in k * (v - v_cmd), the velocity-error correction
+  double raibert_gain = 0.03;  ///< s: k in k * (v - v_cmd), the velocity-error correction
   /// m: the Raibert offset is clipped to this radius (0: the robot's, 0.25 for the paper's).
   double max_foot_offset = 0;
-  double ground_height = 0.0;     ///< m, the ground's z: footholds on it, the CoM the nominal height above it
+  double ground_height = 0.0;  ///< m, the ground's z: footholds on it, the CoM the nominal height above it
   /// s: how the reference takes the body from a velocity surprise back to
   /// the command. Negative: at once (the paper's: the reference starts where
   /// the body is and moves with the command, so after a push the MPC plans
@@ -72,8 +72,8 @@ struct Reference {
 /// The MPC holds a swinging foot to the foothold and a standing one to the
 /// point under its hip: so a touchdown lands where the stance that follows it
 /// is centred under the hip (Raibert's rule for the stance time planned).
-void make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,
-                    int steps, const ReferenceSettings& settings, Reference& out);
+void make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt, int steps,
+                    const ReferenceSettings& settings, Reference& out);
 /// The same, returning a new reference.
 Reference make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,
                          int steps, const ReferenceSettings& settings = {});

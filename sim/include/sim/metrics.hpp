@@ -17,14 +17,14 @@ namespace sim {
 // How far the controller's estimate was from the truth (a run fed its
 // estimate, RunSettings::State::estimated), over the settled part of the run.
 struct EstimatorErrors {
-  bool measured = false;        // the run was fed an estimate
-  double velocity_rmse = 0;     // m/s, horizontal CoM velocity
-  double height_rmse = 0;       // m, CoM height
-  double roll_rms = 0;          // rad
-  double pitch_rms = 0;         // rad
-  double drift = 0;             // m, horizontal position error at the end (the estimate starts at the truth)
-  double drift_per_metre = 0;   // drift over the horizontal path walked
-  double yaw_drift = 0;         // rad, |yaw error| at the end
+  bool measured = false;          // the run was fed an estimate
+  double velocity_rmse = 0;       // m/s, horizontal CoM velocity
+  double height_rmse = 0;         // m, CoM height
+  double roll_rms = 0;            // rad
+  double pitch_rms = 0;           // rad
+  double drift = 0;               // m, horizontal position error at the end (the estimate starts at the truth)
+  double drift_per_metre = 0;     // drift over the horizontal path walked
+  double yaw_drift = 0;           // rad, |yaw error| at the end
   std::uint64_t fault_ticks = 0;  // ticks whose estimator reported a fault
   std::string filter;             // the estimator's filter (legged::to_string(EstimatorFilter))
   std::string imu_site;           // the model's IMU site the sensors read; empty: derived from the true state
@@ -50,10 +50,10 @@ class EstimatorRecorder {
 struct RunResult {
   bool fell = false;
   std::string fall_reason;
-  double sim_time = 0;             // s simulated
-  double wall_time = 0;            // s
-  double realtime = 0;             // sim_time / wall_time
-  double distance = 0;             // m, horizontal, start to end
+  double sim_time = 0;   // s simulated
+  double wall_time = 0;  // s
+  double realtime = 0;   // sim_time / wall_time
+  double distance = 0;   // m, horizontal, start to end
   // The trunk's velocity in its heading frame (the command's frame),
   // averaged over time over the settled part of the run, [measure_from, T]
   // (default min(1 s, T/2)), against the command: |v_mean - v_cmd| (m/s);
@@ -67,14 +67,14 @@ struct RunResult {
   // (RunSettings::command): under RunSettings::command_changes they measure
   // the distance from the first command, not tracking.
   double velocity_rms_error = 0;
-  double mean_yaw_rate = 0;        // rad/s over the settled part
-  double yaw_rate_error = 0;       // |mean yaw rate - commanded|, rad/s
-  double height_error_max = 0;     // m, max |trunk z - nominal| over the settled part
-  double mean_mpc_cost = 0;        // mean J~ of the MPC solves over the settled part
-  std::vector<double> plan_times;  // s, per plan: its computation (wall)
-  std::vector<double> plan_solves; // MPC solves per plan
-  std::vector<double> mpc_times;   // s, per MPC solve: its computation (wall)
-  std::vector<double> tick_times;  // s, per tick: the wall time of Controller::update (what the robot waits for)
+  double mean_yaw_rate = 0;         // rad/s over the settled part
+  double yaw_rate_error = 0;        // |mean yaw rate - commanded|, rad/s
+  double height_error_max = 0;      // m, max |trunk z - nominal| over the settled part
+  double mean_mpc_cost = 0;         // mean J~ of the MPC solves over the settled part
+  std::vector<double> plan_times;   // s, per plan: its computation (wall)
+  std::vector<double> plan_solves;  // MPC solves per plan
+  std::vector<double> mpc_times;    // s, per MPC solve: its computation (wall)
+  std::vector<double> tick_times;   // s, per tick: the wall time of Controller::update (what the robot waits for)
   // Results taken up after the instant they were computed for, of all
   // taken up; job starts skipped (the job still busy); wall-clock ticks
   // that began more than one tick late (Timing::threaded only).
@@ -102,7 +102,7 @@ struct RunResult {
   // The robot loop's own figures: the ticks' thread CPU time beside their
   // wall time, and (wall clock, RunSettings::probe) the steal probe's gaps.
   legged::LoopStats loop;
-  bool wall_clock = false;                 // the run was paced by the wall clock (Timing::threaded)
+  bool wall_clock = false;  // the run was paced by the wall clock (Timing::threaded)
 };
 
 // The ticks' wall and thread CPU times and the steal probe's gaps, one line.

@@ -44,12 +44,12 @@ struct RunSettings {
     std::uint64_t seed = 1;
   };
   CommandChanges command_changes;
-  double duration = 5.0;           // s of simulated time
-  double x = 0, y = 0, yaw = 0;    // start pose
-  std::string log_path;            // CSV, one row per ms; empty = no log
+  double duration = 5.0;             // s of simulated time
+  double x = 0, y = 0, yaw = 0;      // start pose
+  std::string log_path;              // CSV, one row per ms; empty = no log
   std::ostream* progress = nullptr;  // a line per `progress_every` s of simulated time, if set
   double progress_every = 1.0;
-  bool stop_on_fall = true;        // end the run at the first fall
+  bool stop_on_fall = true;  // end the run at the first fall
   // Timing::threaded: the CPU the loop (simulator and torque tick) is pinned
   // to (-1: none); controller.timing.mpc_cpu and plan_cpu pin the jobs.
   int loop_cpu = -1;

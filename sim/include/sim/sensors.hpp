@@ -37,10 +37,10 @@ struct ImuSensorSettings {
 };
 
 struct EncoderSensorSettings {
-  double rate = 1000;       // Hz
-  double delay = 0;         // s
-  ChannelNoise angle;       // rad, at the joint
-  ChannelNoise velocity;    // rad/s, at the joint
+  double rate = 1000;     // Hz
+  double delay = 0;       // s
+  ChannelNoise angle;     // rad, at the joint
+  ChannelNoise velocity;  // rad/s, at the joint
 };
 
 struct ContactSensorSettings {

@@ -26,8 +26,8 @@ using Vec3 = Eigen::Vector3d;
 
 // A force on the trunk's centre of mass, world frame, over [start, start + duration).
 struct Push {
-  double start = 1.0;     // s
-  double duration = 0.1;  // s
+  double start = 1.0;         // s
+  double duration = 0.1;      // s
   Vec3 force = Vec3::Zero();  // N
 };
 
@@ -112,17 +112,17 @@ const char* to_string(Engine e);
 bool engine_available(Engine e);
 
 struct SimSettings {
-  Engine engine = Engine::ode;        // which physics engine steps the robot
+  Engine engine = Engine::ode;  // which physics engine steps the robot
   // The user's own MJCF model (engine mujoco): MuJoCo simulates that file
   // (its masses, joints, limits, damping, armature, friction loss, contacts)
   // instead of the model generated from the RobotModel, which must be the
   // one load_robot read from it. Empty: the generated model.
   std::string mjcf;
-  double dt = 0.001;                  // s (1 kHz)
-  double link_mass = 0.15;            // kg per thigh and per shank; the trunk gets the rest of the config's mass
-  double hip_mass = 0.1;              // kg, the small body between the ab/ad and flexion hinges
-  double contact_stiffness = 1e5;     // N/m, ground contact (ODE's ERP/CFM are set from these)
-  double contact_damping = 1e3;       // N s/m
+  double dt = 0.001;               // s (1 kHz)
+  double link_mass = 0.15;         // kg per thigh and per shank; the trunk gets the rest of the config's mass
+  double hip_mass = 0.1;           // kg, the small body between the ab/ad and flexion hinges
+  double contact_stiffness = 1e5;  // N/m, ground contact (ODE's ERP/CFM are set from these)
+  double contact_damping = 1e3;    // N s/m
   std::vector<Push> pushes;
   std::optional<Treadmills> treadmills;
   std::optional<Patch> slippery;

@@ -58,7 +58,8 @@ VelocityCommand CommandShaper::held(VelocityCommand c, const BodyState& body) {
     holding_ = true;
     hold_at_ = body.position;
   }
-  const Eigen::Vector2d e = in_heading(body.rotation, hold_at_.x() - body.position.x(), hold_at_.y() - body.position.y());
+  const Eigen::Vector2d e =
+      in_heading(body.rotation, hold_at_.x() - body.position.x(), hold_at_.y() - body.position.y());
   double vx = limits_.hold_gain * e.x(), vy = limits_.hold_gain * e.y();
   const double speed = std::hypot(vx, vy);
   if (speed > limits_.hold_max_speed) {

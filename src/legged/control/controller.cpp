@@ -38,17 +38,22 @@ std::string seconds(double s) {
 
 const char* to_string(Timing t) {
   switch (t) {
-    case Timing::instant: return "instant";
-    case Timing::lockstep: return "lockstep";
-    case Timing::threaded: return "threaded";
+    case Timing::instant:
+      return "instant";
+    case Timing::lockstep:
+      return "lockstep";
+    case Timing::threaded:
+      return "threaded";
   }
   return "unknown";
 }
 
 const char* to_string(DriveOutput o) {
   switch (o) {
-    case DriveOutput::torque: return "torque";
-    case DriveOutput::joint_pd: return "joint_pd";
+    case DriveOutput::torque:
+      return "torque";
+    case DriveOutput::joint_pd:
+      return "joint_pd";
   }
   return "unknown";
 }
@@ -78,8 +83,8 @@ void ControllerSettings::validate() const {
   const ReferenceSettings& r = reference;
   require(std::isfinite(r.stance_duration) && r.stance_duration >= 0 && r.stance_duration <= 10,
           "ReferenceSettings::stance_duration", "must be a number of seconds in [0, 10] (0: the robot's)");
-  require(std::isfinite(r.raibert_gain) && r.raibert_gain >= 0 && r.raibert_gain <= 1, "ReferenceSettings::raibert_gain",
-          "must be a number of seconds in [0, 1]");
+  require(std::isfinite(r.raibert_gain) && r.raibert_gain >= 0 && r.raibert_gain <= 1,
+          "ReferenceSettings::raibert_gain", "must be a number of seconds in [0, 1]");
   require(std::isfinite(r.recovery_time) && r.recovery_time <= 10, "ReferenceSettings::recovery_time",
           "must be a number of seconds <= 10 (0: the robot's, negative: at once)");
   require(std::isfinite(r.recovery_deadband) && r.recovery_deadband >= 0 && r.recovery_deadband <= 10,
@@ -127,8 +132,8 @@ void ControllerSettings::validate() const {
           "must be a number of seconds in [0, 1000] (0: off)");
   require(std::isfinite(trim_max_speed) && trim_max_speed >= 0 && trim_max_speed <= 10,
           "ControllerSettings::trim_max_speed", "must be a number of m/s in [0, 10]");
-  require(std::isfinite(hold_max_speed) && hold_max_speed > 0 && hold_max_speed <= 10, "ControllerSettings::hold_max_speed",
-          "must be a number of m/s in (0, 10]");
+  require(std::isfinite(hold_max_speed) && hold_max_speed > 0 && hold_max_speed <= 10,
+          "ControllerSettings::hold_max_speed", "must be a number of m/s in (0, 10]");
 }
 
 ControllerSettings::SurpriseDetector surprise_detector_of(const std::string& name) {
@@ -172,7 +177,7 @@ struct Controller::Impl {
   detail::MpcInput mpc_in;
   detail::PlanInput plan_in;
 
-  detail::MpcOutput active;     // the MPC solution taken up last (possibly failed)
+  detail::MpcOutput active;  // the MPC solution taken up last (possibly failed)
   // The MPC job's last surprise (ControllerSettings::surprise_detector) and
   // the instant it is for: the plan job's reference decays it on.
   Eigen::Vector2d surprise = Eigen::Vector2d::Zero();
@@ -181,14 +186,14 @@ struct Controller::Impl {
   // Timing on the controller's own clock (the measurement's time).
   bool started = false;
   double start_time = 0;
-  long mpc_cycles = 0;          // MPC periods begun (its grid index)
-  long plan_index = -1;         // index of the last question on the source's period
-  SwingClock clock;             // executed contact and air times, up to clock_time
+  long mpc_cycles = 0;   // MPC periods begun (its grid index)
+  long plan_index = -1;  // index of the last question on the source's period
+  SwingClock clock;      // executed contact and air times, up to clock_time
   double clock_time = 0;
   ContactMode executing;
-  Feet forces = Feet::Zero();   // stance forces held until the next MPC step
+  Feet forces = Feet::Zero();  // stance forces held until the next MPC step
   ControllerStatus status;
-  JointTorques law_torques{};  // the torque law's, for drive commands in torque mode
+  JointTorques law_torques{};    // the torque law's, for drive commands in torque mode
   DriveCommands law_commands{};  // the drive commands, for torques in joint PD mode
   // The tick fed sensor readings: the estimator and what it made of them.
   std::unique_ptr<StateEstimator> estimator;
@@ -226,7 +231,7 @@ struct Controller::Impl {
     return *g;
   }
   static detail::RunMode mpc_mode(const TimingSettings& t) {
-    return t.mode == Timing::threaded ? detail::RunMode::threaded
+    return t.mode == Timing::threaded  ? detail::RunMode::threaded
            : t.mode == Timing::instant ? detail::RunMode::immediate
                                        : detail::RunMode::lockstep;
   }
@@ -242,7 +247,7 @@ struct Controller::Impl {
         gait(std::move(g)),
         dt(settings.mpc.dt),
         shaper({settings.max_acceleration, settings.max_yaw_acceleration, settings.hold_gain, settings.hold_max_speed,
-              settings.trim_time, settings.trim_max_speed}),
+                settings.trim_time, settings.trim_max_speed}),
         schedules(robot.leg_count()),
         fallback(settings.max_mpc_failures, settings.safe_stance_time),
         balance(robot, settings.reference.ground_height),
@@ -364,7 +369,8 @@ struct Controller::Impl {
   bool measurement_usable(const Measurement& m) {
     bool finite = m.body.finite() && std::isfinite(m.time);
     for (int i = 0; i < robot.leg_count(); ++i)
-      finite = finite && m.q[static_cast<std::size_t>(i)].allFinite() && m.qdot[static_cast<std::size_t>(i)].allFinite();
+      finite =
+          finite && m.q[static_cast<std::size_t>(i)].allFinite() && m.qdot[static_cast<std::size_t>(i)].allFinite();
     if (finite) return true;
     status.event.kind = FallbackEvent::measurement_not_finite;
     return false;
@@ -576,8 +582,10 @@ struct Controller::Impl {
     int down = 0;
     for (int i = 0; i < robot.leg_count(); ++i) down += now.stance(i) ? 1 : 0;
     for (int i = 0; i < robot.leg_count(); ++i) {
-      if (!now.stance(i)) forces.col(i).setZero();
-      else if (forces.col(i).isZero() && down > 0) forces.col(i) = Vec3(0, 0, robot.weight() / down);
+      if (!now.stance(i))
+        forces.col(i).setZero();
+      else if (forces.col(i).isZero() && down > 0)
+        forces.col(i) = Vec3(0, 0, robot.weight() / down);
     }
   }
 

@@ -19,7 +19,7 @@ namespace legged::detail {
 struct MpcFailure {
   EventCause cause = EventCause::mpc_failed;  // mpc_failed, mpc_threw or no_solution
   MpcStatus status = MpcStatus::solver_failed;
-  std::string_view detail;                    // the solver's message or the job's exception
+  std::string_view detail;  // the solver's message or the job's exception
 };
 
 class FallbackPolicy {

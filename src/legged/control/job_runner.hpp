@@ -30,8 +30,8 @@ enum class RunMode { immediate, lockstep, threaded };
 
 // The thread of a threaded runner.
 struct JobThread {
-  int cpu = -1;       // pinned to this CPU (-1: none)
-  int priority = 0;   // SCHED_FIFO priority (0: the default scheduler)
+  int cpu = -1;                          // pinned to this CPU (-1: none)
+  int priority = 0;                      // SCHED_FIFO priority (0: the default scheduler)
   std::chrono::microseconds poll{1000};  // how often an idle thread looks for an input
 };
 

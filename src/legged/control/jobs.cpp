@@ -28,8 +28,10 @@ void predict(const SrbDynamics& dynamics, const AppliedInputs& applied, double f
       const auto i = static_cast<std::size_t>(std::clamp(k, 0.0, last));
       mode = &applied.modes[i];
       input = &applied.inputs[i];
-      if (k < 0) next = std::min(next, applied.t_from);
-      else if (k < last) next = std::min(next, applied.t_from + (k + 1) * applied.dt);
+      if (k < 0)
+        next = std::min(next, applied.t_from);
+      else if (k < last)
+        next = std::min(next, applied.t_from + (k + 1) * applied.dt);
     }
     const double h = next - t;
     body = dynamics.step(body, *mode, *input, h);
@@ -45,7 +47,8 @@ MpcJob::MpcJob(const RobotModel& robot, const ControllerSettings& settings)
       reference_(settings.reference),
       hook_(settings.timing.before_mpc),
       mpc_(robot, settings.mpc) {
-  detect_ = reference_.recovery_time > 0 && settings.surprise_detector == ControllerSettings::SurpriseDetector::prediction;
+  detect_ =
+      reference_.recovery_time > 0 && settings.surprise_detector == ControllerSettings::SurpriseDetector::prediction;
   threshold_ = settings.surprise_threshold;
   bias_time_ = settings.surprise_bias_time;
   hold_on_command_change_ = settings.surprise_holds_on_command_change;
@@ -107,8 +110,10 @@ void MpcJob::update_surprise(const BodyState& x, double t, const VelocityCommand
     surprise_ *= most / n;
     n = most;
   }
-  if (n > threshold) reference_.surprise = Eigen::Vector2d(surprise_ * ((n - threshold) / n));
-  else reference_.surprise = Eigen::Vector2d::Zero();
+  if (n > threshold)
+    reference_.surprise = Eigen::Vector2d(surprise_ * ((n - threshold) / n));
+  else
+    reference_.surprise = Eigen::Vector2d::Zero();
 }
 
 void MpcJob::operator()(const MpcInput& in, MpcOutput& out) {

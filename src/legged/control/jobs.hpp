@@ -109,8 +109,8 @@ class MpcJob {
 
 struct PlanInput {
   double t_input = 0, t_effect = 0;
-  BodyState state;        // measured at t_input
-  SwingClock clock;       // executed until t_input
+  BodyState state;   // measured at t_input
+  SwingClock clock;  // executed until t_input
   VelocityCommand command;
   ReferenceSettings reference;
   AppliedInputs applied;
@@ -122,7 +122,7 @@ struct PlanOutput {
   double t_input = 0, t_effect = 0;
   ContactSchedule schedule;  // from t_effect on
   GaitOutcome outcome;
-  double compute = 0;        // s, wall
+  double compute = 0;  // s, wall
 };
 
 class PlanJob {

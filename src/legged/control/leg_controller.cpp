@@ -126,8 +126,8 @@ bool standing_joint_rates(const LegKinematics& leg, const Vec3& hip, double foot
   return solve_leg(leg, m, b, qd);
 }
 
-JointCommand swing_command(const LegKinematics& leg, const Vec3& foot_target_body, const Vec3& foot_velocity_target_body,
-                           const Vec3& kp, const Vec3& kd) {
+JointCommand swing_command(const LegKinematics& leg, const Vec3& foot_target_body,
+                           const Vec3& foot_velocity_target_body, const Vec3& kp, const Vec3& kd) {
   JointCommand c;
   leg.inverse(foot_target_body, c.q_des);  // out of reach: the nearest reachable posture
   joint_rates(leg, c.q_des, foot_velocity_target_body, c.qd_des);

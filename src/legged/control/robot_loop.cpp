@@ -55,7 +55,8 @@ bool lock_memory() {
 double thread_cpu_time() noexcept {
 #ifdef __linux__
   timespec ts{};
-  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0) return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) == 0)
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 #endif
   return std::numeric_limits<double>::quiet_NaN();
 }
@@ -71,7 +72,8 @@ void LatencyHistogram::add(double seconds) noexcept {
 std::uint64_t LatencyHistogram::count_at_least(double seconds) const noexcept {
   const double us = std::isfinite(seconds) ? std::max(seconds, 0.0) * 1e6 : static_cast<double>(bins - 1);
   std::uint64_t n = 0;
-  for (auto b = static_cast<std::size_t>(std::min(us, static_cast<double>(bins - 1))); b < counts_.size(); ++b) n += counts_[b];
+  for (auto b = static_cast<std::size_t>(std::min(us, static_cast<double>(bins - 1))); b < counts_.size(); ++b)
+    n += counts_[b];
   return n;
 }
 
@@ -114,8 +116,8 @@ void RobotLoop::wait_for(std::uint64_t k) {
   const auto due = start_ + static_cast<std::chrono::steady_clock::rep>(k) * period_;
   const auto now = std::chrono::steady_clock::now();
   if (now > due + period_) ++stats_.overruns;
-  const auto spin = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-      std::chrono::duration<double>(settings_.spin));
+  const auto spin =
+      std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(settings_.spin));
   auto t = std::chrono::steady_clock::now();
   if (settings_.probe) {
     // The probe: spin all the way, timing each pass of a loop that does

@@ -26,7 +26,8 @@ void SwingPlanner::note_contacts(const ContactMode& executing, const std::array<
   }
 }
 
-Vec3 SwingPlanner::target(int i, std::size_t kk, const MpcSolution* sol, const Reference& ref, const Vec3& current) const {
+Vec3 SwingPlanner::target(int i, std::size_t kk, const MpcSolution* sol, const Reference& ref,
+                          const Vec3& current) const {
   Vec3 target;
   if (sol) {
     const BodyState& td = sol->states[std::min(kk, sol->states.size() - 1)];

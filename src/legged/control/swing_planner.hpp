@@ -33,11 +33,11 @@ class SwingPlanner {
     bool landed = true;
   };
   struct Settings {
-    double dt = 0.02;          // s, the MPC's grid
-    int mpc_steps = 20;        // the MPC's horizon
-    double height = 0.08;      // m, apex above the higher end
-    double max_reach = -1;     // m, a target's horizontal distance from its hip at touchdown (<= 0: none)
-    double ground_height = 0;  // m
+    double dt = 0.02;               // s, the MPC's grid
+    int mpc_steps = 20;             // the MPC's horizon
+    double height = 0.08;           // m, apex above the higher end
+    double max_reach = -1;          // m, a target's horizontal distance from its hip at touchdown (<= 0: none)
+    double ground_height = 0;       // m
     double touchdown_depth = 0.03;  // m (negative: a stance leg counts as landed at once)
   };
 

@@ -8,9 +8,9 @@
 
 namespace legged {
 
-void InvariantEkf::reset(int legs, const Mat3& rotation, const Vec3& velocity, const Vec3& position,
-                         double sigma_tilt, double sigma_yaw, double sigma_velocity, double sigma_position,
-                         double sigma_gyro_bias, double sigma_accel_bias) {
+void InvariantEkf::reset(int legs, const Mat3& rotation, const Vec3& velocity, const Vec3& position, double sigma_tilt,
+                         double sigma_yaw, double sigma_velocity, double sigma_position, double sigma_gyro_bias,
+                         double sigma_accel_bias) {
   legs_ = legs;
   n_ = 15 + 3 * legs;
   rotation_ = rotation;
@@ -129,7 +129,8 @@ void InvariantEkf::propagate(const Vec3& gyro, const Vec3& specific_force, doubl
   velocity_ += acc * dt;
   rotation_ = so3::orthonormalize(rotation_ * so3::exp(w * dt));
   for (int i = 0; i < legs_; ++i)
-    if (standing_[static_cast<std::size_t>(i)]) feet_[static_cast<std::size_t>(i)] += foot_rate[static_cast<std::size_t>(i)] * dt;
+    if (standing_[static_cast<std::size_t>(i)])
+      feet_[static_cast<std::size_t>(i)] += foot_rate[static_cast<std::size_t>(i)] * dt;
 }
 
 void InvariantEkf::place_foot(int i, const Vec3& r_body, double sigma) {

@@ -28,20 +28,28 @@ bool finite(const EncoderReading& r, int legs) {
 
 const char* to_string(EstimatorFault f) {
   switch (f) {
-    case EstimatorFault::none: return "none";
-    case EstimatorFault::imu_not_finite: return "imu_not_finite";
-    case EstimatorFault::imu_stale: return "imu_stale";
-    case EstimatorFault::encoders_not_finite: return "encoders_not_finite";
-    case EstimatorFault::encoders_stale: return "encoders_stale";
-    case EstimatorFault::lost: return "lost";
+    case EstimatorFault::none:
+      return "none";
+    case EstimatorFault::imu_not_finite:
+      return "imu_not_finite";
+    case EstimatorFault::imu_stale:
+      return "imu_stale";
+    case EstimatorFault::encoders_not_finite:
+      return "encoders_not_finite";
+    case EstimatorFault::encoders_stale:
+      return "encoders_stale";
+    case EstimatorFault::lost:
+      return "lost";
   }
   return "unknown";
 }
 
 const char* to_string(EstimatorFilter f) {
   switch (f) {
-    case EstimatorFilter::complementary: return "complementary";
-    case EstimatorFilter::invariant_ekf: return "invariant_ekf";
+    case EstimatorFilter::complementary:
+      return "complementary";
+    case EstimatorFilter::invariant_ekf:
+      return "invariant_ekf";
   }
   return "unknown";
 }
@@ -59,8 +67,8 @@ void LegKinematicEstimatorSettings::validate() const {
   require(imu.rotation.allFinite() && (imu.rotation.transpose() * imu.rotation - Mat3::Identity()).norm() < 1e-6 &&
               imu.rotation.determinant() > 0,
           "LegKinematicEstimatorSettings::imu.rotation", "must be a rotation matrix");
-  require(std::isfinite(ground_height) && std::abs(ground_height) <= 1e3, "LegKinematicEstimatorSettings::ground_height",
-          "must be a finite number of metres within +-1000");
+  require(std::isfinite(ground_height) && std::abs(ground_height) <= 1e3,
+          "LegKinematicEstimatorSettings::ground_height", "must be a finite number of metres within +-1000");
   require(std::isfinite(attitude_gain) && attitude_gain >= 0 && attitude_gain <= 100,
           "LegKinematicEstimatorSettings::attitude_gain", "must be in [0, 100] 1/s");
   require(std::isfinite(bias_gain) && bias_gain >= 0 && bias_gain <= 100, "LegKinematicEstimatorSettings::bias_gain",
@@ -68,7 +76,8 @@ void LegKinematicEstimatorSettings::validate() const {
   require(std::isfinite(gravity_window) && gravity_window > 0 && gravity_window < 1,
           "LegKinematicEstimatorSettings::gravity_window", "must be a fraction of g in (0, 1)");
   require(positive(accel_noise, 100), "LegKinematicEstimatorSettings::accel_noise", "must be in (0, 100] m/s^2");
-  require(positive(position_noise, 10), "LegKinematicEstimatorSettings::position_noise", "must be in (0, 10] m/sqrt(s)");
+  require(positive(position_noise, 10), "LegKinematicEstimatorSettings::position_noise",
+          "must be in (0, 10] m/sqrt(s)");
   require(positive(stance_foot_noise, 10), "LegKinematicEstimatorSettings::stance_foot_noise",
           "must be in (0, 10] m/sqrt(s)");
   require(positive(swing_foot_noise, 1e3), "LegKinematicEstimatorSettings::swing_foot_noise",
@@ -84,12 +93,14 @@ void LegKinematicEstimatorSettings::validate() const {
   require(positive(accel_filter_time, 10), "LegKinematicEstimatorSettings::accel_filter_time", "must be in (0, 10] s");
   require(filter == EstimatorFilter::complementary || filter == EstimatorFilter::invariant_ekf,
           "LegKinematicEstimatorSettings::filter", "must be complementary or invariant_ekf");
-  require(positive(gyro_noise, 10), "LegKinematicEstimatorSettings::gyro_noise", "must be in (0, 10] rad/s per sqrt(Hz)");
+  require(positive(gyro_noise, 10), "LegKinematicEstimatorSettings::gyro_noise",
+          "must be in (0, 10] rad/s per sqrt(Hz)");
   require(positive(gyro_bias_noise, 10), "LegKinematicEstimatorSettings::gyro_bias_noise",
           "must be in (0, 10] rad/s per sqrt(s)");
   require(positive(accel_bias_noise, 100), "LegKinematicEstimatorSettings::accel_bias_noise",
           "must be in (0, 100] m/s^2 per sqrt(s)");
-  require(positive(orientation_noise, 10), "LegKinematicEstimatorSettings::orientation_noise", "must be in (0, 10] rad");
+  require(positive(orientation_noise, 10), "LegKinematicEstimatorSettings::orientation_noise",
+          "must be in (0, 10] rad");
   require(std::isfinite(touchdown_time) && touchdown_time >= 0 && touchdown_time <= 1,
           "LegKinematicEstimatorSettings::touchdown_time", "must be in [0, 1] s");
 }
@@ -192,7 +203,7 @@ void LegKinematicEstimator::correct(int a, int b, double y, double r) {
 }
 
 const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readings, const ContactMode& scheduled,
-                                                      Measurement& out) {
+                                                     Measurement& out) {
   const int legs = robot_.leg_count();
   const bool ekf = settings_.filter == EstimatorFilter::invariant_ekf;
   const double t = std::isfinite(readings.time) ? readings.time : now_;

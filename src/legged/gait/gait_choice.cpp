@@ -19,7 +19,8 @@ void GaitChoice::validate() const {
   planner.validate();
 }
 
-std::unique_ptr<GaitSource> make_gait_source(const RobotModel& robot, const GaitChoice& choice, const MpcSettings& mpc) {
+std::unique_ptr<GaitSource> make_gait_source(const RobotModel& robot, const GaitChoice& choice,
+                                             const MpcSettings& mpc) {
   if (choice.custom) return choice.custom(robot, mpc);
   choice.validate();
   // What is "the robot's", on the MPC's grid (the planner's and

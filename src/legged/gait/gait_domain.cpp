@@ -222,9 +222,9 @@ void GaitDomain::land_all(State node, std::vector<ContactMode>& sequence, std::v
     // The allowed mode with the most legs down (the first of equals).
     options.clear();
     actions(node, options);
-    const ContactMode m = *std::max_element(options.begin(), options.end(), [](const ContactMode& a, const ContactMode& b) {
-      return a.stance_count() < b.stance_count();
-    });
+    const ContactMode m = *std::max_element(
+        options.begin(), options.end(),
+        [](const ContactMode& a, const ContactMode& b) { return a.stance_count() < b.stance_count(); });
     sequence.push_back(m);
     node = apply(node, m);
   }

@@ -33,7 +33,8 @@ void PlannerSettings::validate() const {
               std::to_string(budget.max_iterations) + ")");
   require(budget.time_limit.count() >= 0, "PlannerSettings::budget.time_limit", "must be >= 0 (0: none)");
   require(!std::isnan(reuse_max_velocity_error) && std::isfinite(reuse_max_velocity_error),
-          "PlannerSettings::reuse_max_velocity_error", "must be a finite number of m/s (0: the robot's, negative: off)");
+          "PlannerSettings::reuse_max_velocity_error",
+          "must be a finite number of m/s (0: the robot's, negative: off)");
   require(std::isfinite(failed_solve_cost) && failed_solve_cost > 0, "PlannerSettings::failed_solve_cost",
           "must be a finite number > 0");
   require(std::isfinite(max_reach), "PlannerSettings::max_reach",
@@ -47,8 +48,9 @@ void PlannerSettings::validate() const {
           "is set by PlannerSettings::rollouts_per_expansion; leave it 0");
   require(expansion_batch <= 64, "PlannerSettings::expansion_batch",
           "must be <= 64 (a contact mode set has at most 2^6; 0: from the robot, negative: all at once)");
-  require(rollouts_per_expansion <= 1'000'000, "PlannerSettings::rollouts_per_expansion",
-          "must be <= 1000000 (0: from the robot, negative: no cap; got " + std::to_string(rollouts_per_expansion) + ")");
+  require(
+      rollouts_per_expansion <= 1'000'000, "PlannerSettings::rollouts_per_expansion",
+      "must be <= 1000000 (0: from the robot, negative: no cap; got " + std::to_string(rollouts_per_expansion) + ")");
   try {
     search.validate();
   } catch (const std::invalid_argument& e) {
@@ -93,7 +95,9 @@ struct GaitPlanner::Impl {
   std::vector<ContactMode> landing, options;
 
   Impl(const RobotModel& r, const PlannerSettings& s)
-      : robot(r), settings(checked(r, s)), search(GaitDomain(robot, settings), search_options(r, settings), mcts::Lcb{},
+      : robot(r),
+        settings(checked(r, s)),
+        search(GaitDomain(robot, settings), search_options(r, settings), mcts::Lcb{},
                mcts::ExpandBatch{settings.expansion_children(r), false}) {
     // Sized up front for a plan of the budget: every expansion creates at
     // most 2^legs children of n_sim rollouts each; a reused subtree keeps
@@ -116,9 +120,9 @@ struct GaitPlanner::Impl {
     given.validate();
     const PlannerSettings s = given.for_robot(robot);
     s.validate();
-    require(s.min_stance_legs <= robot.leg_count(), "PlannerSettings::min_stance_legs",
-            std::to_string(s.min_stance_legs) + " is more than the robot's " + std::to_string(robot.leg_count()) +
-                " legs");
+    require(
+        s.min_stance_legs <= robot.leg_count(), "PlannerSettings::min_stance_legs",
+        std::to_string(s.min_stance_legs) + " is more than the robot's " + std::to_string(robot.leg_count()) + " legs");
     return s;
   }
   GaitDomain& domain() { return search.domain(); }
@@ -152,9 +156,9 @@ void GaitPlanner::plan_into(const BodyState& state, const SwingClock& clock, con
   // Tree reuse: the previous plan's first step was executed if the robot is
   // now in that contact mode.
   plan.stats = {};
-  const bool as_planned = settings.reuse_max_velocity_error < 0 ||
-                          (s.have_prediction && (state.velocity - s.predicted.velocity).norm() <=
-                                                    settings.reuse_max_velocity_error);
+  const bool as_planned =
+      settings.reuse_max_velocity_error < 0 ||
+      (s.have_prediction && (state.velocity - s.predicted.velocity).norm() <= settings.reuse_max_velocity_error);
   // (advance() applies the action to the old root: the situation is still
   // the last plan's when it does.)
   const bool reuse = settings.reuse_tree && as_planned && !s.last_plan.empty() && clock.mode == s.last_plan.front() &&
@@ -173,7 +177,8 @@ void GaitPlanner::plan_into(const BodyState& state, const SwingClock& clock, con
   s.budget = settings.budget;
   s.budget.cancel = limits.stop;
   if (limits.deadline != std::chrono::steady_clock::time_point::max()) {
-    const auto left = std::max(limits.deadline - std::chrono::steady_clock::now(), std::chrono::steady_clock::duration(1));
+    const auto left =
+        std::max(limits.deadline - std::chrono::steady_clock::now(), std::chrono::steady_clock::duration(1));
     const auto left_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(left);
     if (s.budget.time_limit.count() <= 0 || left_ns < s.budget.time_limit) s.budget.time_limit = left_ns;
   }

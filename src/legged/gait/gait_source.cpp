@@ -10,7 +10,8 @@ FixedGaitSource::FixedGaitSource(FixedGait gait, double dt, double horizon) : ga
   require(std::isfinite(dt) && dt > 0, "FixedGaitSource::dt", "must be a finite number of seconds > 0");
   require(std::isfinite(horizon) && horizon >= dt && horizon <= 3600, "FixedGaitSource::horizon",
           "must be a number of seconds in [dt, 3600]");
-  require(std::isfinite(gait_.period) && gait_.period > 0, "FixedGait::period", "must be a finite number of seconds > 0");
+  require(std::isfinite(gait_.period) && gait_.period > 0, "FixedGait::period",
+          "must be a finite number of seconds > 0");
   steps_ = static_cast<std::size_t>(std::ceil(horizon / dt - 1e-9));
 }
 
@@ -34,7 +35,8 @@ GaitOutcome MctsGaitSource::plan(const GaitRequest& request, ContactSchedule& ou
                      PlanLimits{request.deadline, request.stop});
   o.cost = plan_.cost;
   o.stats = plan_.stats;
-  if (!std::isfinite(plan_.cost) || plan_.cost >= planner_.settings().failed_solve_cost || plan_.schedule.modes.empty()) {
+  if (!std::isfinite(plan_.cost) || plan_.cost >= planner_.settings().failed_solve_cost ||
+      plan_.schedule.modes.empty()) {
     o.error = "no sequence with a successful MPC solve";
     return o;
   }

@@ -72,7 +72,9 @@ struct Keys {
     return v;
   }
 
-  [[nodiscard]] double number_or(const std::string& key, double fallback) const { return has(key) ? number(key) : fallback; }
+  [[nodiscard]] double number_or(const std::string& key, double fallback) const {
+    return has(key) ? number(key) : fallback;
+  }
 
   [[nodiscard]] Eigen::Vector3d vec3(const std::string& key) const {
     const auto v = numbers(key);

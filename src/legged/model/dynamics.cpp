@@ -108,7 +108,8 @@ void SrbDynamics::linearize(const OperatingPoint& op, const ContactMode& mode, d
   // Feet: stance feet stay, swing feet move horizontally with their input.
   for (int i = 0; i < layout_.legs; ++i) {
     out.A.block<3, 3>(layout_.foot(i), layout_.foot(i)) = I3;
-    if (!mode.stance(i)) out.B.block<2, 2>(layout_.foot(i), layout_.foot_velocity(i)) = dt * Eigen::Matrix2d::Identity();
+    if (!mode.stance(i))
+      out.B.block<2, 2>(layout_.foot(i), layout_.foot_velocity(i)) = dt * Eigen::Matrix2d::Identity();
   }
 
   // d makes the model exact at the operating point: d = f(x_op, u_op) - A x_op - B u_op.

@@ -22,7 +22,8 @@ JointMap JointMap::identity(int legs) {
   JointMap m;
   m.legs = legs;
   for (int i = 0; i < legs && i < max_legs; ++i)
-    for (int j = 0; j < 3; ++j) m.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = {3 * i + j, 1.0, 0.0};
+    for (int j = 0; j < 3; ++j)
+      m.joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)] = {3 * i + j, 1.0, 0.0};
   return m;
 }
 
@@ -33,8 +34,8 @@ void JointMap::validate() const {
     for (int j = 0; j < 3; ++j) {
       const MappedJoint& m = joints[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
       if (m.index < 0 || m.index >= 3 * legs)
-        throw SettingsError(field(i, j, "index"), "must be 0.." + std::to_string(3 * legs - 1) + ", got " +
-                                                      std::to_string(m.index));
+        throw SettingsError(field(i, j, "index"),
+                            "must be 0.." + std::to_string(3 * legs - 1) + ", got " + std::to_string(m.index));
       if (used[static_cast<std::size_t>(m.index)]++)
         throw SettingsError(field(i, j, "index"), "robot joint " + std::to_string(m.index) + " is mapped twice");
       if (m.sign != 1.0 && m.sign != -1.0) throw SettingsError(field(i, j, "sign"), "must be +1 or -1");

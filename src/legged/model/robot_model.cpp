@@ -21,11 +21,31 @@ using detail::Keys;
 po::options_description schema() {
   po::options_description d;
   auto add = [&](const std::string& key) { d.add_options()(key.c_str(), po::value<std::string>()); };
-  for (const char* k : {"name", "urdf", "mjcf", "body.mass", "body.inertia", "body.size", "body.nominal_height", "legs.count",
-                        "legs.upper_length", "legs.lower_length", "legs.foot_radius", "legs.friction",
-                        "legs.max_normal_force", "legs.max_joint_torque", "legs.link_masses", "world.gravity", "gait.tree_step",
-                        "gait.min_swing", "gait.period", "gait.stance_duration", "gait.swing_height",
-                        "gait.max_foot_offset", "gait.recovery_time", "gait.surprise_velocity", "joints.order"})
+  for (const char* k : {"name",
+                        "urdf",
+                        "mjcf",
+                        "body.mass",
+                        "body.inertia",
+                        "body.size",
+                        "body.nominal_height",
+                        "legs.count",
+                        "legs.upper_length",
+                        "legs.lower_length",
+                        "legs.foot_radius",
+                        "legs.friction",
+                        "legs.max_normal_force",
+                        "legs.max_joint_torque",
+                        "legs.link_masses",
+                        "world.gravity",
+                        "gait.tree_step",
+                        "gait.min_swing",
+                        "gait.period",
+                        "gait.stance_duration",
+                        "gait.swing_height",
+                        "gait.max_foot_offset",
+                        "gait.recovery_time",
+                        "gait.surprise_velocity",
+                        "joints.order"})
     add(k);
   for (int i = 0; i < max_legs; ++i) {
     add("leg" + std::to_string(i) + ".name");
@@ -99,8 +119,9 @@ void read_joint_map(const Keys& k, RobotModel& m) {
     if (k.has(sec + ".joints")) {
       const std::vector<std::string> names = k.words(sec + ".joints");
       if (names.size() != 3)
-        throw ConfigError(k.source, sec + ".joints",
-                          "expected 3 joint names (ab/adduction, hip flexion, knee), got " + std::to_string(names.size()));
+        throw ConfigError(
+            k.source, sec + ".joints",
+            "expected 3 joint names (ab/adduction, hip flexion, knee), got " + std::to_string(names.size()));
       for (std::size_t j = 0; j < 3; ++j) leg.joint_names[j] = names[j];
     } else {
       leg.joint_names = {leg.name + "_abad", leg.name + "_hip", leg.name + "_knee"};
@@ -116,8 +137,9 @@ void read_joint_map(const Keys& k, RobotModel& m) {
       const Eigen::Vector3d sign = k.vec3(sec + ".joint_sign");
       for (int j = 0; j < 3; ++j) {
         if (sign[j] != 1.0 && sign[j] != -1.0)
-          throw ConfigError(k.source, sec + ".joint_sign",
-                            "each sign must be 1 or -1 (the robot's positive direction along or against the library's)");
+          throw ConfigError(
+              k.source, sec + ".joint_sign",
+              "each sign must be 1 or -1 (the robot's positive direction along or against the library's)");
         joints[static_cast<std::size_t>(j)].sign = sign[j];
       }
     }
@@ -125,8 +147,9 @@ void read_joint_map(const Keys& k, RobotModel& m) {
       const Eigen::Vector3d offset = k.vec3(sec + ".joint_offset");
       for (int j = 0; j < 3; ++j) {
         if (!(std::abs(offset[j]) <= 2 * 3.14159265358979323846))
-          throw ConfigError(k.source, sec + ".joint_offset", "each offset must be within +-2 pi rad (the robot's "
-                                                             "reading with the leg straight down)");
+          throw ConfigError(k.source, sec + ".joint_offset",
+                            "each offset must be within +-2 pi rad (the robot's "
+                            "reading with the leg straight down)");
         joints[static_cast<std::size_t>(j)].offset = offset[j];
       }
     }
@@ -143,12 +166,14 @@ void read_joint_map(const Keys& k, RobotModel& m) {
     if (it == index_of_name.end()) {
       std::string known;
       for (const auto& [name, idx] : index_of_name) known += (known.empty() ? "" : " ") + name;
-      throw ConfigError(k.source, "joints.order", "'" + order[r] + "' is not a joint of this robot (its joints: " + known + ")");
+      throw ConfigError(k.source, "joints.order",
+                        "'" + order[r] + "' is not a joint of this robot (its joints: " + known + ")");
     }
     if (seen[static_cast<std::size_t>(it->second)])
       throw ConfigError(k.source, "joints.order", "'" + order[r] + "' is listed twice");
     seen[static_cast<std::size_t>(it->second)] = true;
-    map.joints[static_cast<std::size_t>(it->second / 3)][static_cast<std::size_t>(it->second % 3)].index = static_cast<int>(r);
+    map.joints[static_cast<std::size_t>(it->second / 3)][static_cast<std::size_t>(it->second % 3)].index =
+        static_cast<int>(r);
   }
 }
 
@@ -166,15 +191,17 @@ RobotModel build(const Keys& k) {
   } else if (in.size() == 6) {  // ixx iyy izz ixy ixz iyz
     m.inertia << in[0], in[3], in[4], in[3], in[1], in[5], in[4], in[5], in[2];
   } else {
-    throw ConfigError(k.source, "body.inertia", "expected 3 (ixx iyy izz) or 6 (ixx iyy izz ixy ixz iyz) numbers, got " +
-                                                    std::to_string(in.size()));
+    throw ConfigError(
+        k.source, "body.inertia",
+        "expected 3 (ixx iyy izz) or 6 (ixx iyy izz ixy ixz iyz) numbers, got " + std::to_string(in.size()));
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(m.inertia);
   const Eigen::Vector3d p = eig.eigenvalues();
   if (!(p.minCoeff() > 0)) throw ConfigError(k.source, "body.inertia", "not positive definite");
   // A rigid body's principal moments obey the triangle inequality.
   if (p(0) + p(1) < p(2) * (1 - 1e-9) || p(0) + p(2) < p(1) * (1 - 1e-9) || p(1) + p(2) < p(0) * (1 - 1e-9))
-    throw ConfigError(k.source, "body.inertia", "principal moments violate the triangle inequality (no rigid body has them)");
+    throw ConfigError(k.source, "body.inertia",
+                      "principal moments violate the triangle inequality (no rigid body has them)");
 
   m.body_size = k.vec3("body.size");
   if (!(m.body_size.minCoeff() > 0)) throw ConfigError(k.source, "body.size", "every dimension must be > 0");
@@ -188,10 +215,13 @@ RobotModel build(const Keys& k) {
   const double reach = 0.5 * m.body_size.norm() + m.upper_length + m.lower_length;
   if (!(p.maxCoeff() <= m.mass * reach * reach))
     throw ConfigError(k.source, "body.inertia",
-                      "a principal moment of " + std::to_string(p.maxCoeff()) + " kg m^2 is more than the mass at the "
-                      "body's farthest reach could have (" + std::to_string(m.mass * reach * reach) + ")");
+                      "a principal moment of " + std::to_string(p.maxCoeff()) +
+                          " kg m^2 is more than the mass at the "
+                          "body's farthest reach could have (" +
+                          std::to_string(m.mass * reach * reach) + ")");
   if (!(p.minCoeff() >= 1e-6 * m.mass * reach * reach))
-    throw ConfigError(k.source, "body.inertia", "a principal moment is a millionth of what the body's size gives: too small");
+    throw ConfigError(k.source, "body.inertia",
+                      "a principal moment is a millionth of what the body's size gives: too small");
   m.nominal_height = k.positive("body.nominal_height");
   if (m.nominal_height >= m.upper_length + m.lower_length)
     throw ConfigError(k.source, "body.nominal_height",
@@ -201,8 +231,9 @@ RobotModel build(const Keys& k) {
   if (!(m.foot_radius > 0)) throw ConfigError(k.source, "legs.foot_radius", "must be > 0");
   in_range(k, "legs.foot_radius", m.foot_radius, 1e-3, 0.5 * std::min(m.upper_length, m.lower_length), "m");
   if (!(m.nominal_height > m.foot_radius + 0.1 * (m.upper_length + m.lower_length)))
-    throw ConfigError(k.source, "body.nominal_height", "must leave the legs room: above the foot radius plus a tenth "
-                                                       "of the leg length");
+    throw ConfigError(k.source, "body.nominal_height",
+                      "must leave the legs room: above the foot radius plus a tenth "
+                      "of the leg length");
   m.friction = k.positive("legs.friction");
   in_range(k, "legs.friction", m.friction, 0.01, 5, "(Coulomb mu; rubber on concrete is ~1)");
   m.gravity = k.number_or("world.gravity", m.gravity);
@@ -212,9 +243,9 @@ RobotModel build(const Keys& k) {
   in_range(k, "legs.max_normal_force", m.max_normal_force, 0.1 * m.weight(), 100 * m.weight(),
            "N (0.1 to 100 times the robot's weight)");
   m.max_joint_torque = k.vec3("legs.max_joint_torque");
-  if (!(m.max_joint_torque.minCoeff() > 0)) throw ConfigError(k.source, "legs.max_joint_torque", "every limit must be > 0");
+  if (!(m.max_joint_torque.minCoeff() > 0))
+    throw ConfigError(k.source, "legs.max_joint_torque", "every limit must be > 0");
   for (int a = 0; a < 3; ++a) in_range(k, "legs.max_joint_torque", m.max_joint_torque[a], 1e-3, 1e5, "N m");
-
 
   const double count = k.number("legs.count");
   if (count != std::floor(count) || count < min_legs || count > max_legs)
@@ -225,8 +256,10 @@ RobotModel build(const Keys& k) {
   for (int i = 0; i < max_legs; ++i) {
     const std::string sec = "leg" + std::to_string(i);
     if (i >= n) {
-      for (const char* f : {".hip", ".name", ".joints", ".joint_sign", ".joint_offset", ".knee_direction", ".abduction_offset"})
-        if (k.has(sec + f)) throw ConfigError(k.source, sec + f, "legs.count is " + std::to_string(n) + ", so there is no " + sec);
+      for (const char* f :
+           {".hip", ".name", ".joints", ".joint_sign", ".joint_offset", ".knee_direction", ".abduction_offset"})
+        if (k.has(sec + f))
+          throw ConfigError(k.source, sec + f, "legs.count is " + std::to_string(n) + ", so there is no " + sec);
       continue;
     }
     Leg leg;
@@ -237,7 +270,8 @@ RobotModel build(const Keys& k) {
       if (dir != 1.0 && dir != -1.0)
         throw ConfigError(k.source, sec + ".knee_direction",
                           "must be 1 (the knee bends with the library's q2 >= 0, the foot moving back as it flexes) or "
-                          "-1 (the other way); got " + k.text(sec + ".knee_direction"));
+                          "-1 (the other way); got " +
+                              k.text(sec + ".knee_direction"));
       leg.knee_direction = static_cast<int>(dir);
     }
     if (k.has(sec + ".abduction_offset")) {
@@ -251,10 +285,13 @@ RobotModel build(const Keys& k) {
     // trunk's diagonal plus a stretched leg.
     if (!(leg.hip.norm() <= reach))
       throw ConfigError(k.source, sec + ".hip",
-                        "is " + std::to_string(leg.hip.norm()) + " m from the CoM, out of the trunk's reach (half its "
-                        "diagonal plus a leg: " + std::to_string(reach) + " m)");
+                        "is " + std::to_string(leg.hip.norm()) +
+                            " m from the CoM, out of the trunk's reach (half its "
+                            "diagonal plus a leg: " +
+                            std::to_string(reach) + " m)");
     for (const Leg& other : m.legs)
-      if ((other.hip - leg.hip).norm() < 1e-6) throw ConfigError(k.source, sec + ".hip", "same position as " + other.name);
+      if ((other.hip - leg.hip).norm() < 1e-6)
+        throw ConfigError(k.source, sec + ".hip", "same position as " + other.name);
     m.legs.push_back(leg);
   }
   read_joint_map(k, m);
@@ -464,7 +501,8 @@ RobotModel RobotModel::from_urdf(const std::string& urdf_path, const std::string
   return build_checked(k);
 }
 
-RobotModel RobotModel::from_urdf_xml(const std::string& urdf_xml, const std::string& ini_text, const std::string& source) {
+RobotModel RobotModel::from_urdf_xml(const std::string& urdf_xml, const std::string& ini_text,
+                                     const std::string& source) {
   std::istringstream in(ini_text);
   Keys k = read_keys(in, source);
   if (k.has("urdf")) throw ConfigError(source, "urdf", "names a URDF, and from_urdf_xml was given one too: give one");

@@ -54,7 +54,8 @@ using Mat3 = Eigen::Matrix3d;
 
 Iso to_iso(const urdf::Pose& p) {
   Iso t = Iso::Identity();
-  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
+  t.linear() =
+      Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
   t.translation() = Vec3(p.position.x, p.position.y, p.position.z);
   return t;
 }
@@ -89,7 +90,8 @@ bool movable(const urdf::Joint& j) { return j.type != urdf::Joint::FIXED; }
 // A link's collision (or visual) elements: urdfdom keeps them in an array
 // when there are several and in the single member otherwise.
 template <class T>
-std::vector<std::shared_ptr<T>> elements(const std::vector<std::shared_ptr<T>>& array, const std::shared_ptr<T>& single) {
+std::vector<std::shared_ptr<T>> elements(const std::vector<std::shared_ptr<T>>& array,
+                                         const std::shared_ptr<T>& single) {
   if (!array.empty()) return array;
   if (single) return {single};
   return {};
@@ -122,7 +124,7 @@ Group rigid_group(const urdf::LinkConstSharedPtr& first, const Iso& pose) {
 
 struct MassSum {
   double mass = 0;
-  Vec3 moment = Vec3::Zero();  // sum of m p
+  Vec3 moment = Vec3::Zero();                         // sum of m p
   std::vector<std::tuple<double, Vec3, Mat3>> parts;  // mass, CoM, inertia about it (body frame)
 
   void add(const Group& g) {
@@ -182,7 +184,8 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
     if (j->type != urdf::Joint::REVOLUTE && j->type != urdf::Joint::CONTINUOUS)
       throw ConfigError(src, "joint " + j->name,
                         "is not revolute (prismatic, planar and floating joints are not supported in a leg)");
-    if (j->mimic) throw ConfigError(src, "joint " + j->name, "mimics another joint: a leg's three joints must be independent");
+    if (j->mimic)
+      throw ConfigError(src, "joint " + j->name, "mimics another joint: a leg's three joints must be independent");
     const Iso pose = parent * to_iso(j->parent_to_joint_origin_transform);
     joint_at[i] = pose.translation();
     leg.joints[i] = j->name;
@@ -291,8 +294,9 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
   // Name: the joints' common prefix, without trailing separators.
   std::string prefix = leg.joints[0];
   for (const auto& name : leg.joints)
-    prefix = prefix.substr(0, static_cast<std::size_t>(std::mismatch(prefix.begin(), prefix.end(), name.begin(), name.end()).first -
-                                                       prefix.begin()));
+    prefix = prefix.substr(
+        0, static_cast<std::size_t>(std::mismatch(prefix.begin(), prefix.end(), name.begin(), name.end()).first -
+                                    prefix.begin()));
   while (!prefix.empty() && (prefix.back() == '_' || prefix.back() == '-' || prefix.back() == '/')) prefix.pop_back();
   leg.name = prefix.empty() ? model.getJoint(leg.joints[0])->child_link_name : prefix;
   return leg;
@@ -306,7 +310,8 @@ std::optional<Vec3> body_box(const Group& body) {
     for (const auto& [link, t] : body.links) {
       std::vector<std::pair<urdf::GeometrySharedPtr, urdf::Pose>> geoms;
       if (collision) {
-        for (const auto& c : elements(link->collision_array, link->collision)) geoms.emplace_back(c->geometry, c->origin);
+        for (const auto& c : elements(link->collision_array, link->collision))
+          geoms.emplace_back(c->geometry, c->origin);
       } else {
         for (const auto& v : elements(link->visual_array, link->visual)) geoms.emplace_back(v->geometry, v->origin);
       }
@@ -328,7 +333,8 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
   auto root = model.getRoot();
   if (!root) throw ConfigError(src, "<urdf>", "has no root link");
   // A world link with one floating joint to the robot: start at the robot.
-  if (root->child_joints.size() == 1 && root->child_joints[0]->type == urdf::Joint::FLOATING) root = root->child_links[0];
+  if (root->child_joints.size() == 1 && root->child_joints[0]->type == urdf::Joint::FLOATING)
+    root = root->child_links[0];
   const Group body = rigid_group(root, Iso::Identity());
   MassSum mass;
   mass.add(body);
@@ -347,7 +353,8 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
                           (list.empty() ? std::string("none") : list) + "); " + std::to_string(min_legs) + " to " +
                           std::to_string(max_legs) + " are supported");
   }
-  if (!(mass.mass > 0)) throw ConfigError(src, "body.mass", "the URDF's links carry no mass (no <inertial> with a mass > 0)");
+  if (!(mass.mass > 0))
+    throw ConfigError(src, "body.mass", "the URDF's links carry no mass (no <inertial> with a mass > 0)");
   const Vec3 com = mass.moment / mass.mass;
   Mat3 inertia = Mat3::Zero();
   for (const auto& [m, c, i] : mass.parts) {
@@ -361,12 +368,12 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
   });
   const LegShape& first = legs.front();
   for (const auto& l : legs) {
-    for (const auto& [len, ref, what, joint] :
-         {std::tuple{l.upper, first.upper, "thigh", l.joints[2]}, std::tuple{l.lower, first.lower, "shank", l.joints[2]}})
+    for (const auto& [len, ref, what, joint] : {std::tuple{l.upper, first.upper, "thigh", l.joints[2]},
+                                                std::tuple{l.lower, first.lower, "shank", l.joints[2]}})
       if (std::abs(len - ref) > 0.01 * ref)
         throw ConfigError(src, "joint " + joint,
-                          std::string("the leg's ") + what + " is " + shown(len) + " m, the first leg's (" + first.name +
-                              ") " + shown(ref) + " m: legs of different lengths are not supported");
+                          std::string("the leg's ") + what + " is " + shown(len) + " m, the first leg's (" +
+                              first.name + ") " + shown(ref) + " m: legs of different lengths are not supported");
   }
   auto set = [&](const std::string& key, const std::string& value) {
     if (keys.has(key))
@@ -397,8 +404,8 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
     throw ConfigError(keys.source, "body.size",
                       "missing: " + model_named(src) + " has no box for the body " +
                           (box ? "at least half as long as its hips' spread along x (" + shown(span_x) +
-                                     " m) and a quarter as wide as along y (" + shown(span_y) + " m; its largest box: " +
-                                     shown(*box) + " m)"
+                                     " m) and a quarter as wide as along y (" + shown(span_y) +
+                                     " m; its largest box: " + shown(*box) + " m)"
                                : std::string("(meshes only)")) +
                           "; give body.size = length width height (m) in the config");
   }
@@ -422,7 +429,8 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
     for (const auto& l : legs) r = std::min(r, l.foot_radius);
     set("legs.foot_radius", num(r));
   }
-  if (torque) set("legs.max_joint_torque", vec(limit));
+  if (torque)
+    set("legs.max_joint_torque", vec(limit));
   else if (!keys.has("legs.max_joint_torque"))
     throw ConfigError(keys.source, "legs.max_joint_torque",
                       "a joint of " + model_named(src) + " has no effort limit: give the limits in the config");

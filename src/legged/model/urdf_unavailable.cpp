@@ -6,8 +6,9 @@ namespace legged::detail {
 
 void add_urdf_keys_from_xml(Keys& keys, const std::string&, const std::string& path) {
   throw ConfigError(keys.source, "urdf",
-                    "cannot import " + path + ": this build of mcts_gait has no URDF support (install urdfdom, "
-                    "Debian's liburdfdom-dev, and rebuild)");
+                    "cannot import " + path +
+                        ": this build of mcts_gait has no URDF support (install urdfdom, "
+                        "Debian's liburdfdom-dev, and rebuild)");
 }
 
 void add_urdf_keys(Keys& keys, const std::string& path) { add_urdf_keys_from_xml(keys, "", path); }

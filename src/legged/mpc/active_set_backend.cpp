@@ -37,10 +37,17 @@ class ActiveSetBackend final : public MpcBackend {
                                                 settings_.max_iterations);
     iterations = qp_.iterations();
     switch (st) {
-      case QpStatus::optimal: return MpcStatus::ok;
-      case QpStatus::infeasible: message = "active-set QP: infeasible"; break;
-      case QpStatus::iteration_limit: message = "active-set QP: iteration limit"; break;
-      case QpStatus::invalid: message = "active-set QP: not finite"; break;
+      case QpStatus::optimal:
+        return MpcStatus::ok;
+      case QpStatus::infeasible:
+        message = "active-set QP: infeasible";
+        break;
+      case QpStatus::iteration_limit:
+        message = "active-set QP: iteration limit";
+        break;
+      case QpStatus::invalid:
+        message = "active-set QP: not finite";
+        break;
     }
     return MpcStatus::solver_failed;
   }
@@ -52,7 +59,8 @@ class ActiveSetBackend final : public MpcBackend {
 
 }  // namespace
 
-std::unique_ptr<MpcBackend> make_active_set_backend(const ActiveSetSettings& settings, const CondensedProblem& problem) {
+std::unique_ptr<MpcBackend> make_active_set_backend(const ActiveSetSettings& settings,
+                                                    const CondensedProblem& problem) {
   return std::make_unique<ActiveSetBackend>(settings, problem);
 }
 

@@ -112,7 +112,8 @@ void ActiveSetQp::reserve(int variables, int constraints) {
   }
   scaled_.reserve(static_cast<std::size_t>(constraints));
   active_.reserve(static_cast<std::size_t>(variables));
-  if (is_active_.size() < static_cast<std::size_t>(constraints)) is_active_.resize(static_cast<std::size_t>(constraints));
+  if (is_active_.size() < static_cast<std::size_t>(constraints))
+    is_active_.resize(static_cast<std::size_t>(constraints));
 }
 
 double ActiveSetQp::tolerance(const std::vector<QpConstraint>& constraints) {

@@ -17,8 +17,8 @@ class MpcBackend {
   // Solve the built `problem`: its active inputs into u (problem.variables()
   // entries), the solver's iterations into `iterations`, why into `message`
   // when the answer is not ok.
-  virtual MpcStatus solve(const CondensedProblem& problem, const WarmStart& warm, Eigen::VectorXd& u,
-                          int& iterations, std::string& message) = 0;
+  virtual MpcStatus solve(const CondensedProblem& problem, const WarmStart& warm, Eigen::VectorXd& u, int& iterations,
+                          std::string& message) = 0;
 };
 
 std::unique_ptr<MpcBackend> make_active_set_backend(const ActiveSetSettings& settings, const CondensedProblem& problem);

@@ -216,14 +216,16 @@ class CeresBackend final : public MpcBackend {
           const InputBlock ib = p.block(k, i);
           if (ib.force >= 0) {
             if (double* J = jacobians[2 * blk]) {
-              Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, force_block, Eigen::RowMajor>> Jm(J, b_.rows_, force_block);
+              Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, force_block, Eigen::RowMajor>> Jm(J, b_.rows_,
+                                                                                                 force_block);
               Jm.setZero();
               // U is upper triangular: rows below off + 3 of these columns are zero.
               const int off = ib.force;
               Jm.topRows(off + 3).noalias() = U.block(0, off, off + 3, 3) * dforce_[blk];
             }
           } else if (double* J = jacobians[2 * blk + 1]) {
-            Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, velocity_block, Eigen::RowMajor>> Jm(J, b_.rows_, velocity_block);
+            Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, velocity_block, Eigen::RowMajor>> Jm(J, b_.rows_,
+                                                                                                  velocity_block);
             Jm.setZero();
             const int off = ib.velocity;
             Jm.topRows(off + 2).noalias() = U.block(0, off, off + 2, 2) * dvel_[blk].asDiagonal();
@@ -274,8 +276,10 @@ class CeresBackend final : public MpcBackend {
 
   void set_constant(std::size_t block, double* ptr, bool constant) {
     if (constant_[block] == constant) return;
-    if (constant) ceres_->SetParameterBlockConstant(ptr);
-    else ceres_->SetParameterBlockVariable(ptr);
+    if (constant)
+      ceres_->SetParameterBlockConstant(ptr);
+    else
+      ceres_->SetParameterBlockVariable(ptr);
     constant_[block] = constant;
   }
 
@@ -298,8 +302,10 @@ class CeresBackend final : public MpcBackend {
         double* v = f + force_block;
         const bool same = use_warm && prev->modes[from].stance(i) == mode.stance(i);
         if (mode.stance(i)) {
-          if (same) map_.force_variables(Vec3(prev->inputs[from].forces.col(i)), f);
-          else map_.force_variables(mg / mode.stance_count(), 0.0, 0.0, f);
+          if (same)
+            map_.force_variables(Vec3(prev->inputs[from].forces.col(i)), f);
+          else
+            map_.force_variables(mg / mode.stance_count(), 0.0, 0.0, f);
           map_.velocity_variables(0.0, 0.0, v);  // held constant, unused
         } else {
           map_.force_variables(0.0, 0.0, 0.0, f);  // held constant, unused
@@ -346,7 +352,7 @@ class CeresBackend final : public MpcBackend {
   int N_, L_, rows_;
   VariableMap map_;
   const CondensedProblem* problem_ = nullptr;  // during solve()
-  std::vector<double> theta_, candidate_;       // N x L x (3 + 2)
+  std::vector<double> theta_, candidate_;      // N x L x (3 + 2)
   Eigen::VectorXd ua_;
   std::unique_ptr<Cost> cost_;
   std::unique_ptr<ceres::Problem> ceres_;

@@ -149,9 +149,9 @@ Eigen::Index cholesky_lower_panels(M& m) {
 // 0.42 vs 0.78 at 90 (-O3 -march=native, one core).
 template <class M, class V>
 void cholesky_lower_solve(const M& m, V& x) {
-  static_assert(!(M::Flags & Eigen::RowMajorBit) && M::InnerStrideAtCompileTime == 1 &&
-                    V::InnerStrideAtCompileTime == 1,
-                "cholesky_lower_solve: a column-major factor and a contiguous vector");
+  static_assert(
+      !(M::Flags & Eigen::RowMajorBit) && M::InnerStrideAtCompileTime == 1 && V::InnerStrideAtCompileTime == 1,
+      "cholesky_lower_solve: a column-major factor and a contiguous vector");
   const Eigen::Index n = m.rows(), ld = m.outerStride();
   const double* a = m.data();
   double* b = x.data();

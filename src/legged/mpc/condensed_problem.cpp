@@ -14,10 +14,14 @@ namespace legged {
 
 const char* to_string(MpcStatus s) {
   switch (s) {
-    case MpcStatus::ok: return "ok";
-    case MpcStatus::not_converged: return "not_converged";
-    case MpcStatus::solver_failed: return "solver_failed";
-    case MpcStatus::invalid_input: return "invalid_input";
+    case MpcStatus::ok:
+      return "ok";
+    case MpcStatus::not_converged:
+      return "not_converged";
+    case MpcStatus::solver_failed:
+      return "solver_failed";
+    case MpcStatus::invalid_input:
+      return "invalid_input";
   }
   return "unknown";
 }
@@ -36,7 +40,8 @@ void MpcProblemSettings::validate() const {
   require(std::isfinite(max_foot_speed) && max_foot_speed > 0, "MpcProblemSettings::max_foot_speed",
           "must be a finite number of m/s > 0");
   require(std::isfinite(friction_fraction) && friction_fraction > 0 && friction_fraction <= 1,
-          "MpcProblemSettings::friction_fraction", "must be a number in (0, 1] (1/sqrt(2): the pyramid inside the cone)");
+          "MpcProblemSettings::friction_fraction",
+          "must be a number in (0, 1] (1/sqrt(2): the pyramid inside the cone)");
 }
 
 struct CondensedProblem::Impl {
@@ -53,12 +58,12 @@ struct CondensedProblem::Impl {
   std::vector<ContactMode> modes;
   BodyState x0;
 
-  int capacity = 0;                   // the most active inputs a horizon can have
-  int active = 0;                     // active inputs this build
-  std::vector<InputBlock> blocks;     // per (k, i)
-  std::vector<int> active_column;     // u column -> column of the full input vector
-  std::vector<int> step_count;        // per step: its active inputs
-  std::vector<int> step_offset;       // per step: where its inputs start in u
+  int capacity = 0;                                 // the most active inputs a horizon can have
+  int active = 0;                                   // active inputs this build
+  std::vector<InputBlock> blocks;                   // per (k, i)
+  std::vector<int> active_column;                   // u column -> column of the full input vector
+  std::vector<int> step_count;                      // per step: its active inputs
+  std::vector<int> step_offset;                     // per step: where its inputs start in u
   std::vector<Eigen::Vector2d> velocity_reference;  // per step
   // Forward pass: the free trajectory h, per state x_k its weighed error and
   // the weights; per input its weight and linear term.
@@ -71,30 +76,31 @@ struct CondensedProblem::Impl {
   using SmallMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_nx, max_nx>;
   using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, max_nx, 1>;
   SmallMat Ph_, Y_, PB_, M_, K_;
-  Eigen::Matrix<double, 12, Eigen::Dynamic, 0, 12, max_nx> E_;       // A - I, the body's rows
-  Eigen::Matrix<double, 12, Eigen::Dynamic, 0, 12, max_step> Bb_;    // B_k's body rows
+  Eigen::Matrix<double, 12, Eigen::Dynamic, 0, 12, max_nx> E_;     // A - I, the body's rows
+  Eigen::Matrix<double, 12, Eigen::Dynamic, 0, 12, max_step> Bb_;  // B_k's body rows
   SmallVec sh_, s_;
-  Eigen::MatrixXd Kt;                 // per input (row of u): K_k's row
+  Eigen::MatrixXd Kt;  // per input (row of u): K_k's row
   // B's structure (SrbDynamics::linearize): a force moves the body only; a
   // foot velocity moves its own foot only, one entry (its foot_row, of
   // value foot_coef), which stays in G_k as A is the identity in the feet.
-  std::vector<int> foot_row;          // per u column: that row of x, or -1 (a force)
-  std::vector<double> foot_coef;      // per u column: B's entry there
-  Eigen::MatrixXd G;                  // body rows of the deviation of x_k per input
+  std::vector<int> foot_row;      // per u column: that row of x, or -1 (a force)
+  std::vector<double> foot_coef;  // per u column: B's entry there
+  Eigen::MatrixXd G;              // body rows of the deviation of x_k per input
   Eigen::MatrixXd Lt;
   Eigen::VectorXd q, g;
-  double cost_offset = 0;             // J = ||Lt u + q||^2 + cost_offset
-  double cost_at_zero = 0;            // J(0)
-  bool factor_ready = false;          // Lt off the diagonal formed (form_factor())
-  bool gradient_ready = false;        // g formed (form_gradient())
+  double cost_offset = 0;       // J = ||Lt u + q||^2 + cost_offset
+  double cost_at_zero = 0;      // J(0)
+  bool factor_ready = false;    // Lt off the diagonal formed (form_factor())
+  bool gradient_ready = false;  // g formed (form_gradient())
   // The dense condensing for short horizons: H's sums and its Cholesky
   // factor cost less than the Riccati pass there (measured: plan_bench,
   // tree horizons 3-7 faster dense, 8 and longer faster by Riccati).
-  static constexpr int dense_max_steps = 7;  // (condense_dense's per-step arrays are this long)
-  bool riccati = true;                // the factor by the Riccati recursion (else dense)
+  static constexpr int dense_max_steps = 7;    // (condense_dense's per-step arrays are this long)
+  bool riccati = true;                         // the factor by the Riccati recursion (else dense)
   std::vector<std::pair<int, int>> e_blocks_;  // Riccati: E's non-zero 3 x 3 blocks (row, column block)
-  Eigen::MatrixXd H, dense;           // dense condensing: H (lower); per step k, columns 6k..6k+5: its weighed xi, omega rows, transposed
-  std::vector<int> input_step;        // dense: the step of each u column
+  Eigen::MatrixXd H,
+      dense;  // dense condensing: H (lower); per step k, columns 6k..6k+5: its weighed xi, omega rows, transposed
+  std::vector<int> input_step;                 // dense: the step of each u column
   std::vector<std::vector<int>> foot_columns;  // dense: per foot row of x, the u columns moving it
   // Dense: the translational rows' share of H and g by step (see
   // condense_dense()): per axis a, S_a(j1, j2) and t(j, a).
@@ -265,8 +271,10 @@ struct CondensedProblem::Impl {
       }
       op.feet = nominal_feet;
       LinearStep& lin = steps[ku];
-      if (settings.linearization == Linearization::fixed) linearize_fixed(dynamics, rk, op.rotation, dt, lin);
-      else dynamics.linearize(op, mode, dt, lin);
+      if (settings.linearization == Linearization::fixed)
+        linearize_fixed(dynamics, rk, op.rotation, dt, lin);
+      else
+        dynamics.linearize(op, mode, dt, lin);
       rotation_op[ku + 1] = rotation_op[ku] * so3::exp(dt * op.angular_velocity);
       h_next.noalias() = lin.A * h;
       h_next += lin.d;
@@ -770,12 +778,13 @@ struct CondensedProblem::Impl {
 
   void build_constraints() {
     constraints.clear();
-    const double mu = robot.friction * settings.friction_fraction, f_max = robot.max_normal_force, v_max = settings.max_foot_speed;
+    const double mu = robot.friction * settings.friction_fraction, f_max = robot.max_normal_force,
+                 v_max = settings.max_foot_speed;
     for (const InputBlock& b : blocks) {
       if (b.force >= 0) {
         const int o = b.force;
-        constraints.push_back({{o + 2, o}, {mu, -1.0}, 0.0});      // mu fz - fx >= 0
-        constraints.push_back({{o + 2, o}, {mu, 1.0}, 0.0});       // mu fz + fx >= 0
+        constraints.push_back({{o + 2, o}, {mu, -1.0}, 0.0});  // mu fz - fx >= 0
+        constraints.push_back({{o + 2, o}, {mu, 1.0}, 0.0});   // mu fz + fx >= 0
         constraints.push_back({{o + 2, o + 1}, {mu, -1.0}, 0.0});
         constraints.push_back({{o + 2, o + 1}, {mu, 1.0}, 0.0});
         constraints.push_back({{o + 2, -1}, {-1.0, 0.0}, -f_max});  // fz <= f_max
@@ -788,7 +797,6 @@ struct CondensedProblem::Impl {
       }
     }
   }
-
 };
 
 CondensedProblem::CondensedProblem(const RobotModel& robot, int steps, double dt, const MpcProblemSettings& settings,
@@ -821,8 +829,8 @@ MpcStatus CondensedProblem::build(const BodyState& x0, const std::vector<Contact
   }
   for (std::size_t k = 0; k <= static_cast<std::size_t>(s.N); ++k) {
     const auto& r = reference.steps[k];
-    if (!(r.position.allFinite() && r.velocity.allFinite() && r.rotation.allFinite() && r.angular_velocity.allFinite() &&
-          r.feet.allFinite())) {
+    if (!(r.position.allFinite() && r.velocity.allFinite() && r.rotation.allFinite() &&
+          r.angular_velocity.allFinite() && r.feet.allFinite())) {
       why = "reference step " + std::to_string(k) + " is not finite";
       return MpcStatus::invalid_input;
     }

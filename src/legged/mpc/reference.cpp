@@ -7,8 +7,8 @@ namespace legged {
 
 double yaw_of(const Mat3& r) { return std::atan2(r(1, 0), r(0, 0)); }
 
-void make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt,
-                    int steps, const ReferenceSettings& settings, Reference& out) {
+void make_reference(const RobotModel& robot, const BodyState& state, const VelocityCommand& cmd, double dt, int steps,
+                    const ReferenceSettings& settings, Reference& out) {
   out.dt = dt;
   out.command = cmd;
   out.steps.resize(static_cast<std::size_t>(steps + 1));
@@ -50,9 +50,11 @@ void make_reference(const RobotModel& robot, const BodyState& state, const Veloc
     // stance length ahead at that velocity, plus k times the velocity error
     // (the decaying surprise, and the rest of the present error, which only
     // the first steps can act on).
-    const Eigen::Vector2d error = tau > 0 ? Eigen::Vector2d(surprise * std::exp(-k * dt / tau)) : Eigen::Vector2d::Zero();
+    const Eigen::Vector2d error =
+        tau > 0 ? Eigen::Vector2d(surprise * std::exp(-k * dt / tau)) : Eigen::Vector2d::Zero();
     s.velocity.head<2>() += error;
-    Eigen::Vector2d offset = s.velocity.head<2>() * stance * 0.5 + settings.raibert_gain * (error + (error0 - surprise));
+    Eigen::Vector2d offset =
+        s.velocity.head<2>() * stance * 0.5 + settings.raibert_gain * (error + (error0 - surprise));
     if (offset.norm() > max_offset) offset *= max_offset / offset.norm();
     s.foot_offset = offset;
     for (int i = 0; i < robot.leg_count(); ++i) {
