@@ -1,7 +1,7 @@
 # The programs a user runs (walk, robot_info) and the one table of
 # command-line options they, experiments and plan_bench share
 # (options/options.hpp: each option defined once).
-add_library(mcts_gait_options STATIC options/options.cpp)
+add_library(mcts_gait_options STATIC options/parser.cpp options/options.cpp)
 target_include_directories(mcts_gait_options PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(mcts_gait_options PUBLIC mcts_gait_sim Boost::program_options PRIVATE mcts_gait_warnings)
 target_compile_definitions(mcts_gait_options PRIVATE MCTS_GAIT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")

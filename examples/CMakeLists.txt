@@ -1,14 +1,15 @@
+# Their command lines: options::Parser (apps/options/parser.hpp), as every program's.
 add_executable(connect_four connect_four.cpp)
-target_link_libraries(connect_four PRIVATE mcts_gait::mcts Boost::program_options mcts_gait_warnings)
+target_link_libraries(connect_four PRIVATE mcts_gait::mcts mcts_gait_options mcts_gait_warnings)
 target_include_directories(connect_four PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 add_executable(scheduling scheduling.cpp)
-target_link_libraries(scheduling PRIVATE mcts_gait::mcts Boost::program_options mcts_gait_warnings)
+target_link_libraries(scheduling PRIVATE mcts_gait::mcts mcts_gait_options mcts_gait_warnings)
 target_include_directories(scheduling PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # A robot's main() on the library's robot loop (a stand-in robot: no physics).
 add_executable(robot_main robot_main.cpp)
-target_link_libraries(robot_main PRIVATE mcts_gait::legged Boost::program_options mcts_gait_warnings)
+target_link_libraries(robot_main PRIVATE mcts_gait::legged mcts_gait_options mcts_gait_warnings)
 target_include_directories(robot_main PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(robot_main PRIVATE MCTS_GAIT_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 if(MCTS_GAIT_BUILD_TESTS)

@@ -1,6 +1,5 @@
 // Plays Connect Four: MCTS (UCB1 + negamax backup) against a random player or
 // against itself, printing the board after every move.
-#include <boost/program_options.hpp>
 #include <fstream>
 #include <iostream>
 #include <string>
@@ -8,28 +7,28 @@
 #include <mcts/graphviz.hpp>
 #include <mcts/mcts.hpp>
 
-#include "cli.hpp"
-
+#include "options/parser.hpp"
 #include "domains/connect_four.hpp"
 
-namespace po = boost::program_options;
 namespace c4 = examples::connect_four;
 
 int main(int argc, char** argv) {
-  po::options_description desc("connect_four: MCTS plays Connect Four\nOptions");
-  desc.add_options()("help,h", "show this help")("iterations", po::value<std::uint64_t>()->default_value(2000),
-                                                 "MCTS iterations per move")(
-      "seed", po::value<std::uint64_t>()->default_value(1), "random seed (search and random player)")(
-      "opponent", po::value<std::string>()->default_value("random"), "random | mcts")(
-      "mcts-first", po::value<bool>()->default_value(true), "whether MCTS (X) moves first")(
-      "exploration", po::value<double>()->default_value(1.0), "UCB1 exploration constant c")(
-      "threads", po::value<std::size_t>()->default_value(1), "rollout threads")(
-      "dot", po::value<std::string>(), "write the search tree of MCTS's first move as Graphviz DOT here");
-  po::variables_map vm;
-  if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "connect_four", vm)) return *exit_code;
-  const auto iterations = vm["iterations"].as<std::uint64_t>();
-  const auto seed = vm["seed"].as<std::uint64_t>();
-  const auto opponent = vm["opponent"].as<std::string>();
+  std::uint64_t iterations = 2000, seed = 1;
+  std::string opponent = "random", dot;
+  bool mcts_first = true;
+  double exploration = 1.0;
+  std::size_t threads = 1;
+  options::Parser cli("connect_four", "connect_four: MCTS plays Connect Four");
+  cli.add(options::value("iterations", iterations, "MCTS iterations per move"));
+  cli.add(options::value("seed", seed, "random seed (search and random player)"));
+  cli.add(options::value("opponent", opponent, "random | mcts"));
+  cli.add(options::value("mcts-first", mcts_first, "whether MCTS (X) moves first"));
+  cli.add(options::value("exploration", exploration, "UCB1 exploration constant c"));
+  cli.add(options::value("threads", threads, "rollout threads"));
+  auto dot_option = options::value("dot", dot, "write the search tree of MCTS's first move as Graphviz DOT here");
+  dot_option.show = nullptr;
+  cli.add(std::move(dot_option));
+  if (const auto exit_code = cli.parse(argc, argv)) return *exit_code;
   if (opponent != "random" && opponent != "mcts") {
     std::cerr << "connect_four: --opponent must be 'random' or 'mcts' (got '" << opponent << "')\n";
     return 2;
@@ -41,16 +40,13 @@ int main(int argc, char** argv) {
 
   try {
     using Search = mcts::Search<c4::Domain, mcts::Ucb1, mcts::ExpandAll, mcts::RandomRollouts, mcts::NegamaxBackup>;
-    const mcts::Options options{.exploration = vm["exploration"].as<double>(),
-                                .rollouts_per_node = 1,
-                                .seed = seed,
-                                .threads = vm["threads"].as<std::size_t>()};
+    const mcts::Options options{.exploration = exploration, .rollouts_per_node = 1, .seed = seed, .threads = threads};
     Search search(c4::Domain{}, options);
     const mcts::Budget budget{.max_iterations = iterations, .stop_at_full_depth = false};
     mcts::Rng random_player(seed ^ 0x5eedULL);
 
     c4::Board board;
-    const unsigned mcts_player = vm["mcts-first"].as<bool>() ? 0u : 1u;
+    const unsigned mcts_player = mcts_first ? 0u : 1u;
     bool dot_written = false;
     while (!board.over()) {
       int col;
@@ -65,9 +61,9 @@ int main(int argc, char** argv) {
         std::cout << (board.to_move == 0 ? 'X' : 'O') << " (mcts) plays " << col << "  [" << r.iterations
                   << " iterations, " << r.evaluations << " rollouts, expected score " << value << ", "
                   << r.elapsed.count() / 1e6 << " ms]\n";
-        if (vm.count("dot") && !dot_written) {
-          std::ofstream out(vm["dot"].as<std::string>());
-          if (!out) throw std::runtime_error("cannot write --dot file '" + vm["dot"].as<std::string>() + "'");
+        if (!dot.empty() && !dot_written) {
+          std::ofstream out(dot);
+          if (!out) throw std::runtime_error("cannot write --dot file '" + dot + "'");
           mcts::write_graphviz(out, search);
           dot_written = true;
         }

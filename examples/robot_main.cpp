@@ -10,21 +10,18 @@
 //
 //   robot_main --robot examples/config/quadruped.ini --duration 2 --loop-cpu 0 --jobs-cpu 1 --priority 80
 #include <algorithm>
-#include <boost/program_options.hpp>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <span>
 #include <string>
 
-#include "cli.hpp"
 #include "legged/control/controller.hpp"
 #include "legged/control/robot_loop.hpp"
 #include "legged/gait/gait_planner.hpp"
 #include "legged/model/leg_kinematics.hpp"
 #include "legged/model/settings_error.hpp"
-
-namespace po = boost::program_options;
+#include "options/parser.hpp"
 
 namespace {
 
@@ -85,33 +82,33 @@ class Hardware {
 }  // namespace
 
 int main(int argc, char** argv) {
-  po::options_description desc(
+  std::string robot_path = std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini";
+  double duration = 2.0, rate = 1000.0;
+  int loop_cpu = -1, jobs_cpu = -1, priority = 0;
+  options::Parser cli(
+      "robot_main",
       "robot_main: the library's robot loop (1 kHz torque tick, MPC and planner threads) driving a stand-in robot\n"
-      "  robot_main --robot examples/config/quadruped.ini --duration 2\n"
-      "Options");
-  desc.add_options()("help,h", "show this help")(
-      "robot", po::value<std::string>()->default_value(std::string(MCTS_GAIT_CONFIG_DIR) + "/quadruped.ini"),
-      "robot config (INI)")("duration", po::value<double>()->default_value(2.0), "s of wall clock the loop runs")(
-      "rate", po::value<double>()->default_value(1000.0), "ticks a second")(
-      "loop-cpu", po::value<int>()->default_value(-1), "the torque loop's CPU (-1: any)")(
-      "jobs-cpu", po::value<int>()->default_value(-1), "the MPC's and the planner's CPU (-1: any)")(
-      "priority", po::value<int>()->default_value(0),
-      "SCHED_FIFO priority of the loop (the MPC gets 20 less, the planner 40 less; 0: the default scheduler)");
-  po::variables_map vm;
-  if (const auto exit_code = examples::parse_command_line(argc, argv, desc, "robot_main", vm)) return *exit_code;
+      "  robot_main --robot examples/config/quadruped.ini --duration 2");
+  cli.add(options::value("robot", robot_path, "robot config (INI)"));
+  cli.add(options::value("duration", duration, "s of wall clock the loop runs"));
+  cli.add(options::value("rate", rate, "ticks a second"));
+  cli.add(options::value("loop-cpu", loop_cpu, "the torque loop's CPU (-1: any)"));
+  cli.add(options::value("jobs-cpu", jobs_cpu, "the MPC's and the planner's CPU (-1: any)"));
+  cli.add(options::value("priority", priority,
+                         "SCHED_FIFO priority of the loop (the MPC gets 20 less, the planner 40 less; 0: the default "
+                         "scheduler)"));
+  if (const auto exit_code = cli.parse(argc, argv)) return *exit_code;
   try {
-    const auto robot = legged::RobotModel::from_file(vm["robot"].as<std::string>());
-    const int priority = vm["priority"].as<int>(), jobs_cpu = vm["jobs-cpu"].as<int>();
+    const auto robot = legged::RobotModel::from_file(robot_path);
     legged::ControllerSettings settings;
     settings.timing.mode = legged::Timing::threaded;
     settings.timing.mpc_cpu = settings.timing.plan_cpu = jobs_cpu;
     settings.timing.mpc_priority = priority > 20 ? priority - 20 : 0;
     settings.timing.plan_priority = priority > 40 ? priority - 40 : 0;
     legged::RobotLoopSettings loop_settings;
-    loop_settings.rate = vm["rate"].as<double>();
-    loop_settings.loop = {vm["loop-cpu"].as<int>(), priority};
+    loop_settings.rate = rate;
+    loop_settings.loop = {loop_cpu, priority};
     loop_settings.lock_memory = priority > 0;
-    const double duration = vm["duration"].as<double>();
     legged::require(std::isfinite(duration) && duration > 0 && duration <= 3600, "--duration",
                     "must be a number of seconds in (0, 3600]");
     legged::require(loop_settings.rate > 0, "--rate", "must be > 0 ticks a second");
