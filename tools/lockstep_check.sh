@@ -109,6 +109,10 @@ walk_case latency-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --mpc-latency 30 --
 walk_case ceres-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --mpc-solver ceres --duration 2 --seed 1
 case_state=estimated walk_case estimated-mcts-1.0 --robot "$q" --gait mcts --vx 1.0 --duration 3 --seed 1 --sensor-seed 1
 walk_case command-surprise-mcts --robot "$q" --gait mcts --vx 1.0 --surprise command --duration 3 --seed 2
+# MuJoCo: the generated model of the INI quadruped, and the MJCF quadruped as
+# written (a build without MuJoCo records walk's refusal, the same each time).
+walk_case mujoco-quadruped-mcts-0.5 --robot "$q" --engine mujoco --gait mcts --vx 0.5 --duration 3 --seed 1
+walk_case mjcf-quadruped-trot-0.5 --robot "$cfg/mujoco_quadruped.ini" --gait trot --vx 0.5 --duration 3
 experiment_case push-robustness-500 push-robustness 500
 experiment_case push-robustness-4760 push-robustness 4760
 experiment_case omnidirectional-772 omnidirectional 772 --seeds 20
