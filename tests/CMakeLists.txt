@@ -100,3 +100,7 @@ sim_test(test_sim_metrics sim/test_metrics.cpp)
 sim_test(test_sim_sensors sim/test_sensors.cpp)
 sim_test(test_sim_config_fuzz sim/test_config_fuzz.cpp)
 sim_test(test_sim_mjcf sim/test_mjcf.cpp)
+
+# docs/architecture.md names every part of the tree, and each path it names exists.
+add_test(NAME docs.architecture_paths COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/docs_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.architecture_paths PROPERTIES PASS_REGULAR_EXPRESSION "docs_test: ok")

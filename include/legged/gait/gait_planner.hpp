@@ -108,12 +108,8 @@ struct PlannerSettings {
   /// The reach rule gives way where it would leave fewer legs down than the
   /// support rule asks (the minimum swing holding the others up); a sequence
   /// that runs into that corner is then scored, so that the search lifts the
-  /// lagging leg earlier instead. Measured (walk, tripod, MCTS, lockstep,
-  /// 20 s, a command drawn every 1.5 s in forward 0-1.0 m/s, sideways
-  /// +-0.3 m/s, turning +-0.5 rad/s, seeds 1-30, truth and estimate): 22
-  /// falls in 60 runs without it (a rear foot kept in stance 0.33 m behind its
-  /// hip, the limit 0.26 m, until the knee flipped), 3 with it (4 with the
-  /// surprise detector of the same session; docs/design-notes.md). 0: no
+  /// lagging leg earlier instead (the tripod under a changing command fell
+  /// in 22 of 60 runs without it, 3 with it: docs/design-notes.md). 0: no
   /// penalty.
   double reach_cost = 1e3;
   /// Support: at least this many legs in stance at every step. 0: 2 for
