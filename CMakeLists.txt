@@ -110,7 +110,9 @@ add_library(legged
   src/legged/control/balance_law.cpp
   src/legged/control/swing_planner.cpp
   src/legged/control/torque_law.cpp
+  src/legged/control/controller_settings.cpp
   src/legged/control/controller.cpp
+  src/legged/control/controller_jobs.cpp
   src/legged/control/robot_loop.cpp
   src/legged/model/joint_map.cpp
   src/legged/estimation/invariant_ekf.cpp

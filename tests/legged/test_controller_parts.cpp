@@ -12,6 +12,7 @@
 #include "command_shaper.hpp"
 #include "fallback_policy.hpp"
 #include "job_runner.hpp"
+#include "jobs.hpp"
 #include "legged/control/controller_event.hpp"
 #include "legged/model/robot_model.hpp"
 #include "schedule_buffer.hpp"
@@ -302,6 +303,44 @@ TEST(FallbackPolicy, WithoutAGoodSolutionAFailureIsASafeStanceAtOnce) {
   EXPECT_EQ(p.good_step(1.0, 0.02), 0);
   EXPECT_EQ(p.good_step(1.0399, 0.02), 1);
   EXPECT_EQ(p.good_step(1.4, 0.02), 20);  // past its horizon
+}
+
+// One rule for the step that covers an instant: the step it lies in, not
+// the nearest (an instant 60 % into step 1 is step 1's), for the bridge's
+// step and for what the jobs' predictions apply alike.
+TEST(FallbackPolicy, TheStepThatCoversAnInstantIsTheOneItLiesIn) {
+  FallbackPolicy p(3, 1.0);
+  MpcSolution s = good_solution(20);
+  for (std::size_t k = 0; k < s.inputs.size(); ++k) s.inputs[k].forces(2, 0) = static_cast<double>(k);
+  AppliedInputs a;
+  p.applied(1.0, 1.1, 0.02, a);
+  EXPECT_FALSE(a.valid);  // no good solution yet
+  p.succeeded(s, 1.0);
+  EXPECT_EQ(p.good_index(1.032, 0.02), 1u);         // 1.6 steps in
+  EXPECT_EQ(p.good_index(1.0399999999, 0.02), 2u);  // a rounding short of step 2: step 2
+  EXPECT_EQ(p.good_index(0.9, 0.02), 0u);           // before the solution: its first step
+  EXPECT_EQ(p.good_index(2.0, 0.02), 19u);          // past it: its last
+  p.applied(1.032, 1.075, 0.02, a);
+  ASSERT_TRUE(a.valid);
+  ASSERT_EQ(a.inputs.size(), 4u);  // steps 1 to 4: [1.02, 1.10) covers [1.032, 1.075)
+  EXPECT_EQ(a.inputs.front().forces(2, 0), 1.0);
+  EXPECT_EQ(a.inputs.back().forces(2, 0), 4.0);
+  EXPECT_NEAR(a.t_from, 1.02, 1e-12);
+  EXPECT_EQ(a.dt, 0.02);
+}
+
+// A leg in the air carries nothing; a stance leg without a force takes its
+// share of the weight; one with a force keeps it.
+TEST(FallbackPolicy, SharingTheWeightLeavesTheAirborneLegsNothing) {
+  const ContactMode mode = ContactMode::all_stance(4).with(2, false).with(3, false);
+  Feet f = Feet::Zero();
+  f.col(0) = Vec3(1, 2, 50);
+  f.col(2) = Vec3(0, 0, 30);
+  FallbackPolicy::share_weight(mode, 4, 180.0, f);
+  EXPECT_EQ(f.col(0), Vec3(1, 2, 50));
+  EXPECT_EQ(f.col(1), Vec3(0, 0, 90));  // half the weight: two legs down
+  EXPECT_TRUE(f.col(2).isZero());
+  EXPECT_TRUE(f.col(3).isZero());
 }
 
 TEST(ControllerEvent, TextsAndADetailCutAtItsCapacity) {

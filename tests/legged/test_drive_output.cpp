@@ -215,6 +215,28 @@ TEST(DriveOutput, JointPdStanceFeedsTheTorqueModeTorqueForward) {
 // A lost state (a measurement that is not finite: what the estimator gives
 // once lost) leaves the drives limp in both modes: no stiffness, no
 // damping, no torque.
+// Torques as drive commands: whatever the angles and rates, the drives make
+// the torques exactly; legs past the robot's count get zero targets.
+TEST(DriveOutput, TorqueCommandsDriveTheirTorquesExactly) {
+  mcts::Rng rng(7);
+  auto random_vec = [&rng] { return Vec3(6 * rng.uniform01() - 3, 6 * rng.uniform01() - 3, 6 * rng.uniform01() - 3); };
+  JointTorques tau{}, back{};
+  std::array<Vec3, max_legs> q{}, qd{};
+  for (int k = 0; k < 4; ++k) {
+    tau[static_cast<std::size_t>(k)] = random_vec();
+    q[static_cast<std::size_t>(k)] = random_vec();
+    qd[static_cast<std::size_t>(k)] = random_vec();
+  }
+  DriveCommands c;
+  torque_commands(tau, q, qd, c, 4);
+  drive_torques(c, q, qd, back, 4);
+  for (std::size_t k = 0; k < 4; ++k) {
+    EXPECT_EQ(back[k], tau[k]);
+    EXPECT_TRUE(c[k].kp.isZero() && c[k].kd.isZero());
+  }
+  for (std::size_t k = 4; k < c.size(); ++k) EXPECT_TRUE(c[k].q_des.isZero() && c[k].qd_des.isZero());
+}
+
 TEST(DriveOutput, ALostStateLeavesTheDrivesLimp) {
   const RobotModel robot = quadruped();
   for (DriveOutput output : {DriveOutput::torque, DriveOutput::joint_pd}) {

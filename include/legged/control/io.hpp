@@ -50,6 +50,21 @@ inline void drive_torques(const DriveCommands& c, const std::array<Vec3, max_leg
     tau[k] = static_cast<int>(k) < legs ? drive_torque(c[k], q[k], qd[k]) : Vec3(Vec3::Zero());
 }
 
+/// The commands that make exactly `tau` whatever the angles and rates: a
+/// torque command per joint (q_des = q, qd_des = qd, zero gains, tau_ff =
+/// tau; legs past `legs` get zero targets). drive_torques() of them is `tau`.
+inline void torque_commands(const JointTorques& tau, const std::array<Vec3, max_legs>& q,
+                            const std::array<Vec3, max_legs>& qd, DriveCommands& c, int legs = max_legs) {
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const bool leg = static_cast<int>(k) < legs;
+    c[k].q_des = leg ? q[k] : Vec3(Vec3::Zero());
+    c[k].qd_des = leg ? qd[k] : Vec3(Vec3::Zero());
+    c[k].kp.setZero();
+    c[k].kd.setZero();
+    c[k].tau_ff = tau[k];
+  }
+}
+
 /// One robot joint's drive command in the robot's own sign and zero (see
 /// JointMap): what a driver sends to the drive numbered JointMap's index.
 struct RobotJointCommand {

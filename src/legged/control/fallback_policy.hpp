@@ -8,12 +8,16 @@
 // tick allocates nothing).
 #pragma once
 
+#include <cstddef>
 #include <string_view>
 
 #include "legged/control/controller_event.hpp"
+#include "legged/model/contact.hpp"
 #include "legged/mpc/mpc_solution.hpp"
 
 namespace legged::detail {
+
+struct AppliedInputs;  // jobs.hpp
 
 // Why a solve is unusable.
 struct MpcFailure {
@@ -48,9 +52,22 @@ class FallbackPolicy {
   [[nodiscard]] bool has_good() const noexcept { return have_good_; }
   [[nodiscard]] const MpcSolution& good() const noexcept { return good_; }
   [[nodiscard]] double good_effect() const noexcept { return good_effect_; }
-  // The last good solution's step that covers t (on its grid of dt), or -1
-  // without one; a value >= its size is past its horizon.
+  // The last good solution's step that covers t (on its grid of dt: the
+  // step k with effect + k dt <= t < effect + (k + 1) dt, to 1 us), or -1
+  // without one; a value >= its size is past its horizon. The one rule for
+  // "which step covers an instant" (good_index and applied() use it).
   [[nodiscard]] double good_step(double t, double dt) const;
+  // good_step(t, dt) within the solution's steps (its first before it, its
+  // last past it). Needs has_good() and a solution with steps.
+  [[nodiscard]] std::size_t good_index(double t, double dt) const;
+  // What the jobs' predictions apply over [from, to): the last good
+  // solution's steps there, and only those (the snapshot crosses to another
+  // core, and every cache line of it costs the tick); `a.valid` false
+  // without a good solution.
+  void applied(double from, double to, double dt, AppliedInputs& a) const;
+  // A leg in the air carries nothing; the stance legs share `weight`
+  // equally where nothing else covers them (a zero force).
+  static void share_weight(const ContactMode& mode, int legs, double weight, Feet& forces);
 
  private:
   int max_failures_;

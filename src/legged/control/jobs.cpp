@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "grid.hpp"
+
 namespace legged::detail {
 namespace {
 constexpr double eps = 1e-9;
@@ -23,7 +25,7 @@ void predict(const SrbDynamics& dynamics, const AppliedInputs& applied, double f
     const ContactMode* mode = &all;
     const BodyInput* input = &stand;
     if (applied.valid && !applied.modes.empty()) {
-      const double k = std::floor((t - applied.t_from) / applied.dt + 1e-6);
+      const double k = step_covering(t, applied.t_from, applied.dt);
       const auto last = static_cast<double>(applied.modes.size() - 1);
       const auto i = static_cast<std::size_t>(std::clamp(k, 0.0, last));
       mode = &applied.modes[i];

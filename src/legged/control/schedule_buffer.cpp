@@ -3,6 +3,8 @@
 #include <cmath>
 #include <utility>
 
+#include "grid.hpp"
+
 namespace legged::detail {
 
 bool ScheduleBuffer::offer(ContactSchedule& schedule, double start) {
@@ -24,7 +26,7 @@ ContactMode ScheduleBuffer::mode_at(double t) const {
   const bool next = has_next_ && t + eps >= next_start_;
   const ContactSchedule& s = next ? next_ : current_;
   const double start = next ? next_start_ : current_start_;
-  const double k = std::floor((t - start) / s.dt + eps);
+  const double k = step_covering(t, start, s.dt);
   if (k >= 0 && k < static_cast<double>(s.modes.size())) return s.modes[static_cast<std::size_t>(k)];
   return ContactMode::all_stance(legs_);
 }
