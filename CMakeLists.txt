@@ -88,11 +88,15 @@ set_target_properties(mcts PROPERTIES EXPORT_NAME mcts)
 # ---- mcts_gait::legged: the legged-contact domain --------------------------------
 add_library(legged
   src/legged/model/robot_model.cpp
+  src/legged/model/gait_sizing.cpp
   src/legged/model/dynamics.cpp
   src/legged/model/leg_kinematics.cpp
   src/legged/mpc/reference.cpp
   src/legged/mpc/active_set_qp.cpp
   src/legged/mpc/condensed_problem.cpp
+  src/legged/mpc/riccati_condensing.cpp
+  src/legged/mpc/dense_condensing.cpp
+  src/legged/mpc/constraints.cpp
   src/legged/mpc/active_set_backend.cpp
   src/legged/mpc/ceres_backend.cpp
   src/legged/mpc/mpc.cpp

@@ -177,9 +177,8 @@ void read_joint_map(const Keys& k, RobotModel& m) {
   }
 }
 
-RobotModel build(const Keys& k) {
-  RobotModel m;
-  m.name = k.has("name") ? k.text("name") : std::string("robot");
+// The trunk and what the legs share ([body], [legs], [world]).
+void read_body(const Keys& k, RobotModel& m) {
   m.mass = k.positive("body.mass");
   // The ranges below hold robots from a few hundred grams to a tonne on any
   // planet a robot may walk on; outside them the physics (and ODE) break.
@@ -246,7 +245,13 @@ RobotModel build(const Keys& k) {
   if (!(m.max_joint_torque.minCoeff() > 0))
     throw ConfigError(k.source, "legs.max_joint_torque", "every limit must be > 0");
   for (int a = 0; a < 3; ++a) in_range(k, "legs.max_joint_torque", m.max_joint_torque[a], 1e-3, 1e5, "N m");
+}
 
+// The legs' count and each leg's own section ([leg<i>]), after read_body().
+void read_legs(const Keys& k, RobotModel& m) {
+  // Within the trunk's reach: no farther from the CoM than half the trunk's
+  // diagonal plus a stretched leg (as read_body() bounds the inertia).
+  const double reach = 0.5 * m.body_size.norm() + m.upper_length + m.lower_length;
   const double count = k.number("legs.count");
   if (count != std::floor(count) || count < min_legs || count > max_legs)
     throw ConfigError(k.source, "legs.count",
@@ -281,8 +286,6 @@ RobotModel build(const Keys& k) {
                           "must be within +-legs.upper_length (" + std::to_string(m.upper_length) +
                               " m): the leg's plane from its ab/ad axis along the body's y, m");
     }
-    // Within the trunk's reach: no farther from the CoM than half the
-    // trunk's diagonal plus a stretched leg.
     if (!(leg.hip.norm() <= reach))
       throw ConfigError(k.source, sec + ".hip",
                         "is " + std::to_string(leg.hip.norm()) +
@@ -294,7 +297,10 @@ RobotModel build(const Keys& k) {
         throw ConfigError(k.source, sec + ".hip", "same position as " + other.name);
     m.legs.push_back(leg);
   }
-  read_joint_map(k, m);
+}
+
+// The legs' link masses, when the config gives them.
+void read_link_masses(const Keys& k, RobotModel& m) {
   if (k.has("legs.link_masses")) {
     m.link_masses = k.vec3("legs.link_masses");
     for (int a = 0; a < 3; ++a) in_range(k, "legs.link_masses", m.link_masses[a], 0, 1e4, "kg");
@@ -305,7 +311,10 @@ RobotModel build(const Keys& k) {
       throw ConfigError(k.source, "legs.link_masses", why.str());
     }
   }
-  // The gait's scales the config sets (the rest derive, gait_timing()).
+}
+
+// The gait's scales the config sets ([gait]; the rest derive, gait_timing()).
+void read_gait(const Keys& k, RobotModel& m) {
   const double leg = m.upper_length + m.lower_length;
   auto timing = [&](const char* key, double& field, double lo, double hi, const char* unit) {
     if (!k.has(key)) return;
@@ -327,6 +336,16 @@ RobotModel build(const Keys& k) {
   timing("gait.max_foot_offset", m.timing.max_foot_offset, 1e-3, leg, "m (at most the leg's length)");
   timing("gait.recovery_time", m.timing.recovery_time, 0.01, 10.0, "s");
   timing("gait.surprise_velocity", m.timing.surprise_velocity, 1e-3, 10.0, "m/s");
+}
+
+RobotModel build(const Keys& k) {
+  RobotModel m;
+  m.name = k.has("name") ? k.text("name") : std::string("robot");
+  read_body(k, m);
+  read_legs(k, m);
+  read_joint_map(k, m);
+  read_link_masses(k, m);
+  read_gait(k, m);
   return m;
 }
 
@@ -348,118 +367,6 @@ std::string urdf_beside(const Keys& k, const std::string& config_path) {
   const auto slash = config_path.find_last_of('/');
   return slash == std::string::npos ? u : config_path.substr(0, slash + 1) + u;
 }
-
-}  // namespace
-
-double RobotModel::horizontal_reach() const noexcept {
-  const double leg = upper_length + lower_length, drop = nominal_height - foot_radius;
-  return std::sqrt(std::max(leg * leg - drop * drop, 0.0));
-}
-
-double RobotModel::gait_length() const noexcept {
-  const double reach = horizontal_reach();
-  if (legs.empty()) return reach;
-  double lo = legs.front().hip.x(), hi = lo;
-  for (const Leg& l : legs) {
-    lo = std::min(lo, l.hip.x());
-    hi = std::max(hi, l.hip.x());
-  }
-  const double half_spread = 0.5 * (hi - lo);
-  return half_spread < 0.5 * reach ? reach : std::min(reach, half_spread);
-}
-
-namespace {
-
-// The signed distance (m) of the origin from the convex hull of the first
-// n of `points` (x, y): positive outside, 0 on its boundary (within 1e-12 m), negative inside
-// (minus the distance to the nearest edge). A point or a segment has no
-// inside. At most 5 points (a robot of 6 legs, one lifted): brute force over
-// their pairs and triples.
-using HullPoints = std::array<Eigen::Vector2d, 5>;
-double distance_from_hull(const HullPoints& p, std::size_t n) noexcept {
-  n = std::min(n, p.size());
-  if (n == 0) return 0.0;
-  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-  };
-  const Eigen::Vector2d origin = Eigen::Vector2d::Zero();
-  // Outside: the nearest point of the hull is on a segment between two points (or is one).
-  double outside = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < n; ++i) {
-    outside = std::min(outside, p[i].norm());
-    for (std::size_t j = i + 1; j < n; ++j) {
-      const Eigen::Vector2d ab = p[j] - p[i];
-      const double len2 = ab.squaredNorm();
-      const double s = len2 > 0 ? std::clamp(-p[i].dot(ab) / len2, 0.0, 1.0) : 0.0;
-      outside = std::min(outside, (p[i] + s * ab).norm());
-    }
-  }
-  // Inside (or on the boundary): in some triangle of three of the points.
-  bool inside = false;
-  for (std::size_t i = 0; i < n && !inside; ++i)
-    for (std::size_t j = i + 1; j < n && !inside; ++j)
-      for (std::size_t k = j + 1; k < n && !inside; ++k) {
-        if (std::abs(cross(p[i], p[j], p[k])) <= 0) continue;
-        const double c1 = cross(p[i], p[j], origin), c2 = cross(p[j], p[k], origin), c3 = cross(p[k], p[i], origin);
-        inside = (c1 >= 0 && c2 >= 0 && c3 >= 0) || (c1 <= 0 && c2 <= 0 && c3 <= 0);
-      }
-  // Within 1e-12 m of the boundary is on it (a symmetric robot's diagonal, rounding aside): +0.
-  if (!inside) return outside > 1e-12 ? outside : 0.0;
-  // The depth: the nearest line through a hull edge (a pair with every point on one side).
-  double depth = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::size_t j = 0; j < n; ++j) {
-      const double len = (p[j] - p[i]).norm();
-      if (i == j || !(len > 0)) continue;
-      bool edge = true;
-      for (std::size_t k = 0; k < n && edge; ++k) edge = cross(p[i], p[j], p[k]) >= -1e-12 * len;
-      if (edge) depth = std::min(depth, std::abs(cross(p[i], p[j], origin)) / len);
-    }
-  return std::isfinite(depth) && depth > 1e-12 ? -depth : 0.0;
-}
-
-}  // namespace
-
-double RobotModel::swing_support_margin() const noexcept {
-  if (legs.size() < 2 || legs.size() > std::tuple_size_v<HullPoints> + 1) return 0.0;
-  double margin = std::numeric_limits<double>::infinity();
-  HullPoints others;
-  for (std::size_t lifted = 0; lifted < legs.size(); ++lifted) {
-    std::size_t n = 0;
-    for (std::size_t i = 0; i < legs.size(); ++i)
-      if (i != lifted) others[n++] = Eigen::Vector2d(legs[i].hip.x(), legs[i].hip.y());
-    margin = std::min(margin, distance_from_hull(others, n));
-  }
-  return margin;
-}
-
-GaitTiming RobotModel::gait_timing(double grid) const noexcept {
-  using T = GaitTiming;
-  GaitTiming t = timing;
-  const double length = gait_length(), ratio = length / T::reference_length;
-  // Dynamic similarity (equal Froude numbers v^2 / (g l)): times as sqrt(l / g).
-  const double time_scale = std::sqrt(ratio * T::reference_gravity / gravity);
-  if (!(t.tree_step > 0)) {
-    const double step = T::reference_tree_step * time_scale;
-    t.tree_step = grid > 0 ? std::max(grid, std::round(step / grid) * grid) : step;
-  }
-  // Where every swing tips the body (no leg lifts with the CoM over the
-  // others), a swing as short as a tree step: measured on the tripod under
-  // a changing command, 13 of 100 fell with two and none of 300 with one
-  // (docs/design-notes.md, "The tripod's minimum swing"). A margin within
-  // 1 % of the gait's length is an edge (a quadruped's diagonal).
-  if (!(t.min_swing > 0)) t.min_swing = (swing_support_margin() > 0.01 * length ? 1 : 2) * t.tree_step;
-  if (!(t.period > 0)) t.period = 5 * t.tree_step;
-  if (!(t.stance_duration > 0)) t.stance_duration = 2.5 * t.tree_step;
-  if (!(t.swing_height > 0)) t.swing_height = T::reference_swing_height * ratio;
-  if (!(t.max_foot_offset > 0)) t.max_foot_offset = T::reference_foot_offset * ratio;
-  if (!(t.recovery_time > 0)) t.recovery_time = t.period;
-  // Velocities as length / time: sqrt(g l).
-  if (!(t.surprise_velocity > 0)) t.surprise_velocity = T::reference_surprise_velocity * ratio / time_scale;
-  return t;
-}
-
-namespace {
 
 // An MJCF model is read through MuJoCo, which the library does not link: the
 // simulator's import does (sim/, sim::load_robot).
