@@ -1,7 +1,7 @@
 # The simulator library (mcts_gait::sim, installed as the package's `sim`
-# component): the simulation in ODE (src/simulation.cpp, the only code that
-# knows ODE) or MuJoCo (src/mujoco_physics.cpp, the only code that knows
-# MuJoCo), the MJCF import, the simulated sensors, the closed-loop run, its
+# component): the simulation (src/simulation.cpp) in ODE (src/ode_physics.cpp,
+# the only code that knows ODE) or MuJoCo (src/mujoco_physics.cpp, the only
+# code that knows MuJoCo), the MJCF import, the simulated sensors, the closed-loop run, its
 # metrics and its CSV log. Public headers in include/sim, the engine seam and
 # MuJoCo's helpers private in src/.
 find_package(PkgConfig REQUIRED)
@@ -35,7 +35,7 @@ else()
 endif()
 set(MCTS_GAIT_HAS_MUJOCO ${MCTS_GAIT_HAS_MUJOCO} PARENT_SCOPE)
 
-add_library(mcts_gait_sim STATIC src/simulation.cpp ${_engine_source} src/sensors.cpp src/metrics.cpp src/run_log.cpp src/run.cpp)
+add_library(mcts_gait_sim STATIC src/simulation.cpp src/ode_physics.cpp ${_engine_source} src/sensors.cpp src/metrics.cpp src/run_log.cpp src/run.cpp)
 add_library(mcts_gait::sim ALIAS mcts_gait_sim)
 # Position-independent: the Python module (python/) links it into a shared object.
 set_target_properties(mcts_gait_sim PROPERTIES EXPORT_NAME sim OUTPUT_NAME mcts_gait_sim POSITION_INDEPENDENT_CODE ON)

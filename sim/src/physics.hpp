@@ -3,7 +3,7 @@
 // (the robot, its joint map, the drive torques, time and the fall flag).
 // Simulation checks the settings and the map, converts torques and encoder
 // readings through the map and reports the pushes; an engine builds its
-// world from the RobotModel and steps it. simulation.cpp holds ODE's
+// world from the RobotModel and steps it. ode_physics.cpp holds ODE's
 // (the only code that knows ODE), mujoco_physics.cpp MuJoCo's (the only code
 // that knows MuJoCo).
 #pragma once

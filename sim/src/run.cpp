@@ -68,6 +68,47 @@ void print_progress(std::ostream& out, double t, const legged::Measurement& m, c
        << t / std::max(wall, 1e-9) << "\n";
   out << line.str() << std::flush;
 }
+
+// The robot loop's pacing: on the wall clock (Timing::threaded: tick k at
+// its start + k dt, on its CPU at its priority) or the ticks back to back in
+// simulated time.
+legged::RobotLoopSettings loop_settings_of(const RunSettings& settings) {
+  const bool wall = settings.controller.timing.mode == legged::Timing::threaded;
+  legged::RobotLoopSettings loop_settings;
+  loop_settings.rate = wall ? 1.0 / settings.sim.dt : 0.0;
+  if (wall) {
+    loop_settings.loop = {settings.loop_cpu, settings.loop_priority};
+    loop_settings.lock_memory = settings.loop_priority > 0;
+    loop_settings.probe = settings.probe;
+  }
+  return loop_settings;
+}
+
+// A changing command (RunSettings::command_changes): a new one drawn,
+// seeded, each time the simulated time passes the next change.
+class CommandChanger {
+ public:
+  explicit CommandChanger(const RunSettings::CommandChanges& changes)
+      : changes_(changes),
+        rng_(changes.seed),
+        next_(changes.every > 0 ? changes.every : std::numeric_limits<double>::infinity()) {}
+  // The command for time t when one is due, else nothing.
+  std::optional<legged::VelocityCommand> due(double t) {
+    if (t + 1e-9 < next_) return std::nullopt;
+    next_ += changes_.every;
+    legged::VelocityCommand c;
+    c.vx = uniform(changes_.vx_min, changes_.vx_max);
+    c.vy = changes_.vy_max > 0 ? uniform(-changes_.vy_max, changes_.vy_max) : 0.0;
+    c.yaw_rate = changes_.yaw_rate_max > 0 ? uniform(-changes_.yaw_rate_max, changes_.yaw_rate_max) : 0.0;
+    return c;
+  }
+
+ private:
+  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
+  RunSettings::CommandChanges changes_;
+  std::mt19937_64 rng_;
+  double next_;
+};
 }  // namespace
 
 RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
@@ -105,23 +146,10 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
   bool fell = false;
   std::string fall_reason;
   double next_progress = settings.progress_every;
-  // Threaded: the library's robot loop keeps the simulation to the wall
-  // clock (tick k at its start + k dt) on a real-time thread; otherwise the
-  // same loop runs the ticks back to back in simulated time.
+  // The library's robot loop, on the wall clock or in simulated time.
   const bool wall = settings.controller.timing.mode == legged::Timing::threaded;
-  legged::RobotLoopSettings loop_settings;
-  loop_settings.rate = wall ? 1.0 / settings.sim.dt : 0.0;
-  if (wall) {
-    loop_settings.loop = {settings.loop_cpu, settings.loop_priority};
-    loop_settings.lock_memory = settings.loop_priority > 0;
-    loop_settings.probe = settings.probe;
-  }
-  legged::RobotLoop loop(loop_settings);
-  // A changing command (RunSettings::command_changes): drawn between ticks.
-  const auto& changes = settings.command_changes;
-  std::mt19937_64 command_rng(changes.seed);
-  double next_change = changes.every > 0 ? changes.every : std::numeric_limits<double>::infinity();
-  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(command_rng); };
+  legged::RobotLoop loop(loop_settings_of(settings));
+  CommandChanger changes(settings.command_changes);  // drawn between ticks
   auto write = [&](const legged::JointTorques& tau, double tick) {
     const auto& st = controller.status();
     metrics.observe(truth, st, tick);
@@ -136,14 +164,7 @@ RunResult run(const legged::RobotModel& robot, const RunSettings& settings) {
       fall_reason = sim.fall_reason();
       if (settings.stop_on_fall) return false;
     }
-    if (sim.time() + 1e-9 >= next_change) {
-      next_change += changes.every;
-      legged::VelocityCommand c;
-      c.vx = uniform(changes.vx_min, changes.vx_max);
-      c.vy = changes.vy_max > 0 ? uniform(-changes.vy_max, changes.vy_max) : 0.0;
-      c.yaw_rate = changes.yaw_rate_max > 0 ? uniform(-changes.yaw_rate_max, changes.yaw_rate_max) : 0.0;
-      controller.set_command(c);
-    }
+    if (const auto c = changes.due(sim.time())) controller.set_command(*c);
     if (settings.progress && sim.time() + 1e-9 >= next_progress) {
       next_progress += settings.progress_every;
       print_progress(*settings.progress, sim.time(), truth, st, metrics.result().events,

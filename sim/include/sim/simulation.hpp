@@ -2,7 +2,7 @@
 // box, 3-DOF legs (hip ab/adduction, hip flexion, knee) with light links,
 // sphere feet, torque-controlled hinges, and the terrain features of the
 // paper's scenarios (pushes, two treadmills, a slippery patch), in one of two
-// physics engines (SimSettings::engine): ODE (simulation.cpp, the only code
+// physics engines (SimSettings::engine): ODE (ode_physics.cpp, the only code
 // that knows ODE) or MuJoCo (mujoco_physics.cpp, the only code that knows
 // MuJoCo). The engine seam is sim/physics.hpp.
 #pragma once
