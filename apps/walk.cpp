@@ -89,7 +89,8 @@ int main(int argc, char** argv) {
   options::Settings s;  // the library's defaults, and walk's command and state:
   s.run.command.vx = 0.5;
   // Fed its estimate from simulated sensors unless told --state truth (issue
-  // 23: the default once its targets held; docs/results.md, sixth part).
+  // 23: the default once its targets held; docs/results.md, "Closed loop:
+  // the quadruped"; docs/history.md, 2026-12-22).
   s.run.state = sim::RunSettings::State::estimated;
   std::string out;
   bool quiet = false;

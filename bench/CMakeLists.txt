@@ -47,7 +47,7 @@ else()
   message(STATUS "mcts_gait: Bonmin not found (pkg-config bonmin): plan_bench without the MIQP baseline")
 endif()
 
-# The paper's closed-loop experiments (sharded; docs/results.md).
+# The paper's closed-loop experiments (sharded; docs/results.md, "Experiments").
 add_executable(experiments experiments.cpp)
 target_link_libraries(experiments PRIVATE mcts_gait_options mcts_gait_warnings)
 if(MCTS_GAIT_BUILD_TESTS)
@@ -106,7 +106,7 @@ if(MCTS_GAIT_BUILD_TESTS)
 endif()
 
 # Recorded MPC problems and their optima, re-solved by this build (a solver
-# change keeps its answers: docs/results.md, "The MPC's structure").
+# change keeps its answers: docs/results.md, "MPC").
 add_executable(mpc_exactness mpc_exactness.cpp)
 target_link_libraries(mpc_exactness PRIVATE mcts_gait::legged mcts_gait_warnings)
 target_compile_definitions(mpc_exactness PRIVATE MCTS_GAIT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")

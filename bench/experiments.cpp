@@ -191,8 +191,9 @@ void tripod(const ExperimentSettings& es, std::vector<Case>& out) {
   }
 }
 
-// 6. The closed loop over speeds (docs/results.md's closed-loop table): MCTS
-// at 0.5-3.0 m/s, 20 seeds each, 5 s (quick: 0.5 and 1.5 m/s, one seed, 2 s).
+// 6. The closed loop over speeds (docs/results.md, "Over speed, 0.5-3.0
+// m/s"): MCTS at 0.5-3.0 m/s, 20 seeds each, 5 s (quick: 0.5 and 1.5 m/s,
+// one seed, 2 s).
 void closed_loop(const ExperimentSettings& es, std::vector<Case>& out) {
   const bool quick = es.quick;
   const std::vector<double> speeds =
@@ -560,7 +561,8 @@ void add_levels(const std::string& spec, std::map<double, std::vector<double>>& 
 int main(int argc, char** argv) {
   ExperimentSettings es;
   // The controller is fed its estimate unless told --state truth (issue 23:
-  // the default once its targets held; docs/results.md, sixth part).
+  // the default once its targets held; docs/results.md, "Closed loop: the
+  // quadruped"; docs/history.md, 2026-12-22).
   es.shared.run.state = sim::RunSettings::State::estimated;
   std::string command, shard = "1/1", config_dir = options::config_dir(), csv = "experiments.csv",
                        merged = "experiments.csv";

@@ -7,8 +7,8 @@
      carries its knee motor at the hip (a 0.5 kg cylinder) and a 0.3 kg
      capsule, as Go1, A1 and the Mini Cheetah put the knee's actuator at the
      hip; a thigh whose 0.8 kg spread along its length swung too much mass
-     for the controller (docs/design-notes.md). No floor: the
-     simulator adds one when the world has none. Walked by
+     for the controller (docs/design-notes.md, "Simulator and engines").
+     No floor: the simulator adds one when the world has none. Walked by
      examples/config/mujoco_quadruped.ini. -->
 <mujoco model="handwritten quadruped">
   <compiler angle="degree" autolimits="true"/>

@@ -52,7 +52,8 @@ class GaitSource:
     False (default): asked as the plan job, with its latency (threaded
     timing: on the plan thread, which takes the GIL for each question).
 
-    Slow: a Python call per question (see docs/results.md for the figure).
+    Slow: a Python call per question (see docs/results.md, "The generic
+    search on a Python domain", for the figure).
     """
 
     def period(self):

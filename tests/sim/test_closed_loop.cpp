@@ -27,7 +27,8 @@ sim::RunSettings walk_run(const char* gait, double vx, double duration) {
 }
 
 // MCTS settings for the tests: the closed loop's default search, with a
-// budget cut to keep the suite fast (see docs/results.md for the figures).
+// budget cut to keep the suite fast (see docs/results.md, "Closed-loop
+// tests", for the figures).
 sim::RunSettings mcts_run(double vx, double duration) {
   sim::RunSettings run = walk_run("mcts", vx, duration);
   run.gait.planner.budget.max_iterations = 50;
@@ -330,9 +331,10 @@ TEST_P(Engine, TripodWalksOnMctsGaits) {
 // with a minimum swing of two tree steps (0.2 s: at 4.9 s fed the truth, at
 // 3.9 s fed the estimate), since every swing of the tripod tips its body.
 // With the derived one tree step (RobotModel::swing_support_margin() over
-// 1 % of the gait length), none of 300 fell (docs/results.md). That they
-// still fall with 0.2 s is not checked here (it doubles the cost): re-check
-// it if the planner or the controller changes (walk ... --min-swing 0.2).
+// 1 % of the gait length), none of 300 fell (docs/history.md, 2026-12-21).
+// That they still fall with 0.2 s is not checked here (it doubles the
+// cost): re-check it if the planner or the controller changes (walk ...
+// --min-swing 0.2).
 TEST(ClosedLoop, TheTripodFollowsAChangingCommand) {
   const auto robot = load("tripod.ini");
   ASSERT_NEAR(robot.gait_timing().min_swing, robot.gait_timing().tree_step, 1e-12);

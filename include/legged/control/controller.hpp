@@ -156,8 +156,7 @@ struct ControllerSettings {
   /// out. Integrated only while the command is steady, no surprise is
   /// reported and the station keeping is off (a ramp's lag, a push and a
   /// walk back are not errors to learn). On by default since issue 23
-  /// (docs/design-notes.md, "Tracking: the velocity weights, the contact
-  /// cost and the trim").
+  /// (docs/design-notes.md, "The velocity trim").
   double trim_time = 1.0;
   double trim_max_speed = 0.5;  ///< m/s
   /// How a velocity surprise (the part of the velocity error the reference
@@ -174,8 +173,8 @@ struct ControllerSettings {
   ///   command: the velocity error to the command beyond
   ///     ReferenceSettings::recovery_deadband (the reference's own rule;
   ///     walking's swing passes it on robots with a large one).
-  /// Measured in docs/design-notes.md ("A surprise is what the MPC did not
-  /// predict").
+  /// Measured in docs/design-notes.md ("Pushes: the recovery reference and
+  /// the surprise detector").
   enum class SurpriseDetector { prediction, command };
   SurpriseDetector surprise_detector = SurpriseDetector::prediction;  ///< how a surprise is told (see the enum)
   double surprise_threshold = 0;  ///< m/s (0: half the robot's surprise velocity, 0.1 m/s for the paper's robot)

@@ -28,8 +28,8 @@
 /// Hartley et al. 2020 (legged::InvariantEkf): orientation, velocity,
 /// position, the standing feet and both IMU biases in one filter, the IMU
 /// propagating, each standing foot's kinematics (position, the trunk's
-/// velocity) and height correcting. docs/results.md measures one against
-/// the other.
+/// velocity) and height correcting. docs/results.md ("Estimation") measures
+/// one against the other.
 ///
 /// Each tick is bounded work on fixed-size storage: no allocation.
 #pragma once
@@ -135,7 +135,8 @@ struct LegKinematicEstimatorSettings {
   double accel_bias_noise = 1e-3;   ///< m/s^2 per sqrt(s), invariant_ekf: the accelerometer bias's random walk
   double orientation_noise = 0.01;  ///< rad, invariant_ekf: an IMU's own orientation, where it gives one
   /// s, invariant_ekf: a foot joins the filter once it has stood this long
-  /// (its touchdown's slide and bounce left out; see docs/results.md).
+  /// (its touchdown's slide and bounce left out; see docs/design-notes.md,
+  /// "Estimation").
   double touchdown_time = 0.005;
   /// Throws SettingsError naming the field.
   void validate() const;

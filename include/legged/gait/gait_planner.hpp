@@ -37,8 +37,8 @@ struct PlannerSettings {
   /// paper's robot, Table I; with dt set, 2 steps of it for the paper's robot).
   double min_swing_time = 0;
   /// R_c, per leg in the air per step (the paper gives no value; ours, see
-  /// docs/design-notes.md, "Tracking: the velocity weights, the contact cost
-  /// and the trim"; 30 before the velocity weights were made 1e3 both ways).
+  /// docs/design-notes.md, "The contact cost R_c"; 30 before the velocity
+  /// weights were made 1e3 both ways).
   double contact_cost = 10.0;
   MpcProblemSettings mpc;                              ///< the rollouts' MPC problem (weights, linearisation)
   MpcSolverSettings mpc_solver = ActiveSetSettings{};  ///< the rollouts' MPC solver
@@ -52,7 +52,8 @@ struct PlannerSettings {
   /// on plan_bench's 50 cases at the paper's horizon (6) the same plans as 50
   /// (mean cost ratio 0.99994, none worse) with 384 MPC solves a plan
   /// instead of 623; in the closed loop at 0.5 m/s, where the tree is
-  /// widest, 80-90 ms a plan instead of 160-240 (docs/design-notes.md).
+  /// widest, 80-90 ms a plan instead of 160-240 (docs/design-notes.md,
+  /// "Planner").
   mcts::Budget budget{.max_iterations = 20, .stop_at_full_depth = true};
   /// Rollouts of one expansion at most (mcts::Options::rollouts_per_expansion,
   /// which stays 0 here: this field sets it): a node opening k children gives
@@ -71,7 +72,8 @@ struct PlannerSettings {
   /// once. Measured on the hexapod with the cap above (plan_bench, 2 x 20
   /// cases against the uncapped search): all at once +0.35 / +0.87 % on
   /// average, 6 +0.12 / +0.80 %, with 250 instead of 300 solves a plan; in the
-  /// closed loop at 0.5 m/s 246 instead of 515 (docs/results.md).
+  /// closed loop at 0.5 m/s 246 instead of 515 (docs/results.md, "The
+  /// hexapod"; the 515: docs/history.md, 2026-12-17).
   int expansion_batch = 0;
   bool cache = true;  ///< remember the cost of every full sequence solved in a plan
   /// Keep the subtree under the step just executed for the next plan (its
@@ -83,10 +85,11 @@ struct PlannerSettings {
   /// from the one the last plan's MPC predicted for now (a push, a slip).
   /// Negative: off (reuse whenever the contact mode matches). 0: the
   /// robot's GaitTiming::surprise_velocity (0.2 m/s for the paper's robot).
-  /// Measured on the quadruped (docs/results.md): at 1.5 m/s under three 50 N
-  /// pushes reuse 32 of 60 runs fell, a fresh tree every plan 7 of 60; with
-  /// 0.2 m/s at 0.5 m/s under 150 N pushes 72 of 100 instead of 93, and no
-  /// fall on the omnidirectional grid (7 of 180 with reuse always).
+  /// Measured on the quadruped (docs/design-notes.md, "Planner"): at 1.5 m/s
+  /// under three 50 N pushes reuse 32 of 60 runs fell, a fresh tree every
+  /// plan 7 of 60; with 0.2 m/s at 0.5 m/s under 150 N pushes 72 of 100
+  /// instead of 93, and no fall on the omnidirectional grid (7 of 180 with
+  /// reuse always).
   double reuse_max_velocity_error = 0.0;
   /// The plan returned: the cheapest full sequence any rollout evaluated
   /// (true: mcts::Result::best_evaluated), or the tree's recommended path
@@ -109,8 +112,8 @@ struct PlannerSettings {
   /// support rule asks (the minimum swing holding the others up); a sequence
   /// that runs into that corner is then scored, so that the search lifts the
   /// lagging leg earlier instead (the tripod under a changing command fell
-  /// in 22 of 60 runs without it, 3 with it: docs/design-notes.md). 0: no
-  /// penalty.
+  /// in 22 of 60 runs without it, 3 with it: docs/design-notes.md,
+  /// "Planner"). 0: no penalty.
   double reach_cost = 1e3;
   /// Support: at least this many legs in stance at every step. 0: 2 for
   /// robots of 3 or more legs, 1 for a biped; negative: no rule (the

@@ -91,7 +91,8 @@ struct GaitTiming {
   /// The controller's surprise detector's threshold on what the MPC did not
   /// predict (ControllerSettings::surprise_threshold): half the surprise
   /// velocity (measured: walking leaves less than 0.05 m/s unpredicted on
-  /// the paper's robot, docs/design-notes.md). Always derived.
+  /// the paper's robot, docs/design-notes.md, "Pushes: the recovery
+  /// reference and the surprise detector"). Always derived.
   [[nodiscard]] double surprise_threshold() const noexcept { return 0.5 * surprise_velocity; }
 
   /// The paper's robot's length and the values it runs on.

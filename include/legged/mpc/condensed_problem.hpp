@@ -15,11 +15,12 @@
 /// step's inputs first (block() says where each is): in that order U is what
 /// a Riccati recursion over the horizon gives, step by step, instead of H's
 /// O(N^2) sums and O(N^3) factorisation; shorter horizons, where those cost
-/// less, are condensed densely in time order (docs/design-notes.md, "The
-/// condensed factor by a Riccati recursion"). The exact QP and Ceres backends of legged::Mpc
+/// less, are condensed densely in time order (docs/design-notes.md, "MPC:
+/// the solvers and their speed"). The exact QP and Ceres backends of legged::Mpc
 /// solve it; the MIQP baseline (bench/miqp) builds its objective from it with
 /// every input active (ActiveInputs::all), so the baselines and the MPC cannot
-/// drift apart. See docs/design-notes.md, "The MPC".
+/// drift apart. See docs/design-notes.md, "MPC: the formulation" and "MPC:
+/// the solvers and their speed".
 #pragma once
 
 #include <Eigen/Core>
@@ -50,8 +51,8 @@ struct MpcWeights {
   /// both ways is the same at every heading and, with R_c 10, brings the
   /// tick-by-tick velocity error of MCTS gaits to the trot's: no worse in 21
   /// of the 24 cells of the model-error grid, within 0.003 m/s in the other
-  /// three (docs/design-notes.md, "Tracking: the velocity weights, the
-  /// contact cost and the trim"; docs/results.md, sixth part).
+  /// three (docs/design-notes.md, "The velocity weights"; docs/results.md,
+  /// "Model error").
   Vec3 velocity{1e3, 1e3, 1e1};
   Vec3 orientation{2e3, 2e3, 3e3};          ///< orientation error (xi), x, y, z
   Vec3 angular_velocity{1e1, 1e1, 1e1};     ///< angular velocity error (body frame), x, y, z
@@ -78,7 +79,7 @@ struct MpcProblemSettings {
   /// (mu: RobotModel::friction). 1/sqrt(2), the default, inscribes it in the
   /// Coulomb cone |f_t| <= mu f_z, so that no force it allows slips, whatever
   /// its direction; 1 is the paper's pyramid, whose corners pass the cone by
-  /// sqrt(2). Measured (docs/design-notes.md, "The friction pyramid"): on the
+  /// sqrt(2). Measured (docs/design-notes.md, "MPC: the formulation"): on the
   /// hardest omnidirectional command a stance foot slid at the pyramid's
   /// corner and the robot fell.
   double friction_fraction = 0.70710678118654752;

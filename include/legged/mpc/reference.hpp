@@ -44,7 +44,9 @@ struct ReferenceSettings {
   /// where the body is going. Errors within the deadband (the stride's own)
   /// are corrected at once, as before. 0: the robot's (GaitTiming: the
   /// period, 0.5 s for the paper's robot; the deadband its surprise
-  /// velocity, 0.2 m/s). Measured in docs/results.md (pushes).
+  /// velocity, 0.2 m/s). Measured in docs/design-notes.md ("Pushes: the
+  /// recovery reference and the surprise detector") and docs/results.md
+  /// ("Push robustness").
   double recovery_time = 0.0;
   double recovery_deadband = 0.0;  ///< m/s (0: the robot's)
   /// The surprise itself (world x, y, m/s), when a detector measured it:

@@ -57,7 +57,7 @@ struct SensorSettings {
   // Perfect sensors: no noise, no delay, every tick.
   static SensorSettings ideal();
   // The defaults, from named parts' datasheets (docs/design-notes.md,
-  // "Simulated sensors"): a Bosch BMI088 IMU and 14-bit joint encoders.
+  // "Estimation"): a Bosch BMI088 IMU and 14-bit joint encoders.
   static SensorSettings datasheet();
   // Throws legged::SettingsError naming the field (SensorSettings::imu.rate, ...).
   void validate() const;

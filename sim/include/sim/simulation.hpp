@@ -4,7 +4,7 @@
 // paper's scenarios (pushes, two treadmills, a slippery patch), in one of two
 // physics engines (SimSettings::engine): ODE (ode_physics.cpp, the only code
 // that knows ODE) or MuJoCo (mujoco_physics.cpp, the only code that knows
-// MuJoCo). The engine seam is sim/physics.hpp.
+// MuJoCo). The engine seam is sim/src/physics.hpp.
 #pragma once
 
 #include <Eigen/Core>

@@ -256,10 +256,11 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
                       "foot (as most URDFs do: <joint type=\"fixed\"> to a foot link)");
   // The links are the joint-to-joint distances in the leg's sagittal (x, z)
   // plane: how a link is bent, and where the URDF puts a joint's zero, do
-  // not matter to the model (its q = 0 hangs the foot below the hip and its
-  // knees all bend one way). Sideways offsets between the joints (a shank
-  // beside the thigh, a thigh joint beside the ab/ad axis) are folded into
-  // the hip: the model's leg plane is the foot's, y = foot.y.
+  // not matter to the model (its q = 0 hangs the foot below the hip; which
+  // way a knee bends is its knee_direction, from its limits, below). The
+  // model's leg plane is the foot's, y = foot.y: sideways offsets between
+  // the joints (a shank beside the thigh, a thigh joint beside the ab/ad
+  // axis) move the hip into it.
   auto sagittal = [](const Vec3& d) { return Vec3(d.x(), 0, d.z()); };
   const Vec3 thigh = sagittal(joint_at[2] - joint_at[1]), shank = sagittal(*foot - joint_at[2]);
   leg.hip = Vec3(joint_at[1].x(), foot->y(), joint_at[1].z());

@@ -86,7 +86,7 @@ double CondensedProblem::Impl::forward_pass(const Reference& ref) {
         // rows pulled every touchdown a second Raibert offset ahead:
         // measured in the closed loop, 0.12 m ahead of the hip at 0.5 m/s
         // for an offset of 0.06, and the leg straight (knee through zero)
-        // from 1.5 m/s (docs/design-notes.md).
+        // from 1.5 m/s (docs/design-notes.md, "MPC: the formulation").
         const double foot_ref = rn.feet(a, i) - (mode.stance(i) ? rn.foot_offset[a] : 0.0);
         e[xr + a] = h[xr + a] - foot_ref;
         wk[xr + a] = w.foot[a];
@@ -101,7 +101,8 @@ double CondensedProblem::Impl::forward_pass(const Reference& ref) {
     // velocities against the reference CoM velocity at t_k. (Against the
     // predicted CoM velocity, as the paper's text can be read, the term
     // pulls the body towards its fast swing feet: 1.13 m/s planned for a
-    // 1 m/s command in a trot. See docs/design-notes.md.) One input each:
+    // 1 m/s command in a trot. See docs/design-notes.md, "MPC: the
+    // formulation".) One input each:
     // r_c (u_c - target)^2 = r_c u_c^2 + 2 rho_c u_c + r_c target^2.
     for (int i = 0; i < L; ++i) {
       const InputBlock& b = blocks[static_cast<std::size_t>(k * L + i)];
