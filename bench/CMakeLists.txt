@@ -108,5 +108,15 @@ endif()
 # Recorded MPC problems and their optima, re-solved by this build (a solver
 # change keeps its answers: docs/results.md, "MPC").
 add_executable(mpc_exactness mpc_exactness.cpp)
-target_link_libraries(mpc_exactness PRIVATE mcts_gait::legged mcts_gait_warnings)
+target_link_libraries(mpc_exactness PRIVATE mcts_gait::legged mcts_gait_options mcts_gait_warnings)
 target_compile_definitions(mpc_exactness PRIVATE MCTS_GAIT_CONFIG_DIR="${PROJECT_SOURCE_DIR}/examples/config")
+if(MCTS_GAIT_BUILD_TESTS)
+  # Ten problems per robot recorded, then re-solved by the same build: equal to the bit
+  # (--tolerance 0); a bad value names its option.
+  add_test(NAME bench.mpc_exactness.record COMMAND mpc_exactness record ${CMAKE_CURRENT_BINARY_DIR}/exactness.txt --per-robot 2)
+  add_test(NAME bench.mpc_exactness.check COMMAND mpc_exactness check ${CMAKE_CURRENT_BINARY_DIR}/exactness.txt --tolerance 0)
+  set_tests_properties(bench.mpc_exactness.check PROPERTIES DEPENDS bench.mpc_exactness.record
+    PASS_REGULAR_EXPRESSION "problems 20 .*status differs 0.*beyond 0e\\+00: 0")
+  add_test(NAME bench.mpc_exactness.bad_per_robot COMMAND mpc_exactness record x.txt --per-robot many)
+  set_tests_properties(bench.mpc_exactness.bad_per_robot PROPERTIES PASS_REGULAR_EXPRESSION "--per-robot: ")
+endif()

@@ -28,6 +28,8 @@
 #include <string>
 #include <vector>
 
+#include "options/parser.hpp"
+
 #include "legged/gait/fixed_gait.hpp"
 #include "legged/mpc/mpc.hpp"
 
@@ -203,33 +205,28 @@ double quantile(std::vector<double> v, double q) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::string cmd, file;
+  int per_robot = 100;
+  std::uint64_t seed = 1;
+  double tolerance = 1e-6;
+  options::Parser cli("mpc_exactness", usage);
+  auto command_option = options::value("command", cmd, "record or check (or the first bare argument)");
+  auto file_option = options::value("file", file, "the problems' file (or the second bare argument)");
+  command_option.show = file_option.show = nullptr;
+  cli.add(std::move(command_option));
+  cli.add(std::move(file_option));
+  cli.add(options::value("per-robot", per_robot, "record: problems of each kind per robot"));
+  cli.add(options::value("seed", seed, "record: the seed the problems are drawn with"));
+  cli.add(options::value("tolerance", tolerance, "check: the relative cost difference that fails"));
+  cli.positional("command", 1);
+  cli.positional("file", 1);
+  if (argc < 2) {
+    cli.print_help(std::cerr);
+    return 2;
+  }
+  if (const auto exit_code = cli.parse(argc, argv)) return *exit_code;
   try {
-    std::vector<std::string> args(argv + 1, argv + argc);
-    if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-      std::cout << usage;
-      return args.empty() ? 2 : 0;
-    }
-    if (args.size() < 2) {
-      std::cerr << usage;
-      return 2;
-    }
-    const std::string cmd = args[0], file = args[1];
-    int per_robot = 100;
-    std::uint64_t seed = 1;
-    double tolerance = 1e-6;
-    for (std::size_t i = 2; i < args.size(); ++i) {
-      const bool has = i + 1 < args.size();
-      if (args[i] == "--per-robot" && has)
-        per_robot = std::stoi(args[++i]);
-      else if (args[i] == "--seed" && has)
-        seed = std::stoull(args[++i]);
-      else if (args[i] == "--tolerance" && has)
-        tolerance = std::stod(args[++i]);
-      else {
-        std::cerr << "mpc_exactness: unknown or incomplete option '" << args[i] << "'\n" << usage;
-        return 2;
-      }
-    }
+    if (file.empty()) throw std::invalid_argument("mpc_exactness: no FILE (mpc_exactness record|check FILE)");
     if (per_robot < 1) throw std::invalid_argument("mpc_exactness: --per-robot must be >= 1");
     if (cmd == "record") {
       std::ofstream out(file);
@@ -249,7 +246,8 @@ int main(int argc, char** argv) {
       return out ? 0 : 1;
     }
     if (cmd != "check") {
-      std::cerr << "mpc_exactness: unknown command '" << cmd << "'\n" << usage;
+      std::cerr << "mpc_exactness: unknown command '" << cmd << "' (record or check)\n";
+      cli.print_help(std::cerr);
       return 2;
     }
     std::ifstream in(file);
