@@ -105,7 +105,7 @@ add_library(legged
   src/legged/gait/gait_planner.cpp
   src/legged/gait/gait_source.cpp
   src/legged/gait/gait_choice.cpp
-  src/legged/control/leg_controller.cpp
+  src/legged/control/leg_laws.cpp
   src/legged/control/jobs.cpp
   src/legged/control/controller_event.cpp
   src/legged/control/command_shaper.cpp

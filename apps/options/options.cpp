@@ -149,7 +149,7 @@ void add_robot_and_run_options(std::vector<Option>& t, Settings& s) {
       "friction coefficient of the patch (--slippery)", {"slippery patch"}));
 }
 
-// The simulated robot against the config the controller is given (sim::ModelError; none by default).
+// The simulated robot against the config the controller is given (sim::ModelErrorSettings; none by default).
 void add_model_error_options(std::vector<Option>& t, Settings& s) {
   auto& error = s.run.sim.model_error;
   t.push_back(value("sim-mass-scale", error.mass_scale,
@@ -348,7 +348,7 @@ void add_controller_options(std::vector<Option>& t, Settings& s) {
                     "with the command at once)",
                     {"ReferenceSettings::recovery_time"}));
   t.push_back(custom(
-      "surprise", [&c](const std::string& text) { c.surprise_detector = legged::surprise_detector_of(text); },
+      "surprise", [&c](const std::string& text) { c.surprise_detector = legged::surprise_detector_named(text); },
       [&c] {
         return std::optional<std::string>(
             c.surprise_detector == legged::ControllerSettings::SurpriseDetector::prediction ? "prediction" : "command");
@@ -386,7 +386,7 @@ void add_controller_options(std::vector<Option>& t, Settings& s) {
 void add_drive_options(std::vector<Option>& t, Settings& s) {
   auto& c = s.run.controller;
   t.push_back(custom(
-      "output", [&c](const std::string& text) { c.output = legged::drive_output_of(text); },
+      "output", [&c](const std::string& text) { c.output = legged::drive_output_named(text); },
       [&c] { return std::optional<std::string>(legged::to_string(c.output)); },
       "what the controller hands the joints: torque (joint torques) or joint_pd (per joint q_des, qd_des, kp, kd, "
       "tau_ff; the simulated drive makes kp (q_des - q) + kd (qd_des - qd) + tau_ff every step from its own "

@@ -70,17 +70,19 @@ void bind_run(py::module_& m) {
       .field("y_max", &sim::Patch::y_max, "m")
       .field("friction", &sim::Patch::friction, "Coulomb coefficient")
       .finish();
-  Struct<sim::ModelError>(m, "ModelError", "How the simulated robot differs from the model the controller is given.")
-      .field("mass_scale", &sim::ModelError::mass_scale, "total mass x this, [0.5, 2]")
-      .field("inertia_scale", &sim::ModelError::inertia_scale, "the trunk's inertia per axis x these, each [0.25, 4]")
-      .field("com_offset", &sim::ModelError::com_offset, "m, trunk frame: the true CoM from the believed one")
-      .field("link_mass_scale", &sim::ModelError::link_mass_scale, "the legs' masses x this, [0.1, 10]")
-      .field("joint_damping", &sim::ModelError::joint_damping, "N m s/rad, every joint")
-      .field("joint_friction", &sim::ModelError::joint_friction, "N m, every joint (Coulomb)")
-      .field("motor_max_speed", &sim::ModelError::motor_max_speed, "rad/s, the motors' no-load speed (0: none)")
+  Struct<sim::ModelErrorSettings>(m, "ModelErrorSettings",
+                                  "How the simulated robot differs from the model the controller is given.")
+      .field("mass_scale", &sim::ModelErrorSettings::mass_scale, "total mass x this, [0.5, 2]")
+      .field("inertia_scale", &sim::ModelErrorSettings::inertia_scale,
+             "the trunk's inertia per axis x these, each [0.25, 4]")
+      .field("com_offset", &sim::ModelErrorSettings::com_offset, "m, trunk frame: the true CoM from the believed one")
+      .field("link_mass_scale", &sim::ModelErrorSettings::link_mass_scale, "the legs' masses x this, [0.1, 10]")
+      .field("joint_damping", &sim::ModelErrorSettings::joint_damping, "N m s/rad, every joint")
+      .field("joint_friction", &sim::ModelErrorSettings::joint_friction, "N m, every joint (Coulomb)")
+      .field("motor_max_speed", &sim::ModelErrorSettings::motor_max_speed, "rad/s, the motors' no-load speed (0: none)")
       .finish()
-      .def("none", &sim::ModelError::none, "Every field at its default.")
-      .def("describe", &sim::ModelError::describe, "The fields not at their default, for a reader.");
+      .def("none", &sim::ModelErrorSettings::none, "Every field at its default.")
+      .def("describe", &sim::ModelErrorSettings::describe, "The fields not at their default, for a reader.");
   Struct<sim::SimSettings>(m, "SimSettings", "The simulator: engine, step, contact, disturbances, model error.")
       .field("engine", &sim::SimSettings::engine, "Engine")
       .field("mjcf", &sim::SimSettings::mjcf, "the user's MJCF model for MuJoCo ('': the generated one)")
@@ -92,7 +94,7 @@ void bind_run(py::module_& m) {
       .field("pushes", &sim::SimSettings::pushes, "a list of Push (assign a whole list: the attribute is a copy)")
       .field("treadmills", &sim::SimSettings::treadmills, "Treadmills or None")
       .field("slippery", &sim::SimSettings::slippery, "Patch or None")
-      .field("model_error", &sim::SimSettings::model_error, "ModelError")
+      .field("model_error", &sim::SimSettings::model_error, "ModelErrorSettings")
       .finish()
       .def("validate", &sim::SimSettings::validate, py::arg("robot"),
            "Raises SimError naming the field; `robot` (a RobotModel) is the one simulated.");

@@ -137,7 +137,7 @@ std::string vec(const Vec3& v) { return num(v.x()) + " " + num(v.y()) + " " + nu
 
 std::string MujocoPhysics::mjcf() const {
   const auto& r = robot;
-  const ModelError& error = settings.model_error;
+  const ModelErrorSettings& error = settings.model_error;
   const int n = r.leg_count();
   const LinkMasses links = link_masses(r, settings);
   const double hip_mass = links.hip;
@@ -178,7 +178,7 @@ std::string MujocoPhysics::mjcf() const {
       << ground_type << "\" conaffinity=\"" << ground_affinity << "\"/>\n";
   }
   // The trunk frame is the config's CoM (what the controller believes); the
-  // inertial sits at the true one (ModelError::com_offset).
+  // inertial sits at the true one (ModelErrorSettings::com_offset).
   x << "    <body name=\"trunk\" pos=\"0 0 2\">\n"
     << "      <freejoint name=\"root\"/>\n"
     << "      <inertial pos=\"" << vec(error.com_offset) << "\" mass=\"" << num(trunk_mass) << "\" fullinertia=\""

@@ -113,7 +113,7 @@ void OdePhysics::build(double x, double y, double yaw) {
   soft_cfm = 1.0 / (h * k + c);
 
   // The model error (SimSettings::validate has checked the masses add up).
-  const ModelError& error = settings.model_error;
+  const ModelErrorSettings& error = settings.model_error;
   const LinkMasses links = link_masses(r, settings);
   const double hip_mass = links.hip;
   const TrunkMass trunk_body = detail::simulated_trunk(r, settings, links);
@@ -287,7 +287,7 @@ void OdePhysics::collide(dGeomID part, dGeomID other) {
 }
 
 void OdePhysics::step() {
-  const ModelError& error = settings.model_error;
+  const ModelErrorSettings& error = settings.model_error;
   const bool speed_limit = error.motor_max_speed > 0, damping = error.joint_damping > 0;
   for (int i = 0; i < robot.leg_count(); ++i)
     for (int j = 0; j < 3; ++j) {

@@ -1,6 +1,7 @@
 #include "sim/run.hpp"
 
 #include "legged/control/robot_loop.hpp"
+#include "legged/model/names.hpp"
 #include "legged/model/settings_error.hpp"
 
 #include <algorithm>
@@ -48,13 +49,14 @@ void RunSettings::validate() const {
   estimator.validate();
 }
 
-RunSettings::State state_named(const std::string& name) {
-  if (name == "truth") return RunSettings::State::truth;
-  if (name == "estimated") return RunSettings::State::estimated;
-  throw legged::SettingsError("RunSettings::state", "must be truth or estimated, got '" + name + "'");
-}
+namespace {
+constexpr legged::EnumNames<RunSettings::State, 2> state_names("RunSettings::state",
+                                                               {{{RunSettings::State::truth, "truth"},
+                                                                 {RunSettings::State::estimated, "estimated"}}});
+}  // namespace
 
-const char* to_string(RunSettings::State s) { return s == RunSettings::State::truth ? "truth" : "estimated"; }
+RunSettings::State state_named(const std::string& name) { return state_names.parse(name); }
+const char* to_string(RunSettings::State s) { return state_names.name(s); }
 
 namespace {
 void print_progress(std::ostream& out, double t, const legged::Measurement& m, const legged::ControllerStatus& st,

@@ -158,7 +158,7 @@ void write_run_description(const std::string& path, const legged::RobotModel& ro
     out << "null";
   }
   // Only when the simulated robot was not the config's (the files of runs without stay as they were).
-  const ModelError& e = run.sim.model_error;
+  const ModelErrorSettings& e = run.sim.model_error;
   if (!e.none()) {
     out << ",\n  \"model_error\": {\"mass_scale\": " << e.mass_scale << ", \"inertia_scale\": ";
     vec(e.inertia_scale);

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "legged/model/leg_kinematics.hpp"
+#include "legged/model/names.hpp"
 #include "physics.hpp"
 
 namespace sim {
@@ -20,12 +21,12 @@ std::string num(double x) {
 }
 }  // namespace
 
-bool ModelError::none() const {
+bool ModelErrorSettings::none() const {
   return mass_scale == 1 && inertia_scale == Vec3::Ones() && com_offset == Vec3::Zero() && link_mass_scale == 1 &&
          joint_damping == 0 && joint_friction == 0 && motor_max_speed == 0;
 }
 
-std::string ModelError::describe() const {
+std::string ModelErrorSettings::describe() const {
   std::ostringstream out;
   const char* sep = "";
   auto item = [&]() -> std::ostream& {
@@ -54,7 +55,7 @@ std::string ModelError::describe() const {
   return out.str();
 }
 
-void ModelError::validate() const {
+void ModelErrorSettings::validate() const {
   auto in = [](double x, double lo, double hi) { return x >= lo && x <= hi; };  // false for NaN
   if (!in(mass_scale, 0.5, 2)) throw SimError("model_error.mass_scale: must be in [0.5, 2]");
   for (int i = 0; i < 3; ++i)
@@ -97,7 +98,7 @@ void SimSettings::validate(const legged::RobotModel& robot) const {
     throw SimError("treadmill: belt speeds must be finite and within +-10 m/s");
 
   // The model error: its own ranges, then those of this robot.
-  const ModelError& e = settings.model_error;
+  const ModelErrorSettings& e = settings.model_error;
   e.validate();
   const double total = e.mass_scale * robot.mass;
   const detail::LinkMasses links = detail::link_masses(robot, settings);
@@ -134,7 +135,7 @@ LinkMasses link_masses(const legged::RobotModel& robot, const SimSettings& setti
 }
 
 TrunkMass simulated_trunk(const legged::RobotModel& robot, const SimSettings& settings, const LinkMasses& links) {
-  const ModelError& error = settings.model_error;
+  const ModelErrorSettings& error = settings.model_error;
   TrunkMass t;
   t.mass = error.mass_scale * robot.mass - robot.leg_count() * ((links.upper + links.lower) + links.hip);
   t.inertia = robot.inertia;
@@ -189,13 +190,13 @@ LoadedRobot load_robot(const std::string& config_path) {
   return {detail::robot_from_mjcf(mjcf, rest, config_path), mjcf};
 }
 
-Engine engine_named(const std::string& name) {
-  if (name == "ode") return Engine::ode;
-  if (name == "mujoco") return Engine::mujoco;
-  throw SimError("engine: must be ode or mujoco, got '" + name + "'");
-}
+namespace {
+constexpr legged::EnumNames<Engine, 2, SimError> engine_names("engine",
+                                                              {{{Engine::ode, "ode"}, {Engine::mujoco, "mujoco"}}});
+}  // namespace
 
-const char* to_string(Engine e) { return e == Engine::mujoco ? "mujoco" : "ode"; }
+Engine engine_named(const std::string& name) { return engine_names.parse(name); }
+const char* to_string(Engine e) { return engine_names.name(e); }
 
 Simulation::Simulation(const legged::RobotModel& robot, const SimSettings& settings, double x, double y, double yaw) {
   settings.validate(robot);

@@ -54,10 +54,10 @@ TEST(DriveOutput, NamesAndDefaults) {
   EXPECT_EQ(ControllerSettings{}.output, DriveOutput::torque);
   EXPECT_STREQ(to_string(DriveOutput::torque), "torque");
   EXPECT_STREQ(to_string(DriveOutput::joint_pd), "joint_pd");
-  EXPECT_EQ(drive_output_of("joint_pd"), DriveOutput::joint_pd);
-  EXPECT_EQ(drive_output_of("torque"), DriveOutput::torque);
+  EXPECT_EQ(drive_output_named("joint_pd"), DriveOutput::joint_pd);
+  EXPECT_EQ(drive_output_named("torque"), DriveOutput::torque);
   try {
-    drive_output_of("position");
+    drive_output_named("position");
     ADD_FAILURE() << "an unknown output was accepted";
   } catch (const SettingsError& e) {
     EXPECT_EQ(e.field(), "ControllerSettings::output");

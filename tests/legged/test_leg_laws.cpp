@@ -2,7 +2,7 @@
 // and the swing trajectory's boundary conditions.
 #include <gtest/gtest.h>
 
-#include "legged/control/leg_controller.hpp"
+#include "legged/control/leg_laws.hpp"
 #include <cmath>
 #include <numbers>
 

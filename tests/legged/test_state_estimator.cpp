@@ -380,7 +380,7 @@ TEST(StateEstimatorSettings, BadSettingsNameTheirField) {
     EXPECT_EQ(e.field(), "LegKinematicEstimatorSettings::gyro_noise");
   }
   EXPECT_EQ(estimator_filter_named("invariant-ekf"), EstimatorFilter::invariant_ekf);
-  EXPECT_THROW(estimator_filter_named("ukf"), std::invalid_argument);
+  EXPECT_THROW(estimator_filter_named("ukf"), SettingsError);
 }
 
 }  // namespace

@@ -183,7 +183,7 @@ TEST(ClosedLoop, TrotsAndWalksOnMctsOnJointPdDrives) {
   for (int i = 0; i < 4; ++i) EXPECT_GE(m.lift_offs[static_cast<std::size_t>(i)], 3) << "leg " << i;
 }
 
-// Model error (sim::ModelError): the controller believes the config, the
+// Model error (sim::ModelErrorSettings): the controller believes the config, the
 // simulated robot is 20 % heavier, or its CoM is 3 cm ahead of and 2 cm to
 // the left of where the config puts it. At 1 m/s for 3 s the quadruped
 // neither trots nor walks on MCTS gaits into a fall, and it moves on.

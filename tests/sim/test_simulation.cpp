@@ -248,7 +248,7 @@ TEST(Simulation, BadSettingsNameTheField) {
   EXPECT_THROW(sim::Simulation(robot, patch), sim::SimError);
 }
 
-// The model error (sim::ModelError): the simulated robot differs from the
+// The model error (sim::ModelErrorSettings): the simulated robot differs from the
 // config the controller is given, as physics says.
 
 TEST_P(EngineModelError, TotalMassIsTheScaledConfigs) {
@@ -306,7 +306,7 @@ TEST_P(EngineModelError, ComOffsetReportsTheBelievedFrame) {
 // weight; a true CoM c ahead of the believed one moves m_trunk g c / L of
 // the load onto the front feet (L the hips' spacing), which sink deeper: the
 // trunk pitches nose down by m_trunk g c / (L^2 k) more than without.
-TEST(ModelError, ALockedRobotSinksAndTiltsAsItsTrueMassSays) {
+TEST(ModelErrorSettings, ALockedRobotSinksAndTiltsAsItsTrueMassSays) {
   const auto robot = load("quadruped.ini");
   struct Stand {
     double sink, pitch, joint_rate;
@@ -403,7 +403,7 @@ TEST_P(EngineModelError, JointDampingSlowsASpinningJoint) {
 // without the limit it passes it. Against a joint friction f (a constant
 // load while it turns) it settles where the line gives f: max_speed (1 - f /
 // tau_max), half the no-load speed for f = tau_max / 2.
-TEST(ModelError, MotorsFollowTheirTorqueSpeedLine) {
+TEST(ModelErrorSettings, MotorsFollowTheirTorqueSpeedLine) {
   const auto robot = load("quadruped.ini");
   const double tau_max = robot.max_joint_torque[2];
   auto drive = [&](double max_speed, double friction) {
@@ -456,7 +456,7 @@ TEST_P(EngineModelError, InertiaScaleSlowsTheTrunksReaction) {
   EXPECT_LT(plain / heavy, 2.05);
 }
 
-TEST(ModelError, BadValuesNameTheField) {
+TEST(ModelErrorSettings, BadValuesNameTheField) {
   const auto robot = load("quadruped.ini");
   const std::vector<std::pair<std::string, std::function<void(sim::SimSettings&)>>> bad{
       {"model_error.mass_scale", [](sim::SimSettings& s) { s.model_error.mass_scale = 2.5; }},
@@ -490,7 +490,7 @@ TEST(ModelError, BadValuesNameTheField) {
       EXPECT_EQ(std::string(e.what()).rfind(field + ":", 0), 0u) << e.what();
     }
   }
-  sim::ModelError e;
+  sim::ModelErrorSettings e;
   EXPECT_TRUE(e.none());
   EXPECT_EQ(e.describe(), "");
   e.mass_scale = 1.2;
@@ -551,6 +551,6 @@ TEST_P(Engine, SlipperyPatchLetsAPushedRobotSlide) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Simulation, Engine, ::testing::ValuesIn(engines()), engine_name);
-INSTANTIATE_TEST_SUITE_P(ModelError, EngineModelError, ::testing::ValuesIn(engines()), engine_name);
+INSTANTIATE_TEST_SUITE_P(ModelErrorSettings, EngineModelError, ::testing::ValuesIn(engines()), engine_name);
 
 }  // namespace

@@ -30,7 +30,7 @@
 #include "legged/control/controller_event.hpp"
 #include "legged/control/io.hpp"
 #include "legged/estimation/state_estimator.hpp"
-#include "legged/control/leg_controller.hpp"
+#include "legged/control/leg_laws.hpp"
 #include "legged/gait/gait_source.hpp"
 #include "legged/model/contact.hpp"
 #include "legged/model/leg_kinematics.hpp"
@@ -98,7 +98,7 @@ enum class DriveOutput {
 const char* to_string(DriveOutput o);
 /// The DriveOutput named `name` ("torque", "joint_pd"); throws SettingsError
 /// naming ControllerSettings::output for anything else.
-DriveOutput drive_output_of(const std::string& name);
+DriveOutput drive_output_named(const std::string& name);
 
 /// Everything the controller is set with; 0 means "the robot's" where a comment says so.
 struct ControllerSettings {
@@ -210,9 +210,12 @@ struct ControllerSettings {
 /// horizon (so that every swing's touchdown is in sight).
 std::unique_ptr<GaitSource> fixed_gait_source(const FixedGait& gait, const ControllerSettings& settings);
 
-/// "prediction" or "command" (ControllerSettings::surprise_detector); throws
-/// SettingsError naming the field for anything else.
-ControllerSettings::SurpriseDetector surprise_detector_of(const std::string& name);
+/// The detector named `name`: "prediction" or "command"
+/// (ControllerSettings::surprise_detector); throws SettingsError naming the
+/// field for anything else.
+ControllerSettings::SurpriseDetector surprise_detector_named(const std::string& name);
+/// "prediction" or "command".
+const char* to_string(ControllerSettings::SurpriseDetector d);
 
 /// When a job's result was computed from and when it took effect
 /// (controller time, s), and how long it computed (wall clock, s).

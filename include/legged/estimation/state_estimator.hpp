@@ -93,7 +93,8 @@ enum class EstimatorFilter : std::uint8_t {
 /// "complementary", "invariant_ekf".
 const char* to_string(EstimatorFilter f);
 /// The filter of that name ("complementary", "invariant_ekf"; "invariant-ekf"
-/// too); throws std::invalid_argument naming the choices otherwise.
+/// too); throws SettingsError naming LegKinematicEstimatorSettings::filter
+/// and the choices otherwise.
 EstimatorFilter estimator_filter_named(const std::string& name);
 
 /// The stock estimator's settings; every noise is a standard deviation.

@@ -49,7 +49,7 @@ struct Patch {
 // is given (model error, for robustness tests). The defaults are no error:
 // the simulation is the config's robot, bit for bit as without this struct
 // (no ODE call is added while a field holds its default).
-struct ModelError {
+struct ModelErrorSettings {
   // The simulated total mass (trunk + legs) = this x the config's mass. The
   // legs keep their masses (SimSettings::link_mass and hip_mass, times
   // link_mass_scale); the trunk takes the rest. The trunk's inertia does not
@@ -126,7 +126,7 @@ struct SimSettings {
   std::vector<Push> pushes;
   std::optional<Treadmills> treadmills;
   std::optional<Patch> slippery;
-  ModelError model_error;  // the simulated robot against the config (none by default)
+  ModelErrorSettings model_error;  // the simulated robot against the config (none by default)
 
   // Throws SimError naming the field for a value the simulation cannot run
   // with this robot (ranges: belts within +-10 m/s, pushes up to 100 times

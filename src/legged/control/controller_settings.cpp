@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <string>
 
+#include "legged/model/names.hpp"
 #include "legged/model/settings_error.hpp"
 
 namespace legged {
@@ -39,21 +40,17 @@ const char* to_string(Timing t) {
   return "unknown";
 }
 
-const char* to_string(DriveOutput o) {
-  switch (o) {
-    case DriveOutput::torque:
-      return "torque";
-    case DriveOutput::joint_pd:
-      return "joint_pd";
-  }
-  return "unknown";
-}
+namespace {
+constexpr EnumNames<DriveOutput, 2> drive_output_names("ControllerSettings::output",
+                                                       {{{DriveOutput::torque, "torque"},
+                                                         {DriveOutput::joint_pd, "joint_pd"}}});
+constexpr EnumNames<ControllerSettings::SurpriseDetector, 2> surprise_detector_names(
+    "ControllerSettings::surprise_detector", {{{ControllerSettings::SurpriseDetector::prediction, "prediction"},
+                                               {ControllerSettings::SurpriseDetector::command, "command"}}});
+}  // namespace
 
-DriveOutput drive_output_of(const std::string& name) {
-  if (name == "torque") return DriveOutput::torque;
-  if (name == "joint_pd") return DriveOutput::joint_pd;
-  throw SettingsError("ControllerSettings::output", "must be torque or joint_pd, got '" + name + "'");
-}
+const char* to_string(DriveOutput o) { return drive_output_names.name(o); }
+DriveOutput drive_output_named(const std::string& name) { return drive_output_names.parse(name); }
 
 void TimingSettings::validate() const {
   require(std::isfinite(mpc_latency) && mpc_latency <= 10, "TimingSettings::mpc_latency",
@@ -127,10 +124,9 @@ void ControllerSettings::validate() const {
           "ControllerSettings::hold_max_speed", "must be a number of m/s in (0, 10]");
 }
 
-ControllerSettings::SurpriseDetector surprise_detector_of(const std::string& name) {
-  if (name == "prediction") return ControllerSettings::SurpriseDetector::prediction;
-  if (name == "command") return ControllerSettings::SurpriseDetector::command;
-  throw SettingsError("ControllerSettings::surprise_detector", "must be prediction or command, got '" + name + "'");
+const char* to_string(ControllerSettings::SurpriseDetector d) { return surprise_detector_names.name(d); }
+ControllerSettings::SurpriseDetector surprise_detector_named(const std::string& name) {
+  return surprise_detector_names.parse(name);
 }
 
 namespace detail {

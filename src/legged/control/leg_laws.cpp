@@ -1,4 +1,4 @@
-#include "legged/control/leg_controller.hpp"
+#include "legged/control/leg_laws.hpp"
 
 #include <Eigen/LU>
 #include <algorithm>

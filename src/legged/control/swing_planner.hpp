@@ -13,7 +13,7 @@
 #include <cmath>
 
 #include "jobs.hpp"
-#include "legged/control/leg_controller.hpp"
+#include "legged/control/leg_laws.hpp"
 #include "legged/model/contact.hpp"
 #include "legged/model/robot_model.hpp"
 #include "legged/mpc/mpc_solution.hpp"

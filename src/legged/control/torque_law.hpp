@@ -18,7 +18,7 @@
 #include <array>
 
 #include "legged/control/io.hpp"
-#include "legged/control/leg_controller.hpp"
+#include "legged/control/leg_laws.hpp"
 #include "legged/model/contact.hpp"
 #include "legged/model/leg_kinematics.hpp"
 #include "legged/model/robot_model.hpp"

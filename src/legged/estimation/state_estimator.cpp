@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 
+#include "legged/model/names.hpp"
 #include "legged/model/settings_error.hpp"
 #include "legged/model/so3.hpp"
 
@@ -44,20 +45,17 @@ const char* to_string(EstimatorFault f) {
   return "unknown";
 }
 
-const char* to_string(EstimatorFilter f) {
-  switch (f) {
-    case EstimatorFilter::complementary:
-      return "complementary";
-    case EstimatorFilter::invariant_ekf:
-      return "invariant_ekf";
-  }
-  return "unknown";
-}
+namespace {
+constexpr EnumNames<EstimatorFilter, 2> filter_names("LegKinematicEstimatorSettings::filter",
+                                                     {{{EstimatorFilter::complementary, "complementary"},
+                                                       {EstimatorFilter::invariant_ekf, "invariant_ekf"}}});
+}  // namespace
+
+const char* to_string(EstimatorFilter f) { return filter_names.name(f); }
 
 EstimatorFilter estimator_filter_named(const std::string& name) {
-  if (name == "complementary") return EstimatorFilter::complementary;
-  if (name == "invariant_ekf" || name == "invariant-ekf") return EstimatorFilter::invariant_ekf;
-  throw std::invalid_argument("'" + name + "' is not a filter: complementary or invariant_ekf");
+  // "invariant-ekf": the spelling of a command line's other words, read too.
+  return filter_names.parse(name == "invariant-ekf" ? std::string("invariant_ekf") : name);
 }
 
 void LegKinematicEstimatorSettings::validate() const {
