@@ -65,11 +65,16 @@ std::string text_of(double x) {
   return error == std::errc() ? std::string(buffer, end) : std::to_string(x);
 }
 
+std::vector<std::string> split(const std::string& text, char separator) {
+  std::vector<std::string> items;
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, separator);) items.push_back(item);
+  return items;
+}
+
 std::vector<double> read_numbers(const std::string& text, std::size_t count) {
   std::vector<double> v;
-  std::stringstream ss(text);
-  std::string part;
-  while (std::getline(ss, part, ':')) {
+  for (const std::string& part : split(text, ':')) {
     double x = std::nan("");
     try {
       x = read_number(part);

@@ -60,8 +60,10 @@ double read_number(const std::string& text);                                    
 long long read_integer(const std::string& text, long long min, long long max);   // a whole number in [min, max]
 unsigned long long read_count(const std::string& text, unsigned long long max);  // a whole number in [0, max]
 bool read_bool(const std::string& text);                                         // true/false, yes/no, on/off, 1/0
-std::string text_of(double x);                                                 // the shortest text that reads back as x
-std::vector<double> read_numbers(const std::string& text, std::size_t count);  // "a:b:c" -> count numbers
+std::string text_of(double x);  // the shortest text that reads back as x
+std::vector<double> read_numbers(const std::string& text, std::size_t count);
+// `text` cut at each `separator`, the items as written (empty ones too: "a,,b" -> a, "", b).
+std::vector<std::string> split(const std::string& text, char separator);  // "a:b:c" -> count numbers
 
 // An option that reads its value into `target` (a number, a whole number or
 // a string) and shows what `target` holds as its default.
