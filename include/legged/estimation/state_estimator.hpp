@@ -164,6 +164,10 @@ class LegKinematicEstimator final : public StateEstimator {
   using StateVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, max_states, 1>;
   using Covariance = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, max_states, max_states>;
 
+  // The tick's IMU sample (false, and `fault`, when it cannot be used).
+  bool read_imu(const ImuReading& imu, double dt, bool ekf, EstimatorFault& fault);
+  // The tick's encoder sample into q_, qdot_ (false, and `fault`, when it cannot be used).
+  bool read_encoders(const EncoderReading& joints, double dt, EstimatorFault& fault);
   void update_attitude(const Vec3& gyro_body, const Vec3& accel_body, double dt);
   // `rolling`: each standing foot's contact point velocity (a round foot rolls).
   void predict(const Vec3& accel_world, double dt, const std::array<bool, max_legs>& standing,

@@ -25,6 +25,54 @@ bool finite(const EncoderReading& r, int legs) {
     ok = ok && r.q[static_cast<std::size_t>(i)].allFinite() && r.qdot[static_cast<std::size_t>(i)].allFinite();
   return ok;
 }
+// Each foot by its leg's kinematics (angles q, rates qdot, the trunk's
+// rotation and body rate omega): its centre from the CoM in the body frame,
+// its contact point relative to the CoM (world axes), the trunk velocity
+// it implies if it stands still, and its rolling: the contact point's
+// velocity as the round foot rolls.
+void leg_odometry(const RobotModel& robot, const std::array<LegKinematics, max_legs>& kinematics, const Mat3& rotation,
+                  const Vec3& omega, const std::array<Vec3, max_legs>& q_legs,
+                  const std::array<Vec3, max_legs>& qdot_legs, std::array<Vec3, max_legs>& centre,
+                  std::array<Vec3, max_legs>& rel, std::array<Vec3, max_legs>& v_from,
+                  std::array<Vec3, max_legs>& rolling) {
+  const Vec3 omega_world = rotation * omega;
+  for (int i = 0; i < robot.leg_count(); ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    centre[k] = robot.legs[k].abad_axis() + kinematics[k].foot(q_legs[k]);
+    const Vec3& r_body = centre[k];
+    rel[k] = rotation * r_body - Vec3(0, 0, robot.foot_radius);
+    const Vec3 rel_rate =
+        omega_world.cross(rotation * r_body) + rotation * (kinematics[k].jacobian(q_legs[k]) * qdot_legs[k]);
+    // A round foot rolls with its shank: its centre moves at w_shank x (r z)
+    // over a contact point at rest (measured in ODE: taking the centre for
+    // still under-read the trunk's speed by ~0.04 m/s at 0.5 m/s, 6 % of the
+    // path in drift). The shank turns with the ab/ad joint about x and with
+    // the hip and knee about the ab/ad-rotated y axis.
+    const Vec3& q = q_legs[k];
+    const Vec3& qd = qdot_legs[k];
+    const Vec3 shank_body = qd.x() * Vec3::UnitX() + (qd.y() + qd.z()) * Vec3(0, std::cos(q.x()), std::sin(q.x()));
+    const Vec3 centre_rate = (omega_world + rotation * shank_body).cross(Vec3(0, 0, robot.foot_radius));
+    v_from[k] = centre_rate - rel_rate;
+    rolling[k] = centre_rate;  // the contact point moves with the centre
+  }
+}
+
+// The per-axis median of the standing feet's trunk velocities (v_from):
+// what the majority of them says.
+Vec3 median_of_standing(const std::array<Vec3, max_legs>& v_from, const std::array<bool, max_legs>& standing,
+                        int legs) {
+  Vec3 reference;
+  for (int c = 0; c < 3; ++c) {
+    std::array<double, max_legs> values{};
+    std::size_t m = 0;
+    for (int i = 0; i < legs; ++i)
+      if (standing[static_cast<std::size_t>(i)]) values[m++] = v_from[static_cast<std::size_t>(i)][c];
+    for (std::size_t a = 1; a < m; ++a)  // insertion sort: at most six values
+      for (std::size_t b = a; b > 0 && values[b - 1] > values[b]; --b) std::swap(values[b - 1], values[b]);
+    reference[c] = m % 2 ? values[m / 2] : 0.5 * (values[m / 2 - 1] + values[m / 2]);
+  }
+  return reference;
+}
 }  // namespace
 
 const char* to_string(EstimatorFault f) {
@@ -200,20 +248,10 @@ void LegKinematicEstimator::correct(int a, int b, double y, double r) {
   P_.noalias() -= (ph / s) * ph.transpose();
 }
 
-const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readings, const ContactMode& scheduled,
-                                                     Measurement& out) {
-  const int legs = robot_.leg_count();
-  const bool ekf = settings_.filter == EstimatorFilter::invariant_ekf;
-  const double t = std::isfinite(readings.time) ? readings.time : now_;
-  const double dt = started_ && std::isfinite(t) ? std::clamp(t - now_, 0.0, 0.1) : 0.0;
-  if (std::isfinite(t) && (!started_ || t > now_)) now_ = t;
-  started_ = true;
-  EstimatorFault fault = EstimatorFault::none;
-  status_.trusted.fill(false);
-  status_.slipping.fill(false);
-
-  // The IMU: the attitude, and the acceleration that drives the prediction.
-  const ImuReading& imu = readings.imu;
+// The IMU's sample: stale or not finite (`fault`, false), else the attitude
+// (the complementary filter's; the EKF's propagates in its update) and the
+// acceleration that drives the prediction, from the specific force at the CoM.
+bool LegKinematicEstimator::read_imu(const ImuReading& imu, double dt, bool ekf, EstimatorFault& fault) {
   bool imu_ok = finite(imu);
   if (!imu_ok) {
     fault = EstimatorFault::imu_not_finite;
@@ -268,9 +306,13 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
   } else if (!ekf) {
     rotation_ = rotation_ * so3::exp(omega_ * dt);  // coast on the last rate and acceleration
   }
+  return imu_ok;
+}
 
-  // The encoders.
-  const EncoderReading& joints = readings.joints;
+// The encoders' sample into q_ and qdot_: false (`fault`, unless the IMU's
+// came first) when it is not finite or stale.
+bool LegKinematicEstimator::read_encoders(const EncoderReading& joints, double dt, EstimatorFault& fault) {
+  const int legs = robot_.leg_count();
   bool legs_ok = finite(joints, legs);
   if (!legs_ok) {
     if (fault == EstimatorFault::none) fault = EstimatorFault::encoders_not_finite;
@@ -291,6 +333,25 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
       }
     }
   }
+  return legs_ok;
+}
+
+const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readings, const ContactMode& scheduled,
+                                                     Measurement& out) {
+  const int legs = robot_.leg_count();
+  const bool ekf = settings_.filter == EstimatorFilter::invariant_ekf;
+  const double t = std::isfinite(readings.time) ? readings.time : now_;
+  const double dt = started_ && std::isfinite(t) ? std::clamp(t - now_, 0.0, 0.1) : 0.0;
+  if (std::isfinite(t) && (!started_ || t > now_)) now_ = t;
+  started_ = true;
+  EstimatorFault fault = EstimatorFault::none;
+  status_.trusted.fill(false);
+  status_.slipping.fill(false);
+
+  // The IMU: the attitude, and the acceleration that drives the prediction.
+  const bool imu_ok = read_imu(readings.imu, dt, ekf, fault);
+  // The encoders.
+  const bool legs_ok = read_encoders(readings.joints, dt, fault);
 
   // Which feet stand: the schedule and the contact sensor agree.
   std::array<bool, max_legs> standing{};
@@ -298,29 +359,8 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
     const auto k = static_cast<std::size_t>(i);
     standing[k] = legs_ok && scheduled.stance(i) && (!readings.feet.has_contact || readings.feet.contact[k]);
   }
-  // Each foot by the leg's kinematics: its centre from the CoM in the body
-  // frame, its contact point relative to the CoM, and the trunk velocity it
-  // implies if it stands still.
   std::array<Vec3, max_legs> centre{}, rel{}, v_from{}, rolling{};
-  const Vec3 omega_world = rotation_ * omega_;
-  for (int i = 0; legs_ok && i < legs; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    centre[k] = robot_.legs[k].abad_axis() + legs_[k].foot(q_[k]);
-    const Vec3& r_body = centre[k];
-    rel[k] = rotation_ * r_body - Vec3(0, 0, robot_.foot_radius);
-    const Vec3 rel_rate = omega_world.cross(rotation_ * r_body) + rotation_ * (legs_[k].jacobian(q_[k]) * qdot_[k]);
-    // A round foot rolls with its shank: its centre moves at w_shank x (r z)
-    // over a contact point at rest (measured in ODE: taking the centre for
-    // still under-read the trunk's speed by ~0.04 m/s at 0.5 m/s, 6 % of the
-    // path in drift). The shank turns with the ab/ad joint about x and with
-    // the hip and knee about the ab/ad-rotated y axis.
-    const Vec3& q = q_[k];
-    const Vec3& qd = qdot_[k];
-    const Vec3 shank_body = qd.x() * Vec3::UnitX() + (qd.y() + qd.z()) * Vec3(0, std::cos(q.x()), std::sin(q.x()));
-    const Vec3 centre_rate = (omega_world + rotation_ * shank_body).cross(Vec3(0, 0, robot_.foot_radius));
-    v_from[k] = centre_rate - rel_rate;
-    rolling[k] = centre_rate;  // the contact point moves with the centre
-  }
+  if (legs_ok) leg_odometry(robot_, legs_, rotation_, omega_, q_, qdot_, centre, rel, v_from, rolling);
   // A standing foot that disagrees with the estimate slips. If every one
   // does, the prediction (the accelerometer, which feels a push) is trusted
   // for up to disagree_time; if they go on disagreeing longer (the estimate
@@ -337,17 +377,7 @@ const EstimatorStatus& LegKinematicEstimator::update(const SensorReadings& readi
   Vec3 reference = v_hat;
   disagreeing_ = down > 0 && agree == 0 ? disagreeing_ + dt : 0.0;
   const bool snap = down > 0 && agree == 0 && disagreeing_ > settings_.disagree_time;
-  if (snap) {
-    for (int c = 0; c < 3; ++c) {
-      std::array<double, max_legs> values{};
-      std::size_t m = 0;
-      for (int i = 0; i < legs; ++i)
-        if (standing[static_cast<std::size_t>(i)]) values[m++] = v_from[static_cast<std::size_t>(i)][c];
-      for (std::size_t a = 1; a < m; ++a)  // insertion sort: at most six values
-        for (std::size_t b = a; b > 0 && values[b - 1] > values[b]; --b) std::swap(values[b - 1], values[b]);
-      reference[c] = m % 2 ? values[m / 2] : 0.5 * (values[m / 2 - 1] + values[m / 2]);
-    }
-  }
+  if (snap) reference = median_of_standing(v_from, standing, legs);
 
   for (int i = 0; i < legs; ++i) {
     const auto k = static_cast<std::size_t>(i);

@@ -170,6 +170,48 @@ struct LegShape {
 
 constexpr double axis_tolerance = 0.9998;  // cos(~1.1 deg)
 
+// The foot of the shank's rigid group (its knee at `knee`): a sphere
+// collision on the shank or fixed to it (the one farthest from the knee,
+// its radius into `radius`), else the farthest link fixed to the shank;
+// `best` the foot's distance from the knee.
+std::optional<Vec3> find_foot(const Group& group, const Vec3& knee, double& radius, double& best) {
+  std::optional<Vec3> foot;
+  for (const auto& [link, t] : group.links)
+    for (const auto& c : elements(link->collision_array, link->collision)) {
+      if (!c->geometry || c->geometry->type != urdf::Geometry::SPHERE) continue;
+      const Vec3 p = t * to_iso(c->origin).translation();
+      const double d = (p - knee).norm();
+      if (d > best) {
+        best = d;
+        foot = p;
+        radius = static_cast<const urdf::Sphere&>(*c->geometry).radius;
+      }
+    }
+  if (!foot) {
+    for (std::size_t g = 1; g < group.links.size(); ++g) {
+      const Vec3 p = group.links[g].second.translation();
+      const double d = (p - knee).norm();
+      if (d > best) {
+        best = d;
+        foot = p;
+      }
+    }
+  }
+  return foot;
+}
+
+// A leg's name: its joints' common prefix, without trailing separators
+// (none: the first joint's child link's name).
+std::string leg_name(const urdf::ModelInterface& model, const std::array<std::string, 3>& joints) {
+  std::string prefix = joints[0];
+  for (const auto& name : joints)
+    prefix = prefix.substr(
+        0, static_cast<std::size_t>(std::mismatch(prefix.begin(), prefix.end(), name.begin(), name.end()).first -
+                                    prefix.begin()));
+  while (!prefix.empty() && (prefix.back() == '_' || prefix.back() == '-' || prefix.back() == '/')) prefix.pop_back();
+  return prefix.empty() ? model.getJoint(joints[0])->child_link_name : prefix;
+}
+
 // The leg that leaves the body through `j0` (its parent link at
 // `parent_pose`), its links' masses added to `mass`; or a ConfigError
 // saying why the chain is not a leg this library can drive.
@@ -225,31 +267,8 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
     throw ConfigError(src, "joint " + group.exits[0].first->name,
                       "is a fourth actuated joint in the leg that starts at " + leg.joints[0] +
                           "; a leg has 3 (ab/adduction, hip flexion, knee)");
-  // The foot: a sphere collision on the shank or fixed to it (the one
-  // farthest from the knee), else the farthest link fixed to the shank.
-  std::optional<Vec3> foot;
   double best = -1;
-  for (const auto& [link, t] : group.links)
-    for (const auto& c : elements(link->collision_array, link->collision)) {
-      if (!c->geometry || c->geometry->type != urdf::Geometry::SPHERE) continue;
-      const Vec3 p = t * to_iso(c->origin).translation();
-      const double d = (p - joint_at[2]).norm();
-      if (d > best) {
-        best = d;
-        foot = p;
-        leg.foot_radius = static_cast<const urdf::Sphere&>(*c->geometry).radius;
-      }
-    }
-  if (!foot) {
-    for (std::size_t g = 1; g < group.links.size(); ++g) {
-      const Vec3 p = group.links[g].second.translation();
-      const double d = (p - joint_at[2]).norm();
-      if (d > best) {
-        best = d;
-        foot = p;
-      }
-    }
-  }
+  const std::optional<Vec3> foot = find_foot(group, joint_at[2], leg.foot_radius, best);
   if (!foot || best < 1e-3)
     throw ConfigError(src, "joint " + leg.joints[2],
                       "has no foot below it: give the shank a sphere collision at the foot, or a link fixed at the "
@@ -292,14 +311,7 @@ LegShape read_leg(const urdf::ModelInterface& model, const std::string& src, con
                  b = leg.sign[2] * (leg.knee_limits->second - leg.offset[2]);
     if (a + b < 0) leg.knee_direction = -1;
   }
-  // Name: the joints' common prefix, without trailing separators.
-  std::string prefix = leg.joints[0];
-  for (const auto& name : leg.joints)
-    prefix = prefix.substr(
-        0, static_cast<std::size_t>(std::mismatch(prefix.begin(), prefix.end(), name.begin(), name.end()).first -
-                                    prefix.begin()));
-  while (!prefix.empty() && (prefix.back() == '_' || prefix.back() == '-' || prefix.back() == '/')) prefix.pop_back();
-  leg.name = prefix.empty() ? model.getJoint(leg.joints[0])->child_link_name : prefix;
+  leg.name = leg_name(model, leg.joints);
   return leg;
 }
 
@@ -329,16 +341,10 @@ std::optional<Vec3> body_box(const Group& body) {
   return std::nullopt;
 }
 
-void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::string& src) {
-  keys.urdf_path = src;
-  auto root = model.getRoot();
-  if (!root) throw ConfigError(src, "<urdf>", "has no root link");
-  // A world link with one floating joint to the robot: start at the robot.
-  if (root->child_joints.size() == 1 && root->child_joints[0]->type == urdf::Joint::FLOATING)
-    root = root->child_links[0];
-  const Group body = rigid_group(root, Iso::Identity());
-  MassSum mass;
-  mass.add(body);
+// The legs that leave `body` (the rigid group named `body_name`), their
+// links' masses added to `mass`; 2 to 6 of them, else a ConfigError.
+std::vector<LegShape> read_legs(const urdf::ModelInterface& model, const std::string& src, const Group& body,
+                                const std::string& body_name, MassSum& mass) {
   std::vector<LegShape> legs;
   for (const auto& [j, pose] : body.exits) {
     if (j->type == urdf::Joint::FLOATING || j->type == urdf::Joint::PLANAR || j->type == urdf::Joint::PRISMATIC)
@@ -350,19 +356,26 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
     std::string list;
     for (const auto& l : legs) list += (list.empty() ? "" : ", ") + l.joints[0];
     throw ConfigError(src, "legs.count",
-                      "the URDF's body (" + root->name + ") has " + std::to_string(legs.size()) + " legs (" +
+                      "the URDF's body (" + body_name + ") has " + std::to_string(legs.size()) + " legs (" +
                           (list.empty() ? std::string("none") : list) + "); " + std::to_string(min_legs) + " to " +
                           std::to_string(max_legs) + " are supported");
   }
-  if (!(mass.mass > 0))
-    throw ConfigError(src, "body.mass", "the URDF's links carry no mass (no <inertial> with a mass > 0)");
-  const Vec3 com = mass.moment / mass.mass;
+  return legs;
+}
+
+// The robot's inertia about its CoM `com`, from its parts' (parallel axes).
+Mat3 inertia_about(const MassSum& mass, const Vec3& com) {
   Mat3 inertia = Mat3::Zero();
   for (const auto& [m, c, i] : mass.parts) {
     const Vec3 r = c - com;
     inertia += i + m * (r.squaredNorm() * Mat3::Identity() - r * r.transpose());
   }
-  // Front to back, then left to right (hips within 1 cm in x are a row).
+  return inertia;
+}
+
+// The legs front to back, then left to right (hips within 1 cm in x are a
+// row); a ConfigError for legs of different lengths.
+void sort_and_check_legs(std::vector<LegShape>& legs, const std::string& src) {
   std::stable_sort(legs.begin(), legs.end(), [](const LegShape& a, const LegShape& b) {
     const double ra = std::round(a.hip.x() / 0.01), rb = std::round(b.hip.x() / 0.01);
     return ra != rb ? ra > rb : a.hip.y() > b.hip.y();
@@ -376,6 +389,48 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
                           std::string("the leg's ") + what + " is " + shown(len) + " m, the first leg's (" +
                               first.name + ") " + shown(ref) + " m: legs of different lengths are not supported");
   }
+}
+
+// Each leg's section: its name (made unique), hip, joints, signs, zeros,
+// and where the URDF says so, its knee's direction and its ab/ad offset.
+template <class Set>
+void set_leg_keys(const Keys& keys, Set& set, const std::vector<LegShape>& legs, const Vec3& com) {
+  for (std::size_t i = 0; i < legs.size(); ++i) {
+    const std::string sec = "leg" + std::to_string(i);
+    bool repeated = false;
+    for (std::size_t k = 0; k < i; ++k) repeated = repeated || legs[k].name == legs[i].name;
+    std::ostringstream name;
+    name << legs[i].name;
+    if (repeated) name << '_' << i;
+    set(sec + ".name", name.str());
+    set(sec + ".hip", vec(legs[i].hip - com));
+    set(sec + ".joints", legs[i].joints[0] + " " + legs[i].joints[1] + " " + legs[i].joints[2]);
+    set(sec + ".joint_sign", vec(legs[i].sign));
+    set(sec + ".joint_offset", vec(legs[i].offset));
+    // The config may say otherwise (its knee_direction wins over the limits' guess).
+    if (legs[i].knee_direction != 1 && !keys.has(sec + ".knee_direction"))
+      set(sec + ".knee_direction", std::to_string(legs[i].knee_direction));
+    if (legs[i].abduction_offset != 0 && !keys.has(sec + ".abduction_offset"))
+      set(sec + ".abduction_offset", num(legs[i].abduction_offset));
+  }
+}
+
+void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::string& src) {
+  keys.urdf_path = src;
+  auto root = model.getRoot();
+  if (!root) throw ConfigError(src, "<urdf>", "has no root link");
+  // A world link with one floating joint to the robot: start at the robot.
+  if (root->child_joints.size() == 1 && root->child_joints[0]->type == urdf::Joint::FLOATING)
+    root = root->child_links[0];
+  const Group body = rigid_group(root, Iso::Identity());
+  MassSum mass;
+  mass.add(body);
+  std::vector<LegShape> legs = read_legs(model, src, body, root->name, mass);
+  if (!(mass.mass > 0))
+    throw ConfigError(src, "body.mass", "the URDF's links carry no mass (no <inertial> with a mass > 0)");
+  const Vec3 com = mass.moment / mass.mass;
+  const Mat3 inertia = inertia_about(mass, com);
+  sort_and_check_legs(legs, src);
   auto set = [&](const std::string& key, const std::string& value) {
     if (keys.has(key))
       throw ConfigError(keys.source, key,
@@ -435,24 +490,7 @@ void add_from_model(Keys& keys, const urdf::ModelInterface& model, const std::st
   else if (!keys.has("legs.max_joint_torque"))
     throw ConfigError(keys.source, "legs.max_joint_torque",
                       "a joint of " + model_named(src) + " has no effort limit: give the limits in the config");
-  for (std::size_t i = 0; i < legs.size(); ++i) {
-    const std::string sec = "leg" + std::to_string(i);
-    bool repeated = false;
-    for (std::size_t k = 0; k < i; ++k) repeated = repeated || legs[k].name == legs[i].name;
-    std::ostringstream name;
-    name << legs[i].name;
-    if (repeated) name << '_' << i;
-    set(sec + ".name", name.str());
-    set(sec + ".hip", vec(legs[i].hip - com));
-    set(sec + ".joints", legs[i].joints[0] + " " + legs[i].joints[1] + " " + legs[i].joints[2]);
-    set(sec + ".joint_sign", vec(legs[i].sign));
-    set(sec + ".joint_offset", vec(legs[i].offset));
-    // The config may say otherwise (its knee_direction wins over the limits' guess).
-    if (legs[i].knee_direction != 1 && !keys.has(sec + ".knee_direction"))
-      set(sec + ".knee_direction", std::to_string(legs[i].knee_direction));
-    if (legs[i].abduction_offset != 0 && !keys.has(sec + ".abduction_offset"))
-      set(sec + ".abduction_offset", num(legs[i].abduction_offset));
-  }
+  set_leg_keys(keys, set, legs, com);
 }
 
 }  // namespace
