@@ -248,9 +248,10 @@ struct PySimulation {
 
 }  // namespace
 
-void bind_control(py::module_& m) {
-  using namespace legged;
+namespace {
 
+void bind_control_state_types(py::module_& m) {
+  using namespace legged;
   Struct<BodyState>(
       m, "BodyState",
       "The single rigid body: CoM position and velocity (world), orientation (body to world), angular "
@@ -332,7 +333,10 @@ void bind_control(py::module_& m) {
           "per leg: the foot touches the ground (used where has_contact)")
       .field("has_contact", &Measurement::has_contact, "`contact` holds measured contacts")
       .finish();
+}
 
+void bind_control_controller_status(py::module_& m) {
+  using namespace legged;
   py::enum_<MpcStatus>(m, "MpcStatus", "How an MPC solve ended.")
       .value("ok", MpcStatus::ok, "solved to optimality")
       .value("not_converged", MpcStatus::not_converged, "stopped feasible but not optimal (usable)")
@@ -366,7 +370,10 @@ void bind_control(py::module_& m) {
       .def_readonly("surprise", &ControllerStatus::surprise, "m/s, world x, y: the velocity surprise")
       .def_readonly("estimator_fault", &ControllerStatus::estimator_fault,
                     "the state estimator's EstimatorFault this tick (a tick fed SensorReadings; none otherwise)");
+}
 
+void bind_control_controller(py::module_& m) {
+  using namespace legged;
   py::class_<PyController>(
       m, "Controller",
       "The paper's control framework at its rates: the gait source, the MPC and the torque law. Build it "
@@ -477,7 +484,10 @@ void bind_control(py::module_& m) {
       .def(
           "__enter__", [](PyController& c) -> PyController& { return c; }, py::return_value_policy::reference)
       .def("__exit__", [](PyController& c, const py::args&) { c.close(); });
+}
 
+void bind_control_simulation(py::module_& m) {
+  using namespace legged;
   py::class_<PySimulation>(m, "Simulation",
                            "The simulated robot stepped from Python: set_torques, step, measure (the truth). One call "
                            "at a time (another meanwhile, from another Python thread, is a RuntimeError).")
@@ -518,6 +528,15 @@ void bind_control(py::module_& m) {
 
   m.def("_run_with_gait_source", &run_with_gait_source, py::arg("robot"), py::arg("settings"), py::arg("gait_source"),
         "sim's run with a gait source written in Python (mcts_gait.run(..., gait_source=...)).");
+}
+
+}  // namespace
+
+void bind_control(py::module_& m) {
+  bind_control_state_types(m);
+  bind_control_controller_status(m);
+  bind_control_controller(m);
+  bind_control_simulation(m);
 }
 
 }  // namespace mcts_gait_python

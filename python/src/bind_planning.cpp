@@ -125,7 +125,9 @@ py::array_t<double> stacked(const std::vector<BodyState>& states, Get get) {
 
 }  // namespace
 
-void bind_planning(py::module_& m) {
+namespace {
+
+void bind_planning_references_and_solutions(py::module_& m) {
   // ---- references ----------------------------------------------------------
   Struct<StepReference>(m, "StepReference", "The reference at one MPC step (world frame unless said).")
       .field("position", &StepReference::position, "m, CoM position, world, shape (3,)")
@@ -195,7 +197,9 @@ void bind_planning(py::module_& m) {
           },
           "N, ground reaction forces, world, shape (N, legs, 3): [k, i] = leg i at step k")
       .def("usable", &MpcSolution::usable, "Whether it can be followed: ok, or not_converged (feasible, not optimal).");
+}
 
+void bind_planning_mpc_and_planner(py::module_& m) {
   py::class_<PyMpc>(m, "Mpc",
                     "The paper's single-rigid-body MPC on one time grid (MpcSettings: steps x dt, the problem, the "
                     "solver: the exact QP by default, or Ceres). Built once, solved many times.")
@@ -267,6 +271,13 @@ void bind_planning(py::module_& m) {
       .def("mode_at", &FixedGait::mode_at, py::arg("t"), "The ContactMode at time t (s).")
       .def("schedule", &FixedGait::schedule, py::arg("t0"), py::arg("dt"), py::arg("steps"),
            "A ContactSchedule of `steps` modes, at t0, t0 + dt, ...");
+}
+
+}  // namespace
+
+void bind_planning(py::module_& m) {
+  bind_planning_references_and_solutions(m);
+  bind_planning_mpc_and_planner(m);
 }
 
 }  // namespace mcts_gait_python

@@ -42,10 +42,11 @@ sim::RunResult run_released(const legged::RobotModel& robot, sim::RunSettings se
   return result;
 }
 
-void bind_run(py::module_& m) {
+namespace {
+
+void bind_run_simulator_settings(py::module_& m) {
   using sim::RunResult;
   using sim::RunSettings;
-
   py::enum_<sim::Engine>(m, "Engine", "The physics engine that steps the simulated robot.")
       .value("ode", sim::Engine::ode, "the Open Dynamics Engine (the default)")
       .value("mujoco", sim::Engine::mujoco, "MuJoCo (where this build found it: engine_available)");
@@ -107,6 +108,11 @@ void bind_run(py::module_& m) {
       .field("yaw_rate_max", &RunSettings::CommandChanges::yaw_rate_max, "rad/s, within +-this")
       .field("seed", &RunSettings::CommandChanges::seed, "the draws' seed")
       .finish();
+}
+
+void bind_run_run_settings_and_result(py::module_& m) {
+  using sim::RunResult;
+  using sim::RunSettings;
   Struct<RunSettings>(m, "RunSettings",
                       "One closed-loop run: the robot in the simulator driven by the controller at 1 kHz. Lockstep "
                       "timing by default (deterministic: each computation takes effect one period after its input).")
@@ -200,7 +206,11 @@ void bind_run(py::module_& m) {
       .def_readonly("modes", &RunResult::modes, "the ContactMode executed at each MPC solve")
       .def_readonly("estimator", &RunResult::estimator, "EstimatorErrors")
       .def_readonly("wall_clock", &RunResult::wall_clock, "paced by the wall clock (threaded timing)");
+}
 
+void bind_run_run_functions(py::module_& m) {
+  using sim::RunResult;
+  using sim::RunSettings;
   m.def("run", &run_released, py::arg("robot"), py::arg("settings"),
         "The closed loop: `robot` (a RobotModel) walks as `settings` (RunSettings) say; returns a RunResult. "
         "mcts_gait.run wraps it and can read the log back. The GIL is released while it runs.");
@@ -220,6 +230,14 @@ void bind_run(py::module_& m) {
         "(RunSettings) of the run.");
   m.def("write_events", &sim::write_events, py::arg("path"), py::arg("result"),
         "Writes the events of `result` (a RunResult) to `path` (events.txt beside a log).");
+}
+
+}  // namespace
+
+void bind_run(py::module_& m) {
+  bind_run_simulator_settings(m);
+  bind_run_run_settings_and_result(m);
+  bind_run_run_functions(m);
 }
 
 }  // namespace mcts_gait_python

@@ -43,9 +43,10 @@ py::array_t<double> drive_array(const PyDrives& d, legged::Vec3 legged::JointCom
   return a;
 }
 
-void bind_sensors(py::module_& m) {
-  using namespace legged;
+namespace {
 
+void bind_sensors_readings_and_status(py::module_& m) {
+  using namespace legged;
   Struct<ImuReading>(m, "ImuReading", "One IMU sample, in the IMU's own axes.")
       .field("time", &ImuReading::time, "s, when it was sampled")
       .field("gyro", &ImuReading::gyro, "rad/s, angular velocity, IMU axes, shape (3,)")
@@ -106,7 +107,10 @@ void bind_sensors(py::module_& m) {
           "per leg slot: a stance leg left out as slipping this tick")
       .def_readonly("gyro_bias", &EstimatorStatus::gyro_bias,
                     "rad/s, the attitude filter's gyro bias estimate, body frame");
+}
 
+void bind_sensors_sensors_and_drives(py::module_& m) {
+  using namespace legged;
   py::class_<sim::SimulatedSensors>(m, "SimulatedSensors",
                                     "The simulator's sensors: noisy, delayed, rate-limited readings of its true state "
                                     "(SensorSettings: the IMU, the encoders, the contact switches).")
@@ -155,7 +159,10 @@ void bind_sensors(py::module_& m) {
           py::arg("q"), py::arg("qdot"),
           "The drives' law on joint angles `q` (rad) and rates `qdot` (rad/s), each of shape (legs, 3): the "
           "torques (N m, shape (legs, 3)) a drive running it would apply.");
+}
 
+void bind_sensors_joint_map(py::module_& m) {
+  using namespace legged;
   // ---- the joint map -------------------------------------------------------
   using Flat = std::vector<double>;
   auto flat_in = [](const JointMap& map, const InArray& a, const char* what) {
@@ -265,6 +272,14 @@ void bind_sensors(py::module_& m) {
           "x the library's torque.")
       .def("library_joint", &JointMap::library_joint, py::arg("index"),
            "The library joint (leg, joint 0..2) that robot joint `index` is; (-1, -1) if none.");
+}
+
+}  // namespace
+
+void bind_sensors(py::module_& m) {
+  bind_sensors_readings_and_status(m);
+  bind_sensors_sensors_and_drives(m);
+  bind_sensors_joint_map(m);
 }
 
 }  // namespace mcts_gait_python

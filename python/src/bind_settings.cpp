@@ -16,9 +16,10 @@
 
 namespace mcts_gait_python {
 
-void bind_settings(py::module_& m) {
-  using namespace legged;
+namespace {
 
+void bind_settings_enums(py::module_& m) {
+  using namespace legged;
   py::enum_<Timing>(m, "Timing", "Where the controller's jobs run and when their results take effect.")
       .value("instant", Timing::instant, "inside update(), at once: computation is free")
       .value("lockstep", Timing::lockstep, "inside update(), a latency later: deterministic")
@@ -41,7 +42,10 @@ void bind_settings(py::module_& m) {
              "an attitude filter and a linear Kalman filter of position, velocity and feet")
       .value("invariant_ekf", EstimatorFilter::invariant_ekf,
              "one contact-aided right-invariant EKF of all of it (Hartley et al. 2020)");
+}
 
+void bind_settings_mpc_and_search(py::module_& m) {
+  using namespace legged;
   // ---- the MPC ----
   Struct<MpcWeights>(m, "MpcWeights",
                      "Diagonal weights of the MPC's squared errors (Table I of the paper, "
@@ -112,6 +116,10 @@ void bind_settings(py::module_& m) {
           },
           "s, wall-clock deadline (anytime; 0: none)")
       .finish();
+}
+
+void bind_settings_planner(py::module_& m) {
+  using namespace legged;
   Struct<PlannerSettings>(m, "PlannerSettings",
                           "The MCTS gait planner's settings (Table I's defaults where it gives them).")
       .field("horizon", &PlannerSettings::horizon, "tree steps (1..10)")
@@ -146,7 +154,10 @@ void bind_settings(py::module_& m) {
       .finish()
       .def("validate", &GaitChoice::validate, "Raises SettingsError naming the field.");
   m.def("fixed_gait_names", &FixedGait::names, "The fixed gaits GaitChoice.name may name.");
+}
 
+void bind_settings_controller(py::module_& m) {
+  using namespace legged;
   // ---- the controller ----
   Struct<TimingSettings>(m, "TimingSettings", "Where the controller's jobs run, their latencies and their threads.")
       .field("mode", &TimingSettings::mode, "Timing")
@@ -206,7 +217,10 @@ void bind_settings(py::module_& m) {
       .field("surprise_sigmas", &ControllerSettings::surprise_sigmas, "the learnt threshold in standard deviations")
       .finish()
       .def("validate", &ControllerSettings::validate, "Raises SettingsError naming the field.");
+}
 
+void bind_settings_estimator(py::module_& m) {
+  using namespace legged;
   // ---- sensors and the estimator ----
   Struct<ImuMount>(m, "ImuMount", "Where the IMU sits on the trunk.")
       .field("position", &ImuMount::position, "m, body frame from the CoM, shape (3,)")
@@ -241,6 +255,10 @@ void bind_settings(py::module_& m) {
              "s, invariant_ekf: a foot joins the filter once it has stood this long")
       .finish()
       .def("validate", &LegKinematicEstimatorSettings::validate, "Raises SettingsError naming the field.");
+}
+
+void bind_settings_sensors(py::module_& m) {
+  using namespace legged;
   Struct<sim::ChannelNoise>(m, "ChannelNoise", "A sensor channel's noise (the simulated sensors).")
       .field("density", &sim::ChannelNoise::density, "white noise density, unit/sqrt(Hz)")
       .field("bias_walk", &sim::ChannelNoise::bias_walk, "bias random walk, unit/sqrt(s)")
@@ -273,6 +291,17 @@ void bind_settings(py::module_& m) {
       .def_static("ideal", &sim::SensorSettings::ideal, "No noise, no delay.")
       .def_static("datasheet", &sim::SensorSettings::datasheet, "A datasheet's IMU and encoders (the default).")
       .def("validate", &sim::SensorSettings::validate, "Raises SettingsError naming the field.");
+}
+
+}  // namespace
+
+void bind_settings(py::module_& m) {
+  bind_settings_enums(m);
+  bind_settings_mpc_and_search(m);
+  bind_settings_planner(m);
+  bind_settings_controller(m);
+  bind_settings_estimator(m);
+  bind_settings_sensors(m);
 }
 
 }  // namespace mcts_gait_python
