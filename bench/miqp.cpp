@@ -163,42 +163,14 @@ const char* to_string(Bonmin::TMINLP::SolverReturn s) {
   return "?";
 }
 
-}  // namespace
-
-MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSettings& given,
-                      const legged::BodyState& state, const legged::SwingClock& clock,
-                      const legged::VelocityCommand& command, const MiqpOptions& options,
-                      const legged::ReferenceSettings& reference) {
+// The MIQP's objective over [u, c] (c: a binary per leg and step, 1 in
+// stance): the MPC problem's quadratic with every input active, the contact
+// reward, and the terms that make it the MPC's cost of the sequence c picks.
+Problem objective(const legged::CondensedProblem& problem, const legged::PlannerSettings& settings,
+                  const legged::Reference& ref, const legged::BodyState& state) {
   using namespace legged;
-  const PlannerSettings settings = given.for_robot(robot);
-  if (settings.mpc.linearization != Linearization::fixed)
-    throw std::invalid_argument("solve_miqp: PlannerSettings::mpc.linearization must be fixed (the MIQP's dynamics)");
-  if (settings.max_reach >= 0 || settings.min_stance_legs >= 0)
-    throw std::invalid_argument(
-        "solve_miqp: the MIQP models no reach or support rule (set max_reach and "
-        "min_stance_legs < 0)");
-  const auto t0 = std::chrono::steady_clock::now();
-  const int N = settings.horizon, L = robot.leg_count();
-  const double dt = settings.dt, mg = robot.weight();
-  Reference ref;
-  make_reference(robot, state, command, dt, N, reference, ref);
-
-  // The MPC's own problem with every force and foot velocity an input: its
-  // quadratic J(u) = ||U u + q||^2 + constant is the MPC cost of any
-  // contact sequence once the binaries force the unused inputs to zero,
-  // except that it charges a stance foot's zero velocity against the
-  // reference, which the MPC does not. The binaries' own terms below take
-  // that back: w (v - v_ref)^2 becomes w (v - (1 - c) v_ref)^2, which is 0 in
-  // stance (v = 0, c = 1) and the same in swing (the form the baseline had
-  // before it took its cost from the shared problem; a term linear in c,
-  // - c zero_velocity_cost, is the same at integer points).
-  CondensedProblem problem(robot, N, dt, settings.mpc, ActiveInputs::all);
-  std::string why;
-  if (problem.build(state, std::vector<ContactMode>(static_cast<std::size_t>(N), ContactMode::all_stance(L)), ref,
-                    why) != MpcStatus::ok)
-    throw std::invalid_argument("solve_miqp: the MPC problem: " + why);
-  const int nU = problem.variables();
-
+  const int N = problem.steps(), L = problem.robot().leg_count(), nU = problem.variables();
+  const double dt = problem.dt();
   Problem P;
   P.n = nU + N * L;
   P.binaries_from = nU;
@@ -250,6 +222,18 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
     }
   }
 
+  return P;
+}
+
+// The MIQP's bounds and rows: the problem's friction pyramid, the big-M
+// coupling of each leg's force and foot speed to its binary, and the
+// minimum swing on the binaries from the plan-time clock.
+void add_constraints(Problem& P, const legged::CondensedProblem& problem, const legged::RobotModel& robot,
+                     const legged::PlannerSettings& settings, const legged::SwingClock& clock) {
+  using namespace legged;
+  const int N = problem.steps(), L = robot.leg_count(), nU = problem.variables();
+  const double dt = problem.dt(), mg = robot.weight();
+  auto c_index = [&](int k, int i) { return nU + k * L + i; };
   // Bounds and constraints: the problem's friction pyramid (its two-variable
   // rows; its one-variable rows, f_z <= f_max and the foot speed box, are the
   // big-M rows below at c = 1 and c = 0, not repeated) and the big-M
@@ -312,7 +296,14 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
         }
       }
     }
+}
 
+// P solved by Bonmin's branch and bound; the contact sequence of its
+// binaries (N steps of L legs), the time since t0.
+MiqpResult solve_with_bonmin(Problem& P, const MiqpOptions& options, std::chrono::steady_clock::time_point t0, int N,
+                             int L) {
+  using namespace legged;
+  auto c_index = [&](int k, int i) { return P.binaries_from + k * L + i; };
   MiqpResult out;
   try {
     Bonmin::BonminSetup bonmin;
@@ -359,6 +350,45 @@ MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSett
     out.best.push_back(ContactMode{bits, L});
   }
   return out;
+}
+
+}  // namespace
+
+MiqpResult solve_miqp(const legged::RobotModel& robot, const legged::PlannerSettings& given,
+                      const legged::BodyState& state, const legged::SwingClock& clock,
+                      const legged::VelocityCommand& command, const MiqpOptions& options,
+                      const legged::ReferenceSettings& reference) {
+  using namespace legged;
+  const PlannerSettings settings = given.for_robot(robot);
+  if (settings.mpc.linearization != Linearization::fixed)
+    throw std::invalid_argument("solve_miqp: PlannerSettings::mpc.linearization must be fixed (the MIQP's dynamics)");
+  if (settings.max_reach >= 0 || settings.min_stance_legs >= 0)
+    throw std::invalid_argument(
+        "solve_miqp: the MIQP models no reach or support rule (set max_reach and "
+        "min_stance_legs < 0)");
+  const auto t0 = std::chrono::steady_clock::now();
+  const int N = settings.horizon, L = robot.leg_count();
+  const double dt = settings.dt;
+  Reference ref;
+  make_reference(robot, state, command, dt, N, reference, ref);
+
+  // The MPC's own problem with every force and foot velocity an input: its
+  // quadratic J(u) = ||U u + q||^2 + constant is the MPC cost of any
+  // contact sequence once the binaries force the unused inputs to zero,
+  // except that it charges a stance foot's zero velocity against the
+  // reference, which the MPC does not. The binaries' own terms below take
+  // that back: w (v - v_ref)^2 becomes w (v - (1 - c) v_ref)^2, which is 0 in
+  // stance (v = 0, c = 1) and the same in swing (the form the baseline had
+  // before it took its cost from the shared problem; a term linear in c,
+  // - c zero_velocity_cost, is the same at integer points).
+  CondensedProblem problem(robot, N, dt, settings.mpc, ActiveInputs::all);
+  std::string why;
+  if (problem.build(state, std::vector<ContactMode>(static_cast<std::size_t>(N), ContactMode::all_stance(L)), ref,
+                    why) != MpcStatus::ok)
+    throw std::invalid_argument("solve_miqp: the MPC problem: " + why);
+  Problem P = objective(problem, settings, ref, state);
+  add_constraints(P, problem, robot, settings, clock);
+  return solve_with_bonmin(P, options, t0, N, L);
 }
 
 }  // namespace bench
