@@ -194,20 +194,7 @@ namespace po = boost::program_options;
 // One key's numbers, `count` of them, finite; else a ConfigError naming it.
 std::vector<double> numbers(const std::string& source, const std::string& key, const std::string& text,
                             std::size_t count) {
-  std::istringstream in(text);
-  std::vector<double> out;
-  for (std::string word; in >> word;) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(word, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != word.size() || !std::isfinite(v))
-      throw legged::ConfigError(source, key, "'" + word + "' is not a finite number");
-    out.push_back(v);
-  }
+  std::vector<double> out = legged::config_numbers(source, key, text);
   if (out.size() != count)
     throw legged::ConfigError(source, key,
                               "expected " + std::to_string(count) + " number" + (count > 1 ? "s" : "") + ", got " +

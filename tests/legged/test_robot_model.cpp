@@ -385,3 +385,22 @@ TEST(RobotModel, MissingFileIsNamed) {
 }
 
 }  // namespace
+
+// The one reader of a config's numbers: white space between, each finite;
+// a word that is not is refused naming the source, the key and the word.
+TEST(ConfigNumbers, ReadsFiniteNumbersAndNamesABadWord) {
+  EXPECT_EQ(legged::config_numbers("robot.ini", "body.size", " 0.5  0.2\t1e-1 "), (std::vector<double>{0.5, 0.2, 0.1}));
+  EXPECT_TRUE(legged::config_numbers("robot.ini", "body.size", "").empty());
+  for (const auto& [text, reason] :
+       {std::pair{"0.5 x 0.1", "'x' is not a number"}, std::pair{"0.5 0.2abc", "'0.2abc' is not a number"},
+        std::pair{"inf 1", "'inf' is not finite"}}) {
+    try {
+      (void)legged::config_numbers("robot.ini", "body.size", text);
+      FAIL() << text;
+    } catch (const legged::ConfigError& e) {
+      EXPECT_EQ(e.key(), "body.size");
+      EXPECT_EQ(e.reason(), reason);
+      EXPECT_EQ(std::string(e.what()), std::string("robot.ini: body.size: ") + reason);
+    }
+  }
+}

@@ -166,7 +166,8 @@ TEST(SensorConfig, ASectionSetsWhatItNamesAndTheRobotConfigMayCarryIt) {
   };
   for (const Bad& b :
        {Bad{"imu_rat = 100", "sensors.imu_rat", "unknown key"},
-        Bad{"imu_rate = fast", "sensors.imu_rate", "not a finite number"},
+        Bad{"imu_rate = fast", "sensors.imu_rate", "'fast' is not a number"},
+        Bad{"imu_rate = inf", "sensors.imu_rate", "'inf' is not finite"},
         Bad{"imu_position = 0 0", "sensors.imu_position", "expected 3"},
         Bad{"contact = maybe", "sensors.contact", "true or false"}, Bad{"imu_rate = 0", "sensors", "imu.rate"},
         Bad{"gyro_density = -1", "sensors", "gyro.density"}, Bad{"imu_delay = 5", "sensors", "imu.delay"},

@@ -34,6 +34,13 @@ class ConfigError : public std::runtime_error {
   std::string reason_;
 };
 
+/// The numbers of a config value, separated by white space ("0.1 0.2 0.3"),
+/// each a finite number; a ConfigError naming `source` and `key` for a word
+/// that is not a number or not finite. The one reader of the robot config's
+/// number keys and the simulated sensors' ([sensors]); an empty value gives
+/// no numbers (the caller says how many it needs).
+std::vector<double> config_numbers(const std::string& source, const std::string& key, const std::string& text);
+
 /// One leg: its name and where its hip is.
 struct Leg {
   std::string name;     ///< e.g. "FL"

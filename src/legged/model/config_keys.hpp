@@ -40,22 +40,7 @@ struct Keys {
   }
 
   [[nodiscard]] std::vector<double> numbers(const std::string& key) const {
-    const std::string& t = text(key);
-    std::istringstream in(t);
-    std::vector<double> out;
-    std::string word;
-    while (in >> word) {
-      std::size_t used = 0;
-      double v = 0;
-      try {
-        v = std::stod(word, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != word.size()) throw ConfigError(source, key, "'" + word + "' is not a number");
-      if (!std::isfinite(v)) throw ConfigError(source, key, "'" + word + "' is not finite");
-      out.push_back(v);
-    }
+    std::vector<double> out = config_numbers(source, key, text(key));
     if (out.empty()) throw ConfigError(source, key, "empty (expected a number)");
     return out;
   }

@@ -13,6 +13,25 @@
 #include <sstream>
 
 namespace legged {
+
+std::vector<double> config_numbers(const std::string& source, const std::string& key, const std::string& text) {
+  std::istringstream in(text);
+  std::vector<double> out;
+  for (std::string word; in >> word;) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(word, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != word.size()) throw ConfigError(source, key, "'" + word + "' is not a number");
+    if (!std::isfinite(v)) throw ConfigError(source, key, "'" + word + "' is not finite");
+    out.push_back(v);
+  }
+  return out;
+}
+
 namespace {
 
 namespace po = boost::program_options;
