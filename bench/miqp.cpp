@@ -25,6 +25,9 @@ struct Triplet {
 // min 0.5 x'Qx + p'x + r  s.t.  g_l <= A x <= g_u,  x_l <= x <= x_u,  some x binary.
 struct Problem {
   int n = 0, binaries_from = 0;
+  int legs = 0;  // the binaries: one per leg and step, step by step
+  // The binary of leg i at step k (1: in stance).
+  [[nodiscard]] int binary(int k, int i) const { return binaries_from + k * legs + i; }
   Eigen::MatrixXd Q;
   Eigen::VectorXd p;
   double r = 0;
@@ -174,9 +177,9 @@ Problem objective(const legged::CondensedProblem& problem, const legged::Planner
   Problem P;
   P.n = nU + N * L;
   P.binaries_from = nU;
+  P.legs = L;
   P.Q = Eigen::MatrixXd::Zero(P.n, P.n);
   P.p = Eigen::VectorXd::Zero(P.n);
-  auto c_index = [&](int k, int i) { return nU + k * L + i; };
   const auto U = problem.factor();
   P.Q.topLeftCorner(nU, nU).triangularView<Eigen::Lower>() = 2.0 * (U.transpose() * U);
   P.Q.topLeftCorner(nU, nU).triangularView<Eigen::StrictlyUpper>() =
@@ -187,7 +190,7 @@ Problem objective(const legged::CondensedProblem& problem, const legged::Planner
   for (int k = 0; k < N; ++k) {
     const Eigen::Vector2d vr = problem.foot_velocity_reference(k);
     for (int i = 0; i < L; ++i) {
-      const int c = c_index(k, i), v = problem.block(k, i).velocity;
+      const int c = P.binary(k, i), v = problem.block(k, i).velocity;
       // The contact reward, R_c per leg in the air per step: R_c (1 - c).
       P.p[c] += -settings.contact_cost;
       P.r += settings.contact_cost;
@@ -231,9 +234,8 @@ Problem objective(const legged::CondensedProblem& problem, const legged::Planner
 void add_constraints(Problem& P, const legged::CondensedProblem& problem, const legged::RobotModel& robot,
                      const legged::PlannerSettings& settings, const legged::SwingClock& clock) {
   using namespace legged;
-  const int N = problem.steps(), L = robot.leg_count(), nU = problem.variables();
+  const int N = problem.steps(), L = robot.leg_count();
   const double dt = problem.dt(), mg = robot.weight();
-  auto c_index = [&](int k, int i) { return nU + k * L + i; };
   // Bounds and constraints: the problem's friction pyramid (its two-variable
   // rows; its one-variable rows, f_z <= f_max and the foot speed box, are the
   // big-M rows below at c = 1 and c = 0, not repeated) and the big-M
@@ -256,7 +258,7 @@ void add_constraints(Problem& P, const legged::CondensedProblem& problem, const 
     for (int i = 0; i < L; ++i) {
       const InputBlock b = problem.block(k, i);
       const int fz = b.force + 2, vx = b.velocity, vy = vx + 1;
-      const int c = c_index(k, i);
+      const int c = P.binary(k, i);
       P.x_l[static_cast<std::size_t>(c)] = 0;
       P.x_u[static_cast<std::size_t>(c)] = 1;
       P.start[static_cast<std::size_t>(c)] = 1;
@@ -287,12 +289,12 @@ void add_constraints(Problem& P, const legged::CondensedProblem& problem, const 
           if (in_air_now) continue;  // no lift at step 0
           r = P.add_row(-inf, 0);    // 1 - c_0 + c_j <= 1
           P.A.push_back({r, c, -1.0});
-          P.A.push_back({r, c_index(j, i), 1.0});
+          P.A.push_back({r, P.binary(j, i), 1.0});
         } else {
           r = P.add_row(-inf, 1);
-          P.A.push_back({r, c_index(k - 1, i), 1.0});
+          P.A.push_back({r, P.binary(k - 1, i), 1.0});
           P.A.push_back({r, c, -1.0});
-          P.A.push_back({r, c_index(k + j, i), 1.0});
+          P.A.push_back({r, P.binary(k + j, i), 1.0});
         }
       }
     }
@@ -303,7 +305,6 @@ void add_constraints(Problem& P, const legged::CondensedProblem& problem, const 
 MiqpResult solve_with_bonmin(Problem& P, const MiqpOptions& options, std::chrono::steady_clock::time_point t0, int N,
                              int L) {
   using namespace legged;
-  auto c_index = [&](int k, int i) { return P.binaries_from + k * L + i; };
   MiqpResult out;
   try {
     Bonmin::BonminSetup bonmin;
@@ -346,7 +347,8 @@ MiqpResult solve_with_bonmin(Problem& P, const MiqpOptions& options, std::chrono
   for (int k = 0; k < N; ++k) {
     std::uint8_t bits = 0;
     for (int i = 0; i < L; ++i)
-      if (P.solution[static_cast<std::size_t>(c_index(k, i))] > 0.5) bits = static_cast<std::uint8_t>(bits | (1u << i));
+      if (P.solution[static_cast<std::size_t>(P.binary(k, i))] > 0.5)
+        bits = static_cast<std::uint8_t>(bits | (1u << i));
     out.best.push_back(ContactMode{bits, L});
   }
   return out;
